@@ -1,0 +1,233 @@
+"""From a time series to the apparent mass m and the loss factor eta (section 4).
+
+m   = A_F / A_gamma - M                          Eq. (11)
+eta = tan(phi_z - phi_F),  phi_z = phi_gamma + pi  Eq. (8)
+with A_F e^{i phi_F} and A_gamma e^{i phi_gamma} the fundamentals of F(t)
+(Eq. 2) and gamma(t) (Eq. 3) over the analysed whole periods, Eqs. (9)-(10).
+The uncertainties are standard errors over blocks of consecutive periods.
+Nothing here knows which engine produced the series.
+"""
+
+from __future__ import annotations
+
+import math
+from dataclasses import asdict, dataclass, field
+
+import numpy as np
+
+from . import fourier, ibbm, primary
+from .config import RunConfig
+from .errors import InvalidRun
+from .timeseries import TimeSeries
+
+
+@dataclass(frozen=True)
+class Fundamentals:
+    force: complex
+    """Eq. (9) component of F."""
+    accel: complex
+    """Eq. (10) component of gamma."""
+
+    def apparent_mass_kg(self, mass_kg: float) -> float:
+        return abs(self.force) / abs(self.accel) - mass_kg
+
+    @property
+    def loss_factor(self) -> float:
+        phi_z = np.angle(self.accel) + math.pi
+        return math.tan(phi_z - np.angle(self.force))
+
+    @property
+    def displacement_phase(self) -> float:
+        """phi_z of z_1(t) = A_z cos(w t + phi_z)."""
+        return float(np.angle(self.accel) + math.pi)
+
+
+@dataclass(frozen=True)
+class Result:
+    """Everything ``pdsim run --json`` reports for one run (SI units, ``_g`` in g)."""
+
+    confinement: str
+    drive: str
+    engine: str
+    frequency_hz: float
+    amplitude_m: float
+    target_accel_g: float
+    accel_g: float
+    particles: int
+    mp_kg: float
+    m_kg: float
+    m_err_kg: float
+    m_over_mp: float
+    m_over_mp_err: float
+    eta: float
+    eta_err: float
+    eta_over_mass_ratio: float
+    eta_over_mass_ratio_err: float
+    n_periods: int
+    transient_periods: int
+    blocks: int
+    steps: int
+    dt_s: float
+    wall_s: float
+    workdir: str
+    mean_z_m: float
+    static_z_m: float
+    """-(M + m_p) g / K: the mean position the momentum balance demands."""
+    mean_fp_N: float
+    weight_N: float
+    """-m_p g: the mean force of the spheres on the box when none leaves it."""
+    impulse_quarters_N_s: list = field(default_factory=list)
+    """Impulse of F_p per period in the box-motion quarters (1)-(4) of Fig. 3(a)."""
+    impulse_fraction_12: float = float("nan")
+    """Share of the impulse in quarters (1)+(2) (Fig. 3b)."""
+    ibbm_eta_over_mass_ratio: float = float("nan")
+    """Eq. (12) at the measured A_gamma/g."""
+    valid: bool = True
+    invalid_reason: str = ""
+
+    def to_dict(self) -> dict:
+        out = asdict(self)
+        for key, value in out.items():
+            if isinstance(value, float) and not math.isfinite(value):
+                out[key] = None
+        return out
+
+    @classmethod
+    def from_dict(cls, data: dict) -> "Result":
+        clean = {k: (float("nan") if v is None and k not in ("workdir", "invalid_reason") else v) for k, v in data.items()}
+        return cls(**{k: clean[k] for k in cls.__dataclass_fields__ if k in clean})
+
+
+def analysed_indices(series: TimeSeries, transient: int, periods: int) -> np.ndarray:
+    """Rows of the ``periods`` whole periods after the first ``transient`` periods.
+
+    A window-mean row at t covers (t - dt_sample, t], so period j holds the rows
+    with t in (j T, (j+1) T].
+    """
+    s = series.samples_per_period
+    t = series.column("t_s")
+    k = np.rint(t / series.sample_interval_s).astype(np.int64)
+    first, last = transient * s + 1, (transient + periods) * s
+    idx = np.flatnonzero((k >= first) & (k <= last))
+    if idx.size != periods * s:
+        raise InvalidRun(
+            f"the time series holds {idx.size} of the {periods * s} samples of periods "
+            f"{transient}..{transient + periods}: too short for the analysis"
+        )
+    return idx
+
+
+def fundamentals(series: TimeSeries, rows: np.ndarray, omega_rad_s: float) -> Fundamentals:
+    t = series.column("t_s")[rows]
+
+    def comp(name: str) -> complex:
+        window = series.sample_interval_s if name in series.window_columns else None
+        return fourier.fundamental(series.column(name)[rows], t, omega_rad_s, window)
+
+    return Fundamentals(force=comp("F_N"), accel=comp("gamma_m_s2"))
+
+
+def _check_valid(series: TimeSeries, config: RunConfig) -> str:
+    n = series.column("n_grains")
+    if n.size and n.min() < config.n_particles:
+        return f"{int(config.n_particles - n.min())} sphere(s) left the simulation domain"
+    wall = series.meta.get("wall_height_m")
+    if wall is not None and config.n_particles:
+        top = series.column("z_high_m") - series.column("z_m") + config.material.radius_m
+        if top.max() > wall:
+            return f"a sphere rose to {top.max():.4g} m above the floor, over the {wall:.4g} m walls"
+    return ""
+
+
+def _quarter_impulses(series: TimeSeries, rows: np.ndarray, omega: float, phi_z: float, periods: int) -> list:
+    """Impulse of F_p per period in quarters (1)-(4) of the box motion z_1 = A cos(psi).
+
+    With psi = w t + phi_z, the quarters of Fig. 3(a) in time order are
+    (1) psi in [pi/2, pi): below equilibrium, moving down; (2) [pi, 3pi/2):
+    below, moving up; (3) [3pi/2, 2pi): above, moving up; (4) [0, pi/2): above,
+    moving down.
+    """
+    t_mid = series.column("t_s")[rows] - 0.5 * series.sample_interval_s
+    psi = np.mod(omega * t_mid + phi_z - math.pi / 2.0, 2.0 * math.pi)
+    quarter = np.minimum((psi // (math.pi / 2.0)).astype(int), 3)
+    impulse = series.fp_N[rows] * series.sample_interval_s
+    return [float(impulse[quarter == q].sum() / periods) for q in range(4)]
+
+
+def analyse(
+    series: TimeSeries,
+    config: RunConfig,
+    *,
+    wall_s: float = float("nan"),
+    steps: int | None = None,
+    workdir: str = "",
+) -> Result:
+    """m, eta and their uncertainties, plus the conservation checks, for one run."""
+    M = config.primary.mass_kg
+    g = config.primary.gravity_m_s2
+    mp = config.particles_mass_kg
+    omega = config.omega_rad_s
+    common = dict(
+        confinement=config.confinement,
+        drive=config.drive,
+        engine=series.meta.get("engine", config.engine),
+        frequency_hz=float(config.frequency_hz),
+        amplitude_m=config.drive_amplitude_m,
+        target_accel_g=config.target_accel_g,
+        particles=config.n_particles,
+        mp_kg=mp,
+        n_periods=config.periods,
+        transient_periods=config.transient,
+        blocks=config.blocks,
+        steps=int(config.total_steps if steps is None else steps),
+        dt_s=config.dt_s,
+        wall_s=float(wall_s),
+        workdir=str(workdir),
+        static_z_m=primary.static_position_m(config.primary, mp),
+        weight_N=-mp * g,
+    )
+    rows = analysed_indices(series, config.transient, config.periods)
+    reason = _check_valid(series, config)
+    nan = float("nan")
+    if reason:
+        return Result(
+            **common, accel_g=nan, m_kg=nan, m_err_kg=nan, m_over_mp=nan, m_over_mp_err=nan, eta=nan,
+            eta_err=nan, eta_over_mass_ratio=nan, eta_over_mass_ratio_err=nan,
+            mean_z_m=float(series.column("z_m")[rows].mean()), mean_fp_N=float(series.fp_N[rows].mean()),
+            valid=False, invalid_reason=reason,
+        )
+
+    whole = fundamentals(series, rows, omega)
+    m = whole.apparent_mass_kg(M)
+    eta = whole.loss_factor
+    block_rows = np.array_split(rows.reshape(config.periods, series.samples_per_period), config.blocks)
+    per_block = [fundamentals(series, b.ravel(), omega) for b in block_rows]
+    m_blocks = np.array([f.apparent_mass_kg(M) for f in per_block])
+    eta_blocks = np.array([f.loss_factor for f in per_block])
+
+    def stderr(values: np.ndarray) -> float:
+        return float(values.std(ddof=1) / math.sqrt(values.size)) if values.size > 1 else nan
+
+    m_err, eta_err = stderr(m_blocks), stderr(eta_blocks)
+    ratio = config.mass_ratio
+    accel_g = fourier.amplitude(whole.accel) / g
+    quarters = _quarter_impulses(series, rows, omega, whole.displacement_phase, config.periods)
+    total = sum(quarters)
+
+    return Result(
+        **common,
+        accel_g=accel_g,
+        m_kg=m,
+        m_err_kg=m_err,
+        m_over_mp=m / mp if mp else nan,
+        m_over_mp_err=m_err / mp if mp else nan,
+        eta=eta,
+        eta_err=eta_err,
+        eta_over_mass_ratio=eta / ratio if mp else nan,
+        eta_over_mass_ratio_err=eta_err / ratio if mp else nan,
+        mean_z_m=float(series.column("z_m")[rows].mean()),
+        mean_fp_N=float(series.fp_N[rows].mean()),
+        impulse_quarters_N_s=quarters,
+        impulse_fraction_12=(quarters[0] + quarters[1]) / total if total else nan,
+        ibbm_eta_over_mass_ratio=ibbm.loss_factor_over_mass_ratio(accel_g) if accel_g > 1 else nan,
+    )

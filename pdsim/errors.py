@@ -1,0 +1,55 @@
+"""The exceptions pdsim raises, one small hierarchy for every engine.
+
+Each error that concerns a run names its run directory, so a user can go and
+look at the deck and the log that were kept there.
+"""
+
+from __future__ import annotations
+
+from pathlib import Path
+
+
+class PdsimError(Exception):
+    """Base class of every error pdsim raises on purpose."""
+
+
+class ConfigError(PdsimError, ValueError):
+    """A parameter is invalid; raised before anything is launched."""
+
+    def __init__(self, parameter: str, reason: str):
+        self.parameter = parameter
+        self.reason = reason
+        super().__init__(f"invalid {parameter}: {reason}")
+
+
+class EngineNotFound(PdsimError):
+    """The engine's executable or library is missing."""
+
+
+class RunFailed(PdsimError):
+    """The engine ran but did not finish: it crashed, printed an error or stopped early."""
+
+    def __init__(self, message: str, run_dir: Path | None = None, log_tail: str = ""):
+        self.run_dir = Path(run_dir) if run_dir is not None else None
+        self.log_tail = log_tail
+        text = message
+        if run_dir is not None:
+            text += f"\n  run directory (kept): {run_dir}"
+        if log_tail:
+            text += "\n  last lines of the log:\n" + "\n".join(
+                "    " + line for line in log_tail.splitlines()
+            )
+        super().__init__(text)
+
+
+class ReadError(PdsimError):
+    """An output file is missing, truncated or malformed."""
+
+    def __init__(self, path: Path, reason: str):
+        self.path = Path(path)
+        self.reason = reason
+        super().__init__(f"cannot read {path}: {reason}")
+
+
+class InvalidRun(PdsimError):
+    """The run finished but its physics cannot be analysed (e.g. a particle left the box)."""

@@ -1,0 +1,40 @@
+"""Fundamental Fourier components over whole periods, Eqs. (9)-(10).
+
+X = (1/nT) * integral_0^{nT} x(t) e^{-i w t} dt, for samples spaced evenly,
+a whole number to the period. For a point-sampled signal the rectangle rule
+is exact for every harmonic below half the sampling rate. For a window-mean
+signal (each sample the mean of x over the preceding interval Delta) the
+exact integral of a sinusoid over a window is e^{-i w (t - Delta/2)}
+sinc(w Delta/2), so dividing by the sinc recovers X exactly for a sinusoid and
+keeps each impulse at its window's centre.
+
+As the paper writes Eq. (10), |X| is *half* the physical amplitude of a
+sinusoid x = A cos(w t + phi): A = 2|X|. Ratios (Eq. 11) and phases (Eq. 8) are
+unaffected; amplitudes reported as A_gamma/g use 2|X|.
+"""
+
+from __future__ import annotations
+
+import numpy as np
+
+
+def fundamental(values: np.ndarray, t_s: np.ndarray, omega_rad_s: float, window_s: float | None = None) -> complex:
+    """Complex fundamental of ``values`` sampled at ``t_s`` (whole periods, even spacing).
+
+    ``window_s``: None for point samples; the window length for window means
+    over (t - window_s, t].
+    """
+    values = np.asarray(values, dtype=float)
+    t = np.asarray(t_s, dtype=float)
+    if values.shape != t.shape or values.size == 0:
+        raise ValueError("fundamental needs equal, non-empty arrays of values and times")
+    if window_s is None:
+        return complex(np.mean(values * np.exp(-1j * omega_rad_s * t)))
+    half = 0.5 * omega_rad_s * window_s
+    centre = t - 0.5 * window_s
+    return complex(np.mean(values * np.exp(-1j * omega_rad_s * centre)) / np.sinc(half / np.pi))
+
+
+def amplitude(component: complex) -> float:
+    """Physical amplitude A of A cos(w t + phi) whose Eq. (9)-(10) component is ``component``."""
+    return 2.0 * abs(component)

@@ -1,0 +1,171 @@
+"""The one columnar format every engine produces and the analysis reads.
+
+Samples are uniform in time, ``samples_per_period`` to a period, t = 0 at the
+start of the drive. Two kinds of column:
+
+* point values at t: ``t_s, u_m, z_m, zdot_m_s, z_low_m, z_high_m, n_grains``
+  (and ``F_N`` for the coupled drive, Eq. 2 at the sample instant);
+* window means over (t - dt_sample, t]: ``gamma_m_s2, fp_floor_N, fp_wall_N``
+  (and ``F_N`` for the kinematic drive). Contact forces are impulses a few
+  tens of microseconds long; a point sample of them would alias, a window
+  mean keeps every impulse whole.
+
+Files are ``.npz`` (compressed, exact doubles) written atomically.
+"""
+
+from __future__ import annotations
+
+import json
+from dataclasses import dataclass, field
+from pathlib import Path
+
+import numpy as np
+import pandas as pd
+
+from .errors import ReadError
+from .rundir import atomic_write_bytes
+
+COLUMNS = (
+    "t_s",
+    "u_m",
+    "z_m",
+    "zdot_m_s",
+    "gamma_m_s2",
+    "F_N",
+    "fp_floor_N",
+    "fp_wall_N",
+    "z_low_m",
+    "z_high_m",
+    "n_grains",
+)
+ALWAYS_WINDOW = frozenset({"gamma_m_s2", "fp_floor_N", "fp_wall_N"})
+
+SAMPLE_FIELDS = (
+    "step", "z_m", "zdot_m_s", "F_N", "fp_floor_N", "fp_wall_N", "z_low_m", "z_high_m", "n_grains", "floor_ref_m",
+)
+"""What an engine records every sample: step number; box position and velocity (point values);
+F of Eq. (2) (coupled, point value; anything for kinematic); window means of the vertical forces
+on the floor and on the lateral walls; lowest and highest sphere centre; spheres in the domain;
+the floor's displacement since the drive started."""
+
+
+@dataclass(frozen=True)
+class TimeSeries:
+    """Sampled signals of one run plus what is needed to read them.
+
+    ``window_columns`` names the columns that are window means;
+    ``sample_interval_s`` is the window length and sample spacing.
+    """
+
+    frame: pd.DataFrame
+    sample_interval_s: float
+    samples_per_period: int
+    window_columns: frozenset = field(default=ALWAYS_WINDOW)
+    meta: dict = field(default_factory=dict)
+
+    def __post_init__(self):
+        missing = [c for c in COLUMNS if c not in self.frame.columns]
+        if missing:
+            raise ValueError(f"time series lacks columns {missing}")
+        if not ALWAYS_WINDOW <= set(self.window_columns):
+            raise ValueError("gamma and the particle forces are always window means")
+
+    def __len__(self) -> int:
+        return len(self.frame)
+
+    @property
+    def period_s(self) -> float:
+        return self.sample_interval_s * self.samples_per_period
+
+    @property
+    def fp_N(self) -> np.ndarray:
+        """F_p of Eq. (1): the total vertical force of the particles on the box (window means)."""
+        return self.frame["fp_floor_N"].to_numpy() + self.frame["fp_wall_N"].to_numpy()
+
+    def column(self, name: str) -> np.ndarray:
+        return self.frame[name].to_numpy()
+
+    def save(self, path: Path) -> None:
+        import io
+
+        buf = io.BytesIO()
+        header = {
+            "sample_interval_s": self.sample_interval_s,
+            "samples_per_period": self.samples_per_period,
+            "window_columns": sorted(self.window_columns),
+            "meta": self.meta,
+            "columns": list(COLUMNS),
+        }
+        arrays = {name: self.frame[name].to_numpy(dtype=float) for name in COLUMNS}
+        np.savez_compressed(buf, header=np.array(json.dumps(header)), **arrays)
+        atomic_write_bytes(Path(path), buf.getvalue())
+
+    @classmethod
+    def load(cls, path: Path) -> "TimeSeries":
+        path = Path(path)
+        try:
+            with np.load(path, allow_pickle=False) as data:
+                header = json.loads(str(data["header"]))
+                frame = pd.DataFrame({name: data[name] for name in header["columns"]})
+        except (OSError, KeyError, ValueError, EOFError) as err:
+            raise ReadError(path, f"not a pdsim time series ({err})") from err
+        return cls(
+            frame=frame,
+            sample_interval_s=header["sample_interval_s"],
+            samples_per_period=header["samples_per_period"],
+            window_columns=frozenset(header["window_columns"]),
+            meta=header["meta"],
+        )
+
+
+def from_samples(config, raw_columns: dict, z0: float, zdot0: float, engine: str) -> TimeSeries:
+    """Build the common series from an engine's raw samples (columns :data:`SAMPLE_FIELDS`).
+
+    ``z0``, ``zdot0``: box position and velocity at t = 0, the start of the drive.
+
+    gamma's window mean is (z'(t) - z'(t - Delta)) / Delta, exact for either
+    drive. For the kinematic drive u is the prescribed box position and F the
+    force the drive exerts on the container: M gamma - F_p + M g.
+    """
+    n = len(raw_columns["z_m"])
+    dt_sample = config.sample_interval_s
+    t = dt_sample * np.arange(1, n + 1)
+    w = config.omega_rad_s
+    M, g = config.primary.mass_kg, config.primary.gravity_m_s2
+    fp = raw_columns["fp_floor_N"] + raw_columns["fp_wall_N"]
+    z, zdot = raw_columns["z_m"], raw_columns["zdot_m_s"]
+    u = config.drive_amplitude_m * np.cos(w * t) if config.drive == "coupled" else z
+    gamma = np.diff(np.concatenate([[zdot0], zdot])) / dt_sample
+    if config.drive == "coupled":
+        force = raw_columns["F_N"]
+        window = ALWAYS_WINDOW
+    else:
+        force = M * gamma - fp + M * g
+        window = ALWAYS_WINDOW | {"F_N"}
+    frame = pd.DataFrame(
+        {
+            "t_s": t,
+            "u_m": u,
+            "z_m": z,
+            "zdot_m_s": zdot,
+            "gamma_m_s2": gamma,
+            "F_N": force,
+            "fp_floor_N": raw_columns["fp_floor_N"],
+            "fp_wall_N": raw_columns["fp_wall_N"],
+            "z_low_m": raw_columns["z_low_m"] if config.n_particles else np.full(n, np.nan),
+            "z_high_m": raw_columns["z_high_m"] if config.n_particles else np.full(n, np.nan),
+            "n_grains": raw_columns["n_grains"],
+        }
+    )
+    from . import geometry
+
+    positions = geometry.initial_positions(config)
+    meta = {
+        "engine": engine,
+        "drive": config.drive,
+        "wall_height_m": geometry.wall_height_m(config, positions),
+        "z0_m": z0,
+        "zdot0_m_s": zdot0,
+        "radius_m": config.material.radius_m,
+    }
+    return TimeSeries(frame, dt_sample, config.samples_per_period, frozenset(window), meta)
