@@ -1,0 +1,29 @@
+"""Shared test helpers: small configurations and the real-binary marker."""
+
+from __future__ import annotations
+
+import shutil
+
+import pytest
+
+from pdsim.config import RunConfig
+
+HAVE_LIGGGHTS = shutil.which("liggghts") is not None
+
+needs_liggghts = pytest.mark.skipif(not HAVE_LIGGGHTS, reason="LIGGGHTS binary not installed")
+
+
+def small_config(**changes) -> RunConfig:
+    """A q1d run short enough for a unit or parser test."""
+    base = dict(
+        confinement="q1d",
+        frequency_hz=160.0,
+        accel_g=3.0,
+        periods=4,
+        transient=1,
+        blocks=2,
+        samples_per_period=50,
+        settle_s=0.002,
+    )
+    base.update(changes)
+    return RunConfig(**base)
