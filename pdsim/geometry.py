@@ -41,7 +41,10 @@ def initial_positions(config: RunConfig) -> np.ndarray:
 
     The lattice is centred on the box axis so that a column of width 1.1 d
     holds one sphere per layer; sites closer than :data:`WALL_GAP` to a wall
-    are dropped.
+    are dropped. Where the body-centred sites do not fit (the 1.1 d columns
+    and slot), the corner layers are stacked :data:`LATTICE_GAP` d apart
+    instead of a BCC cell apart, so a column does not start with wide gaps
+    that take long to close.
     """
     n = config.n_particles
     if n == 0:
@@ -66,11 +69,12 @@ def initial_positions(config: RunConfig) -> np.ndarray:
             gx, gy = np.meshgrid(xs, ys, indexing="ij")
             layers.append((offset, np.column_stack([gx.ravel(), gy.ravel()])))
     per_cell = sum(len(sites) for _, sites in layers)
+    period = a if len(layers) == 2 else LATTICE_GAP * d
     cells = math.ceil(n / per_cell) + 1
     rows = []
     for c in range(cells):
         for offset, sites in layers:
-            z = r + d * WALL_GAP + config.drop_height_m + (c + offset) * a
+            z = r + d * WALL_GAP + config.drop_height_m + (c + offset) * period
             rows.append(np.column_stack([sites, np.full(len(sites), z)]))
     points = np.vstack(rows)
     order = np.lexsort((points[:, 0], points[:, 1], points[:, 2]))

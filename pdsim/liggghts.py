@@ -27,7 +27,7 @@ from .rundir import RunDir
 from .timeseries import SAMPLE_FIELDS, TimeSeries, from_samples
 
 INSTALL_HINT = "install it with: apt-get install -y --no-install-recommends liggghts (or set PDSIM_LIGGGHTS)"
-_THERMO = re.compile(r"^\s*(\d+)\s+([-+0-9.eE]+)\s*$")
+_THERMO = re.compile(r"^\s*(\d+)(\s+[-+0-9.eE]+){1,2}\s*$")
 
 ProgressFn = Callable[[int, int, float], None]
 """Called with (steps done, steps in all, wall seconds so far)."""
@@ -122,15 +122,20 @@ def _stop(proc: subprocess.Popen) -> None:
         proc.wait()
 
 
-def _drive_start(run_dir: RunDir) -> tuple[int, float, float]:
+def _marker(run_dir: RunDir, name: str) -> list[str]:
+    """Fields after the first ``name`` line the deck printed."""
     for line in run_dir.stdout.read_text(errors="replace").splitlines():
-        if line.startswith("PDSIM_DRIVE_START"):
-            parts = line.split()
-            try:
-                return int(parts[1]), float(parts[2]), float(parts[3])
-            except (IndexError, ValueError) as err:
-                raise ReadError(run_dir.stdout, f"malformed drive-start line {line!r}") from err
-    raise ReadError(run_dir.stdout, "no PDSIM_DRIVE_START line: the drive never started")
+        if line.startswith(name + " "):
+            return line.split()[1:]
+    raise ReadError(run_dir.stdout, f"no {name} line: the run never got there")
+
+
+def _drive_start(run_dir: RunDir) -> tuple[int, float, float]:
+    fields = _marker(run_dir, "PDSIM_DRIVE_START")
+    try:
+        return int(fields[0]), float(fields[1]), float(fields[2])
+    except (IndexError, ValueError) as err:
+        raise ReadError(run_dir.stdout, f"malformed drive-start line {fields!r}") from err
 
 
 def read_samples(path: Path, expected_rows: int) -> np.ndarray:
@@ -168,7 +173,11 @@ def read_series(run_dir: RunDir, config: RunConfig) -> TimeSeries:
     if not np.array_equal(steps, expected):
         bad = int(np.flatnonzero(steps != expected)[0])
         raise ReadError(run_dir.samples, f"sample {bad + 1} is at step {steps[bad]}, expected {expected[bad]}")
-    return from_samples(config, dict(zip(SAMPLE_FIELDS, raw.T)), z0=z0, zdot0=zdot0, engine="liggghts")
+    settle_ke = float(_marker(run_dir, "PDSIM_SETTLED")[0])
+    return from_samples(
+        config, dict(zip(SAMPLE_FIELDS, raw.T)), z0=z0, zdot0=zdot0, engine="liggghts",
+        extra_meta={"settle_ke_J": settle_ke},
+    )
 
 
 def run_engine(config: RunConfig, run_dir: RunDir, progress: ProgressFn | None = None) -> tuple[TimeSeries, float]:

@@ -118,7 +118,9 @@ class TimeSeries:
         )
 
 
-def from_samples(config, raw_columns: dict, z0: float, zdot0: float, engine: str) -> TimeSeries:
+def from_samples(
+    config, raw_columns: dict, z0: float, zdot0: float, engine: str, extra_meta: dict | None = None
+) -> TimeSeries:
     """Build the common series from an engine's raw samples (columns :data:`SAMPLE_FIELDS`).
 
     ``z0``, ``zdot0``: box position and velocity at t = 0, the start of the drive.
@@ -167,5 +169,6 @@ def from_samples(config, raw_columns: dict, z0: float, zdot0: float, engine: str
         "z0_m": z0,
         "zdot0_m_s": zdot0,
         "radius_m": config.material.radius_m,
+        **(extra_meta or {}),
     }
     return TimeSeries(frame, dt_sample, config.samples_per_period, frozenset(window), meta)
