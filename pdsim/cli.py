@@ -43,7 +43,10 @@ def add_run_arguments(p: argparse.ArgumentParser) -> None:
     p.add_argument("--engine", default="liggghts", help=f"one of {', '.join(ENGINES)}")
     p.add_argument("--samples-per-period", type=int, default=200)
     p.add_argument("--blocks", type=int, default=10, help="blocks of periods for the uncertainties")
-    p.add_argument("--settle", type=float, default=0.02, help="settling time before the drive (s)")
+    p.add_argument("--settle", type=float, default=RunConfig.settle_s,
+                   help=f"settling time before the drive, s (default {RunConfig.settle_s:g})")
+    p.add_argument("--settle-drag", type=float, default=RunConfig.settle_drag_s,
+                   help=f"time constant of the drag while settling, s; 0 for none (default {RunConfig.settle_drag_s:g})")
     p.add_argument("--seed", type=int, default=1)
     p.add_argument("--box", type=float, nargs=2, metavar=("X_M", "Y_M"), help="lateral box size (m)")
 
@@ -63,6 +66,7 @@ def config_from_args(args: argparse.Namespace) -> RunConfig:
         samples_per_period=args.samples_per_period,
         blocks=args.blocks,
         settle_s=args.settle,
+        settle_drag_s=args.settle_drag,
         seed=args.seed,
         box_m=tuple(args.box) if args.box else None,
     )
@@ -130,6 +134,9 @@ def build_parser() -> argparse.ArgumentParser:
     run.add_argument("--json", action="store_true", help="print the result as one JSON line last")
     run.add_argument("--plot", help="write a PNG of the last periods of z, gamma, F, F_p")
     run.set_defaults(func=cmd_run)
+    from .campaign.cli import register as register_campaign
+
+    register_campaign(sub)
     return parser
 
 

@@ -27,7 +27,7 @@ MAX_DT_CONTACT_FRACTION = 1.0 / 10.0
 """A time step above this fraction of that contact time is refused: the explicit integration of a
 Hertz contact resolved by fewer than ten steps loses energy conservation and can blow up."""
 
-ENGINES = ("liggghts",)
+ENGINES = ("liggghts", "native")
 DRIVES = ("coupled", "kinematic")
 
 
@@ -118,8 +118,13 @@ class RunConfig:
     """'paper' (8.75e-8 s, Table 1), 'auto' (1/50 of the contact time) or seconds.
     The effective step is rounded down so a period is a whole number of steps and samples."""
     samples_per_period: int = 200
-    settle_s: float = 0.02
-    """Time the bed settles in the resting box before the drive starts."""
+    settle_s: float = 0.1
+    """Time the bed settles in the resting box before the drive starts: with the default drag a
+    250-sphere bed has about 1e-5 of its potential energy d m_p g left as kinetic energy by then."""
+    settle_drag_s: float = 0.02
+    """Time constant m/c of a viscous drag -c v on every sphere while it settles (not during the
+    drive): without it a bed with no static friction takes far longer than settle_s to stop
+    sloshing. 0 settles without drag."""
     blocks: int = 10
     """Groups of periods whose spread gives the uncertainties of m and eta."""
     drop_height_m: float = 0.0
@@ -153,6 +158,7 @@ class RunConfig:
         if self.particles is not None:
             object.__setattr__(self, "particles", _positive("particles", self.particles, integer=True, allow_zero=True))
         _positive("settle_s", self.settle_s, allow_zero=True)
+        _positive("settle_drag_s", self.settle_drag_s, allow_zero=True)
         _positive("drop_height_m", self.drop_height_m, allow_zero=True)
         if self.samples_per_period < 8:
             raise ConfigError("samples_per_period", f"must be at least 8, got {self.samples_per_period}")

@@ -138,6 +138,9 @@ def context(config: RunConfig) -> dict:
         "period_s": config.period_s,
         "dt_s": config.dt_s,
         "settle_steps": config.settle_steps,
+        "settle_drag_N_s_m": (
+            config.material.particle_mass_kg / config.settle_drag_s if config.settle_drag_s > 0 else 0.0
+        ),
         "drive_steps": config.drive_steps,
         "drive_periods": config.drive_periods,
         "steps_per_period": steps_per_period,
