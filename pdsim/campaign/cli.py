@@ -1,0 +1,113 @@
+"""``pdsim campaign run|status|collect FILE``.
+
+Exit status of ``run``: 0 every run complete; 1 some run failed, is damaged
+or is still being run elsewhere; 2 the campaign file is refused (nothing
+started); 3 an engine is missing; 130 interrupted (Ctrl-C), 143 terminated
+(SIGTERM). ``status`` exits 0 when every run is complete, 1 otherwise.
+"""
+
+from __future__ import annotations
+
+import argparse
+import sys
+from collections import Counter
+
+from ..errors import ConfigError
+from . import spec
+from .record import COMPLETE, DAMAGED, FAILED, PENDING, RUNNING
+from .runner import EXECUTORS, describe, plan, run, survey
+from .signals import Terminated, sigterm_raises
+
+EXIT_INCOMPLETE, EXIT_INTERRUPTED, EXIT_TERMINATED = 1, 130, 143
+"""Bad input (2) and a missing engine (3) are mapped by :func:`pdsim.cli.main`, as for ``pdsim run``."""
+
+
+def register(subparsers) -> None:
+    """Add ``campaign`` and its subcommands to the ``pdsim`` parser."""
+    campaign = subparsers.add_parser("campaign", help="many runs from a TOML file: run, status, collect")
+    sub = campaign.add_subparsers(dest="campaign_command", required=True)
+
+    p = sub.add_parser("run", help="run every run of the campaign that is not complete")
+    p.add_argument("file", help="campaign file (campaigns/*.toml)")
+    p.add_argument("--workers", type=int, help="concurrent runs (local executor; default: the number of cores)")
+    p.add_argument("--executor", choices=EXECUTORS, default="local")
+    p.add_argument("--scheduler", help="dask scheduler address, e.g. tcp://10.0.0.1:8786 (dask executor)")
+    p.add_argument("--retry-failed", action="store_true", help="run failed runs again too")
+    p.set_defaults(func=cmd_run)
+
+    p = sub.add_parser("status", help="count complete, failed and pending runs (runs nothing)")
+    p.add_argument("file")
+    p.add_argument("--list", action="store_true", help="one line per run")
+    p.set_defaults(func=cmd_status)
+
+    p = sub.add_parser("collect", help="one table of every run: CSV and Parquet")
+    p.add_argument("file")
+    p.add_argument("--out", help="path without extension (default: <output>/<campaign name>)")
+    p.set_defaults(func=cmd_collect)
+
+
+def _load(path: str):
+    campaign, points = spec.load(path)
+    return campaign, plan(campaign, points)
+
+
+def cmd_run(args: argparse.Namespace) -> int:
+    if args.workers is not None and args.workers < 1:
+        raise ConfigError("--workers", f"must be at least 1, got {args.workers}")
+    if args.executor == "dask" and not args.scheduler:
+        raise ConfigError("--scheduler", "the dask executor needs the scheduler's address")
+    campaign, planned = _load(args.file)
+    print(f"campaign {campaign.path.name}: {len(planned)} runs in {campaign.output_dir}", file=sys.stderr)
+    status = 0
+    summary = None
+    try:
+        with sigterm_raises():
+            summary = run(campaign, planned, executor=args.executor, workers=args.workers,
+                          scheduler=args.scheduler, retry_failed=args.retry_failed)
+    except KeyboardInterrupt:
+        status = EXIT_INTERRUPTED
+    except Terminated:
+        status = EXIT_TERMINATED
+    if summary is None:
+        # Interrupted: the runs that finished are recorded; say where things stand from the files.
+        print(_status_text(planned), file=sys.stderr)
+        print("interrupted: completed runs are kept; run the same command again to finish the rest",
+              file=sys.stderr)
+        return status
+    print(describe(summary, planned))
+    return 0 if summary.all_complete else EXIT_INCOMPLETE
+
+
+def _status_text(planned, listing: bool = False) -> str:
+    inspections = survey(planned)
+    counts = Counter(i.status for i in inspections.values())
+    lines = [f"{len(planned)} runs: " + ", ".join(
+        f"{counts[s]} {s}" for s in (COMPLETE, FAILED, RUNNING, PENDING, DAMAGED))]
+    for p in planned:
+        inspection = inspections[p.key]
+        if listing or inspection.status in (FAILED, DAMAGED):
+            lines.append(f"  {inspection.status:<9} {p.label} [{p.key}]"
+                         + (f": {inspection.reason}" if inspection.reason else ""))
+    return "\n".join(lines)
+
+
+def cmd_status(args: argparse.Namespace) -> int:
+    campaign, planned = _load(args.file)
+    print(f"campaign {campaign.path.name} ({campaign.output_dir})")
+    print(_status_text(planned, args.list))
+    complete = sum(1 for i in survey(planned).values() if i.status == COMPLETE)
+    return 0 if complete == len(planned) else EXIT_INCOMPLETE
+
+
+def cmd_collect(args: argparse.Namespace) -> int:
+    from pathlib import Path
+
+    from .table import table, write
+
+    campaign, planned = _load(args.file)
+    frame = table(planned, survey(planned))
+    stem = Path(args.out) if args.out else campaign.output_dir / campaign.path.stem
+    csv_path, parquet_path = write(frame, stem)
+    counts = Counter(frame["status"])
+    print(f"{len(frame)} rows ({counts[COMPLETE]} complete) -> {csv_path}, {parquet_path}")
+    return 0

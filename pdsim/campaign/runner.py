@@ -1,0 +1,181 @@
+"""A campaign from plan to summary: which runs exist, which to run, dispatch, what came of it.
+
+:func:`plan` gives every run its key (the same function a worker uses to check
+it); :func:`survey` reads each run's status from its files alone, so
+``status`` and ``collect`` never run anything; :func:`run` writes the state
+points of the runs to do, hands them to an executor and sums up. Resuming is
+by postcondition (signac-flow style): a run is done when its result validates,
+so a rerun after any interruption repeats only what has no valid result.
+"""
+
+from __future__ import annotations
+
+import os
+import sys
+from collections import Counter
+from dataclasses import dataclass, field
+from pathlib import Path
+
+from .. import deck
+from ..errors import EngineNotFound
+from . import provenance
+from .display import CampaignDisplay
+from .execute import BUSY, INTERRUPTED, SKIPPED, Outcome
+from .keys import engine_version, run_key, state_point
+from .record import COMPLETE, DAMAGED, FAILED, PENDING, RUNNING, Inspection, RunRecord, first_line, inspect, write_state
+from .spec import Campaign, Point
+
+EXECUTORS = ("local", "dask")
+
+
+@dataclass(frozen=True)
+class Planned:
+    point: Point
+    state: dict
+    key: str
+    record: RunRecord
+
+    @property
+    def label(self) -> str:
+        return self.point.label
+
+
+def plan(campaign: Campaign, points: list[Point]) -> list[Planned]:
+    digest = deck.template_digest()
+    out = []
+    for point in points:
+        state = state_point(point.config, digest, engine_version(point.config.engine))
+        key = run_key(state)
+        out.append(Planned(point, state, key, RunRecord.at(campaign.runs_dir, key)))
+    return out
+
+
+def survey(planned: list[Planned]) -> dict[str, Inspection]:
+    return {p.key: inspect(p.record) for p in planned}
+
+
+def check_engines(planned: list[Planned]) -> None:
+    """Fail before anything starts if an engine the campaign needs is missing here."""
+    engines = {p.point.config.engine for p in planned}
+    if "liggghts" in engines:
+        from ..liggghts import binary
+
+        binary()
+    if "native" in engines:
+        try:
+            import pdsim.native  # noqa: F401
+        except ImportError as err:
+            raise EngineNotFound(f"the native engine cannot be loaded ({err})") from err
+
+
+@dataclass
+class Summary:
+    total: int
+    outcomes: dict[str, Outcome] = field(default_factory=dict)
+    """This invocation's outcomes, by key."""
+    before: dict[str, Inspection] = field(default_factory=dict)
+    interrupted: bool = False
+
+    def status_of(self, key: str) -> str:
+        if key in self.outcomes:
+            status = self.outcomes[key].status
+            return COMPLETE if status == SKIPPED else status
+        return self.before[key].status
+
+    def counts(self) -> Counter:
+        return Counter(self.status_of(key) for key in self.before)
+
+    @property
+    def all_complete(self) -> bool:
+        return self.counts()[COMPLETE] == self.total
+
+
+class _Events:
+    """What the executors report to: the display and the campaign's event log."""
+
+    def __init__(self, campaign: Campaign, summary: Summary, display: CampaignDisplay):
+        self.campaign, self.summary, self.display = campaign, summary, display
+
+    def started(self, record: RunRecord) -> None:
+        self.display.started(record)
+
+    def finished(self, outcome: Outcome) -> None:
+        self.summary.outcomes[outcome.key] = outcome
+        provenance.append_event(self.campaign.output_dir, "run_end", key=outcome.key, status=outcome.status,
+                                error=first_line(outcome.error), worker_host=outcome.host, wall_s=outcome.wall_s)
+        self.display.finished(outcome)
+
+    def tick(self, running: list[RunRecord]) -> None:
+        self.display.tick(running)
+
+
+def to_do(planned: list[Planned], before: dict[str, Inspection], retry_failed: bool) -> list[Planned]:
+    wanted = {PENDING, FAILED} if retry_failed else {PENDING}
+    return [p for p in planned if before[p.key].status in wanted]
+
+
+def run(campaign: Campaign, planned: list[Planned], *, executor: str = "local", workers: int | None = None,
+        scheduler: str | None = None, retry_failed: bool = False, stream=None) -> Summary:
+    """Run what is not complete; returns the summary (also when interrupted, with ``interrupted`` set)."""
+    before = survey(planned)
+    todo = to_do(planned, before, retry_failed)
+    summary = Summary(total=len(planned), before=before)
+    if todo:
+        check_engines(todo)
+    for p in todo:
+        write_state(p.record, p.state)
+    command = {"argv": [Path(sys.argv[0]).name, *sys.argv[1:]], "cwd": os.getcwd(),
+               "campaign": str(campaign.path)}
+    counts = Counter(i.status for i in before.values())
+    display = CampaignDisplay(len(planned), counts[COMPLETE], len(todo), {p.key: p.label for p in planned},
+                              stream=stream)
+    events = _Events(campaign, summary, display)
+    provenance.append_event(campaign.output_dir, "campaign_start", campaign=str(campaign.path), runs=len(planned),
+                            to_do=len(todo), executor=executor, command=command["argv"])
+    records = [p.record for p in todo]
+    try:
+        if not records:
+            pass
+        elif executor == "local":
+            from .local import run_local
+
+            run_local(records, command, events, workers or os.cpu_count() or 1)
+        elif executor == "dask":
+            from .cluster import run_dask
+
+            if not scheduler:
+                raise ValueError("the dask executor needs --scheduler ADDRESS")
+            run_dask(records, command, events, scheduler)
+        else:
+            raise ValueError(f"unknown executor {executor!r}; choose one of {', '.join(EXECUTORS)}")
+    except BaseException:
+        summary.interrupted = True
+        raise
+    finally:
+        display.close()
+        provenance.append_event(campaign.output_dir, "campaign_end", campaign=str(campaign.path),
+                                interrupted=summary.interrupted, **dict(summary.counts()))
+    return summary
+
+
+def describe(summary: Summary, planned: list[Planned]) -> str:
+    """The end-of-command summary: counts, then every run that is not complete and why."""
+    counts = summary.counts()
+    ran = sum(1 for o in summary.outcomes.values() if o.status in (COMPLETE, FAILED))
+    lines = [f"{summary.total} runs: " + ", ".join(f"{counts[s]} {s}" for s in
+                                                   (COMPLETE, FAILED, DAMAGED, RUNNING, BUSY, INTERRUPTED, PENDING)
+                                                   if counts[s]) + f" ({ran} run now)"]
+    for p in planned:
+        status = summary.status_of(p.key)
+        if status == COMPLETE:
+            continue
+        reason = summary.outcomes[p.key].error if p.key in summary.outcomes else summary.before[p.key].reason
+        note = {BUSY: "being run by another process", RUNNING: "being run by another process",
+                PENDING: "not run", INTERRUPTED: "interrupted; rerun to finish it"}.get(status, "")
+        text = first_line(reason) or note
+        lines.append(f"  {status:<11} {p.label} [{p.key}]" + (f": {text}" if text else ""))
+    if counts[FAILED]:
+        lines.append("  failed runs keep their error, log tail and files in runs/<key>/; redo them with --retry-failed")
+    if counts[DAMAGED]:
+        lines.append("  damaged runs are never reused or overwritten: inspect them, then delete the directory")
+    return "\n".join(lines)

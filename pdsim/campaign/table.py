@@ -1,0 +1,83 @@
+"""``collect``: one row per run of a campaign, as CSV and Parquet.
+
+Every run appears, finished or not, in the campaign's order: its swept
+parameters, status and key, then the results with their uncertainties (empty
+unless complete), the wall time and host from its provenance, and the error of
+a failed or damaged run. Nothing is run and nothing is recomputed: the numbers
+are those of each run's result.json, which :func:`~.record.inspect` has
+validated against its key.
+"""
+
+from __future__ import annotations
+
+import io
+import math
+from pathlib import Path
+
+import pandas as pd
+
+from ..rundir import atomic_write_bytes, atomic_write_text
+from .record import Inspection
+from .runner import Planned
+
+IDENTITY = ("confinement", "frequency_hz", "engine", "drive")
+"""Always in the table, swept or not, so rows of different campaigns can be concatenated."""
+
+RESULT_COLUMNS = (
+    "target_accel_g", "accel_g", "m_over_mp", "m_over_mp_err", "eta", "eta_err",
+    "eta_over_mass_ratio", "eta_over_mass_ratio_err", "m_kg", "m_err_kg", "mp_kg", "amplitude_m",
+    "particles", "valid", "invalid_reason", "n_periods", "transient_periods", "steps", "dt_s",
+)
+
+
+def table(planned: list[Planned], inspections: dict[str, Inspection]) -> pd.DataFrame:
+    rows = []
+    for p in planned:
+        inspection = inspections[p.key]
+        config = p.point.config
+        row = {"run": p.point.index, **p.point.params}
+        for name in IDENTITY:
+            row.setdefault(name, getattr(config, name))
+        row["status"] = inspection.status
+        row["key"] = p.key
+        result = inspection.result.to_dict() if inspection.result else {}
+        for name in RESULT_COLUMNS:
+            row[_result_column(name, p.point.params)] = result.get(name)
+        prov = inspection.provenance or {}
+        row["wall_s"] = prov.get("wall_s") if inspection.result else None
+        row["engine_wall_s"] = result.get("wall_s")
+        row["host"] = prov.get("host")
+        row["start_utc"] = prov.get("start_utc")
+        row["error"] = inspection.reason or None
+        rows.append(row)
+    frame = pd.DataFrame(rows)
+    for column in frame.columns:
+        frame[column] = _uniform(frame[column])
+    return frame
+
+
+def _result_column(name: str, params: dict) -> str:
+    """The result's measured A_gamma/g is ``measured_accel_g`` (the swept ``accel_g`` is the target);
+    any other result field with a swept parameter's name gets a ``result_`` prefix."""
+    if name == "accel_g":
+        return "measured_accel_g"
+    return f"result_{name}" if name in params else name
+
+
+def _uniform(column: pd.Series) -> pd.Series:
+    """One type per column, as Parquet needs: a swept ``dt`` mixing 'paper' and numbers becomes text."""
+    kinds = {type(v) for v in column if v is not None and not (isinstance(v, float) and math.isnan(v))}
+    if kinds <= {int, float} or len(kinds) <= 1:
+        return column
+    return column.map(lambda v: None if v is None else str(v))
+
+
+def write(frame: pd.DataFrame, stem: Path) -> tuple[Path, Path]:
+    """``<stem>.csv`` and ``<stem>.parquet``, each written atomically."""
+    stem = Path(stem)
+    csv_path, parquet_path = stem.with_name(stem.name + ".csv"), stem.with_name(stem.name + ".parquet")
+    atomic_write_text(csv_path, frame.to_csv(index=False))
+    buffer = io.BytesIO()
+    frame.to_parquet(buffer, engine="pyarrow", index=False)
+    atomic_write_bytes(parquet_path, buffer.getvalue())
+    return csv_path, parquet_path
