@@ -130,6 +130,23 @@ def _marker(run_dir: RunDir, name: str) -> list[str]:
     raise ReadError(run_dir.stdout, f"no {name} line: the run never got there")
 
 
+_LOOP = re.compile(r"^Loop time of ([-+0-9.eE]+) on \d+ procs for (\d+) steps")
+
+
+def loop_times(run_dir: RunDir) -> list[tuple[float, int]]:
+    """(seconds, steps) of each ``run`` the engine timed, in order: settling, then the drive.
+
+    The engine's own loop timer excludes start-up and set-up, so seconds/steps is the cost
+    of a time step itself.
+    """
+    found = []
+    for line in run_dir.stdout.read_text(errors="replace").splitlines():
+        match = _LOOP.match(line)
+        if match:
+            found.append((float(match.group(1)), int(match.group(2))))
+    return found
+
+
 def _drive_start(run_dir: RunDir) -> tuple[int, float, float]:
     fields = _marker(run_dir, "PDSIM_DRIVE_START")
     try:

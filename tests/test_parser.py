@@ -85,3 +85,9 @@ def test_a_run_that_never_started_the_drive_is_an_error(run_dir, config):
 def test_a_missing_file_is_an_error(tmp_path, config):
     with pytest.raises(ReadError, match="does not exist"):
         liggghts.read_series(RunDir(tmp_path), config)
+
+
+def test_loop_times_are_settling_then_drive(run_dir, config):
+    (settle_s, settle_steps), (drive_s, drive_steps) = liggghts.loop_times(run_dir)
+    assert settle_steps == config.settle_steps and drive_steps == config.drive_steps
+    assert 0 < settle_s < drive_s
