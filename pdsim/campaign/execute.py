@@ -77,8 +77,8 @@ def execute_run(path: str | Path, command: dict | None = None) -> Outcome:
         # templates or another engine build would produce a different run under this key.
         here = run_key(state_point(config, deck.template_digest(), engine_version(config.engine)))
         if here != record.key:
-            error = (f"this process's deck templates or {config.engine} version differ from the runner's "
-                     f"(its key would be {here}); install the same pdsim and engine on every worker")
+            error = (f"this process gives the run another key ({here}): its pdsim parameters, deck templates "
+                     f"or {config.engine} version differ from the runner's; run the same pdsim and engine everywhere")
             write_json(record.provenance_file, provenance.ended(record_start, FAILED, error=error))
             return Outcome(record.key, FAILED, error, host=host)
         write_json(record.provenance_file, record_start)
