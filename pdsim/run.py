@@ -23,6 +23,10 @@ def engine_function(name: str):
         from .liggghts import run_engine
 
         return run_engine
+    if name == "native":
+        from .native import run_engine
+
+        return run_engine
     raise ValueError(f"unknown engine {name!r}")
 
 
