@@ -32,6 +32,8 @@ def register(subparsers) -> None:
     p.add_argument("--workers", type=int, help="concurrent runs (local executor; default: the number of cores)")
     p.add_argument("--executor", choices=EXECUTORS, default="local")
     p.add_argument("--scheduler", help="dask scheduler address, e.g. tcp://10.0.0.1:8786 (dask executor)")
+    p.add_argument("--connect-timeout", type=float, default=30.0, metavar="SECONDS",
+                   help="how long to wait for the dask scheduler (default 30)")
     p.add_argument("--retry-failed", action="store_true", help="run failed runs again too")
     p.set_defaults(func=cmd_run)
 
@@ -63,7 +65,8 @@ def cmd_run(args: argparse.Namespace) -> int:
     try:
         with sigterm_raises():
             summary = run(campaign, planned, executor=args.executor, workers=args.workers,
-                          scheduler=args.scheduler, retry_failed=args.retry_failed)
+                          scheduler=args.scheduler, connect_timeout_s=args.connect_timeout,
+                          retry_failed=args.retry_failed)
     except KeyboardInterrupt:
         status = EXIT_INTERRUPTED
     except Terminated:

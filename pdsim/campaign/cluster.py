@@ -31,11 +31,12 @@ class SchedulerUnreachable(PdsimError):
     pass
 
 
-def run_dask(records: list[RunRecord], command: dict, events, scheduler: str) -> None:
+def run_dask(records: list[RunRecord], command: dict, events, scheduler: str,
+             connect_timeout_s: float = CONNECT_TIMEOUT_S) -> None:
     from distributed import Client, as_completed
 
     try:
-        client = Client(scheduler, timeout=CONNECT_TIMEOUT_S)
+        client = Client(scheduler, timeout=connect_timeout_s)
     except (OSError, TimeoutError) as err:
         raise SchedulerUnreachable(f"cannot reach the dask scheduler at {scheduler}: {err}") from err
     with client:

@@ -115,7 +115,8 @@ def to_do(planned: list[Planned], before: dict[str, Inspection], retry_failed: b
 
 
 def run(campaign: Campaign, planned: list[Planned], *, executor: str = "local", workers: int | None = None,
-        scheduler: str | None = None, retry_failed: bool = False, stream=None) -> Summary:
+        scheduler: str | None = None, connect_timeout_s: float = 30.0, retry_failed: bool = False,
+        stream=None) -> Summary:
     """Run what is not complete; returns the summary (also when interrupted, with ``interrupted`` set)."""
     before = survey(planned)
     todo = to_do(planned, before, retry_failed)
@@ -145,7 +146,7 @@ def run(campaign: Campaign, planned: list[Planned], *, executor: str = "local", 
 
             if not scheduler:
                 raise ValueError("the dask executor needs --scheduler ADDRESS")
-            run_dask(records, command, events, scheduler)
+            run_dask(records, command, events, scheduler, connect_timeout_s)
         else:
             raise ValueError(f"unknown executor {executor!r}; choose one of {', '.join(EXECUTORS)}")
     except BaseException:

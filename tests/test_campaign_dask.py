@@ -1,0 +1,80 @@
+"""The dask executor for real: a ``dask scheduler`` and two ``dask worker`` processes on 127.0.0.1."""
+
+from __future__ import annotations
+
+import json
+import os
+import signal
+import subprocess
+import sys
+import time
+from pathlib import Path
+
+import pytest
+
+from campaign_util import cli, provenances, statuses, write_campaign
+from conftest import needs_liggghts
+
+pytestmark = [needs_liggghts, pytest.mark.liggghts]
+
+DASK = Path(sys.executable).with_name("dask")
+
+
+def _start(args: list[str], log: Path) -> subprocess.Popen:
+    return subprocess.Popen([str(DASK), *args], stdout=open(log, "w"), stderr=subprocess.STDOUT,
+                            start_new_session=True)
+
+
+@pytest.fixture
+def cluster(tmp_path):
+    """(scheduler address, worker pids); everything is stopped afterwards."""
+    if not DASK.exists():
+        pytest.skip("the dask command is not installed beside this Python")
+    info = tmp_path / "scheduler.json"
+    procs = [_start(["scheduler", "--host", "127.0.0.1", "--port", "0", "--no-dashboard",
+                     "--scheduler-file", str(info)], tmp_path / "scheduler.log")]
+    try:
+        deadline = time.monotonic() + 60
+        while not info.exists() and time.monotonic() < deadline:
+            time.sleep(0.1)
+        assert info.exists(), (tmp_path / "scheduler.log").read_text()
+        workers = [_start(["worker", "--scheduler-file", str(info), "--nthreads", "1", "--no-nanny",
+                           "--no-dashboard", "--name", f"w{i}", "--local-directory", str(tmp_path / f"w{i}")],
+                          tmp_path / f"worker{i}.log") for i in (1, 2)]
+        procs += workers
+        from distributed import Client
+
+        with Client(scheduler_file=str(info), timeout=60) as client:
+            client.wait_for_workers(2, timeout=60)
+        yield json.loads(info.read_text())["address"], {w.pid for w in workers}
+    finally:
+        for proc in reversed(procs):
+            if proc.poll() is None:
+                os.killpg(proc.pid, signal.SIGTERM)
+        for proc in procs:
+            try:
+                proc.wait(timeout=20)
+            except subprocess.TimeoutExpired:
+                os.killpg(proc.pid, signal.SIGKILL)
+                proc.wait()
+
+
+def test_a_campaign_runs_on_two_dask_workers(tmp_path, cluster):
+    address, worker_pids = cluster
+    path = write_campaign(tmp_path / "c", (2.0, 2.5, 3.0, 3.5))
+    out = cli("campaign", "run", str(path), "--executor", "dask", "--scheduler", address, timeout=240)
+    assert out.returncode == 0, out.stdout + out.stderr
+    assert set(statuses(path).values()) == {"complete"}
+    pids = {p["pid"] for p in provenances(path).values()}
+    assert pids == worker_pids  # every run ran inside a worker, and both workers took runs
+
+    again = cli("campaign", "run", str(path), "--executor", "dask", "--scheduler", address)
+    assert again.returncode == 0 and "(0 run now)" in again.stdout
+
+
+def test_an_unreachable_scheduler_is_an_error(tmp_path):
+    path = write_campaign(tmp_path / "c", (2.0,))
+    out = cli("campaign", "run", str(path), "--executor", "dask", "--scheduler", "tcp://127.0.0.1:9",
+              "--connect-timeout", "2", timeout=120)
+    assert out.returncode != 0
+    assert "cannot reach the dask scheduler" in out.stderr
