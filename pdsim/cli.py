@@ -137,6 +137,9 @@ def build_parser() -> argparse.ArgumentParser:
     from .campaign.cli import register as register_campaign
 
     register_campaign(sub)
+    from .crossval import register as register_crossval
+
+    register_crossval(sub)
     return parser
 
 

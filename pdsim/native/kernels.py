@@ -404,7 +404,7 @@ def _kick(v, w, f, tq, active, kick, spin, rotate):
                 w[i, k] += spin * tq[i, k]
 
 
-@njit(cache=True)
+@njit(cache=True, nogil=True)
 def advance(first_step, n_steps, driving, x, v, w, f, tq, active, x_ref, pairs, box, samples, row,
             spheres, pp, pw, walls, domain, drive):
     """Velocity-Verlet steps first_step+1 .. first_step+n_steps (see the module docstring).
@@ -413,7 +413,8 @@ def advance(first_step, n_steps, driving, x, v, w, f, tq, active, x_ref, pairs, 
     drag, the mass held. Samples of the drive go to ``samples[row:]``.
     Returns the (possibly rebuilt) pair list and the next free sample row.
 
-    Only this function may allocate (the neighbour list); the per-step work
+    It releases the GIL, so a run can go on beside another in a thread. Only
+    this function may allocate (the neighbour list); the per-step work
     is in helpers compiled without numba's reference counting (``_nrt=False``),
     whose atomic increments and decrements of every array argument otherwise
     cost more than the whole step of a 15-sphere column.
