@@ -1,8 +1,8 @@
 """The campaign's progress line: runs done of total, failures, running runs' own progress, time left.
 
 On a terminal one line is redrawn and each finished run is printed above it;
-elsewhere (logs, CI) only the finished runs are printed, one line each, with
-the counts. Per-run progress comes from the ``progress.json`` the engines
+elsewhere (logs, CI) each finished run is printed, one line each, with the
+counts, and the progress line once a minute. Per-run progress comes from the ``progress.json`` the engines
 update about once a second (:class:`~pdsim.campaign.execute.FileProgress`).
 """
 
@@ -30,7 +30,7 @@ class CampaignDisplay:
     """Told of each started and finished run and ticked with the running ones; draws the line."""
 
     def __init__(self, total: int, complete: int, todo: int, labels: dict[str, str], stream=None,
-                 min_interval_s: float = 0.5):
+                 min_interval_s: float | None = None):
         self.total = total
         self.complete = complete
         self.todo = todo
@@ -39,7 +39,7 @@ class CampaignDisplay:
         self.finished_now = 0
         self.stream = stream or sys.stderr
         self.tty = hasattr(self.stream, "isatty") and self.stream.isatty()
-        self.min_interval_s = min_interval_s
+        self.min_interval_s = min_interval_s if min_interval_s is not None else (0.5 if self.tty else 60.0)
         self.start = time.monotonic()
         self._last_draw = 0.0
 
@@ -60,10 +60,8 @@ class CampaignDisplay:
         self._print(f"{outcome.status:<11} {label} [{outcome.key}]{host}{detail}  ({self._counts()})")
 
     def tick(self, running: list[RunRecord]) -> None:
-        if not self.tty:
-            return
         now = time.monotonic()
-        if now - self._last_draw < self.min_interval_s:
+        if now - (self._last_draw or self.start) < self.min_interval_s:
             return
         self._last_draw = now
         fractions = [run_fraction(r) for r in running]
@@ -76,7 +74,7 @@ class CampaignDisplay:
         each = " ".join(f"{100 * f:.0f}%" for f in fractions[:8])
         line = (f"[{bar:<20}] {self._counts()}, {len(running)} running ({each})  "
                 f"{_clock(elapsed)} elapsed, {left} left")
-        self.stream.write("\r\x1b[K" + line)
+        self.stream.write("\r\x1b[K" + line if self.tty else line + "\n")
         self.stream.flush()
 
     def _counts(self) -> str:
@@ -87,7 +85,8 @@ class CampaignDisplay:
             self.stream.write("\r\x1b[K")
         self.stream.write(text + "\n")
         self.stream.flush()
-        self._last_draw = 0.0
+        if self.tty:
+            self._last_draw = 0.0  # redraw the bar at once below the new line
 
     def close(self) -> None:
         if self.tty:

@@ -125,7 +125,7 @@ def run(campaign: Campaign, planned: list[Planned], *, executor: str = "local", 
         check_engines(todo)
     for p in todo:
         write_state(p.record, p.state)
-    command = {"argv": [Path(sys.argv[0]).name, *sys.argv[1:]], "cwd": os.getcwd(),
+    command = {"argv": list(sys.argv), "python": sys.executable, "cwd": os.getcwd(),
                "campaign": str(campaign.path)}
     counts = Counter(i.status for i in before.values())
     display = CampaignDisplay(len(planned), counts[COMPLETE], len(todo), {p.key: p.label for p in planned},

@@ -213,7 +213,9 @@ def _range(path: Path, where: str, spec: dict) -> tuple:
 def _field_hint(path: Path, where: str, name: str):
     head, _, sub = name.partition(".")
     if head not in _HINTS:
-        raise CampaignError(path, where, f"unknown parameter {head!r}; known: {', '.join(_HINTS)}")
+        near = [name for name in _HINTS if name.startswith(head + "_")]
+        hint = f"did you mean {near[0]!r} (units are in the names)? " if near else ""
+        raise CampaignError(path, where, f"unknown parameter {head!r}; {hint}known: {', '.join(_HINTS)}")
     if not sub:
         return _HINTS[head]
     if head not in _NESTED:
