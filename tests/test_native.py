@@ -1,0 +1,185 @@
+"""The native engine: against LIGGGHTS step for step, and against theory on its own.
+
+Deterministic runs (one sphere, or a few dozen over a few periods before the
+chaos of many contacts has amplified rounding) must follow LIGGGHTS's
+trajectories to a tight tolerance: both engines integrate the same discrete
+equations, so they differ only by the order of floating-point operations.
+"""
+
+import math
+
+import numpy as np
+import pytest
+
+from pdsim import contact, ibbm, primary
+from pdsim.config import Material, RunConfig
+from pdsim.errors import ConfigError
+from pdsim.liggghts import loop_times, read_samples
+from pdsim.rundir import RunDir
+from pdsim.run import simulate
+from pdsim.timeseries import SAMPLE_FIELDS, TimeSeries
+from tests.conftest import needs_liggghts, small_config
+
+COLUMN = {name: k for k, name in enumerate(SAMPLE_FIELDS)}
+
+BOX_TOL_M = 1e-10
+"""Box position: the mass integration is the same to rounding."""
+SPHERE_TOL_M = 1e-9
+"""Lowest and highest sphere centre (R = 3 mm): a millionth of a radius after several impacts."""
+FORCE_TOL_N = 1e-4
+"""Window means of F_p (peaks of 1-15 N at these sizes)."""
+
+
+def _raw(config: RunConfig, path) -> np.ndarray:
+    result = simulate(config, path)
+    assert result.valid
+    return read_samples(RunDir(path).samples, config.drive_steps // config.steps_per_sample)
+
+
+def _impacts(raw: np.ndarray) -> np.ndarray:
+    """Samples whose window is the first to see a floor force after a window without one."""
+    pressed = raw[:, COLUMN["fp_floor_N"]] < 0.0
+    return np.flatnonzero(pressed[1:] & ~pressed[:-1]) + 1
+
+
+@needs_liggghts
+@pytest.mark.liggghts
+@pytest.mark.parametrize(
+    "confinement, particles, drive",
+    [("1d", 1, "coupled"), ("q1d", 1, "kinematic"), ("3d", 40, "coupled")],
+)
+def test_trajectories_follow_liggghts_step_for_step(tmp_path, confinement, particles, drive):
+    # 3d with 40 spheres: sphere-sphere and lateral-wall contacts, friction and rotation all enter
+    config = small_config(
+        confinement=confinement, particles=particles, drive=drive, accel_g=3.4, periods=6, transient=0,
+        blocks=2, samples_per_period=100, settle_s=0.002,
+    )
+    native = _raw(config.replace(engine="native"), tmp_path / "native")
+    reference = _raw(config, tmp_path / "liggghts")
+    impacts = _impacts(reference)
+    assert len(impacts) >= 3, "the comparison must span several impacts"
+    np.testing.assert_array_equal(_impacts(native), impacts)
+    np.testing.assert_array_equal(native[:, COLUMN["step"]], reference[:, COLUMN["step"]])
+    for name, tol in (("z_m", BOX_TOL_M), ("floor_ref_m", BOX_TOL_M), ("z_low_m", SPHERE_TOL_M),
+                      ("z_high_m", SPHERE_TOL_M), ("fp_floor_N", FORCE_TOL_N), ("fp_wall_N", FORCE_TOL_N)):
+        k = COLUMN[name]
+        assert np.abs(native[:, k] - reference[:, k]).max() <= tol, name
+    if confinement == "3d":
+        assert np.abs(reference[:, COLUMN["fp_wall_N"]]).max() > 1e-3, "the lateral walls should be touched"
+
+
+def _rebound_ratio(config: RunConfig, path) -> tuple[float, float]:
+    """(measured e, Eq. 6 e) of the first bounce of a sphere dropped on a floor at rest.
+
+    e from the heights: the apex after the bounce over the drop height, both
+    above the contact height; Eq. 6's e from the contact ODE at the impact speed.
+    """
+    simulate(config, path)
+    series = TimeSeries.load(RunDir(path).timeseries)
+    g = config.primary.gravity_m_s2
+    touch = series.meta["z0_m"] + config.material.radius_m
+    z = series.column("z_low_m")
+    first = int(np.flatnonzero(series.column("fp_floor_N") < 0.0)[0])
+    drop = z[0] - touch + 0.5 * g * series.column("t_s")[0] ** 2  # the sample is one interval into the fall
+    rise = z[first:].max() - touch
+    return math.sqrt(rise / drop), contact.restitution_coefficient(config.pair_wall, math.sqrt(2 * g * drop))
+
+
+@pytest.mark.parametrize("confinement", ["1d", "3d"])
+def test_bounce_on_a_resting_floor_has_the_restitution_of_eq6(tmp_path, confinement):
+    # two dampings in one process: the compiled kernels take the coefficients as arguments,
+    # so a second material must not run with the first one's values
+    for k, scale in enumerate((1.0, 0.3)):
+        material = Material(gamma_n=3.660e3 * scale, gamma_s=1.098e4 * scale)
+        config = small_config(
+            confinement=confinement, particles=1, drive="kinematic", accel_g=None, amplitude_m=1e-9,
+            frequency_hz=20.0, periods=4, transient=0, blocks=2, samples_per_period=1000, settle_s=0.0,
+            drop_height_m=0.02, material=material, engine="native",
+        )
+        measured, expected = _rebound_ratio(config, tmp_path / str(k))
+        # the damping sees the half-step velocity: O(dt) in e, under 1 % at dt auto
+        assert measured == pytest.approx(expected, rel=1e-2), scale
+
+
+@pytest.mark.parametrize("frequency, accel", [(160.0, 3.0), (8.0, 4.6)])
+def test_native_empty_box_adds_no_mass_and_no_loss(tmp_path, frequency, accel):
+    config = small_config(frequency_hz=frequency, accel_g=accel, particles=0, periods=2, transient=0,
+                          engine="native")
+    result = simulate(config, tmp_path)
+    assert abs(result.m_kg) < 1e-5 and abs(result.eta) < 1e-5
+    assert result.accel_g == pytest.approx(accel, rel=1e-4)
+    assert result.mean_z_m == pytest.approx(primary.static_position_m(config.primary, 0.0), rel=1e-6)
+
+
+@pytest.mark.parametrize("confinement", ["q1d", "3d"])
+def test_native_static_deflection_carries_the_weight_of_the_spheres(tmp_path, confinement):
+    config = small_config(confinement=confinement, accel_g=0.3, periods=4, transient=1, blocks=4, settle_s=0.1,
+                          engine="native")
+    result = simulate(config, tmp_path)
+    shift = config.particles_mass_kg * config.primary.gravity_m_s2 / config.primary.stiffness_N_m
+    assert abs(result.mean_z_m - result.static_z_m) < 0.02 * shift
+    assert result.mean_fp_N == pytest.approx(result.weight_N, rel=0.01)
+    assert result.m_over_mp == pytest.approx(1.0, abs=0.05)
+    assert abs(result.eta_over_mass_ratio) < 0.05
+
+
+def _inelastic_ball(accel_g: float) -> RunConfig:
+    # the 1d column's x10 damping times 10 more: e < 0.01 from 0.05 to 1 m/s
+    material = Material(gamma_n=3.660e4, gamma_s=1.098e5)
+    return RunConfig("1d", 8.0, accel_g=accel_g, particles=1, drive="kinematic", periods=10, transient=5,
+                     blocks=5, samples_per_period=400, settle_s=0.01, material=material, engine="native")
+
+
+def test_inelastic_ball_has_zero_restitution():
+    pair = _inelastic_ball(3.0).pair_wall
+    assert all(contact.restitution_coefficient(pair, v) < 0.01 for v in (0.05, 0.3, 1.0))
+
+
+def test_inelastic_ball_reproduces_eq12_where_its_motion_is_period_one(tmp_path):
+    # Gamma = 3: one landing per period, the IBBM's periodic orbit
+    result = simulate(_inelastic_ball(3.0), tmp_path)
+    assert result.accel_g == pytest.approx(3.0, rel=1e-6)
+    assert result.eta_over_mass_ratio == pytest.approx(ibbm.loss_factor_over_mass_ratio(3.0), rel=5e-3)
+    assert result.eta_over_mass_ratio_err < 1e-3  # periodic: every block the same
+
+
+def test_inelastic_ball_at_the_first_zero_of_eq12_dissipates_almost_nothing(tmp_path):
+    # Gamma = 4.6: it lands every second period with (almost) the floor's velocity
+    result = simulate(_inelastic_ball(4.6), tmp_path)
+    assert abs(ibbm.loss_factor_over_mass_ratio(result.accel_g)) < 1e-3
+    assert abs(result.eta_over_mass_ratio) < 0.01 * ibbm.loss_factor_bound_over_mass_ratio(4.6)
+
+
+def test_native_run_directory_has_the_liggghts_layout(tmp_path):
+    config = small_config(periods=2, transient=0, blocks=2, engine="native")
+    result = simulate(config, tmp_path)
+    run_dir = RunDir(tmp_path)
+    for path in (run_dir.config, run_dir.samples, run_dir.stdout, run_dir.timeseries, run_dir.result):
+        assert path.exists(), path
+    raw = read_samples(run_dir.samples, config.drive_steps // config.steps_per_sample)
+    assert raw.shape[1] == len(SAMPLE_FIELDS)
+    assert result.engine == "native"
+    settle, drive = loop_times(run_dir)
+    assert settle[1] == config.settle_steps and drive[1] == config.drive_steps
+    text = run_dir.stdout.read_text()
+    assert "PDSIM_DRIVE_START" in text and "PDSIM_SETTLED" in text and text.rstrip().endswith("PDSIM_COMPLETE")
+
+
+def test_native_time_step_above_a_tenth_of_the_contact_time_is_refused():
+    with pytest.raises(ConfigError, match="contact time"):
+        small_config(dt=5e-6, engine="native")
+
+
+def test_unknown_engine_is_refused():
+    with pytest.raises(ConfigError, match="engine"):
+        small_config(engine="numba")
+
+
+def test_cli_runs_the_native_engine(tmp_path, capsys):
+    from pdsim.cli import main
+
+    code = main(["run", "--confinement", "q1d", "--frequency", "160", "--accel", "3", "--periods", "2",
+                 "--transient", "0", "--blocks", "2", "--samples-per-period", "50", "--settle", "0.002",
+                 "--engine", "native", "--workdir", str(tmp_path), "--json"])
+    assert code == 0
+    assert '"engine": "native"' in capsys.readouterr().out
