@@ -25,13 +25,16 @@ from ..timeseries import SAMPLE_FIELDS, TimeSeries, from_samples
 from . import kernels, params
 
 PROGRESS_LINES = deck.PROGRESS_LINES
+MIN_CHUNK_STEPS = 20_000
+"""Fewest steps per call into the kernel: each call unpacks its arguments (tens of microseconds),
+which would be a tenth of the cost of a short run of a 15-sphere column in 200 chunks."""
 
 _compile_s: float | None = None
 
 
 @dataclass
 class State:
-    """Arrays the kernels update in place (sphere i is row i)."""
+    """Arrays the kernels update in place (sphere i is row i), and the neighbour-list workspaces."""
 
     x: np.ndarray
     v: np.ndarray
@@ -41,32 +44,45 @@ class State:
     active: np.ndarray
     x_ref: np.ndarray
     pairs: np.ndarray
+    head: np.ndarray
+    after: np.ndarray
+    cell_of: np.ndarray
     box: np.ndarray
 
     @classmethod
     def at_rest(cls, problem: params.Problem) -> "State":
-        """Spheres at rest on their lattice, the box static at z0, initial forces computed."""
+        """Spheres at rest on their lattice, the box static at z0, pair list and initial forces computed."""
         x = np.ascontiguousarray(problem.positions, dtype=float)
         n = len(x)
         zeros = lambda: np.zeros((n, 3))  # noqa: E731
         drive = problem.drive
         state = cls(
             x=x.copy(), v=zeros(), w=zeros(), f=zeros(), tq=zeros(), active=np.ones(n, dtype=np.bool_),
-            x_ref=x.copy(), pairs=kernels.build_pairs(x, np.ones(n, dtype=np.bool_), 2 * problem.spheres.radius + drive.skin),
-            box=np.zeros(kernels.BOX_STATE_SIZE),
+            x_ref=x.copy(), pairs=np.zeros((kernels.pair_capacity(n), 2), dtype=np.int64),
+            head=np.zeros(kernels.CELL_SLOTS, dtype=np.int64), after=np.zeros(n, dtype=np.int64),
+            cell_of=np.zeros(n, dtype=np.int64), box=np.zeros(kernels.BOX_STATE_SIZE),
         )
+        count = kernels.build_pairs(state.x, state.active, 2 * problem.spheres.radius + drive.skin, state.pairs,
+                                    state.head, state.after, state.cell_of)
+        if count < 0:
+            raise RunFailed(f"the initial lattice of {n} spheres overflows the pair list")
+        state.box[kernels.N_PAIRS] = count
         state.box[kernels.Z_BOX] = drive.z0
         state.box[kernels.Z_MASS] = drive.z0
-        kernels.compute_forces(state.x, state.v, state.w, state.f, state.tq, state.active, state.pairs,
+        kernels.compute_forces(state.x, state.v, state.w, state.f, state.tq, state.active, state.pairs, count,
                                drive.z0, 0.0, 0.0, problem.spheres, problem.pair, problem.wall, problem.walls)
         return state
 
     def advance(self, problem, first_step, n_steps, driving, samples, row) -> int:
-        self.pairs, row = kernels.advance(
+        """Run the kernel; returns the next sample row (-1: the pair list overflowed)."""
+        return kernels.advance(
             first_step, n_steps, driving, self.x, self.v, self.w, self.f, self.tq, self.active, self.x_ref,
-            self.pairs, self.box, samples, row, *problem.arguments,
+            self.pairs, self.head, self.after, self.cell_of, self.box, samples, row, *problem.arguments,
         )
-        return row
+
+    def start_drive(self, problem) -> None:
+        kernels.start_drive(self.x, self.v, self.w, self.f, self.tq, self.active, self.pairs, self.box,
+                            *problem.arguments[:4], problem.drive)
 
     def kinetic_energy_J(self, mass_kg: float) -> float:
         """Translational kinetic energy of the spheres (what LIGGGHTS's ``compute ke`` reports)."""
@@ -88,8 +104,7 @@ def compile_seconds() -> float:
         state = State.at_rest(problem)
         samples = np.zeros((2, len(SAMPLE_FIELDS)))
         state.advance(problem, 0, 2, False, samples, 0)
-        kernels.start_drive(state.x, state.v, state.w, state.f, state.tq, state.active, state.pairs, state.box,
-                            *problem.arguments[:4], problem.drive)
+        state.start_drive(problem)
         state.advance(problem, 2, 2, True, samples, 0)
         _compile_s = time.monotonic() - start
     return _compile_s
@@ -130,6 +145,12 @@ def _phase(state, problem, screen, first_step, n_steps, driving, samples, progre
         row = state.advance(problem, first_step + done, n, driving, samples, row)
         done += n
         step = first_step + done
+        if row < 0:
+            screen.flush()
+            raise RunFailed(
+                f"more neighbour pairs than the list holds ({len(state.pairs)}) by step {step}: "
+                "spheres must be interpenetrating", run_dir.path, run_dir.tail(),
+            )
         if not state.finite():
             screen.flush()
             raise RunFailed(
@@ -155,7 +176,7 @@ def run_engine(config: RunConfig, run_dir: RunDir, progress=None) -> tuple[TimeS
     n_samples = config.drive_steps // config.steps_per_sample
     samples = np.full((n_samples, len(SAMPLE_FIELDS)), np.nan)
     total = config.total_steps
-    chunk = max(config.steps_per_sample, total // PROGRESS_LINES)
+    chunk = max(config.steps_per_sample, total // PROGRESS_LINES, MIN_CHUNK_STEPS)
     clock = time.monotonic()
     with open(run_dir.stdout, "w") as screen:
         screen.write(
@@ -168,8 +189,7 @@ def run_engine(config: RunConfig, run_dir: RunDir, progress=None) -> tuple[TimeS
                              clock, chunk, run_dir)
         settle_ke = state.kinetic_energy_J(problem.spheres.mass)
         screen.write(f"PDSIM_SETTLED {settle_ke!r}\n")
-        kernels.start_drive(state.x, state.v, state.w, state.f, state.tq, state.active, state.pairs, state.box,
-                            *problem.arguments[:4], drive)
+        state.start_drive(problem)
         screen.write(f"PDSIM_DRIVE_START {config.settle_steps} {drive.z0!r} {drive.v0!r}\n")
         rows, drive_s = _phase(state, problem, screen, config.settle_steps, config.drive_steps, True, samples,
                                progress, total, clock, chunk, run_dir)
