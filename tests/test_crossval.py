@@ -1,0 +1,71 @@
+"""``pdsim crossval``: the agreement criterion, and both engines on short runs of many spheres.
+
+With many spheres the trajectories part after a few impacts (the dynamics is
+chaotic), so the check is statistical: A_gamma/g, m/m_p and eta/(m_p/M) of
+the two engines within three combined block standard errors (with the small
+floors of :mod:`pdsim.crossval`).
+"""
+
+import json
+import math
+
+import pytest
+
+from pdsim import crossval
+from pdsim.cli import main
+from pdsim.crossval import Row
+from tests.conftest import needs_liggghts
+
+
+def test_agreement_is_three_combined_block_errors():
+    row = Row("m/m_p", 0.30, 0.03, 0.30 + 0.99 * 3 * math.hypot(0.03, 0.04), 0.04)
+    assert row.tolerance == pytest.approx(3 * 0.05)
+    assert row.agree
+    assert not Row("m/m_p", 0.30, 0.03, 0.30 + 1.01 * 3 * 0.05, 0.04).agree
+    assert not Row("m/m_p", 0.30, 0.03, 0.30 - 1.01 * 3 * 0.05, 0.04).agree
+
+
+def test_agreement_floors_apply_where_the_block_errors_vanish():
+    # a periodic run: every block equal, the engines differ only by rounding carried through the transient
+    assert Row("A_gamma/g", 3.0, 0.0, 3.0 * (1 + 0.009), 0.0).agree
+    assert not Row("A_gamma/g", 3.0, 0.0, 3.0 * (1 + 0.011), 0.0).agree
+    assert Row("m/m_p", 0.0, 0.0, 0.0049, 0.0).agree
+    assert not Row("m/m_p", 0.0, 0.0, 0.0051, 0.0).agree
+
+
+def test_a_missing_value_never_agrees():
+    assert not Row("eta/(m_p/M)", float("nan"), 0.01, 0.5, 0.01).agree
+    assert Row("eta/(m_p/M)", float("nan"), 0.01, 0.5, 0.01).to_dict()["liggghts"] is None
+
+
+def test_bad_input_is_refused_before_anything_runs(tmp_path, capsys):
+    assert main(["crossval", "--frequency", "-5", "--workdir", str(tmp_path / "x")]) == 2
+    assert "frequency" in capsys.readouterr().err
+    assert not (tmp_path / "x").exists()
+    with pytest.raises(SystemExit) as exit_info:
+        main(["crossval", "--confinement", "2d"])
+    assert exit_info.value.code == 2
+
+
+@needs_liggghts
+@pytest.mark.liggghts
+@pytest.mark.parametrize("confinement, periods", [("1d", 100), ("q1d", 40)])
+def test_many_spheres_agree_in_the_statistics(tmp_path, capsys, confinement, periods):
+    code = main(["crossval", "--confinement", confinement, "--frequency", "160", "--accel", "3.4",
+                 "--periods", str(periods), "--transient", "5", "--blocks", "10", "--samples-per-period", "100",
+                 "--workdir", str(tmp_path), "--json"])
+    out = capsys.readouterr().out
+    record = json.loads(out.strip().splitlines()[-1])
+    assert [row["quantity"] for row in record["rows"]] == ["A_gamma/g", "m/m_p", "eta/(m_p/M)"]
+    failed = [row for row in record["rows"] if not row["agree"]]
+    assert not failed, out
+    assert code == 0
+    assert record["results"]["liggghts"]["engine"] == "liggghts"
+    assert record["results"]["native"]["engine"] == "native"
+    # the trajectories have parted: the agreement is statistical, not a copy
+    assert record["results"]["native"]["m_over_mp"] != record["results"]["liggghts"]["m_over_mp"]
+    assert (tmp_path / "crossval.json").exists()
+    # the tolerance is set by the block errors here, not by the floors
+    m_row = record["rows"][1]
+    assert m_row["tolerance"] == pytest.approx(
+        crossval.SIGMAS * math.hypot(m_row["liggghts_err"], m_row["native_err"]))
