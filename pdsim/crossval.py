@@ -147,8 +147,8 @@ def table(config: RunConfig, results: dict, rows: list[Row]) -> str:
     ]
     for row in rows:
         lines.append(
-            f"  {row.quantity:<12} {row.liggghts:>9.4f} ± {_finite(row.liggghts_err):<8.4f} "
-            f"{row.native:>9.4f} ± {_finite(row.native_err):<8.4f} {row.difference:>+16.4f} {row.tolerance:>10.4f}  "
+            f"  {row.quantity:<12} {row.liggghts:>9.4f} ± {_finite(row.liggghts_err):<8.2g} "
+            f"{row.native:>9.4f} ± {_finite(row.native_err):<8.2g} {row.difference:>+16.2g} {row.tolerance:>10.2g}  "
             f"{'yes' if row.agree else 'NO'}"
         )
     for name, result in (("liggghts", lig), ("native", nat)):

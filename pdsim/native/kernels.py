@@ -221,7 +221,7 @@ def _forces_1d(x, v, f, active, pairs, n_pairs, z_box, v_box, drag, spheres, pp,
     return fp_floor, 0.0
 
 
-@njit(cache=True, _nrt=False)
+@njit(cache=True, _nrt=False, inline="always")
 def compute_forces(x, v, w, f, tq, active, pairs, n_pairs, z_box, v_box, drag, spheres, pp, pw, walls):
     """All forces and torques on the spheres; returns (F_p floor, F_p walls), the vertical
     forces *on the box by the spheres* (negative when the spheres push down).
@@ -442,7 +442,7 @@ def _record(row, step, cos_wt, sin_wt, x, active, box, drive, samples):
     box[WIN_WALL] = 0.0
 
 
-@njit(cache=True, _nrt=False)
+@njit(cache=True, _nrt=False, inline="always")
 def _kick_drift(x, v, w, f, tq, active, x_ref, kick, spin, dt, half_skin2, vertical, domain):
     """First half of a velocity-Verlet step of the spheres (``fix nve/sphere``'s initial_integrate).
 
@@ -483,7 +483,7 @@ def _kick_drift(x, v, w, f, tq, active, x_ref, kick, spin, dt, half_skin2, verti
     return rebuild
 
 
-@njit(cache=True, _nrt=False)
+@njit(cache=True, _nrt=False, inline="always")
 def _kick(v, w, f, tq, active, kick, spin, vertical):
     """Second half kick of the spheres (``fix nve/sphere``'s final_integrate)."""
     for i in range(v.shape[0]):
