@@ -29,12 +29,32 @@ PROGRESS_LINES = 200
 """Thermo lines per run, read back for the progress display."""
 
 
+NEIGH_ONE = 100
+"""Most neighbours of one sphere LIGGGHTS may list: spheres within d + skin and mesh triangles,
+at most about 12 + 10 here; LIGGGHTS stops with an error, never silently, if it overflows."""
+NEIGH_PAGE = 10 * NEIGH_ONE
+"""Neighbour page size: LIGGGHTS requires at least ten times NEIGH_ONE and adds pages as needed."""
+
+
 def _num(value) -> str:
     """Shortest text that reads back as the same double."""
     value = float(value)
     if not math.isfinite(value):
         raise ValueError(f"non-finite number {value!r} in a deck")
     return repr(value)
+
+
+def _fast_num(value) -> str:
+    """15 significant digits, for expressions LIGGGHTS parses every step.
+
+    glibc's strtod takes a slow multi-precision path for the 17-digit texts of
+    :func:`_num`; 15 digits are within a few units in the last place of the
+    double, so a phase error stays below 1e-10 rad after 1e8 steps.
+    """
+    value = float(value)
+    if not math.isfinite(value):
+        raise ValueError(f"non-finite number {value!r} in a deck")
+    return f"{value:.15g}"
 
 
 @lru_cache(maxsize=1)
@@ -48,6 +68,7 @@ def environment() -> jinja2.Environment:
         autoescape=False,
     )
     env.filters["num"] = _num
+    env.filters["fastnum"] = _fast_num
     return env
 
 
@@ -95,6 +116,9 @@ def context(config: RunConfig) -> dict:
     steps_per_period = config.steps_per_period
     phase_per_step = 2.0 * math.pi / steps_per_period
     omega = config.omega_rad_s
+    phase0 = math.fmod(phase_per_step * config.settle_steps, 2.0 * math.pi)
+    K, C = config.primary.stiffness_N_m, config.primary.damping_N_s_m
+    psi = math.atan2(C * omega, K)
     return {
         "version": __version__,
         "confinement": config.confinement,
@@ -116,6 +140,8 @@ def context(config: RunConfig) -> dict:
             "zhi": z0 + excursion + box.height_m + 0.01,
         },
         "skin_m": 0.1 * d,
+        "neigh_one": NEIGH_ONE,
+        "neigh_page": NEIGH_PAGE,
         "floor_z0_m": z0,
         "v0_m_s": v0,
         "proxy": {
@@ -134,7 +160,12 @@ def context(config: RunConfig) -> dict:
         "g": config.primary.gravity_m_s2,
         "weight_N": config.primary.mass_kg * config.primary.gravity_m_s2,
         "phase_per_step": phase_per_step,
-        "phase0": math.fmod(phase_per_step * config.settle_steps, 2.0 * math.pi),
+        "phase0": phase0,
+        # K U cos(theta) - C U w sin(theta) = B cos(theta + psi): one cosine in the per-step expression
+        "base_force_N": config.drive_amplitude_m * math.hypot(K, C * omega),
+        "base_phase_rad": psi,
+        "base_phase0": (phase0 - psi) % (2.0 * math.pi),
+        "tether_z_m": -config.primary.mass_kg * config.primary.gravity_m_s2 / K,
         "period_s": config.period_s,
         "dt_s": config.dt_s,
         "settle_steps": config.settle_steps,
