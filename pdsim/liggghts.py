@@ -68,6 +68,11 @@ def execute(run_dir: RunDir, total_steps: int, progress: ProgressFn | None = Non
     """
     exe = exe or binary()
     cmd = [str(exe), "-in", deck.DECK_NAME, "-log", run_dir.log.name]
+    # Into a pipe LIGGGHTS's stdio is block-buffered: its thermo lines (the progress) would
+    # arrive in 4 kB bursts, often only at the end. stdbuf makes them line-buffered.
+    stdbuf = shutil.which("stdbuf")
+    if stdbuf:
+        cmd = [stdbuf, "-oL", *cmd]
     start = time.monotonic()
     with open(run_dir.stdout, "w") as screen:
         proc = subprocess.Popen(
