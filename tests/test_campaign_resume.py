@@ -3,6 +3,7 @@ engine running, and a rerun finishes the rest without repeating any run."""
 
 from __future__ import annotations
 
+import json
 import os
 import signal
 import subprocess
@@ -63,19 +64,42 @@ def test_resume_after_the_runner_is_stopped(tmp_path, signum, exit_status):
     wait_for(lambda: not any(is_locked(r) for r in records), 30, "the workers to stop")
     wait_for(lambda: not processes_in(runs), 30, "the engines to stop")
 
-    first = {k: p for k, p in provenances(path).items() if p["status"] == "complete"}
     after_kill = statuses(path)
     assert set(after_kill.values()) <= {"complete", "pending"}
-    assert 1 <= len(first) < len(after_kill), "the signal must arrive mid-campaign for this test to mean anything"
-    assert set(first) == {k for k, s in after_kill.items() if s == "complete"}
+    done = [k for k, s in after_kill.items() if s == "complete"]
+    assert 1 <= len(done) < len(after_kill), "the signal must arrive mid-campaign for this test to mean anything"
+    first = {k: ((runs / k / "result.json").read_bytes(), provenances(path)[k]["start_utc"]) for k in done}
 
     rerun = subprocess.run([sys.executable, "-m", "pdsim.cli", "campaign", "run", str(path), "--workers", "2"],
                            capture_output=True, text=True, timeout=180)
     assert rerun.returncode == 0, rerun.stdout + rerun.stderr
     assert set(statuses(path).values()) == {"complete"}
     final = provenances(path)
-    for key, prov in first.items():  # a run complete before the signal was not run again
-        assert final[key] == prov
+    assert {p["status"] for p in final.values()} == {"complete"}
+    for key, (result, start) in first.items():  # a run complete before the signal was not run again
+        assert (runs / key / "result.json").read_bytes() == result
+        assert final[key]["start_utc"] == start
     assert f"({len(after_kill) - len(first)} run now)" in rerun.stdout
     completions = [e["key"] for e in events(path) if e["event"] == "run_end" and e["status"] == "complete"]
     assert len(completions) == len(set(completions))
+
+
+def test_a_run_stopped_between_its_result_and_its_provenance_is_complete_and_its_record_finished(tmp_path):
+    path = write_campaign(tmp_path, (2.0,))
+    assert subprocess.run([sys.executable, "-m", "pdsim.cli", "campaign", "run", str(path)],
+                          capture_output=True, timeout=120).returncode == 0
+    (key, prov), = provenances(path).items()
+    run = output_dir(path) / "runs" / key
+    # What a worker killed right after result.json leaves: provenance still 'running'.
+    started = {k: v for k, v in prov.items() if k not in ("end_utc", "wall_s", "result_valid", "invalid_reason",
+                                                          "engine_wall_s")}
+    (run / "provenance.json").write_text(json.dumps(dict(started, status="running")))
+    result = (run / "result.json").read_bytes()
+    assert statuses(path) == {key: "complete"}
+    rerun = subprocess.run([sys.executable, "-m", "pdsim.cli", "campaign", "run", str(path)],
+                           capture_output=True, text=True, timeout=120)
+    assert rerun.returncode == 0 and "(0 run now)" in rerun.stdout
+    finished = provenances(path)[key]
+    assert finished["status"] == "complete" and finished["start_utc"] == prov["start_utc"]
+    assert 0 < finished["wall_s"] and "stopped before recording the end" in finished["note"]
+    assert (run / "result.json").read_bytes() == result

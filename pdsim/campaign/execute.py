@@ -23,7 +23,8 @@ from ..run import simulate
 from . import provenance
 from .errors import RecordMismatch
 from .keys import engine_version, run_key, state_point
-from .record import COMPLETE, DAMAGED, FAILED, RunRecord, check_result, config_of, locked, read_state
+from .record import (COMPLETE, DAMAGED, FAILED, RunRecord, check_result, config_of, locked, read_provenance,
+                     read_state)
 
 SKIPPED, BUSY, INTERRUPTED = "skipped", "busy", "interrupted"
 """Outcomes besides complete / failed / damaged: already complete; another process has it; stopped."""
@@ -99,6 +100,26 @@ def execute_run(path: str | Path, command: dict | None = None) -> Outcome:
                                  invalid_reason=result.invalid_reason, engine_wall_s=result.wall_s)
         write_json(record.provenance_file, final)
         return Outcome(record.key, COMPLETE, wall_s=final["wall_s"], host=host)
+
+
+def finish_record(record: RunRecord, result) -> bool:
+    """Complete the provenance of a run whose result exists but whose worker was stopped before
+    recording the end (killed in the moment between the two writes). Returns whether it did.
+
+    The end time is result.json's modification time, the last thing the run wrote.
+    """
+    prov = read_provenance(record)
+    if prov is None or prov.get("status") == COMPLETE or "start_unix_s" not in prov:
+        return False
+    with locked(record) as mine:
+        if not mine:
+            return False
+        _compress_samples(record)
+        write_json(record.provenance_file, provenance.ended(
+            prov, COMPLETE, end_unix_s=record.run_dir.result.stat().st_mtime, result_valid=result.valid,
+            invalid_reason=result.invalid_reason, engine_wall_s=result.wall_s,
+            note="the run finished but its worker was stopped before recording the end; end time is result.json's"))
+    return True
 
 
 def _compress_samples(record: RunRecord) -> None:

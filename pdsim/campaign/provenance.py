@@ -81,9 +81,11 @@ def started(state: dict, key: str, command: dict | None) -> dict:
     }
 
 
-def ended(record: dict, status: str, error: str = "", log_tail: str = "", **extra) -> dict:
-    end = time.time()
-    out = dict(record, status=status, end_utc=utc_now(), wall_s=end - record["start_unix_s"], **extra)
+def ended(record: dict, status: str, error: str = "", log_tail: str = "", end_unix_s: float | None = None,
+          **extra) -> dict:
+    end = time.time() if end_unix_s is None else end_unix_s
+    end_utc = datetime.fromtimestamp(end, timezone.utc).isoformat(timespec="milliseconds")
+    out = dict(record, status=status, end_utc=end_utc, wall_s=end - record["start_unix_s"], **extra)
     if error:
         out["error"] = error
     if log_tail:

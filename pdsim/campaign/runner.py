@@ -20,7 +20,7 @@ from .. import deck
 from ..errors import EngineNotFound
 from . import provenance
 from .display import CampaignDisplay
-from .execute import BUSY, INTERRUPTED, SKIPPED, Outcome
+from .execute import BUSY, INTERRUPTED, SKIPPED, Outcome, finish_record
 from .keys import engine_version, run_key, state_point
 from .record import COMPLETE, DAMAGED, FAILED, PENDING, RUNNING, Inspection, RunRecord, first_line, inspect, write_state
 from .spec import Campaign, Point
@@ -119,6 +119,9 @@ def run(campaign: Campaign, planned: list[Planned], *, executor: str = "local", 
         stream=None) -> Summary:
     """Run what is not complete; returns the summary (also when interrupted, with ``interrupted`` set)."""
     before = survey(planned)
+    for p in planned:
+        if before[p.key].status == COMPLETE and finish_record(p.record, before[p.key].result):
+            before[p.key] = inspect(p.record)
     todo = to_do(planned, before, retry_failed)
     summary = Summary(total=len(planned), before=before)
     if todo:
