@@ -250,50 +250,49 @@ def compute_forces(x, v, w, f, tq, active, pairs, n_pairs, z_box, v_box, drag, s
         if not active[i]:
             continue
         px, py, pz = x[i, 0], x[i, 1], x[i, 2] - z_box
-        vx, vy, vz = v[i, 0], v[i, 1], v[i, 2] - v_box
-        wx, wy, wz = w[i, 0], w[i, 1], w[i, 2]
-        inside_x = 0.0 <= px <= width_x
-        inside_y = 0.0 <= py <= width_y
-        # sums in LIGGGHTS's order: pair forces, then floor and walls (fix wall/gran), then gravity
-        fx, fy, fz, cx, cy, cz = f[i, 0], f[i, 1], f[i, 2], tq[i, 0], tq[i, 1], tq[i, 2]
         # a sphere reaches a lateral wall only within r of it: one test skips all four for most
         lateral = (walls.lateral and 0.0 <= pz <= height
                    and min(px, width_x - px, py, width_y - py) < r)
-        # face 0 the floor, then the four lateral walls (LIGGGHTS's mesh order), each only
-        # when the sphere reaches it
-        last = 5 if lateral else 1
-        for face in range(last):
-            if face == 0:
-                axis, dist, reach = 2, pz, inside_x and inside_y
-            elif face < 3:
-                axis, dist, reach = 0, (px if face == 1 else px - width_x), lateral and inside_y
-            else:
-                axis, dist, reach = 1, (py if face == 3 else py - width_y), lateral and inside_x
-            if not (reach and abs(dist) < r):
-                continue
-            ax, ay, az, bx, by, bz = _wall(axis, dist, r, vx, vy, vz, wx, wy, wz, pw)
-            fx += ax
-            fy += ay
-            fz += az
-            cx += bx
-            cy += by
-            cz += bz
-            if face == 0:
-                fp_floor -= az
-            else:
-                fp_wall -= az
-        fz -= weight
+        if lateral or abs(pz) < r:
+            vx, vy, vz = v[i, 0], v[i, 1], v[i, 2] - v_box
+            wx, wy, wz = w[i, 0], w[i, 1], w[i, 2]
+            inside_x = 0.0 <= px <= width_x
+            inside_y = 0.0 <= py <= width_y
+            # sums in LIGGGHTS's order: pair forces, then floor and walls (fix wall/gran), then gravity
+            fx, fy, fz, cx, cy, cz = f[i, 0], f[i, 1], f[i, 2], tq[i, 0], tq[i, 1], tq[i, 2]
+            # face 0 the floor, then the four lateral walls (LIGGGHTS's mesh order)
+            for face in range(5 if lateral else 1):
+                if face == 0:
+                    axis, dist, reach = 2, pz, inside_x and inside_y
+                elif face < 3:
+                    axis, dist, reach = 0, (px if face == 1 else px - width_x), inside_y
+                else:
+                    axis, dist, reach = 1, (py if face == 3 else py - width_y), inside_x
+                if not (reach and abs(dist) < r):
+                    continue
+                ax, ay, az, bx, by, bz = _wall(axis, dist, r, vx, vy, vz, wx, wy, wz, pw)
+                fx += ax
+                fy += ay
+                fz += az
+                cx += bx
+                cy += by
+                cz += bz
+                if face == 0:
+                    fp_floor -= az
+                else:
+                    fp_wall -= az
+            f[i, 0] = fx
+            f[i, 1] = fy
+            f[i, 2] = fz
+            tq[i, 0] = cx
+            tq[i, 1] = cy
+            tq[i, 2] = cz
+        f[i, 2] -= weight
         if drag != 0.0:
             # the settling drag comes last in the deck, on the lab velocity
-            fx -= drag * v[i, 0]
-            fy -= drag * v[i, 1]
-            fz -= drag * v[i, 2]
-        f[i, 0] = fx
-        f[i, 1] = fy
-        f[i, 2] = fz
-        tq[i, 0] = cx
-        tq[i, 1] = cy
-        tq[i, 2] = cz
+            f[i, 0] -= drag * v[i, 0]
+            f[i, 1] -= drag * v[i, 1]
+            f[i, 2] -= drag * v[i, 2]
     return fp_floor, fp_wall
 
 
@@ -451,25 +450,24 @@ def _kick_drift(x, v, w, f, tq, active, x_ref, kick, spin, dt, half_skin2, verti
     left the domain (it is then deleted, as LIGGGHTS deletes atoms outside a
     fixed boundary).
     """
-    rebuild = False
-    for i in range(x.shape[0]):
-        if not active[i]:
-            continue
-        if vertical:
-            # strict 1D: x, y, v_x, v_y stay as they are, no rotation
+    # a deleted sphere feels no force (compute_forces leaves its f and tq at zero): it drifts on
+    # harmlessly, so the updates need no test and the loops stay free of branches
+    n = x.shape[0]
+    if vertical:
+        # strict 1D: x, y, v_x, v_y stay as they are, no rotation
+        for i in range(n):
             v[i, 2] += kick * f[i, 2]
             x[i, 2] += dt * v[i, 2]
-            if not domain.zlo <= x[i, 2] <= domain.zhi:
-                active[i] = False
-                rebuild = True
-            elif (x[i, 2] - x_ref[i, 2]) ** 2 > half_skin2:
-                rebuild = True
+    else:
+        for i in range(n):
+            for k in range(3):
+                v[i, k] += kick * f[i, k]
+                x[i, k] += dt * v[i, k]
+                w[i, k] += spin * tq[i, k]
+    rebuild = False
+    for i in range(n):
+        if not active[i]:
             continue
-        for k in range(3):
-            v[i, k] += kick * f[i, k]
-            x[i, k] += dt * v[i, k]
-        for k in range(3):
-            w[i, k] += spin * tq[i, k]
         if not (domain.xlo <= x[i, 0] <= domain.xhi and domain.ylo <= x[i, 1] <= domain.yhi
                 and domain.zlo <= x[i, 2] <= domain.zhi):
             active[i] = False
@@ -485,16 +483,14 @@ def _kick_drift(x, v, w, f, tq, active, x_ref, kick, spin, dt, half_skin2, verti
 
 @njit(cache=True, _nrt=False, inline="always")
 def _kick(v, w, f, tq, active, kick, spin, vertical):
-    """Second half kick of the spheres (``fix nve/sphere``'s final_integrate)."""
-    for i in range(v.shape[0]):
-        if not active[i]:
-            continue
-        if vertical:
+    """Second half kick of the spheres (``fix nve/sphere``'s final_integrate); see :func:`_kick_drift`."""
+    if vertical:
+        for i in range(v.shape[0]):
             v[i, 2] += kick * f[i, 2]
-            continue
+        return
+    for i in range(v.shape[0]):
         for k in range(3):
             v[i, k] += kick * f[i, k]
-        for k in range(3):
             w[i, k] += spin * tq[i, k]
 
 
