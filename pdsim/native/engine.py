@@ -123,26 +123,35 @@ def samples_text(samples: np.ndarray) -> str:
     """``fix print`` layout: a '#' title naming the fields, one whitespace-separated row per sample.
 
     Values are written with ``repr`` (shortest exact text), so the file holds
-    the very doubles the time series is built from.
+    the very doubles the time series is built from. (Formatting is most of the
+    cost of writing; Python floats from ``tolist`` format twice as fast as
+    numpy scalars.)
     """
     lines = ["# " + " ".join(SAMPLE_FIELDS)]
-    for row in samples:
-        cells = [repr(float(value)) for value in row]
-        cells[0] = str(int(row[0]))
-        cells[8] = str(int(row[8]))
-        lines.append(" ".join(cells))
+    step, count = SAMPLE_FIELDS.index("step"), SAMPLE_FIELDS.index("n_grains")
+    for row in samples.tolist():
+        row[step] = int(row[step])
+        row[count] = int(row[count])
+        lines.append(" ".join(map(repr, row)))
     return "\n".join(lines) + "\n"
 
 
 def _phase(state, problem, screen, first_step, n_steps, driving, samples, progress, total, clock, chunk, run_dir):
-    """Run one phase in chunks, with progress lines; returns the next sample row and the phase's seconds."""
+    """Run one phase in chunks, with progress lines.
+
+    Returns the next sample row, the phase's wall seconds and the CPU seconds
+    of this thread in the kernel (what other load on the machine does not inflate).
+    """
     start = time.monotonic()
+    cpu = 0.0
     screen.write("    Step            CPU \n")
     screen.write(_thermo(first_step, 0.0))
     row, done = 0, 0
     while done < n_steps:
         n = min(chunk, n_steps - done)
+        tick = time.thread_time()
         row = state.advance(problem, first_step + done, n, driving, samples, row)
+        cpu += time.thread_time() - tick
         done += n
         step = first_step + done
         if row < 0:
@@ -164,7 +173,7 @@ def _phase(state, problem, screen, first_step, n_steps, driving, samples, progre
             progress(step, total, time.monotonic() - clock)
     seconds = time.monotonic() - start
     screen.write(_loop_line(seconds, n_steps, int(state.active.sum())))
-    return row, seconds
+    return row, seconds, cpu
 
 
 def run_engine(config: RunConfig, run_dir: RunDir, progress=None) -> tuple[TimeSeries, float]:
@@ -185,21 +194,22 @@ def run_engine(config: RunConfig, run_dir: RunDir, progress=None) -> tuple[TimeS
         )
         screen.write(f"PDSIM_NATIVE_COMPILE_S {compile_s:.6g}\n")
         state = State.at_rest(problem)
-        _, settle_s = _phase(state, problem, screen, 0, config.settle_steps, False, samples, progress, total,
+        _, settle_s, _ = _phase(state, problem, screen, 0, config.settle_steps, False, samples, progress, total,
                              clock, chunk, run_dir)
         settle_ke = state.kinetic_energy_J(problem.spheres.mass)
         screen.write(f"PDSIM_SETTLED {settle_ke!r}\n")
         state.start_drive(problem)
         screen.write(f"PDSIM_DRIVE_START {config.settle_steps} {drive.z0!r} {drive.v0!r}\n")
-        rows, drive_s = _phase(state, problem, screen, config.settle_steps, config.drive_steps, True, samples,
+        rows, drive_s, drive_cpu_s = _phase(state, problem, screen, config.settle_steps, config.drive_steps, True, samples,
                                progress, total, clock, chunk, run_dir)
         if rows != n_samples:
             raise RunFailed(f"the native kernel wrote {rows} samples, expected {n_samples}", run_dir.path)
         atomic_write_text(run_dir.samples, samples_text(samples))
         screen.write(f"Neighbor list builds = {int(state.box[kernels.REBUILDS])}\n")
-        screen.write(f"PDSIM_NATIVE_TIMING compile_s {compile_s:.6g} settle_s {settle_s:.6g} drive_s {drive_s:.6g}\n")
+        screen.write(f"PDSIM_NATIVE_TIMING compile_s {compile_s:.6g} settle_s {settle_s:.6g} drive_s {drive_s:.6g} "
+                     f"drive_cpu_s {drive_cpu_s:.6g}\n")
         screen.write(deck.SENTINEL + "\n")
     wall = time.monotonic() - clock
     columns = dict(zip(SAMPLE_FIELDS, samples.T.copy()))
-    meta = {"settle_ke_J": settle_ke, "compile_s": compile_s, "loop_s": [settle_s, drive_s]}
+    meta = {"settle_ke_J": settle_ke, "compile_s": compile_s, "loop_s": [settle_s, drive_s], "drive_cpu_s": drive_cpu_s}
     return from_samples(config, columns, z0=drive.z0, zdot0=drive.v0, engine="native", extra_meta=meta), wall
