@@ -9,7 +9,9 @@ periods that :func:`pdsim.analysis.analyse` reports. Two values agree when
 
 The floors matter only where a run is (nearly) periodic and its block error
 vanishes: there the engines differ by the one-ulp differences of their
-arithmetic carried through a finite transient, not by noise.
+arithmetic carried through a finite transient, not by noise. With
+``--seeds N`` each engine runs N times from differently jittered lattices and
+the spread between those runs enters the errors (see :func:`estimates`).
 
 ``pdsim crossval`` is registered into the main parser by :func:`register`.
 Exit status 0: every quantity agrees; 6: some disagree; otherwise as ``pdsim run``.
@@ -30,6 +32,7 @@ import numpy as np
 
 from . import analysis, fourier
 from .config import CONFINEMENTS, DRIVES, RunConfig
+from .errors import ConfigError
 from .rundir import RunDir, write_json
 from .timeseries import TimeSeries
 
@@ -89,15 +92,39 @@ def accel_g_error(series: TimeSeries, config: RunConfig) -> float:
     return float(values.std(ddof=1) / math.sqrt(values.size)) if values.size > 1 else float("nan")
 
 
+QUANTITIES = ("A_gamma/g", "m/m_p", "eta/(m_p/M)")
+
+
+def estimates(results: list, accel_errors: list) -> dict:
+    """{quantity: (value, standard error)} of one engine over its runs (one per seed).
+
+    One run: its value and block error. Several: the mean, and the larger of
+    the error from the block errors and the standard error of the spread
+    between the runs; in a 250-sphere bed that spread can be several block
+    errors (slow changes of the bed outlast a block of periods).
+    """
+    columns = {
+        "A_gamma/g": ([r.accel_g for r in results], accel_errors),
+        "m/m_p": ([r.m_over_mp for r in results], [r.m_over_mp_err for r in results]),
+        "eta/(m_p/M)": ([r.eta_over_mass_ratio for r in results], [r.eta_over_mass_ratio_err for r in results]),
+    }
+    out = {}
+    for name, (values, errors) in columns.items():
+        values, errors = np.asarray(values, dtype=float), np.asarray(errors, dtype=float)
+        n = values.size
+        error = float(np.sqrt(np.sum(errors**2)) / n)
+        if n > 1:
+            error = max(error, float(values.std(ddof=1) / math.sqrt(n)))
+        out[name] = (float(values.mean()), error)
+    return out
+
+
 def compare(results: dict, accel_errors: dict) -> list[Row]:
-    """Rows for A_gamma/g, m/m_p and eta/(m_p/M) from the two engines' :class:`~pdsim.analysis.Result`."""
-    lig, nat = results["liggghts"], results["native"]
-    return [
-        Row("A_gamma/g", lig.accel_g, accel_errors["liggghts"], nat.accel_g, accel_errors["native"]),
-        Row("m/m_p", lig.m_over_mp, lig.m_over_mp_err, nat.m_over_mp, nat.m_over_mp_err),
-        Row("eta/(m_p/M)", lig.eta_over_mass_ratio, lig.eta_over_mass_ratio_err,
-            nat.eta_over_mass_ratio, nat.eta_over_mass_ratio_err),
-    ]
+    """Rows for A_gamma/g, m/m_p and eta/(m_p/M) from the two engines' lists of
+    :class:`~pdsim.analysis.Result` (one per seed) and A_gamma/g block errors."""
+    lig = estimates(results["liggghts"], accel_errors["liggghts"])
+    nat = estimates(results["native"], accel_errors["native"])
+    return [Row(q, *lig[q], *nat[q]) for q in QUANTITIES]
 
 
 def _one(config: RunConfig, engine: str, workdir: Path):
@@ -110,20 +137,32 @@ def _one(config: RunConfig, engine: str, workdir: Path):
     return result, error
 
 
-def run_both(config: RunConfig, workdir: Path) -> tuple[dict, dict]:
+def _seeds(config: RunConfig, engine: str, workdir: Path, seeds: int):
+    if seeds == 1:
+        return [_one(config, engine, workdir)]
+    return [_one(config.replace(seed=config.seed + k), engine, workdir / f"seed{config.seed + k}")
+            for k in range(seeds)]
+
+
+def run_both(config: RunConfig, workdir: Path, seeds: int = 1) -> tuple[dict, dict]:
     """Both engines on ``config`` at once (LIGGGHTS is a subprocess, the native kernel drops the GIL).
 
-    Returns ({engine: Result}, {engine: A_gamma/g standard error}); the run
-    directories are ``workdir/liggghts`` and ``workdir/native``.
+    ``seeds`` > 1 repeats each engine with seeds config.seed, config.seed + 1, ...
+    (the lateral jitter of the initial lattice). Returns ({engine: [Result]},
+    {engine: [A_gamma/g standard error]}); the run directories are
+    ``workdir/<engine>``, or ``workdir/seed<k>/<engine>`` for several seeds.
     """
     from .liggghts import binary
 
+    if seeds < 1:
+        raise ConfigError("seeds", f"must be at least 1, got {seeds}")
     binary()  # fail before starting anything if LIGGGHTS is missing
     workdir = Path(workdir)
     with ThreadPoolExecutor(max_workers=len(ENGINE_NAMES)) as pool:
-        futures = {name: pool.submit(_one, config, name, workdir) for name in ENGINE_NAMES}
+        futures = {name: pool.submit(_seeds, config, name, workdir, seeds) for name in ENGINE_NAMES}
         done = {name: future.result() for name, future in futures.items()}
-    return {n: r for n, (r, _) in done.items()}, {n: e for n, (_, e) in done.items()}
+    return ({n: [r for r, _ in runs] for n, runs in done.items()},
+            {n: [e for _, e in runs] for n, runs in done.items()})
 
 
 def report(config: RunConfig, results: dict, rows: list[Row]) -> dict:
@@ -133,16 +172,16 @@ def report(config: RunConfig, results: dict, rows: list[Row]) -> dict:
         "criterion": {"sigmas": SIGMAS, "rel_floor": REL_FLOOR, "abs_floor": ABS_FLOOR},
         "rows": [row.to_dict() for row in rows],
         "agree": all(row.agree for row in rows),
-        "results": {name: result.to_dict() for name, result in results.items()},
+        "results": {name: [result.to_dict() for result in runs] for name, runs in results.items()},
     }
 
 
 def table(config: RunConfig, results: dict, rows: list[Row]) -> str:
-    lig, nat = results["liggghts"], results["native"]
+    seeds = len(results["native"])
     lines = [
         f"crossval {config.confinement} {config.drive}, f = {config.frequency_hz:g} Hz, target A_gamma/g = "
         f"{config.target_accel_g:.3g}, {config.n_particles} spheres, {config.periods} periods after "
-        f"{config.transient}, dt = {config.dt_s:.4g} s",
+        f"{config.transient}, dt = {config.dt_s:.4g} s" + (f", {seeds} seeds from {config.seed}" if seeds > 1 else ""),
         f"  {'quantity':<12} {'liggghts':>20} {'native':>20} {'native-liggghts':>16} {'tolerance':>10}  agree",
     ]
     for row in rows:
@@ -151,12 +190,14 @@ def table(config: RunConfig, results: dict, rows: list[Row]) -> str:
             f"{row.native:>9.4f} ± {_finite(row.native_err):<8.2g} {row.difference:>+16.2g} {row.tolerance:>10.2g}  "
             f"{'yes' if row.agree else 'NO'}"
         )
-    for name, result in (("liggghts", lig), ("native", nat)):
-        if not result.valid:
-            lines.append(f"  {name}: INVALID ({result.invalid_reason})")
+    for name in ENGINE_NAMES:
+        for result in results[name]:
+            if not result.valid:
+                lines.append(f"  {name}: INVALID ({result.invalid_reason}) in {result.workdir}")
+    walls = {name: sum(r.wall_s for r in results[name]) for name in ENGINE_NAMES}
     lines.append(
-        f"  wall time: liggghts {lig.wall_s:.1f} s, native {nat.wall_s:.1f} s; tolerance = max({SIGMAS:g} "
-        f"combined block errors, {REL_FLOOR:.0%} of the value, {ABS_FLOOR:g})"
+        f"  wall time: liggghts {walls['liggghts']:.1f} s, native {walls['native']:.1f} s; tolerance = max({SIGMAS:g} "
+        f"combined standard errors, {REL_FLOOR:.0%} of the value, {ABS_FLOOR:g})"
     )
     lines.append("  AGREE" if all(row.agree for row in rows) else "  DISAGREE")
     return "\n".join(lines)
@@ -181,7 +222,7 @@ def cmd_crossval(args: argparse.Namespace) -> int:
     workdir = Path(args.workdir) if args.workdir else Path("runs") / time.strftime(
         f"crossval-{config.confinement}-{config.frequency_hz:g}hz-%Y%m%d-%H%M%S"
     )
-    results, accel_errors = run_both(config, workdir)
+    results, accel_errors = run_both(config, workdir, args.seeds)
     rows = compare(results, accel_errors)
     record = report(config, results, rows)
     write_json(workdir / "crossval.json", record)
@@ -206,7 +247,9 @@ def register(subparsers) -> None:
     p.add_argument("--dt", type=_dt, default="auto", help="'paper', 'auto' (default) or seconds")
     p.add_argument("--samples-per-period", type=int, default=200)
     p.add_argument("--blocks", type=int, default=10, help="blocks of periods for the uncertainties")
-    p.add_argument("--seed", type=int, default=1)
+    p.add_argument("--seed", type=int, default=1, help="lattice jitter seed (the first of --seeds)")
+    p.add_argument("--seeds", type=int, default=1,
+                   help="runs per engine with consecutive seeds; their spread enters the uncertainties (default 1)")
     p.add_argument("--workdir", help="directory for both runs (default runs/crossval-<confinement>-<f>hz-<time>)")
     p.add_argument("--json", action="store_true", help="print the comparison as one JSON line last")
     p.set_defaults(func=cmd_crossval)

@@ -8,7 +8,9 @@ floors of :mod:`pdsim.crossval`).
 
 import json
 import math
+from types import SimpleNamespace
 
+import numpy as np
 import pytest
 
 from pdsim import crossval
@@ -33,6 +35,26 @@ def test_agreement_floors_apply_where_the_block_errors_vanish():
     assert not Row("m/m_p", 0.0, 0.0, 0.0051, 0.0).agree
 
 
+def _run(accel_g, m, m_err, eta, eta_err):
+    return SimpleNamespace(accel_g=accel_g, m_over_mp=m, m_over_mp_err=m_err, eta_over_mass_ratio=eta,
+                           eta_over_mass_ratio_err=eta_err)
+
+
+def test_one_seed_keeps_its_block_errors():
+    est = crossval.estimates([_run(3.4, 0.15, 0.01, 0.44, 0.02)], [0.003])
+    assert est == {"A_gamma/g": (3.4, 0.003), "m/m_p": (0.15, 0.01), "eta/(m_p/M)": (0.44, 0.02)}
+
+
+def test_the_spread_between_seeds_enters_the_error_when_it_exceeds_the_block_errors():
+    # 3d at 160 Hz: block errors of 0.002-0.006 in m/m_p, but seeds 0.01 apart
+    runs = [_run(3.67, m, 0.002, 0.44, 0.02) for m in (0.124, 0.135, 0.143, 0.146)]
+    est = crossval.estimates(runs, [0.002] * 4)
+    assert est["m/m_p"][0] == pytest.approx(0.137)
+    assert est["m/m_p"][1] == pytest.approx(np.std([0.124, 0.135, 0.143, 0.146], ddof=1) / 2)
+    # eta: the seeds agree exactly, so the block errors (over 4 runs) remain
+    assert est["eta/(m_p/M)"] == (pytest.approx(0.44), pytest.approx(0.02 / 2))
+
+
 def test_a_missing_value_never_agrees():
     assert not Row("eta/(m_p/M)", float("nan"), 0.01, 0.5, 0.01).agree
     assert Row("eta/(m_p/M)", float("nan"), 0.01, 0.5, 0.01).to_dict()["liggghts"] is None
@@ -42,6 +64,8 @@ def test_bad_input_is_refused_before_anything_runs(tmp_path, capsys):
     assert main(["crossval", "--frequency", "-5", "--workdir", str(tmp_path / "x")]) == 2
     assert "frequency" in capsys.readouterr().err
     assert not (tmp_path / "x").exists()
+    assert main(["crossval", "--seeds", "0", "--workdir", str(tmp_path / "y")]) == 2
+    assert not (tmp_path / "y").exists()
     with pytest.raises(SystemExit) as exit_info:
         main(["crossval", "--confinement", "2d"])
     assert exit_info.value.code == 2
@@ -60,10 +84,10 @@ def test_many_spheres_agree_in_the_statistics(tmp_path, capsys, confinement, per
     failed = [row for row in record["rows"] if not row["agree"]]
     assert not failed, out
     assert code == 0
-    assert record["results"]["liggghts"]["engine"] == "liggghts"
-    assert record["results"]["native"]["engine"] == "native"
+    (lig,), (nat,) = record["results"]["liggghts"], record["results"]["native"]
+    assert lig["engine"] == "liggghts" and nat["engine"] == "native"
     # the trajectories have parted: the agreement is statistical, not a copy
-    assert record["results"]["native"]["m_over_mp"] != record["results"]["liggghts"]["m_over_mp"]
+    assert nat["m_over_mp"] != lig["m_over_mp"]
     assert (tmp_path / "crossval.json").exists()
     # the tolerance is set by the block errors here, not by the floors
     m_row = record["rows"][1]
