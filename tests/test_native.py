@@ -46,7 +46,7 @@ def _impacts(raw: np.ndarray) -> np.ndarray:
 @pytest.mark.liggghts
 @pytest.mark.parametrize(
     "confinement, particles, drive",
-    [("1d", 1, "coupled"), ("q1d", 1, "kinematic"), ("3d", 40, "coupled")],
+    [("1d", 1, "coupled"), ("q1d", 1, "kinematic"), ("q2d", 40, "kinematic"), ("3d", 40, "coupled")],
 )
 def test_trajectories_follow_liggghts_step_for_step(tmp_path, confinement, particles, drive):
     # 3d with 40 spheres: sphere-sphere and lateral-wall contacts, friction and rotation all enter
