@@ -4,7 +4,8 @@ Every model parameter arrives as an argument (the namedtuples of
 :mod:`pdsim.native.params`), never as a module global: numba freezes globals
 into the compiled code, and with ``cache=True`` a cached function would keep
 the old values silently. The only module-level names used inside the kernels
-are the indices of the ``box`` state array below, which are layout, not physics.
+are the indices of the ``box`` state array and the cap of the cell grid below,
+which are layout, not physics.
 
 All kernels live in this one module on purpose: numba's on-disk cache is
 invalidated by the modification time of the file that defines a function, not
@@ -21,7 +22,8 @@ so that the two engines integrate the same discrete equations:
    (``move/mesh linear/variable``). Kinematic drive: the box velocity is
    A w cos(w t_{n+1}) and the box moves by it times dt (``move/mesh wiggle``
    integrates the velocity, so the position is a Riemann sum of A sin(w t));
-3. forces: Eqs. (6)-(7) between spheres and with the five walls, gravity;
+3. forces: Eqs. (6)-(7) between spheres and with the five walls, gravity, and
+   while settling the drag of the deck's ``fix viscous``;
 4. the force on the mass, Eqs. (1)-(2): K(u - z) + C(u' - z'_{n+1/2}) + F_p - M g,
    with F_p the force of the spheres on the box of the *previous* step (what
    ``f_floor[3]`` holds while a step is being assembled);
