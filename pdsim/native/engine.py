@@ -195,13 +195,13 @@ def run_engine(config: RunConfig, run_dir: RunDir, progress=None) -> tuple[TimeS
         screen.write(f"PDSIM_NATIVE_COMPILE_S {compile_s:.6g}\n")
         state = State.at_rest(problem)
         _, settle_s, _ = _phase(state, problem, screen, 0, config.settle_steps, False, samples, progress, total,
-                             clock, chunk, run_dir)
+                                clock, chunk, run_dir)
         settle_ke = state.kinetic_energy_J(problem.spheres.mass)
         screen.write(f"PDSIM_SETTLED {settle_ke!r}\n")
         state.start_drive(problem)
         screen.write(f"PDSIM_DRIVE_START {config.settle_steps} {drive.z0!r} {drive.v0!r}\n")
-        rows, drive_s, drive_cpu_s = _phase(state, problem, screen, config.settle_steps, config.drive_steps, True, samples,
-                               progress, total, clock, chunk, run_dir)
+        rows, drive_s, drive_cpu_s = _phase(state, problem, screen, config.settle_steps, config.drive_steps, True,
+                                            samples, progress, total, clock, chunk, run_dir)
         if rows != n_samples:
             raise RunFailed(f"the native kernel wrote {rows} samples, expected {n_samples}", run_dir.path)
         atomic_write_text(run_dir.samples, samples_text(samples))
@@ -211,5 +211,6 @@ def run_engine(config: RunConfig, run_dir: RunDir, progress=None) -> tuple[TimeS
         screen.write(deck.SENTINEL + "\n")
     wall = time.monotonic() - clock
     columns = dict(zip(SAMPLE_FIELDS, samples.T.copy()))
-    meta = {"settle_ke_J": settle_ke, "compile_s": compile_s, "loop_s": [settle_s, drive_s], "drive_cpu_s": drive_cpu_s}
+    meta = {"settle_ke_J": settle_ke, "compile_s": compile_s, "loop_s": [settle_s, drive_s],
+            "drive_cpu_s": drive_cpu_s}
     return from_samples(config, columns, z0=drive.z0, zdot0=drive.v0, engine="native", extra_meta=meta), wall
