@@ -124,8 +124,8 @@ def run(campaign: Campaign, planned: list[Planned], *, executor: str = "local", 
             before[p.key] = inspect(p.record)
     todo = to_do(planned, before, retry_failed)
     summary = Summary(total=len(planned), before=before)
-    if todo:
-        check_engines(todo)
+    if todo and executor == "local":
+        check_engines(todo)  # dask workers check their own: the runner may be on a login node without engines
     for p in todo:
         write_state(p.record, p.state)
     command = {"argv": list(sys.argv), "python": sys.executable, "cwd": os.getcwd(),
