@@ -148,3 +148,17 @@ def test_a_refused_campaign_starts_nothing(tmp_path):
     assert out.returncode == 2
     assert f"{path}: base.periods: " in out.stderr
     assert not output_dir(path).exists()
+
+
+def test_a_native_campaign_records_the_numba_version(tmp_path):
+    path = write_campaign(tmp_path / "c", (2.0, 3.0))
+    path.write_text(path.read_text().replace("[base]", '[base]\nengine = "native"'))
+    out = cli("campaign", "run", str(path), "--workers", "2")
+    assert out.returncode == 0, out.stdout + out.stderr
+    assert set(statuses(path).values()) == {"complete"}
+    from importlib.metadata import version
+
+    for prov in provenances(path).values():
+        assert prov["engine"] == "native" and prov["numba_version"] == version("numba")
+        assert prov["engine_version"].startswith("pdsim-native ")
+        assert "liggghts_version" not in prov
