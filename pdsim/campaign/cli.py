@@ -73,7 +73,7 @@ def cmd_run(args: argparse.Namespace) -> int:
         status = EXIT_TERMINATED
     if summary is None:
         # Interrupted: the runs that finished are recorded; say where things stand from the files.
-        print(_status_text(planned), file=sys.stderr)
+        print(_status_text(planned, survey(planned)), file=sys.stderr)
         print("interrupted: completed runs are kept; run the same command again to finish the rest",
               file=sys.stderr)
         return status
@@ -81,8 +81,7 @@ def cmd_run(args: argparse.Namespace) -> int:
     return 0 if summary.all_complete else EXIT_INCOMPLETE
 
 
-def _status_text(planned, listing: bool = False) -> str:
-    inspections = survey(planned)
+def _status_text(planned, inspections, listing: bool = False) -> str:
     counts = Counter(i.status for i in inspections.values())
     lines = [f"{len(planned)} runs: " + ", ".join(
         f"{counts[s]} {s}" for s in (COMPLETE, FAILED, RUNNING, PENDING, DAMAGED))]
@@ -97,8 +96,9 @@ def _status_text(planned, listing: bool = False) -> str:
 def cmd_status(args: argparse.Namespace) -> int:
     campaign, planned = _load(args.file)
     print(f"campaign {campaign.path.name} ({campaign.output_dir})")
-    print(_status_text(planned, args.list))
-    complete = sum(1 for i in survey(planned).values() if i.status == COMPLETE)
+    inspections = survey(planned)
+    print(_status_text(planned, inspections, args.list))
+    complete = sum(1 for i in inspections.values() if i.status == COMPLETE)
     return 0 if complete == len(planned) else EXIT_INCOMPLETE
 
 

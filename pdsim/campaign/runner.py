@@ -102,7 +102,8 @@ class _Events:
     def finished(self, outcome: Outcome) -> None:
         self.summary.outcomes[outcome.key] = outcome
         provenance.append_event(self.campaign.output_dir, "run_end", key=outcome.key, status=outcome.status,
-                                error=first_line(outcome.error), worker_host=outcome.host, wall_s=outcome.wall_s)
+                                error=first_line(outcome.error), worker_host=outcome.host,
+                                wall_s=outcome.wall_s if outcome.wall_s == outcome.wall_s else None)
         self.display.finished(outcome)
 
     def tick(self, running: list[RunRecord]) -> None:
