@@ -162,3 +162,13 @@ def test_a_native_campaign_records_the_numba_version(tmp_path):
         assert prov["engine"] == "native" and prov["numba_version"] == version("numba")
         assert prov["engine_version"].startswith("pdsim-native ")
         assert "liggghts_version" not in prov
+
+
+def test_complete_but_invalid_runs_are_listed(done, tmp_path):
+    path = copy_of(done, tmp_path)
+    run = sorted((output_dir(path) / "runs").iterdir())[0]
+    _edit(run / "result.json", lambda r: r.update(valid=False, invalid_reason="a sphere left the box"))
+    out = cli("campaign", "status", str(path))
+    assert out.returncode == 0  # complete: rerunning would give the same
+    assert "1 complete runs are invalid" in out.stdout
+    assert f"[{run.name}]: a sphere left the box" in out.stdout

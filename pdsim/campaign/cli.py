@@ -78,7 +78,17 @@ def cmd_run(args: argparse.Namespace) -> int:
               file=sys.stderr)
         return status
     print(describe(summary, planned))
+    invalid = _invalid_text(planned, survey(planned))
+    if invalid:
+        print(invalid)
     return 0 if summary.all_complete else EXIT_INCOMPLETE
+
+
+def _invalid_text(planned, inspections) -> str:
+    """Complete runs whose physics cannot be analysed (a sphere left the box): rerunning gives the same."""
+    lines = [f"  invalid   {p.label} [{p.key}]: {inspections[p.key].result.invalid_reason}" for p in planned
+             if inspections[p.key].result is not None and not inspections[p.key].result.valid]
+    return "\n".join([f"{len(lines)} complete runs are invalid (no m, eta):", *lines] if lines else [])
 
 
 def _status_text(planned, inspections, listing: bool = False) -> str:
@@ -98,6 +108,9 @@ def cmd_status(args: argparse.Namespace) -> int:
     print(f"campaign {campaign.path.name} ({campaign.output_dir})")
     inspections = survey(planned)
     print(_status_text(planned, inspections, args.list))
+    invalid = _invalid_text(planned, inspections)
+    if invalid:
+        print(invalid)
     complete = sum(1 for i in inspections.values() if i.status == COMPLETE)
     return 0 if complete == len(planned) else EXIT_INCOMPLETE
 
