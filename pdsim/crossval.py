@@ -156,6 +156,9 @@ def run_both(config: RunConfig, workdir: Path, seeds: int = 1) -> tuple[dict, di
 
     if seeds < 1:
         raise ConfigError("seeds", f"must be at least 1, got {seeds}")
+    if seeds > 1 and config.strict_1d:
+        # identical runs would pass for independent ones and shrink the errors by sqrt(seeds)
+        raise ConfigError("seeds", "the strict 1D column has no lattice jitter: every seed gives the same run")
     binary()  # fail before starting anything if LIGGGHTS is missing
     workdir = Path(workdir)
     with ThreadPoolExecutor(max_workers=len(ENGINE_NAMES)) as pool:

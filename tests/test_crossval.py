@@ -65,6 +65,8 @@ def test_bad_input_is_refused_before_anything_runs(tmp_path, capsys):
     assert "frequency" in capsys.readouterr().err
     assert not (tmp_path / "x").exists()
     assert main(["crossval", "--seeds", "0", "--workdir", str(tmp_path / "y")]) == 2
+    assert main(["crossval", "--confinement", "1d", "--seeds", "3", "--workdir", str(tmp_path / "y")]) == 2
+    assert "jitter" in capsys.readouterr().err
     assert not (tmp_path / "y").exists()
     with pytest.raises(SystemExit) as exit_info:
         main(["crossval", "--confinement", "2d"])
