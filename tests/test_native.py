@@ -45,14 +45,16 @@ def _impacts(raw: np.ndarray) -> np.ndarray:
 @needs_liggghts
 @pytest.mark.liggghts
 @pytest.mark.parametrize(
-    "confinement, particles, drive",
-    [("1d", 1, "coupled"), ("q1d", 1, "kinematic"), ("q2d", 40, "kinematic"), ("3d", 40, "coupled")],
+    "confinement, particles, drive, limit_force",
+    [("1d", 1, "coupled", False), ("q1d", 1, "kinematic", False), ("q1d", 1, "coupled", True),
+     ("q2d", 40, "kinematic", False), ("3d", 40, "coupled", False)],
 )
-def test_trajectories_follow_liggghts_step_for_step(tmp_path, confinement, particles, drive):
-    # 3d with 40 spheres: sphere-sphere and lateral-wall contacts, friction and rotation all enter
+def test_trajectories_follow_liggghts_step_for_step(tmp_path, confinement, particles, drive, limit_force):
+    # 3d with 40 spheres: sphere-sphere and lateral-wall contacts, friction and rotation all enter;
+    # limitForce (no attraction at the end of a contact) moves one sphere by ~1e-4 m in these periods
     config = small_config(
         confinement=confinement, particles=particles, drive=drive, accel_g=3.4, periods=6, transient=0,
-        blocks=2, samples_per_period=100, settle_s=0.002,
+        blocks=2, samples_per_period=100, settle_s=0.002, limit_force=limit_force,
     )
     native = _raw(config.replace(engine="native"), tmp_path / "native")
     reference = _raw(config, tmp_path / "liggghts")
