@@ -87,20 +87,27 @@ def initial_positions(config: RunConfig) -> np.ndarray:
     return points
 
 
+RISE_MARGIN = 16.0
+"""Walls leave room for 16 times the floor's ballistic rise, i.e. a sphere launched at 4 times the
+floor's peak speed: the top sphere of a 15-sphere column at 8 Hz is thrown at 2.5 times it
+(q1d, 6 g: 0.45 m above the floor), so 4 (twice the speed) made such runs invalid."""
+
+
 def wall_height_m(config: RunConfig, positions: np.ndarray) -> float:
     """Height of the lateral walls: the initial bed plus room for the highest flights.
 
     Above the floor a sphere can reach the floor's excursion (2 A_gamma/omega^2)
-    plus a ballistic rise from the floor's peak speed A_gamma/omega; four times
-    that rise and five diameters more are kept, so no sphere should ever leave
-    the box. A run in which one does is reported invalid by the analysis.
+    plus a ballistic rise from the floor's peak speed A_gamma/omega;
+    :data:`RISE_MARGIN` times that rise and five diameters more are kept, so no
+    sphere should ever leave the box. A run in which one does is reported
+    invalid by the analysis.
     """
     g = config.primary.gravity_m_s2
     accel = config.target_accel_g * g
     w = config.omega_rad_s
     bed_top = (positions[:, 2].max() + config.material.radius_m) if len(positions) else 0.0
     rise = (accel / w) ** 2 / (2.0 * g)
-    return bed_top + 2.0 * accel / w**2 + 4.0 * rise + 5.0 * config.material.diameter_m
+    return bed_top + 2.0 * accel / w**2 + RISE_MARGIN * rise + 5.0 * config.material.diameter_m
 
 
 def box_for(config: RunConfig, positions: np.ndarray) -> Box:
