@@ -15,6 +15,7 @@ import sys
 from pathlib import Path
 
 import matplotlib
+import matplotlib.ticker
 
 matplotlib.use("Agg")
 import matplotlib.pyplot as plt  # noqa: E402
@@ -71,9 +72,13 @@ def plot(frame: pd.DataFrame, out: Path, title: str) -> Path:
     ax_eta_lin.plot(grid, ibbm.loss_factor_bound_over_mass_ratio(grid), "k-", lw=0.5, label="bound Eq. 13")
     ax_m_lin.plot(grid, ibbm.apparent_mass_over_mp(grid), "k:", lw=0.8, label="IBBM Eq. 14")
     ax_m_lin.axhline(0.0, color="grey", lw=0.5)
+    plain = matplotlib.ticker.FuncFormatter(lambda v, _: f"{v:g}")
     for ax in (ax_m, ax_eta):
         ax.set_xscale("log")
         ax.set_yscale("log")
+        ax.xaxis.set_major_formatter(plain)
+        ax.xaxis.set_minor_formatter(matplotlib.ticker.NullFormatter())
+        ax.set_xticks([1, 2, 3, 5, 10, 20])
     for ax in (ax_m, ax_m_lin):
         ax.set_ylabel("m / m$_p$")
     for ax in (ax_eta, ax_eta_lin):
