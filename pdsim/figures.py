@@ -115,8 +115,8 @@ def main(argv: list[str] | None = None) -> int:
     parser.add_argument("figure", choices=("fig2", "fig4"))
     parser.add_argument("table", type=Path, help="CSV or Parquet from pdsim campaign collect")
     parser.add_argument("--out", type=Path, help="PNG (default: beside the table, <figure>.png)")
-    parser.add_argument("--fit-range", type=float, nargs=2, default=(1.5, 5.0), metavar=("LO", "HI"),
-                        help="A_gamma/g range of the power-law fits (default 1.5 5)")
+    parser.add_argument("--fit-range", type=float, nargs=2, default=(2.0, 13.0), metavar=("LO", "HI"),
+                        help="A_gamma/g range of the power-law fits (default 2 13)")
     args = parser.parse_args(argv)
     try:
         frame = read_table(args.table)
