@@ -72,12 +72,22 @@ def environment() -> jinja2.Environment:
     return env
 
 
+MODEL_MODULES = ("config.py", "contact.py", "primary.py", "geometry.py", "deck.py")
+"""The modules that turn a RunConfig into the numbers of the deck (and of the native engine's
+parameters): a change in any of them changes what a run computes."""
+
+
 def template_digest() -> str:
-    """Hash of the template files: part of a run's identity (a new template is a new run)."""
+    """Hash of the templates and of :data:`MODEL_MODULES`: part of a run's identity.
+
+    A new template, or a new wall height or contact conversion, is a new run, never a
+    silently reused one.
+    """
     import hashlib
 
     h = hashlib.sha256()
-    for path in sorted(TEMPLATE_DIR.glob("*.j2")):
+    package = Path(__file__).resolve().parent
+    for path in [*sorted(TEMPLATE_DIR.glob("*.j2")), *(package / name for name in MODEL_MODULES)]:
         h.update(path.name.encode())
         h.update(path.read_bytes())
     return h.hexdigest()[:16]
