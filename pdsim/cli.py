@@ -29,40 +29,48 @@ def _dt(text: str):
         raise argparse.ArgumentTypeError(f"must be 'paper', 'auto' or seconds, got {text!r}") from None
 
 
+def add_model_arguments(p: argparse.ArgumentParser) -> None:
+    """Everything of a run but its state point (confinement, frequency, amplitude) and engine."""
+    p.add_argument("--periods", type=int, default=RunConfig.periods,
+                   help=f"periods analysed (default {RunConfig.periods})")
+    p.add_argument("--transient", type=int, default=RunConfig.transient,
+                   help=f"periods discarded first (default {RunConfig.transient})")
+    p.add_argument("--particles", type=int, default=None, help="number of spheres (default: 15 or 250)")
+    p.add_argument("--drive", choices=DRIVES, default=RunConfig.drive)
+    p.add_argument("--dt", type=_dt, default=RunConfig.dt, help="'paper' (8.75e-8 s), 'auto' (default) or seconds")
+    p.add_argument("--samples-per-period", type=int, default=RunConfig.samples_per_period)
+    p.add_argument("--blocks", type=int, default=RunConfig.blocks, help="blocks of periods for the uncertainties")
+    p.add_argument("--settle", type=float, default=RunConfig.settle_s,
+                   help=f"settling time before the drive, s (default {RunConfig.settle_s:g})")
+    p.add_argument("--settle-drag", type=float, default=RunConfig.settle_drag_s,
+                   help=f"time constant of the drag while settling, s; 0 for none (default {RunConfig.settle_drag_s:g})")
+    p.add_argument("--seed", type=int, default=RunConfig.seed, help="lattice jitter seed")
+    p.add_argument("--box", type=float, nargs=2, metavar=("X_M", "Y_M"), help="lateral box size (m)")
+
+
 def add_run_arguments(p: argparse.ArgumentParser) -> None:
     p.add_argument("--confinement", required=True, help=f"one of {', '.join(CONFINEMENTS)}")
     p.add_argument("--frequency", type=float, required=True, help="drive frequency f (Hz)")
     amp = p.add_mutually_exclusive_group(required=True)
     amp.add_argument("--accel", type=float, help="target acceleration amplitude A_gamma/g")
     amp.add_argument("--amplitude", type=float, help="base amplitude U (coupled) or box amplitude (kinematic), metres")
-    p.add_argument("--periods", type=int, default=50, help="periods analysed (default 50)")
-    p.add_argument("--transient", type=int, default=20, help="periods discarded first (default 20)")
-    p.add_argument("--particles", type=int, default=None, help="number of spheres (default: 15 or 250)")
-    p.add_argument("--drive", choices=DRIVES, default="coupled")
-    p.add_argument("--dt", type=_dt, default="auto", help="'paper' (8.75e-8 s), 'auto' (default) or seconds")
-    p.add_argument("--engine", default="liggghts", help=f"one of {', '.join(ENGINES)}")
-    p.add_argument("--samples-per-period", type=int, default=200)
-    p.add_argument("--blocks", type=int, default=10, help="blocks of periods for the uncertainties")
-    p.add_argument("--settle", type=float, default=RunConfig.settle_s,
-                   help=f"settling time before the drive, s (default {RunConfig.settle_s:g})")
-    p.add_argument("--settle-drag", type=float, default=RunConfig.settle_drag_s,
-                   help=f"time constant of the drag while settling, s; 0 for none (default {RunConfig.settle_drag_s:g})")
-    p.add_argument("--seed", type=int, default=1)
-    p.add_argument("--box", type=float, nargs=2, metavar=("X_M", "Y_M"), help="lateral box size (m)")
+    p.add_argument("--engine", default=RunConfig.engine, help=f"one of {', '.join(ENGINES)}")
+    add_model_arguments(p)
 
 
 def config_from_args(args: argparse.Namespace) -> RunConfig:
+    """The RunConfig of parsed :func:`add_run_arguments` (or a parser without amplitude and engine)."""
     return RunConfig(
         confinement=args.confinement,
         frequency_hz=args.frequency,
         accel_g=args.accel,
-        amplitude_m=args.amplitude,
+        amplitude_m=getattr(args, "amplitude", None),
         periods=args.periods,
         transient=args.transient,
         particles=args.particles,
         drive=args.drive,
         dt=args.dt,
-        engine=args.engine,
+        engine=getattr(args, "engine", RunConfig.engine),
         samples_per_period=args.samples_per_period,
         blocks=args.blocks,
         settle_s=args.settle,

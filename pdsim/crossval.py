@@ -31,7 +31,7 @@ from pathlib import Path
 import numpy as np
 
 from . import analysis, fourier
-from .config import CONFINEMENTS, DRIVES, RunConfig
+from .config import CONFINEMENTS, RunConfig
 from .errors import ConfigError
 from .rundir import RunDir, write_json
 from .timeseries import TimeSeries
@@ -207,19 +207,9 @@ def table(config: RunConfig, results: dict, rows: list[Row]) -> str:
 
 
 def cmd_crossval(args: argparse.Namespace) -> int:
-    config = RunConfig(
-        confinement=args.confinement,
-        frequency_hz=args.frequency,
-        accel_g=args.accel,
-        periods=args.periods,
-        transient=args.transient,
-        particles=args.particles,
-        drive=args.drive,
-        dt=args.dt,
-        samples_per_period=args.samples_per_period,
-        blocks=args.blocks,
-        seed=args.seed,
-    )
+    from .cli import config_from_args
+
+    config = config_from_args(args)
     for text in config.warnings():
         print(f"warning: {text}", file=sys.stderr)
     workdir = Path(args.workdir) if args.workdir else Path("runs") / time.strftime(
@@ -237,20 +227,13 @@ def cmd_crossval(args: argparse.Namespace) -> int:
 
 def register(subparsers) -> None:
     """Add ``pdsim crossval`` to the main parser's subcommands."""
-    from .cli import _dt
+    from .cli import add_model_arguments
 
     p = subparsers.add_parser("crossval", help="one configuration through both engines, compared")
     p.add_argument("--confinement", default="1d", choices=list(CONFINEMENTS), help="default 1d")
     p.add_argument("--frequency", type=float, default=160.0, help="drive frequency f, Hz (default 160)")
     p.add_argument("--accel", type=float, default=3.4, help="target A_gamma/g (default 3.4)")
-    p.add_argument("--periods", type=int, default=50, help="periods analysed (default 50)")
-    p.add_argument("--transient", type=int, default=20, help="periods discarded first (default 20)")
-    p.add_argument("--particles", type=int, default=None, help="number of spheres (default: 15 or 250)")
-    p.add_argument("--drive", choices=DRIVES, default="coupled")
-    p.add_argument("--dt", type=_dt, default="auto", help="'paper', 'auto' (default) or seconds")
-    p.add_argument("--samples-per-period", type=int, default=200)
-    p.add_argument("--blocks", type=int, default=10, help="blocks of periods for the uncertainties")
-    p.add_argument("--seed", type=int, default=1, help="lattice jitter seed (the first of --seeds)")
+    add_model_arguments(p)
     p.add_argument("--seeds", type=int, default=1,
                    help="runs per engine with consecutive seeds; their spread enters the uncertainties (default 1)")
     p.add_argument("--workdir", help="directory for both runs (default runs/crossval-<confinement>-<f>hz-<time>)")

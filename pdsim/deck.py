@@ -36,12 +36,16 @@ NEIGH_PAGE = 10 * NEIGH_ONE
 """Neighbour page size: LIGGGHTS requires at least ten times NEIGH_ONE and adds pages as needed."""
 
 
-def _num(value) -> str:
-    """Shortest text that reads back as the same double."""
+def _finite(value) -> float:
     value = float(value)
     if not math.isfinite(value):
         raise ValueError(f"non-finite number {value!r} in a deck")
-    return repr(value)
+    return value
+
+
+def _num(value) -> str:
+    """Shortest text that reads back as the same double."""
+    return repr(_finite(value))
 
 
 def _fast_num(value) -> str:
@@ -51,10 +55,7 @@ def _fast_num(value) -> str:
     :func:`_num`; 15 digits are within a few units in the last place of the
     double, so a phase error stays below 1e-10 rad after 1e8 steps.
     """
-    value = float(value)
-    if not math.isfinite(value):
-        raise ValueError(f"non-finite number {value!r} in a deck")
-    return f"{value:.15g}"
+    return f"{_finite(value):.15g}"
 
 
 @lru_cache(maxsize=1)

@@ -127,12 +127,17 @@ def _stop(proc: subprocess.Popen) -> None:
         proc.wait()
 
 
-def _marker(run_dir: RunDir, name: str) -> list[str]:
-    """Fields after the first ``name`` line the deck printed."""
+def _markers(run_dir: RunDir, names: tuple[str, ...]) -> dict[str, list[str]]:
+    """Fields after the first line of each of ``names`` the deck printed, from one read of stdout."""
+    found: dict[str, list[str]] = {}
     for line in run_dir.stdout.read_text(errors="replace").splitlines():
-        if line.startswith(name + " "):
-            return line.split()[1:]
-    raise ReadError(run_dir.stdout, f"no {name} line: the run never got there")
+        name, _, rest = line.partition(" ")
+        if name in names and name not in found:
+            found[name] = rest.split()
+    for name in names:
+        if name not in found:
+            raise ReadError(run_dir.stdout, f"no {name} line: the run never got there")
+    return found
 
 
 _LOOP = re.compile(r"^Loop time of ([-+0-9.eE]+) on \d+ procs for (\d+) steps")
@@ -152,8 +157,7 @@ def loop_times(run_dir: RunDir) -> list[tuple[float, int]]:
     return found
 
 
-def _drive_start(run_dir: RunDir) -> tuple[int, float, float]:
-    fields = _marker(run_dir, "PDSIM_DRIVE_START")
+def _drive_start(fields: list[str], run_dir: RunDir) -> tuple[int, float, float]:
     try:
         return int(fields[0]), float(fields[1]), float(fields[2])
     except (IndexError, ValueError) as err:
@@ -189,13 +193,14 @@ def read_series(run_dir: RunDir, config: RunConfig) -> TimeSeries:
     k = config.steps_per_sample
     n = config.drive_steps // k
     raw = read_samples(run_dir.samples, n)
-    step0, z0, zdot0 = _drive_start(run_dir)
+    markers = _markers(run_dir, ("PDSIM_DRIVE_START", "PDSIM_SETTLED"))
+    step0, z0, zdot0 = _drive_start(markers["PDSIM_DRIVE_START"], run_dir)
     steps = raw[:, 0].astype(np.int64)
     expected = step0 + k * np.arange(1, n + 1)
     if not np.array_equal(steps, expected):
         bad = int(np.flatnonzero(steps != expected)[0])
         raise ReadError(run_dir.samples, f"sample {bad + 1} is at step {steps[bad]}, expected {expected[bad]}")
-    settle_ke = float(_marker(run_dir, "PDSIM_SETTLED")[0])
+    settle_ke = float(markers["PDSIM_SETTLED"][0])
     return from_samples(
         config, dict(zip(SAMPLE_FIELDS, raw.T)), z0=z0, zdot0=zdot0, engine="liggghts",
         extra_meta={"settle_ke_J": settle_ke},
