@@ -4,7 +4,7 @@
 of a campaign, groups them by state point (everything but the seed), and for
 each error estimator computes, over the seeds of a point, the z-scores
 z_i = (x_i - mean) / sigma_i of m/m_p and eta/(m_p/M). Honest errors give a
-z spread (standard deviation of z) near 1 and about 68 % of |z| < 1. It
+z spread (sqrt(sum z^2 / (n - 1)), :func:`pdsim.statistics.pool`) near 1 and about 68 % of |z| < 1. It
 writes a table (CSV) and a figure (PNG) and prints both.
 
 The estimators differ only in how the per-period influence series of
@@ -81,7 +81,7 @@ def calibration(frame: pd.DataFrame) -> pd.DataFrame:
                 z = (values - values.mean()) / errors
                 row[f"{q}_seed_sd"] = float(values.std(ddof=1))
                 row[f"{q}_median_err"] = float(np.median(errors))
-                row[f"{q}_z_spread"] = float(z.std(ddof=1))
+                row[f"{q}_z_spread"] = statistics.pool(values, errors).scatter
                 row[f"{q}_within_1sigma"] = float(np.mean(np.abs(z) < 1.0))
             out.append(row)
     return pd.DataFrame(out)

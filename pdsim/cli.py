@@ -112,7 +112,8 @@ def _pooled(results) -> dict:
         errors = [getattr(r, name + "_err", float("nan")) for r in valid]
         pooled = statistics.pool([getattr(r, name) for r in valid], errors)
         out[name] = {"mean": pooled.mean, "seed_error": pooled.seed_error, "pooled_error": pooled.pooled_error,
-                     "error": pooled.error}
+                     "error": pooled.error, "scatter": pooled.scatter, "scatter_limit": pooled.scatter_limit,
+                     "run_errors_honest": pooled.run_errors_honest}
     return out
 
 
@@ -124,6 +125,10 @@ def _pooled_summary(results) -> str:
         p = pooled[name]
         lines.append(f"  {label:<20} = {p['mean']:.4f} ± {p['error']:.4f}   (seed spread ± {p['seed_error']:.4f}, "
                      f"pooled ± {p['pooled_error']:.4f})")
+        if p["run_errors_honest"] is False:
+            lines.append(f"  warning: the seeds of {label} scatter {p['scatter']:.1f}× their own errors (more than "
+                         f"the {p['scatter_limit']:.2f}× that honest errors reach 95 % of the time): here a single "
+                         "run's error is too small; quote the seed mean")
     return "\n".join(lines)
 
 

@@ -162,6 +162,28 @@ class Pooled:
     pooled_error: float
     """Standard error of the mean from the runs' own errors: sqrt(sum sigma_i^2) / n."""
     runs: int
+    scatter: float = math.nan
+    """sqrt(sum z_i^2 / (n - 1)) with z_i = (x_i - mean) / sigma_i: how far the runs scatter in units of
+    their own errors. Near 1 when those errors are honest; nan for one run or without errors."""
+
+    @property
+    def scatter_limit(self) -> float:
+        """The scatter that honest errors exceed only 5 % of the time with this many runs
+        (sqrt of the chi-square 95 % quantile over its degrees of freedom)."""
+        if self.runs < 2:
+            return math.nan
+        from scipy.stats import chi2
+
+        return math.sqrt(chi2.ppf(SCATTER_CONFIDENCE, self.runs - 1) / (self.runs - 1))
+
+    @property
+    def run_errors_honest(self) -> bool | None:
+        """False when the runs scatter significantly more than their own errors allow: a single run's
+        error is then a lower bound at this state point (the bed keeps a state for longer than a run,
+        docs/statistics.md), and only the seed spread is to be quoted. None when it cannot be judged."""
+        if math.isnan(self.scatter):
+            return None
+        return bool(self.scatter <= self.scatter_limit)
 
     @property
     def error(self) -> float:
@@ -169,9 +191,18 @@ class Pooled:
         return self.pooled_error if math.isnan(self.seed_error) else max(self.seed_error, self.pooled_error)
 
 
+SCATTER_CONFIDENCE = 0.95
+"""Runs whose scatter exceeds this quantile of what their errors allow are reported as having
+dishonest (too small) run errors."""
+
+
 def pool(values, errors) -> Pooled:
     """Combine one quantity of independent runs of the same state point."""
     values, errors = np.asarray(values, dtype=float), np.asarray(errors, dtype=float)
     n = values.size
     seed = float(values.std(ddof=1) / math.sqrt(n)) if n > 1 else math.nan
-    return Pooled(float(values.mean()), seed, float(np.sqrt(np.sum(errors**2)) / n), n)
+    scatter = math.nan
+    if n > 1 and np.all(np.isfinite(errors)) and np.all(errors > 0):
+        z = (values - values.mean()) / errors
+        scatter = float(math.sqrt(np.sum(z**2) / (n - 1)))
+    return Pooled(float(values.mean()), seed, float(np.sqrt(np.sum(errors**2)) / n), n, scatter)

@@ -56,6 +56,9 @@ def test_collect_writes_per_seed_and_pooled_rows(tmp_path):
         assert row["m_over_mp_seed_err"] == pytest.approx(seeds["m_over_mp"].std(ddof=1) / np.sqrt(3))
         assert row["m_over_mp_pooled_err"] == pytest.approx(np.sqrt((seeds["m_over_mp_err"] ** 2).sum()) / 3)
         assert row["m_over_mp_err"] == max(row["m_over_mp_seed_err"], row["m_over_mp_pooled_err"])
+        z = (seeds["m_over_mp"] - seeds["m_over_mp"].mean()) / seeds["m_over_mp_err"]
+        assert row["m_over_mp_scatter"] == pytest.approx(np.sqrt((z**2).sum() / 2))
+        assert row["run_errors_honest"] in (True, False)
     status = cli("campaign", "status", str(path))
     assert "not converged" in status.stdout  # 30-period runs: too few independent periods
 

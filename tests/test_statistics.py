@@ -91,6 +91,22 @@ def test_pooling_seeds():
     assert p.error == p.seed_error  # the spread between seeds is larger: it is what is quoted
     one = statistics.pool([1.0], [0.02])
     assert math.isnan(one.seed_error) and one.error == pytest.approx(0.02)
+    assert math.isnan(one.scatter) and one.run_errors_honest is None
+
+
+def test_seed_scatter_tells_honest_run_errors_from_too_small_ones():
+    rng = np.random.default_rng(11)
+    honest = too_small = 0
+    for _ in range(400):
+        sigma = rng.uniform(0.5, 1.5, size=6)
+        values = rng.normal(0.0, sigma)
+        honest += statistics.pool(values, sigma).run_errors_honest
+        too_small += statistics.pool(values, sigma / 2.5).run_errors_honest  # the 2.5x
+    assert 0.90 < honest / 400 < 0.99  # a 95 % test of honest errors
+    assert too_small / 400 < 0.15
+    p = statistics.pool([1.0, 1.2, 0.8, 1.0], [0.1, 0.1, 0.1, 0.1])
+    assert p.scatter == pytest.approx(math.sqrt(0.08 / 0.01 / 3))
+    assert p.scatter_limit == pytest.approx(math.sqrt(7.8147 / 3), rel=1e-4)  # chi-square 95 %, 3 dof
 
 
 def test_a_run_keeps_its_period_fundamentals_and_reports_its_statistics(tmp_path):

@@ -31,6 +31,8 @@ RESULT_COLUMNS = (
 )
 POOLED = ("measured_accel_g", "m_over_mp", "eta_over_mass_ratio")
 """Quantities combined over the seeds of a state point in the ``pooled`` rows."""
+HONESTY = ("m_over_mp", "eta_over_mass_ratio")
+"""The quantities whose seed scatter decides ``run_errors_honest`` of a pooled row."""
 
 
 def table(planned: list[Planned], inspections: dict[str, Inspection]) -> pd.DataFrame:
@@ -81,9 +83,11 @@ def pooled_rows(rows: list[dict], params: list[dict]) -> list[dict]:
                    converged=bool(done) and all(bool(r.get("converged")) for r in done),
                    n_periods=first.get("n_periods"), particles=first.get("particles"),
                    target_accel_g=first.get("target_accel_g"))
+        honest: list = []
         for name in POOLED:
             if not done:
-                row.update({name: None, f"{name}_err": None, f"{name}_seed_err": None, f"{name}_pooled_err": None})
+                row.update({name: None, f"{name}_err": None, f"{name}_seed_err": None, f"{name}_pooled_err": None,
+                            f"{name}_scatter": None})
                 continue
             errors = [r.get(f"{name}_err") for r in done]
             pooled = statistics.pool([r[name] for r in done], [float("nan") if e is None else e for e in errors])
@@ -91,6 +95,10 @@ def pooled_rows(rows: list[dict], params: list[dict]) -> list[dict]:
             row[f"{name}_err"] = pooled.error
             row[f"{name}_seed_err"] = pooled.seed_error if len(done) > 1 else None
             row[f"{name}_pooled_err"] = pooled.pooled_error
+            row[f"{name}_scatter"] = None if math.isnan(pooled.scatter) else pooled.scatter
+            if name in HONESTY:
+                honest.append(pooled.run_errors_honest)
+        row["run_errors_honest"] = None if not honest or None in honest else all(honest)
         row["n_eff_m"] = sum(r["n_eff_m"] for r in done if r.get("n_eff_m") is not None) if done else None
         out.append(row)
     return out
