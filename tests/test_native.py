@@ -212,3 +212,31 @@ def test_strict_1d_seeds_give_different_runs(tmp_path):
     m = [simulate(small_config(confinement="1d", engine="native", periods=40, transient=10, seed=s),
                   tmp_path / str(s)).m_over_mp for s in (1, 2)]
     assert m[0] != m[1]
+
+
+def test_a_sphere_that_leaves_the_domain_is_deleted_and_parked():
+    """A sphere shot out of the domain is deleted (as LIGGGHTS deletes it) and parked at rest where
+    the last neighbour-list build saw it, so the bed's extent stays inside the domain and the step
+    does not fall back to the per-sphere domain test, nor rebuild the list, at every later step."""
+    from pdsim import model
+    from pdsim.native import kernels, params
+    from pdsim.native.engine import State
+    from pdsim.timeseries import SAMPLE_FIELDS
+
+    config = small_config(engine="native", confinement="3d", particles=20, periods=2)
+    setup = model.setup(config)
+    problem = params.build(setup)
+    grid = setup.time
+    state = State.at_rest(problem)
+    samples = np.zeros((grid.drive_samples, len(SAMPLE_FIELDS)))
+    state.advance(problem, 0, grid.settle_steps, False, samples, 0)
+    state.start_drive(problem)
+    top = int(np.argmax(state.x[:, 2]))
+    state.v[top, 2] = 200.0  # out of the domain within the drive
+    row = state.advance(problem, grid.settle_steps, grid.drive_steps, True, samples, 0)
+    assert row == grid.drive_samples
+    assert not state.active[top] and state.active.sum() == config.particles - 1
+    assert samples[-1, SAMPLE_FIELDS.index("n_grains")] == config.particles - 1
+    d = problem.domain
+    assert d.zlo <= state.x[top, 2] <= d.zhi and not state.v[top].any() and not state.w[top].any()
+    assert state.box[kernels.REBUILDS] < grid.drive_steps // 10  # not once per step after the loss

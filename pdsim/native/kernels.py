@@ -117,13 +117,14 @@ def _contact(ex, ey, ez, overlap, vrx, vry, vrz, sx, sy, sz, contact):
 
 @njit(cache=True, _nrt=False)
 def _pair_forces(x, v, w, f, tq, active, pairs, n_pairs, radius, contact):
-    """Eqs. (6)-(7) for every listed pair in contact; normal from j to i, torque at the contact point."""
+    """Eqs. (6)-(7) for every listed pair in contact; normal from j to i, torque at the contact point.
+
+    The list holds active spheres only: it is rebuilt in the step a sphere is deleted, before the forces.
+    """
     radsum = 2.0 * radius
     for p in range(n_pairs):
         i = pairs[p, 0]
         j = pairs[p, 1]
-        if not (active[i] and active[j]):
-            continue
         dx = x[i, 0] - x[j, 0]
         dy = x[i, 1] - x[j, 1]
         dz = x[i, 2] - x[j, 2]
@@ -193,8 +194,6 @@ def _forces_1d(x, v, f, active, pairs, n_pairs, z_box, v_box, drag, spheres, pp,
     for p in range(n_pairs):
         i = pairs[p, 0]
         j = pairs[p, 1]
-        if not (active[i] and active[j]):
-            continue
         dz = x[i, 2] - x[j, 2]
         rsq = dz * dz
         if rsq >= radsum * radsum:
@@ -450,10 +449,10 @@ def _kick_drift(x, v, w, f, tq, active, x_ref, kick, spin, dt, half_skin2, verti
     Returns whether the neighbour list must be rebuilt: a sphere moved more
     than half the skin since the last build (LIGGGHTS's ``check yes``), or
     left the domain (it is then deleted, as LIGGGHTS deletes atoms outside a
-    fixed boundary).
+    fixed boundary, and parked at rest where the last build saw it).
     """
-    # a deleted sphere feels no force (compute_forces leaves its f and tq at zero): it drifts on
-    # harmlessly, so the updates need no test and the loops stay free of branches
+    # a deleted sphere feels no force (compute_forces leaves its f and tq at zero) and is parked at
+    # rest inside the domain: the updates need no test, and over the flat arrays they vectorise
     n = x.shape[0]
     if vertical:
         # strict 1D: x, y, v_x, v_y stay as they are, no rotation
@@ -461,25 +460,37 @@ def _kick_drift(x, v, w, f, tq, active, x_ref, kick, spin, dt, half_skin2, verti
             v[i, 2] += kick * f[i, 2]
             x[i, 2] += dt * v[i, 2]
     else:
-        for i in range(n):
-            for k in range(3):
-                v[i, k] += kick * f[i, k]
-                x[i, k] += dt * v[i, k]
-                w[i, k] += spin * tq[i, k]
-    rebuild = False
+        xs, vs, ws, fs, ts = x.reshape(-1), v.reshape(-1), w.reshape(-1), f.reshape(-1), tq.reshape(-1)
+        for k in range(xs.size):
+            vs[k] += kick * fs[k]
+            xs[k] += dt * vs[k]
+            ws[k] += spin * ts[k]
+    # one pass for the largest displacement and the bed's extent; the per-sphere domain test only
+    # when the extent leaves the domain
+    moved2 = 0.0
+    lo0 = lo1 = lo2 = np.inf
+    hi0 = hi1 = hi2 = -np.inf
     for i in range(n):
-        if not active[i]:
-            continue
-        if not (domain.xlo <= x[i, 0] <= domain.xhi and domain.ylo <= x[i, 1] <= domain.yhi
-                and domain.zlo <= x[i, 2] <= domain.zhi):
-            active[i] = False
-            rebuild = True
-            continue
-        d0 = x[i, 0] - x_ref[i, 0]
-        d1 = x[i, 1] - x_ref[i, 1]
-        d2 = x[i, 2] - x_ref[i, 2]
-        if d0 * d0 + d1 * d1 + d2 * d2 > half_skin2:
-            rebuild = True
+        a, b, c = x[i, 0], x[i, 1], x[i, 2]
+        d0 = a - x_ref[i, 0]
+        d1 = b - x_ref[i, 1]
+        d2 = c - x_ref[i, 2]
+        moved2 = max(moved2, d0 * d0 + d1 * d1 + d2 * d2)
+        lo0, hi0 = min(lo0, a), max(hi0, a)
+        lo1, hi1 = min(lo1, b), max(hi1, b)
+        lo2, hi2 = min(lo2, c), max(hi2, c)
+    rebuild = moved2 > half_skin2
+    if not (domain.xlo <= lo0 and hi0 <= domain.xhi and domain.ylo <= lo1 and hi1 <= domain.yhi
+            and domain.zlo <= lo2 and hi2 <= domain.zhi):
+        for i in range(n):
+            if active[i] and not (domain.xlo <= x[i, 0] <= domain.xhi and domain.ylo <= x[i, 1] <= domain.yhi
+                                  and domain.zlo <= x[i, 2] <= domain.zhi):
+                active[i] = False
+                rebuild = True
+                for k in range(3):
+                    x[i, k] = x_ref[i, k]
+                    v[i, k] = 0.0
+                    w[i, k] = 0.0
     return rebuild
 
 
@@ -490,10 +501,10 @@ def _kick(v, w, f, tq, active, kick, spin, vertical):
         for i in range(v.shape[0]):
             v[i, 2] += kick * f[i, 2]
         return
-    for i in range(v.shape[0]):
-        for k in range(3):
-            v[i, k] += kick * f[i, k]
-            w[i, k] += spin * tq[i, k]
+    vs, ws, fs, ts = v.reshape(-1), w.reshape(-1), f.reshape(-1), tq.reshape(-1)
+    for k in range(vs.size):
+        vs[k] += kick * fs[k]
+        ws[k] += spin * ts[k]
 
 
 @njit(cache=True, nogil=True, _nrt=False)
