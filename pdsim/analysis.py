@@ -10,13 +10,14 @@ Nothing here knows which engine produced the series.
 
 from __future__ import annotations
 
+import dataclasses
 import math
 import typing
 from dataclasses import MISSING, asdict, dataclass, field
 
 import numpy as np
 
-from . import fourier, ibbm, primary, statistics
+from . import adaptive, fourier, ibbm, primary, statistics
 from .config import RunConfig
 from .errors import InvalidRun
 from .timeseries import TimeSeries
@@ -104,6 +105,8 @@ class Result:
     """n_eff of m and eta at least statistics.N_EFF_MIN and the detected steady state starts within
     the discarded transient."""
     convergence_note: str = ""
+    stop_reason: str = ""
+    """Why a ``target_error`` run ended (:mod:`pdsim.adaptive`); empty for a fixed-length run."""
 
     def to_dict(self) -> dict:
         out = asdict(self)
@@ -218,7 +221,12 @@ def analyse(
     workdir: str = "",
     periods: tuple[np.ndarray, np.ndarray] | None = None,
 ) -> Result:
-    """m, eta and their uncertainties, plus the conservation checks, for one run."""
+    """m, eta and their uncertainties, plus the conservation checks, for one run.
+
+    An adaptive run (``target_error``) is analysed over the periods it ran, and says why it stopped.
+    """
+    asked = config
+    config = adaptive.analysed(config, series)
     M = config.primary.mass_kg
     g = config.primary.gravity_m_s2
     mp = config.particles_mass_kg
@@ -235,7 +243,7 @@ def analyse(
         n_periods=config.periods,
         transient_periods=config.transient,
         blocks=config.n_blocks,
-        steps=int(config.total_steps if steps is None else steps),
+        steps=int(config.total_steps_for(config.periods) if steps is None else steps),
         dt_s=config.dt_s,
         wall_s=float(wall_s),
         workdir=str(workdir),
@@ -250,7 +258,7 @@ def analyse(
             **common, measured_accel_g=nan, m_kg=nan, m_err_kg=nan, m_over_mp=nan, m_over_mp_err=nan, eta=nan,
             eta_err=nan, eta_over_mass_ratio=nan, eta_over_mass_ratio_err=nan,
             mean_z_m=float(series.column("z_m")[rows].mean()), mean_fp_N=float(series.fp_N[rows].mean()),
-            valid=False, invalid_reason=reason,
+            valid=False, invalid_reason=reason, stop_reason=adaptive.INVALID if asked.adaptive else "",
         )
 
     whole = fundamentals(series, rows, omega)
@@ -285,7 +293,7 @@ def analyse(
     quarters = _quarter_impulses(series, rows, omega, whole.displacement_phase, config.periods)
     total = sum(quarters)
 
-    return Result(
+    result = Result(
         **common,
         measured_accel_g=accel_g,
         m_kg=m,
@@ -312,10 +320,12 @@ def analyse(
         converged=not notes,
         convergence_note="; ".join(notes),
     )
+    return dataclasses.replace(result, stop_reason=adaptive.stop_reason(asked, result))
 
 
 def period_fundamentals(series: TimeSeries, config: RunConfig) -> tuple[np.ndarray, np.ndarray]:
     """(F_k, G_k): the Eq. (9)-(10) fundamentals of F and gamma in every period of the drive."""
+    config = adaptive.analysed(config, series)
     rows = analysed_indices(series, 0, config.transient + config.periods)
     t = series.column("t_s")[rows]
 

@@ -50,6 +50,8 @@ def _summary(result) -> str:
         + ("converged" if result.converged else f"NOT converged: {result.convergence_note}"),
         f"  {result.steps} steps of {result.dt_s:.4g} s in {result.wall_s:.1f} s; run directory {result.workdir}",
     ]
+    if result.stop_reason:
+        lines.insert(-1, f"  length               : {result.stop_reason} after {result.n_periods} periods")
     return "\n".join(lines)
 
 

@@ -34,6 +34,8 @@ MAX_STEPS = 10**11
 """Most time steps one run may take: 1e11 steps are days of computing even for the 15-sphere column,
 and beyond them the step counts of absurd frequencies or time steps overflow what the engines count."""
 
+PAPER_DURATION_S = 13.12
+"""Simulated time of every run of the paper (section 4): the default cap of an adaptive run."""
 DEFAULT_BLOCKS = 10
 
 BYTES_PER_SPHERE = 2000
@@ -111,7 +113,14 @@ class RunConfig(Schema):
                                   json_schema_extra=flag("accel"))
     amplitude_m: float | None = Field(None, gt=0, description="base amplitude U (coupled) or box amplitude "
                                       "(kinematic), m", json_schema_extra=flag("amplitude"))
-    periods: Count = Field(50, description="periods analysed, after the transient")
+    periods: Count = Field(50, description="periods analysed, after the transient (with target_error: at least "
+                           "these)")
+    target_error: float | None = Field(None, gt=0, description="run on in chunks until the correlation-aware error "
+                                       "of m/m_p is at most this (absolute), or max_periods are analysed; native "
+                                       "engine", json_schema_extra=flag("target-error"))
+    max_periods: Count | None = Field(None, description="cap on the analysed periods of a target_error run "
+                                      f"(default: the paper's {PAPER_DURATION_S} s minus the transient, at least "
+                                      "periods)", json_schema_extra=flag("max-periods"))
     transient: CountOrZero = Field(20, description="periods run and discarded before the analysed ones")
     particles: CountOrZero | None = Field(None, description="number of spheres (default: the confinement's, 15 or 250)")
     drive: str = Field("coupled", description=f"one of {', '.join(DRIVES)}")
@@ -179,6 +188,14 @@ class RunConfig(Schema):
                               f"{_memory_bytes() / 2**30:.0f} GiB")
         if self.blocks is not None and self.blocks > self.periods:
             raise ConfigError("blocks", f"{self.blocks} blocks need at least as many periods, got {self.periods}")
+        if self.max_periods is not None and self.target_error is None:
+            raise ConfigError("max_periods", "caps a run with target_error; give target_error too, or set periods")
+        if self.max_periods is not None and self.max_periods < self.periods:
+            raise ConfigError("max_periods", f"{self.max_periods} is fewer than the {self.periods} periods a "
+                              "target_error run analyses at least")
+        if self.target_error is not None and self.engine not in engines.ADAPTIVE:
+            raise ConfigError("target_error", f"the {self.engine} engine runs to its end and cannot stop at a "
+                              f"target error; use engine {' or '.join(engines.ADAPTIVE)}, or fixed periods")
         d = self.material.diameter_m
         for axis, width in zip("xy", self.box_size_m):
             if not width > d:
@@ -201,13 +218,13 @@ class RunConfig(Schema):
                 f"{self.impact_speed_m_s:.3g} m/s): the explicit integration would be inaccurate or unstable",
             )
         try:
-            steps = self.settle_s / requested + (self.transient + self.periods) * self.period_s / requested
+            steps = self.settle_s / requested + (self.transient + self.planned_periods) * self.period_s / requested
         except OverflowError:
             steps = math.inf
         if not steps <= MAX_STEPS:
             raise ConfigError(
                 "dt", f"the run would take {steps:.3g} time steps of {requested:.3g} s (settling plus "
-                f"{self.transient + self.periods} periods of {self.period_s:.3g} s), more than {MAX_STEPS:.0e}"
+                f"{self.transient + self.planned_periods} periods of {self.period_s:.3g} s), more than {MAX_STEPS:.0e}"
             )
         return self
 
@@ -356,8 +373,27 @@ class RunConfig(Schema):
         return k * math.ceil(self.settle_s / (self.dt_s * k) - 1e-9)
 
     @property
+    def adaptive(self) -> bool:
+        """Whether the run stops at ``target_error`` (:mod:`pdsim.adaptive`) rather than after ``periods``."""
+        return self.target_error is not None
+
+    @property
+    def planned_periods(self) -> int:
+        """Analysed periods the run is set up for: ``periods``, or an adaptive run's cap."""
+        if not self.adaptive:
+            return self.periods
+        if self.max_periods is not None:
+            return self.max_periods
+        return max(self.periods, math.floor(PAPER_DURATION_S * self.frequency_hz + 1e-9) - self.transient)
+
+    @property
     def drive_periods(self) -> int:
-        return self.transient + self.periods
+        """Drive periods the run is set up for (an adaptive run may stop sooner)."""
+        return self.transient + self.planned_periods
+
+    def total_steps_for(self, periods: int) -> int:
+        """Steps of a run that analysed ``periods`` periods (an adaptive run's actual length)."""
+        return self.settle_steps + (self.transient + periods) * self.steps_per_period
 
     @property
     def time_grid(self) -> TimeGrid:

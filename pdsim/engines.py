@@ -27,6 +27,8 @@ _REGISTRY = {
 DEFAULT = "liggghts"
 """The reference engine: what a run uses unless told otherwise."""
 
+ADAPTIVE = ("native",)
+"""Engines whose ``run`` takes a ``stop`` rule and can end a run early (``target_error``)."""
 CROSSVAL = ("liggghts", "native")
 """The pair ``pdsim crossval`` compares by default: the reference first."""
 
@@ -59,8 +61,13 @@ class Engine(Protocol):
     def inputs_digest(self, setup) -> str:
         """Hash of what the engine consumes for ``setup``: equal digests compute the same numbers."""
 
-    def run(self, setup, run_dir, progress: ProgressFn | None = None) -> EngineOutput:
-        """Run ``setup`` in ``run_dir`` (a :class:`~pdsim.rundir.RunDir`)."""
+    def run(self, setup, run_dir, progress: ProgressFn | None = None, stop=None) -> EngineOutput:
+        """Run ``setup`` in ``run_dir`` (a :class:`~pdsim.rundir.RunDir`).
+
+        ``stop`` (engines in :data:`ADAPTIVE` only): a :class:`~pdsim.adaptive.StopRule`. The engine
+        hands it the series of the drive so far at ``stop.first_periods`` drive periods and then
+        wherever it asks next, and ends the run at a period boundary when it says so.
+        """
 
 
 def names() -> tuple[str, ...]:

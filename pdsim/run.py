@@ -14,7 +14,7 @@ from pathlib import Path
 
 import numpy as np
 
-from . import analysis, engines, model
+from . import adaptive, analysis, engines, model
 from .config import RunConfig
 from .errors import ReadError
 from .rundir import RunDir, atomic_write_bytes, write_json
@@ -38,7 +38,10 @@ def simulate(config: RunConfig, workdir: Path, progress=None, engine: engines.En
     run_dir.claim(overwrite)
     write_json(run_dir.config, config.to_dict())
     log.info("%s: %d steps of %.4g s in %s", engine.name, setup.time.total_steps, setup.time.dt_s, run_dir.path)
-    out = engine.run(setup, run_dir, progress)
+    if config.adaptive:
+        out = engine.run(setup, run_dir, progress, stop=adaptive.StopRule(config))
+    else:
+        out = engine.run(setup, run_dir, progress)
     out.series.save(run_dir.timeseries)
     periods = analysis.period_fundamentals(out.series, config)
     result = analysis.analyse(out.series, config, wall_s=out.wall_s, workdir=str(run_dir.path), periods=periods)

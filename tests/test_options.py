@@ -33,7 +33,7 @@ VALUES = {
     "confinement": "3d", "frequency_hz": 80.0, "accel_g": 2.5, "periods": 12, "transient": 3, "particles": 40,
     "drive": "kinematic", "dt": 2e-7, "samples_per_period": 64, "settle_s": 0.05, "settle_drag_s": 0.01,
     "blocks": 4, "drop_height_m": 0.001, "seed": 9, "box_m": (0.03, 0.04), "limit_force": True,
-    "damping_factor": 2.0, "engine": "native",
+    "damping_factor": 2.0, "engine": "native", "target_error": 0.01, "max_periods": 40,
     "material.youngs_modulus_pa": 1e11, "material.poisson_ratio": 0.3, "material.density_kg_m3": 7800.0,
     "material.friction": 0.2, "material.gamma_n": 1000.0, "material.gamma_s": 2000.0, "material.radius_m": 0.002,
     "primary.mass_kg": 3.0, "primary.stiffness_N_m": 20000.0, "primary.damping_N_s_m": 5.0,

@@ -153,7 +153,9 @@ def check_result(record: RunRecord, state: dict, config: RunConfig) -> Result:
         result = Result.from_dict(_read_json(run_dir.result))
     except (TypeError, ValueError) as err:
         raise RecordMismatch(record.path, f"result.json is not a pdsim result ({err})") from err
-    expected = (config.confinement, config.total_steps, config.periods, config.transient)
+    periods = result.n_periods if config.adaptive and config.periods <= result.n_periods <= config.planned_periods \
+        else config.periods
+    expected = (config.confinement, config.total_steps_for(periods), periods, config.transient)
     found = (result.confinement, result.steps, result.n_periods, result.transient_periods)
     if found != expected or not math.isclose(result.dt_s, config.dt_s, rel_tol=1e-9):
         raise RecordMismatch(

@@ -119,15 +119,15 @@ def compile_seconds() -> float:
     return _compile_s
 
 
-def _phase(state, problem, first_step, n_steps, driving, samples, progress, total, clock, chunk, run_dir):
-    """Run one phase in chunks, reporting progress.
+def _phase(state, problem, first_step, n_steps, driving, samples, progress, total, clock, chunk, run_dir, row=0):
+    """Run ``n_steps`` from ``first_step`` in chunks, reporting progress; samples go from ``row`` on.
 
     Returns the next sample row, the phase's wall seconds and the CPU seconds
     of this thread in the kernel (what other load on the machine does not inflate).
     """
     start = time.monotonic()
     cpu = 0.0
-    row, done = 0, 0
+    done = 0
     while done < n_steps:
         n = min(chunk, n_steps - done)
         tick = time.thread_time()
@@ -168,12 +168,17 @@ class NativeEngine:
     def inputs_digest(self, setup: model.Setup) -> str:
         return params.digest(params.build(setup), setup.time.total_steps)
 
-    def run(self, setup: model.Setup, run_dir: RunDir, progress: ProgressFn | None = None) -> EngineOutput:
-        return run(setup, run_dir, progress)
+    def run(self, setup: model.Setup, run_dir: RunDir, progress: ProgressFn | None = None,
+            stop=None) -> EngineOutput:
+        return run(setup, run_dir, progress, stop)
 
 
-def run(setup: model.Setup, run_dir: RunDir, progress: ProgressFn | None = None) -> EngineOutput:
-    """Settle, drive, and build the series from the kernel's samples; ``native.log`` says how it went."""
+def run(setup: model.Setup, run_dir: RunDir, progress: ProgressFn | None = None, stop=None) -> EngineOutput:
+    """Settle, drive, and build the series from the kernel's samples; ``native.log`` says how it went.
+
+    With a ``stop`` rule (:class:`pdsim.adaptive.StopRule`) the drive goes in pieces of whole
+    periods, and ends where the rule says, at most at the time grid's last period.
+    """
     run_dir.prepare({})
     compile_s = compile_seconds()
     problem = params.build(setup)
@@ -181,7 +186,11 @@ def run(setup: model.Setup, run_dir: RunDir, progress: ProgressFn | None = None)
     n_samples = grid.drive_samples
     samples = np.full((n_samples, len(SAMPLE_FIELDS)), np.nan)
     total = grid.total_steps
-    chunk = max(grid.steps_per_sample, total // PROGRESS_UPDATES, MIN_CHUNK_STEPS)
+    # whole samples per call: the kernel recomputes cos and sin of w t exactly at every sample and at
+    # the start of a call, so calls ending on samples give the trajectory of one call, bit for bit,
+    # however a run is cut (an adaptive run is the fixed-length run it stopped at)
+    k = grid.steps_per_sample
+    chunk = k * max(1, -(-max(total // PROGRESS_UPDATES, MIN_CHUNK_STEPS) // k))
     lines = [f"pdsim {__version__} native engine (numba {numba.__version__}): confinement {setup.confinement}, "
              f"drive {setup.drive.kind}, {setup.spheres.count} spheres, dt {grid.dt_s!r} s",
              f"kernels ready in {compile_s:.3g} s"]
@@ -197,11 +206,30 @@ def run(setup: model.Setup, run_dir: RunDir, progress: ProgressFn | None = None)
                             run_dir)
     settle_ke = state.kinetic_energy_J(problem.spheres.mass)
     state.start_drive(problem)
-    note(f"settled in {settle_s:.3g} s, kinetic energy {settle_ke:.6g} J; drive: {grid.drive_steps} steps")
-    rows, drive_s, drive_cpu_s = _phase(state, problem, grid.settle_steps, grid.drive_steps, True, samples,
-                                        progress, total, clock, chunk, run_dir)
-    if rows != n_samples:
-        raise RunFailed(f"the native kernel wrote {rows} samples, expected {n_samples}", run_dir.path)
+    note(f"settled in {settle_s:.3g} s, kinetic energy {settle_ke:.6g} J; drive: "
+         + (f"{grid.drive_steps} steps" if stop is None else f"up to {grid.drive_steps} steps, stopping at a target error"))
+    steps_per_period = grid.steps_per_period
+    goal = grid.drive_periods if stop is None else min(stop.first_periods, grid.drive_periods)
+    rows, done, drive_s, drive_cpu_s = 0, 0, 0.0, 0.0
+    while True:
+        n = goal * steps_per_period - done
+        rows, wall_s, cpu_s = _phase(state, problem, grid.settle_steps + done, n, True, samples, progress, total,
+                                     clock, chunk, run_dir, rows)
+        done += n
+        drive_s += wall_s
+        drive_cpu_s += cpu_s
+        if stop is None or goal >= grid.drive_periods:
+            break
+        series = from_samples(setup, dict(zip(SAMPLE_FIELDS, samples[:rows].T.copy())), engine=NativeEngine.name)
+        asked = stop(series)
+        note(f"{goal} drive periods: " + ("stop" if asked is None else f"on to {min(asked, grid.drive_periods)}"))
+        if asked is None:
+            break
+        goal = min(max(asked, goal + 1), grid.drive_periods)
+    expected = done // grid.steps_per_sample
+    if rows != expected:
+        raise RunFailed(f"the native kernel wrote {rows} samples, expected {expected}", run_dir.path)
+    samples = samples[:rows]
     wall = time.monotonic() - clock
     note(f"drive done in {drive_s:.3g} s ({drive_cpu_s:.3g} s CPU in the kernel), "
          f"{int(state.box[kernels.REBUILDS])} neighbour-list builds")
