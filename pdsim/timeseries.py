@@ -18,6 +18,7 @@ Files are ``.npz`` (compressed, exact doubles) written atomically.
 from __future__ import annotations
 
 import json
+import zipfile
 from dataclasses import dataclass, field
 from pathlib import Path
 
@@ -99,8 +100,14 @@ class TimeSeries:
             "meta": self.meta,
             "columns": list(COLUMNS),
         }
-        arrays = {name: self.frame[name].to_numpy(dtype=float) for name in COLUMNS}
-        np.savez_compressed(buf, header=np.array(json.dumps(header)), **arrays)
+        arrays = {"header": np.array(json.dumps(header))}
+        arrays.update({name: self.frame[name].to_numpy(dtype=float) for name in COLUMNS})
+        # np.savez_compressed's level 6 takes 2.5x as long as level 1 on these doubles for a file
+        # 0.5 % smaller; at level 1 saving is ~5 % of a short native run instead of ~14 %
+        with zipfile.ZipFile(buf, "w", compression=zipfile.ZIP_DEFLATED, compresslevel=1) as archive:
+            for name, array in arrays.items():
+                with archive.open(f"{name}.npy", "w", force_zip64=True) as member:
+                    np.lib.format.write_array(member, array, allow_pickle=False)
         atomic_write_bytes(Path(path), buf.getvalue())
 
     @classmethod

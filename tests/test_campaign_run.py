@@ -172,3 +172,16 @@ def test_complete_but_invalid_runs_are_listed(done, tmp_path):
     assert out.returncode == 0  # complete: rerunning would give the same
     assert "1 complete runs are invalid" in out.stdout
     assert f"[{run.name}]: a sphere left the box" in out.stdout
+
+
+def test_one_worker_process_serves_many_runs_and_each_keeps_its_own_log(tmp_path):
+    """Imports and the native kernels are loaded once per worker, not once per run."""
+    path = write_campaign(tmp_path / "c", (2.0, 3.0, 4.0, 5.0))
+    path.write_text(path.read_text().replace("[base]", '[base]\nengine = "native"'))
+    out = cli("campaign", "run", str(path), "--workers", "1")
+    assert out.returncode == 0, out.stdout + out.stderr
+    provs = provenances(path)
+    assert set(statuses(path).values()) == {"complete"} and len(provs) == 4
+    assert len({p["pid"] for p in provs.values()}) == 1
+    for run in (output_dir(path) / "runs").iterdir():
+        assert (run / "worker.log").exists() and (run / "native.log").exists()

@@ -1,24 +1,28 @@
-"""The local executor: up to N concurrent runs on this machine, one worker process each.
+"""The local executor: up to N concurrent runs on this machine, in N serving worker processes.
 
-Each run is a ``python -m pdsim.campaign.worker`` process in its own session,
-so a Ctrl-C at the terminal reaches only the runner, which then stops every
-worker with SIGTERM (the worker stops its engine's process group and marks
-the run interrupted), and SIGKILL after a grace period. A worker also gets
-SIGTERM from the kernel when the runner dies, even by SIGKILL. A process per
-run, rather than a pool, keeps one run's crash or leak from touching another.
+Each worker is a ``python -m pdsim.campaign.worker --serve`` process in its own session. It
+takes one run at a time from the runner (a run directory on its stdin) and answers with the
+run's exit status, so imports and the native kernels are loaded once per worker, not once per
+run. A worker that dies takes only its current run with it (recorded as failed with the
+worker's last output) and is replaced; a worker is also replaced after
+:data:`RUNS_PER_WORKER` runs, so a slow leak cannot build up. A Ctrl-C at the terminal reaches
+only the runner, which then stops every worker with SIGTERM (the worker stops its engine's
+process group and marks the run interrupted), and SIGKILL after a grace period. A worker also
+gets SIGTERM from the kernel when the runner dies, even by SIGKILL.
 """
 
 from __future__ import annotations
 
 import json
 import os
+import queue as queues
 import signal
 import subprocess
 import sys
+import threading
 import time
-from dataclasses import dataclass
+from dataclasses import dataclass, field
 from pathlib import Path
-from typing import IO
 
 from ..rundir import write_json
 from . import provenance
@@ -29,45 +33,123 @@ from .worker import EXIT_CODES, EXIT_INTERRUPTED
 POLL_S = 0.2
 STOP_GRACE_S = 10.0
 """How long a stopped worker has to stop its engine and mark its run before it is killed."""
+RUNS_PER_WORKER = 200
+"""Runs a worker serves before it is replaced by a fresh process."""
+WORKERS_LOG = "workers.log"
+"""In the campaign's output directory: what workers say outside any run (e.g. failing to start)."""
 
 _STATUS_OF_EXIT = {code: status for status, code in EXIT_CODES.items()} | {EXIT_INTERRUPTED: INTERRUPTED}
 
 
-@dataclass
-class _Job:
-    record: RunRecord
+@dataclass(eq=False)
+class _Worker:
     proc: subprocess.Popen
-    log: IO
+    record: RunRecord | None = None
+    served: int = 0
+    reader: threading.Thread | None = field(default=None, repr=False)
 
 
 def run_local(records: list[RunRecord], command: dict, events, workers: int) -> None:
     """Run ``records`` with at most ``workers`` at a time; ``events`` hears of each start, end and tick."""
-    queue = list(records)
-    running: list[_Job] = []
+    waiting = list(records)
+    pool: list[_Worker] = []
+    answers: queues.Queue = queues.Queue()
     try:
-        while queue or running:
-            while queue and len(running) < workers:
-                record = queue.pop(0)
-                running.append(_start(record, command))
-                events.started(record)
-            time.sleep(POLL_S)
-            for job in [j for j in running if j.proc.poll() is not None]:
-                running.remove(job)
-                job.log.close()
-                events.finished(_outcome(job.record, job.proc.returncode))
-            events.tick([j.record for j in running])
+        while waiting or any(w.record for w in pool):
+            for worker in pool:
+                if worker.record is None and waiting:
+                    _assign(worker, waiting.pop(0), events)
+            while waiting and len(pool) < workers:
+                worker = _start(command, answers, waiting[0].path.parent.parent / WORKERS_LOG)
+                pool.append(worker)
+                _assign(worker, waiting.pop(0), events)
+            try:
+                worker, code = answers.get(timeout=POLL_S)
+            except queues.Empty:
+                worker = None
+            while worker is not None:
+                _answered(worker, code, pool, events)
+                try:
+                    worker, code = answers.get_nowait()
+                except queues.Empty:
+                    worker = None
+            events.tick([w.record for w in pool if w.record])
+        for worker in pool:
+            _retire(worker)
     except BaseException:
-        _stop_all(running)
+        _stop_all([w.proc for w in pool])
         raise
 
 
-def _start(record: RunRecord, command: dict) -> _Job:
-    log = open(record.worker_log, "ab")
-    argv = [sys.executable, "-m", "pdsim.campaign.worker", str(record.path),
+def _start(command: dict, answers: queues.Queue, log_path: Path) -> _Worker:
+    argv = [sys.executable, "-m", "pdsim.campaign.worker", "--serve",
             "--parent", str(os.getpid()), "--command", json.dumps(command)]
-    proc = subprocess.Popen(argv, stdin=subprocess.DEVNULL, stdout=log, stderr=subprocess.STDOUT,
-                            start_new_session=True, cwd=os.getcwd())
-    return _Job(record, proc, log)
+    with open(log_path, "ab") as log:
+        proc = subprocess.Popen(argv, stdin=subprocess.PIPE, stdout=subprocess.PIPE, stderr=log,
+                                start_new_session=True, cwd=os.getcwd(), text=True, bufsize=1)
+    worker = _Worker(proc)
+    worker.reader = threading.Thread(target=_read_answers, args=(worker, answers), daemon=True)
+    worker.reader.start()
+    return worker
+
+
+def _read_answers(worker: _Worker, answers: queues.Queue) -> None:
+    """The worker's answers, one exit status per line; None when its stdout closes (it ended)."""
+    for line in worker.proc.stdout:
+        try:
+            answers.put((worker, int(line)))
+        except ValueError:
+            continue
+    answers.put((worker, None))
+
+
+def _assign(worker: _Worker, record: RunRecord, events) -> None:
+    worker.record = record
+    events.started(record)
+    try:
+        worker.proc.stdin.write(f"{record.path}\n")
+        worker.proc.stdin.flush()
+    except (BrokenPipeError, OSError):
+        pass  # it died: its reader reports the end, and the run is recorded as failed
+
+
+def _answered(worker: _Worker, code: int | None, pool: list[_Worker], events) -> None:
+    if code is None:  # the worker ended
+        returncode = worker.proc.wait()
+        for pipe in (worker.proc.stdin, worker.proc.stdout):
+            try:
+                pipe.close()
+            except OSError:
+                pass
+        if worker in pool:
+            pool.remove(worker)
+        if worker.record is not None:
+            events.finished(_outcome(worker.record, returncode if returncode != 0 else 1))
+            worker.record = None
+        return
+    record, worker.record = worker.record, None
+    worker.served += 1
+    if record is not None:
+        events.finished(_outcome(record, code))
+    if worker.served >= RUNS_PER_WORKER and worker in pool:
+        pool.remove(worker)
+        _retire(worker)
+
+
+def _retire(worker: _Worker) -> None:
+    """End an idle worker: end of input, then a wait."""
+    try:
+        worker.proc.stdin.close()
+    except OSError:
+        pass
+    try:
+        worker.proc.wait(timeout=STOP_GRACE_S)
+    except subprocess.TimeoutExpired:
+        _signal(worker.proc, signal.SIGKILL)
+        worker.proc.wait()
+    if worker.reader is not None:
+        worker.reader.join(timeout=STOP_GRACE_S)
+    worker.proc.stdout.close()
 
 
 def _outcome(record: RunRecord, code: int) -> Outcome:
@@ -81,7 +163,8 @@ def _outcome(record: RunRecord, code: int) -> Outcome:
     # run shows as failed with the worker's last output rather than as silently pending.
     reason = f"signal {-code}" if code < 0 else f"exit status {code}"
     error = f"the worker process died ({reason}) without recording a result"
-    return Outcome(record.key, FAILED, record_crash(record, error, _tail(record.worker_log)))
+    tail = _tail(record.worker_log) or _tail(record.path.parent.parent / WORKERS_LOG)
+    return Outcome(record.key, FAILED, record_crash(record, error, tail))
 
 
 def _worker_error(record: RunRecord, prov: dict) -> str:
@@ -108,17 +191,22 @@ def _tail(path: Path, lines: int = 25) -> str:
         return ""
 
 
-def _stop_all(jobs: list[_Job]) -> None:
-    for job in jobs:
-        _signal(job.proc, signal.SIGTERM)
+def _stop_all(procs: list[subprocess.Popen]) -> None:
+    for proc in procs:
+        _signal(proc, signal.SIGTERM)
     deadline = time.monotonic() + STOP_GRACE_S
-    for job in jobs:
+    for proc in procs:
         try:
-            job.proc.wait(timeout=max(0.0, deadline - time.monotonic()))
+            proc.wait(timeout=max(0.0, deadline - time.monotonic()))
         except subprocess.TimeoutExpired:
-            _signal(job.proc, signal.SIGKILL)
-            job.proc.wait()
-        job.log.close()
+            _signal(proc, signal.SIGKILL)
+            proc.wait()
+        for pipe in (proc.stdin, proc.stdout):
+            try:
+                if pipe is not None:
+                    pipe.close()
+            except OSError:
+                pass
 
 
 def _signal(proc: subprocess.Popen, signum: int) -> None:

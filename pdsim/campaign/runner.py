@@ -23,6 +23,16 @@ from .keys import run_key, state_point
 from .record import COMPLETE, DAMAGED, FAILED, PENDING, RUNNING, Inspection, RunRecord, first_line, inspect, write_state
 from .spec import Campaign, Point
 
+
+def available_cores() -> int:
+    """Cores this process may run on (its CPU affinity, which containers and batch systems set),
+    the local executor's default number of workers."""
+    try:
+        return len(os.sched_getaffinity(0)) or 1
+    except (AttributeError, OSError):
+        return os.cpu_count() or 1
+
+
 EXECUTORS = ("local", "dask")
 
 
@@ -138,7 +148,7 @@ def run(campaign: Campaign, planned: list[Planned], *, executor: str = "local", 
         elif executor == "local":
             from .local import run_local
 
-            run_local(records, command, events, workers or os.cpu_count() or 1)
+            run_local(records, command, events, workers or available_cores())
         elif executor == "dask":
             from .cluster import run_dask
 
