@@ -96,6 +96,18 @@ CONFINEMENTS: dict[str, Confinement] = {
 }
 
 
+def _contact_divisor(text: str) -> float | None:
+    """N of a time step 'contact/N' (positive and finite), else None."""
+    head, _, tail = text.partition("/")
+    if head.strip() != "contact":
+        return None
+    try:
+        n = float(tail)
+    except ValueError:
+        return None
+    return n if math.isfinite(n) and n > 0 else None
+
+
 class RunConfig(Schema):
     """One particle-damper run: a box of spheres on the primary system of Fig. 1.
 
@@ -125,7 +137,8 @@ class RunConfig(Schema):
     particles: CountOrZero | None = Field(None, description="number of spheres (default: the confinement's, 15 or 250)")
     drive: str = Field("coupled", description=f"one of {', '.join(DRIVES)}")
     dt: str | float = Field("auto", description="'paper' (8.75e-8 s, Table 1), 'auto' (1/50 of the Hertz contact "
-                            "time) or seconds; rounded down so a period is a whole number of steps and samples")
+                            "time), 'contact/N' (1/N of it) or seconds; rounded down so a period is a whole "
+                            "number of steps and samples")
     samples_per_period: Count = Field(200, description="samples per drive period (at least 8)",
                                       json_schema_extra=flag("samples-per-period"))
     settle_s: float = Field(0.1, ge=0, description="time the bed settles in the resting box before the drive, s",
@@ -169,8 +182,9 @@ class RunConfig(Schema):
     @classmethod
     def _dt_kind(cls, value):
         if isinstance(value, str):
-            if value not in ("paper", "auto"):
-                raise ConfigError("dt", f"must be 'paper', 'auto' or a time in seconds, got {value!r}")
+            if value not in ("paper", "auto") and _contact_divisor(value) is None:
+                raise ConfigError("dt", f"must be 'paper', 'auto', 'contact/N' (the Hertz contact time over N) or a "
+                                  f"time in seconds, got {value!r}")
         elif not value > 0:
             raise ConfigError("dt", f"must be positive, got {value!r}")
         return value
@@ -347,6 +361,8 @@ class RunConfig(Schema):
             return PAPER_DT_S
         if self.dt == "auto":
             return AUTO_DT_CONTACT_FRACTION * self.contact_time_s
+        if isinstance(self.dt, str):
+            return self.contact_time_s / _contact_divisor(self.dt)
         return float(self.dt)
 
     @property

@@ -128,3 +128,17 @@ def test_a_config_is_frozen_and_replace_validates():
         c.periods = 3
     with pytest.raises(ConfigError, match="periods"):
         c.replace(periods=0)
+
+
+def test_a_time_step_as_a_fraction_of_the_contact_time():
+    base = dict(confinement="q1d", frequency_hz=160.0, accel_g=3.4)
+    auto, fiftieth = RunConfig(**base), RunConfig(**base, dt="contact/50")
+    assert fiftieth.dt_s == auto.dt_s
+    twentieth = RunConfig(**base, dt="contact/20")
+    assert twentieth.requested_dt_s == pytest.approx(auto.contact_time_s / 20)
+    assert twentieth.dt_s <= twentieth.requested_dt_s  # rounded down to whole steps per sample
+    for bad in ("contact/0", "contact/x", "contact/inf", "contacts/20"):
+        with pytest.raises(ConfigError, match="contact/N"):
+            RunConfig(**base, dt=bad)
+    with pytest.raises(ConfigError, match="1/10 of the Hertz contact time"):
+        RunConfig(**base, dt="contact/5")
