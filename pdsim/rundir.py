@@ -31,6 +31,12 @@ def atomic_write_bytes(path: Path, data: bytes) -> None:
 
     An OSError (a full disk, a read-only file system) names ``path`` and leaves no temporary file.
     """
+    atomic_write(path, lambda handle: handle.write(data))
+
+
+def atomic_write(path: Path, write) -> None:
+    """:func:`atomic_write_bytes` for a writer: ``write(handle)`` writes the contents into the open
+    temporary file, so a large file need not be held in memory first."""
     path = Path(path)
     try:
         path.parent.mkdir(parents=True, exist_ok=True)
@@ -40,7 +46,7 @@ def atomic_write_bytes(path: Path, data: bytes) -> None:
     try:
         os.fchmod(fd, 0o644)  # mkstemp makes files private; results are for others on the machine too
         with os.fdopen(fd, "wb") as handle:
-            handle.write(data)
+            write(handle)
             handle.flush()
             os.fsync(handle.fileno())
         os.replace(tmp, path)

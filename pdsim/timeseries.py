@@ -26,7 +26,7 @@ import numpy as np
 import pandas as pd
 
 from .errors import ReadError
-from .rundir import atomic_write_bytes
+from .rundir import atomic_write
 
 COLUMNS = (
     "t_s",
@@ -90,9 +90,6 @@ class TimeSeries:
         return self.frame[name].to_numpy()
 
     def save(self, path: Path) -> None:
-        import io
-
-        buf = io.BytesIO()
         header = {
             "sample_interval_s": self.sample_interval_s,
             "samples_per_period": self.samples_per_period,
@@ -103,12 +100,15 @@ class TimeSeries:
         arrays = {"header": np.array(json.dumps(header))}
         arrays.update({name: self.frame[name].to_numpy(dtype=float) for name in COLUMNS})
         # np.savez_compressed's level 6 takes 2.5x as long as level 1 on these doubles for a file
-        # 0.5 % smaller; at level 1 saving is ~5 % of a short native run instead of ~14 %
-        with zipfile.ZipFile(buf, "w", compression=zipfile.ZIP_DEFLATED, compresslevel=1) as archive:
-            for name, array in arrays.items():
-                with archive.open(f"{name}.npy", "w", force_zip64=True) as member:
-                    np.lib.format.write_array(member, array, allow_pickle=False)
-        atomic_write_bytes(Path(path), buf.getvalue())
+        # 0.5 % smaller; at level 1 saving is ~5 % of a short native run instead of ~14 %. The
+        # archive goes straight into the file: a full-length series is tens of MB.
+        def write(handle) -> None:
+            with zipfile.ZipFile(handle, "w", compression=zipfile.ZIP_DEFLATED, compresslevel=1) as archive:
+                for name, array in arrays.items():
+                    with archive.open(f"{name}.npy", "w", force_zip64=True) as member:
+                        np.lib.format.write_array(member, array, allow_pickle=False)
+
+        atomic_write(Path(path), write)
 
     @classmethod
     def load(cls, path: Path) -> "TimeSeries":

@@ -220,7 +220,7 @@ def run(setup: model.Setup, run_dir: RunDir, progress: ProgressFn | None = None,
         drive_cpu_s += cpu_s
         if stop is None or goal >= grid.drive_periods:
             break
-        series = from_samples(setup, dict(zip(SAMPLE_FIELDS, samples[:rows].T.copy())), engine=NativeEngine.name)
+        series = from_samples(setup, dict(zip(SAMPLE_FIELDS, samples[:rows].T)), engine=NativeEngine.name)
         asked = stop(series)
         note(f"{goal} drive periods: " + ("stop" if asked is None else f"on to {min(asked, grid.drive_periods)}"))
         if asked is None:
@@ -233,7 +233,7 @@ def run(setup: model.Setup, run_dir: RunDir, progress: ProgressFn | None = None,
     wall = time.monotonic() - clock
     note(f"drive done in {drive_s:.3g} s ({drive_cpu_s:.3g} s CPU in the kernel), "
          f"{int(state.box[kernels.REBUILDS])} neighbour-list builds")
-    columns = dict(zip(SAMPLE_FIELDS, samples.T.copy()))
+    columns = dict(zip(SAMPLE_FIELDS, samples.T))  # views: the series' frame copies them once
     timings = {"compile_s": compile_s, "loop_s": [settle_s, drive_s], "drive_cpu_s": drive_cpu_s}
     meta = {"settle_ke_J": settle_ke, **timings}
     return EngineOutput(from_samples(setup, columns, engine=NativeEngine.name, extra_meta=meta), wall, timings)

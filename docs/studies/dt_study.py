@@ -1,0 +1,119 @@
+"""The time-step study: m and eta against dt, each dt judged against the paper's 8.75e-8 s.
+
+    python docs/studies/dt_study.py TABLE.csv [TABLE.csv ...] [--out docs/results]
+
+TABLE: ``pdsim campaign collect`` of campaigns/dt_160hz.toml and dt_8hz.toml (pooled rows over
+seeds). For every state point and quantity, each ``contact/N`` time step is compared with the
+paper's dt by the agreement rule of ``pdsim crossval`` (:class:`pdsim.crossval.Row`: within three
+combined errors, or 1 %, or 0.005). The chosen fraction for ``dt = "auto"`` is the largest dt (the
+smallest N) at which every point agrees, and every smaller dt too. Writes dt_study.csv, .md and
+.png to ``--out``.
+"""
+
+from __future__ import annotations
+
+import argparse
+import sys
+from pathlib import Path
+
+import pandas as pd
+
+from pdsim.compare import POINT, QUANTITIES
+from pdsim.crossval import Row
+
+REFERENCE = "paper"
+
+
+def divisor(dt: str) -> float:
+    return float(str(dt).partition("/")[2]) if str(dt).startswith("contact/") else float("nan")
+
+
+def study(frame: pd.DataFrame) -> pd.DataFrame:
+    pooled = frame[(frame["row"] == "pooled") & (frame["status"] == "complete")]
+    out = []
+    for point, group in pooled.groupby(list(POINT), sort=False):
+        by_dt = {str(r["dt"]): r for _, r in group.iterrows()}
+        if REFERENCE not in by_dt:
+            continue
+        ref = by_dt[REFERENCE]
+        for dt, other in by_dt.items():
+            for label, col in QUANTITIES[:2]:
+                row = Row(label, float(ref[col]), float(ref[f"{col}_err"]), float(other[col]),
+                          float(other[f"{col}_err"]))
+                out.append({**dict(zip(POINT, point)), "dt": dt, "N": divisor(dt), "dt_s": float(other["dt_s"])
+                            if "dt_s" in other and pd.notna(other["dt_s"]) else float("nan"),
+                            "quantity": label, "seeds": int(other["seeds"]), "paper": row.reference,
+                            "paper_err": row.reference_err, "value": row.other, "value_err": row.other_err,
+                            "difference": row.difference, "tolerance": row.tolerance, "agree": row.agree})
+    return pd.DataFrame(out)
+
+
+def chosen(table: pd.DataFrame) -> float:
+    """The smallest N whose dt and every smaller one agree with the paper's at every point."""
+    ns = sorted(n for n in table["N"].dropna().unique())
+    ok = {n: bool(table[table["N"] == n]["agree"].all()) for n in ns}
+    for n in ns:
+        if all(ok[m] for m in ns if m >= n):
+            return n
+    return float("nan")
+
+
+def figure(table: pd.DataFrame, path: Path) -> None:
+    import matplotlib
+
+    matplotlib.use("Agg")
+    import matplotlib.pyplot as plt
+
+    points = table.drop_duplicates(list(POINT))[list(POINT)].values.tolist()
+    fig, axes = plt.subplots(2, 1, figsize=(8, 7), sharex=True)
+    for ax, (label, _) in zip(axes, QUANTITIES[:2]):
+        for conf, f, accel in points:
+            rows = table[(table["confinement"] == conf) & (table["frequency_hz"] == f) & (table["accel_g"] == accel)
+                         & (table["quantity"] == label)]
+            fine = rows[rows["dt"] != REFERENCE].sort_values("N")
+            ref = rows[rows["dt"] == REFERENCE].iloc[0]
+            line = ax.errorbar(fine["N"], fine["value"], fine["value_err"], marker="o", capsize=3,
+                               label=f"{conf}, {f:g} Hz, {accel:g} g")
+            ax.axhspan(ref["value"] - ref["value_err"], ref["value"] + ref["value_err"], color=line[0].get_color(),
+                       alpha=0.15)
+            bad = fine[~fine["agree"]]
+            ax.plot(bad["N"], bad["value"], "x", color="red", ms=10)
+        ax.set_ylabel(label)
+        ax.set_xscale("log")
+    axes[-1].set_xlabel("N of dt = t_contact / N (bands: the paper's dt, ±1σ; red x: disagrees)")
+    axes[0].legend(fontsize=7, ncol=2)
+    fig.tight_layout()
+    fig.savefig(path, dpi=110)
+
+
+def main(argv=None) -> int:
+    ap = argparse.ArgumentParser(description=__doc__.splitlines()[0])
+    ap.add_argument("tables", nargs="+", type=Path)
+    ap.add_argument("--out", type=Path, default=Path("docs/results"))
+    args = ap.parse_args(argv)
+    frame = pd.concat([pd.read_csv(t) for t in args.tables], ignore_index=True)
+    table = study(frame)
+    if table.empty:
+        print("no state point has the paper's dt and others with all seeds in", file=sys.stderr)
+        return 1
+    args.out.mkdir(parents=True, exist_ok=True)
+    table.to_csv(args.out / "dt_study.csv", index=False)
+    figure(table, args.out / "dt_study.png")
+    n = chosen(table)
+    lines = ["| confinement | f (Hz) | A_γ/g | dt | quantity | seeds | value | paper's dt | difference | tolerance "
+             "| agree |", "| --- | --- | --- | --- | --- | --- | --- | --- | --- | --- | --- |"]
+    for _, r in table[table["dt"] != REFERENCE].sort_values(list(POINT) + ["quantity", "N"]).iterrows():
+        lines.append(f"| {r['confinement']} | {r['frequency_hz']:g} | {r['accel_g']:g} | {r['dt']} | {r['quantity']} "
+                     f"| {r['seeds']} | {r['value']:.4f} ± {r['value_err']:.4f} | {r['paper']:.4f} ± "
+                     f"{r['paper_err']:.4f} | {r['difference']:+.4f} | {r['tolerance']:.4f} | "
+                     f"{'yes' if r['agree'] else '**no**'} |")
+    fine = table[table["dt"] != REFERENCE]
+    lines.append(f"\n{int(fine['agree'].sum())} of {len(fine)} comparisons agree with the paper's dt; the largest "
+                 f"dt at which every point agrees, and every smaller one too: contact/{n:g}.")
+    (args.out / "dt_study.md").write_text("\n".join(lines) + "\n")
+    print("\n".join(lines))
+    return 0
+
+
+if __name__ == "__main__":
+    raise SystemExit(main())
