@@ -10,7 +10,7 @@ time step, seeds and run length, from per-step costs measured here and now.
    ``target_error`` run needs, n x (error / target)^2 from a pilot table of correlation-aware
    errors (``--pilot``, CSV with confinement, frequency_hz, accel_g, m_over_mp_err, n_periods),
    interpolated in log A_gamma/g per confinement and frequency, times 1.125 for the checks'
-   overshoot, between the campaign's periods-at-least and the 13.12 s cap. A confinement missing
+   overshoot, between ``--min-periods`` (the first check) and the 13.12 s cap. A confinement missing
    from the pilot at a frequency borrows the nearest one's (q2d from 3d), and the table says so.
 3. Wall time: every run of the campaign (x seeds), its steps times its per-step cost plus a
    per-run overhead (``--overhead-s``), packed onto ``--workers`` cores longest first.
@@ -91,6 +91,8 @@ def main(argv=None) -> int:
     ap.add_argument("--workers", type=int, default=2)
     ap.add_argument("--seeds", type=int, nargs="+", default=[1, 2, 4])
     ap.add_argument("--overhead-s", type=float, default=0.5, help="per run outside the engine (bench_campaign)")
+    ap.add_argument("--min-periods", type=int, nargs=2, default=[100, 20], metavar=("AT_160HZ", "AT_8HZ"),
+                    help="periods an adaptive run analyses at least (its first check), at 160 and 8 Hz")
     ap.add_argument("--pilot", type=Path, action="append", help="CSV of correlation-aware errors")
     ap.add_argument("--engines", nargs="+", default=list(engines.CROSSVAL))
     args = ap.parse_args(argv)
@@ -126,7 +128,8 @@ def main(argv=None) -> int:
                             if source and source != c.confinement:
                                 borrowed.add((c.confinement, c.frequency_hz, source))
                             cap = math.floor(13.12 * c.frequency_hz + 1e-9) - c.transient
-                            periods = c.periods if math.isnan(need) else int(min(cap, max(20, OVERSHOOT * need)))
+                            least = args.min_periods[0] if c.frequency_hz > 50 else args.min_periods[1]
+                            periods = c.periods if math.isnan(need) else int(min(cap, max(least, OVERSHOOT * need)))
                         steps = c.total_steps_for(periods)
                         run_s.append(steps * cost[(engine, c.confinement, float(c.frequency_hz))] * 1e-6
                                      + args.overhead_s)
