@@ -48,8 +48,11 @@ def wait_for(condition, timeout_s: float, what: str) -> None:
 def test_resume_after_the_runner_is_stopped(tmp_path, signum, exit_status):
     path = write_campaign(tmp_path, (1.5, 2.0, 2.5, 3.0, 3.5), periods=6)
     runs = output_dir(path) / "runs"
+    # a shell starts background jobs with SIGINT ignored, and Python then keeps it ignored: give the
+    # runner the default a terminal's Ctrl-C meets, whatever started pytest
     runner = subprocess.Popen([sys.executable, "-m", "pdsim.cli", "campaign", "run", str(path), "--workers", "2"],
-                              stdout=subprocess.PIPE, stderr=subprocess.PIPE, text=True)
+                              stdout=subprocess.PIPE, stderr=subprocess.PIPE, text=True,
+                              preexec_fn=lambda: signal.signal(signal.SIGINT, signal.SIG_DFL))
     try:
         wait_for(lambda: any(runs.glob("*/result.json")), 120, "the first complete run")
         runner.send_signal(signum)

@@ -139,8 +139,11 @@ def _gone_within(pids: list[int], seconds: float) -> bool:
 
 
 def _start(args: list[str], cwd: Path) -> subprocess.Popen:
+    # SIGINT as a terminal's Ctrl-C meets it, even when pytest runs as a background job (which a
+    # shell starts with SIGINT ignored, and Python then keeps ignored)
     return subprocess.Popen([sys.executable, "-m", "pdsim.cli", *args], cwd=cwd, stdout=subprocess.PIPE,
-                            stderr=subprocess.PIPE, text=True, start_new_session=True)
+                            stderr=subprocess.PIPE, text=True, start_new_session=True,
+                            preexec_fn=lambda: signal.signal(signal.SIGINT, signal.SIG_DFL))
 
 
 LONG = ["--confinement", "q1d", "--frequency", "160", "--accel", "3", "--periods", "100000", "--transient", "0"]
