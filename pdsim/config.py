@@ -23,7 +23,7 @@ from .timegrid import TimeGrid
 PAPER_DT_S = 8.75e-8
 """Table 1's time step."""
 
-AUTO_DT_CONTACT_FRACTION = 1.0 / 50.0
+AUTO_DT_CONTACT_FRACTION = 1.0 / 20.0
 """``dt auto``: this fraction of the shortest Hertz contact time at the largest expected impact speed."""
 
 MAX_DT_CONTACT_FRACTION = 1.0 / 10.0
@@ -136,7 +136,7 @@ class RunConfig(Schema):
     transient: CountOrZero = Field(20, description="periods run and discarded before the analysed ones")
     particles: CountOrZero | None = Field(None, description="number of spheres (default: the confinement's, 15 or 250)")
     drive: str = Field("coupled", description=f"one of {', '.join(DRIVES)}")
-    dt: str | float = Field("auto", description="'paper' (8.75e-8 s, Table 1), 'auto' (1/50 of the Hertz contact "
+    dt: str | float = Field("auto", description="'paper' (8.75e-8 s, Table 1), 'auto' (1/20 of the Hertz contact "
                             "time), 'contact/N' (1/N of it) or seconds; rounded down so a period is a whole "
                             "number of steps and samples")
     samples_per_period: Count = Field(200, description="samples per drive period (at least 8)",

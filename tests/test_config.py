@@ -72,7 +72,7 @@ def test_period_holds_whole_steps_and_samples_and_dt_never_grows():
 
 def test_auto_dt_resolves_the_contact():
     c = small_config(dt="auto")
-    assert c.contact_time_s / c.dt_s >= 50
+    assert c.contact_time_s / c.dt_s >= 20  # AUTO_DT_CONTACT_FRACTION, docs/timestep.md
 
 
 def test_paper_particle_mass_and_confinement_defaults():
@@ -132,11 +132,11 @@ def test_a_config_is_frozen_and_replace_validates():
 
 def test_a_time_step_as_a_fraction_of_the_contact_time():
     base = dict(confinement="q1d", frequency_hz=160.0, accel_g=3.4)
-    auto, fiftieth = RunConfig(**base), RunConfig(**base, dt="contact/50")
-    assert fiftieth.dt_s == auto.dt_s
-    twentieth = RunConfig(**base, dt="contact/20")
-    assert twentieth.requested_dt_s == pytest.approx(auto.contact_time_s / 20)
-    assert twentieth.dt_s <= twentieth.requested_dt_s  # rounded down to whole steps per sample
+    auto = RunConfig(**base)
+    assert RunConfig(**base, dt="contact/20").dt_s == auto.dt_s  # auto's fraction (docs/timestep.md)
+    fiftieth = RunConfig(**base, dt="contact/50")
+    assert fiftieth.requested_dt_s == pytest.approx(auto.contact_time_s / 50)
+    assert fiftieth.dt_s <= fiftieth.requested_dt_s  # rounded down to whole steps per sample
     for bad in ("contact/0", "contact/x", "contact/inf", "contacts/20"):
         with pytest.raises(ConfigError, match="contact/N"):
             RunConfig(**base, dt=bad)

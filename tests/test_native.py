@@ -98,11 +98,14 @@ def test_bounce_on_a_resting_floor_has_the_restitution_of_eq6(tmp_path, confinem
         config = small_config(
             confinement=confinement, particles=1, drive="kinematic", accel_g=None, amplitude_m=1e-9,
             frequency_hz=20.0, periods=4, transient=0, blocks=2, samples_per_period=1000, settle_s=0.0,
-            drop_height_m=0.02, material=material, engine="native",
+            drop_height_m=0.02, material=material, engine="native", dt="contact/50",
         )
         measured, expected = _rebound_ratio(config, tmp_path / str(k))
-        # the damping sees the half-step velocity: O(dt) in e, under 1 % at dt auto
+        # the damping sees the half-step velocity: O(dt) in e, under 1 % at t_c/50, and under 2.5 %
+        # at auto's t_c/20 (docs/timestep.md: no shift of m or eta is seen at the study's resolution)
         assert measured == pytest.approx(expected, rel=1e-2), scale
+        coarse, _ = _rebound_ratio(config.replace(dt="auto"), tmp_path / f"auto{k}")
+        assert coarse == pytest.approx(expected, rel=2.5e-2), scale
 
 
 @pytest.mark.parametrize("frequency, accel", [(160.0, 3.0), (8.0, 4.6)])

@@ -16,6 +16,7 @@ import argparse
 import sys
 from pathlib import Path
 
+import numpy as np
 import pandas as pd
 
 from pdsim.compare import POINT, QUANTITIES
@@ -30,6 +31,9 @@ def divisor(dt: str) -> float:
 
 def study(frame: pd.DataFrame) -> pd.DataFrame:
     pooled = frame[(frame["row"] == "pooled") & (frame["status"] == "complete")]
+    runs = frame[frame["row"] == "run"].copy()
+    runs["dt"] = runs["dt"].astype(str)
+    dt_s = runs.groupby(list(POINT) + ["dt"])["dt_s"].first()  # the pooled rows do not carry it
     out = []
     for point, group in pooled.groupby(list(POINT), sort=False):
         by_dt = {str(r["dt"]): r for _, r in group.iterrows()}
@@ -40,11 +44,32 @@ def study(frame: pd.DataFrame) -> pd.DataFrame:
             for label, col in QUANTITIES[:2]:
                 row = Row(label, float(ref[col]), float(ref[f"{col}_err"]), float(other[col]),
                           float(other[f"{col}_err"]))
-                out.append({**dict(zip(POINT, point)), "dt": dt, "N": divisor(dt), "dt_s": float(other["dt_s"])
-                            if "dt_s" in other and pd.notna(other["dt_s"]) else float("nan"),
+                out.append({**dict(zip(POINT, point)), "dt": dt, "N": divisor(dt), "dt_s": float(dt_s[(*point, dt)]),
                             "quantity": label, "seeds": int(other["seeds"]), "paper": row.reference,
                             "paper_err": row.reference_err, "value": row.other, "value_err": row.other_err,
                             "difference": row.difference, "tolerance": row.tolerance, "agree": row.agree})
+    return pd.DataFrame(out)
+
+
+def trends(table: pd.DataFrame) -> pd.DataFrame:
+    """Per point and quantity, a weighted straight line through all time steps, value = a + b dt/t_c
+    (t_c from the contact/N runs: N dt), and the shift it predicts at each tested dt against the paper's:
+    a systematic time-step error shows as a slope, noise does not."""
+    out = []
+    for key, rows in table.groupby(list(POINT) + ["quantity"], sort=False):
+        fine = rows[rows["dt"] != REFERENCE]
+        t_c = float((fine["N"] * fine["dt_s"]).median())
+        h = rows["dt_s"].to_numpy(float) / t_c
+        y, e = rows["value"].to_numpy(float), rows["value_err"].to_numpy(float)
+        w = 1.0 / e**2
+        hm, ym = np.average(h, weights=w), np.average(y, weights=w)
+        sxx = float(np.sum(w * (h - hm) ** 2))
+        b = float(np.sum(w * (h - hm) * (y - ym)) / sxx)
+        b_err = float(1.0 / np.sqrt(sxx))
+        h_paper = float(rows[rows["dt"] == REFERENCE]["dt_s"].iloc[0]) / t_c
+        for n in sorted(fine["N"].unique()):
+            out.append({**dict(zip(list(POINT) + ["quantity"], key)), "N": n, "slope": b, "slope_err": b_err,
+                        "shift": b * (1.0 / n - h_paper), "shift_err": b_err * (1.0 / n - h_paper)})
     return pd.DataFrame(out)
 
 
@@ -110,6 +135,16 @@ def main(argv=None) -> int:
     fine = table[table["dt"] != REFERENCE]
     lines.append(f"\n{int(fine['agree'].sum())} of {len(fine)} comparisons agree with the paper's dt; the largest "
                  f"dt at which every point agrees, and every smaller one too: contact/{n:g}.")
+    slopes = trends(table)
+    slopes.to_csv(args.out / "dt_trends.csv", index=False)
+    lines += ["", "Straight-line fits over all six time steps (value = a + b dt/t_c), and the shift they predict "
+              "at t_c/10 against the paper's dt:", "",
+              "| confinement | f (Hz) | A_γ/g | quantity | slope b | b / σ_b | shift at t_c/10 |",
+              "| --- | --- | --- | --- | --- | --- | --- |"]
+    for _, r in slopes[slopes["N"] == slopes["N"].min()].iterrows():
+        lines.append(f"| {r['confinement']} | {r['frequency_hz']:g} | {r['accel_g']:g} | {r['quantity']} | "
+                     f"{r['slope']:+.4f} ± {r['slope_err']:.4f} | {r['slope'] / r['slope_err']:+.1f} | "
+                     f"{r['shift']:+.4f} ± {abs(r['shift_err']):.4f} |")
     (args.out / "dt_study.md").write_text("\n".join(lines) + "\n")
     print("\n".join(lines))
     return 0
