@@ -85,6 +85,37 @@ def makespan(costs: list[float], workers: int) -> float:
     return max(loads)
 
 
+def check(args, pilots) -> int:
+    """Estimate a campaign that has been run, with the costs of the last study.json, against its runs."""
+    from pdsim.campaign.runner import plan, survey
+
+    last = json.loads(RESULTS.read_text())
+    cost = {tuple(k.split("/")[:2]) + (float(k.split("/")[2]),): v for k, v in last["per_step_us"].items()}
+    pilot = pd.concat([pd.read_csv(p) for p in pilots], ignore_index=True)
+    pilot = pilot[pilot["row"] == "run"] if "row" in pilot.columns else pilot
+    campaign, points = spec.load(args.check)
+    planned = plan(campaign, points)
+    inspections = survey(planned)
+    rows = []
+    for p in planned:
+        c, result = p.point.config, inspections[p.key].result
+        need, _ = needed_periods(pilot, c.confinement, c.frequency_hz, c.target_accel_g, c.target_error or 1.0)
+        periods = c.periods if not c.adaptive else int(min(c.planned_periods, max(c.periods, OVERSHOOT * need)))
+        est = c.total_steps_for(periods) * cost[(c.engine, c.confinement, float(c.frequency_hz))] * 1e-6
+        rows.append({"confinement": c.confinement, "accel_g": round(c.target_accel_g, 3), "periods_estimated": periods,
+                     "periods_run": result.n_periods if result else None, "run_s_estimated": est + args.overhead_s,
+                     "engine_s_run": result.wall_s if result else None})
+    table = pd.DataFrame(rows)
+    print(table.round(2).to_string(index=False))
+    print(f"\nestimated {table['run_s_estimated'].sum():.1f} s of runs, "
+          f"{makespan(list(table['run_s_estimated']), args.workers):.1f} s on {args.workers} workers; "
+          f"the runs took {table['engine_s_run'].sum():.1f} s in the engines")
+    out = RESULTS.with_name("study_check.json")
+    out.write_text(json.dumps({"date_utc": time.strftime("%Y-%m-%d %H:%M:%S", time.gmtime()),
+                               "campaign": str(args.check), "runs": rows}, indent=2) + "\n")
+    return 0
+
+
 def main(argv=None) -> int:
     ap = argparse.ArgumentParser(description=__doc__.splitlines()[0])
     ap.add_argument("--target-error", type=float, default=0.01, help="absolute error of m/m_p (0.01)")
@@ -95,8 +126,12 @@ def main(argv=None) -> int:
                     help="periods an adaptive run analyses at least (its first check), at 160 and 8 Hz")
     ap.add_argument("--pilot", type=Path, action="append", help="CSV of correlation-aware errors")
     ap.add_argument("--engines", nargs="+", default=list(engines.CROSSVAL))
+    ap.add_argument("--check", type=Path, help="a campaign file that has been run: its estimate against the "
+                    "wall time its runs took, from the per-step costs of the last study.json")
     args = ap.parse_args(argv)
     pilots = args.pilot or [ROOT / "docs" / "results" / "crossval_seeds.csv"]
+    if args.check:
+        return check(args, pilots)
     pilot = pd.concat([pd.read_csv(p) for p in pilots], ignore_index=True)
     if "row" in pilot.columns:
         pilot = pilot[pilot["row"] == "run"]

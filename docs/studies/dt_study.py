@@ -117,6 +117,8 @@ def main(argv=None) -> int:
     ap.add_argument("--out", type=Path, default=Path("docs/results"))
     args = ap.parse_args(argv)
     frame = pd.concat([pd.read_csv(t) for t in args.tables], ignore_index=True)
+    # a campaign that does not sweep accel_g has it only as the result's target_accel_g
+    frame["accel_g"] = frame["accel_g"].fillna(frame["target_accel_g"]) if "accel_g" in frame else frame["target_accel_g"]
     table = study(frame)
     if table.empty:
         print("no state point has the paper's dt and others with all seeds in", file=sys.stderr)
@@ -133,18 +135,26 @@ def main(argv=None) -> int:
                      f"{r['paper_err']:.4f} | {r['difference']:+.4f} | {r['tolerance']:.4f} | "
                      f"{'yes' if r['agree'] else '**no**'} |")
     fine = table[table["dt"] != REFERENCE]
-    lines.append(f"\n{int(fine['agree'].sum())} of {len(fine)} comparisons agree with the paper's dt; the largest "
-                 f"dt at which every point agrees, and every smaller one too: contact/{n:g}.")
+    bad = fine[~fine["agree"]]
+    where = "; ".join(sorted({f"{r['confinement']} {r['frequency_hz']:g} Hz {r['accel_g']:g} g at {r['dt']}"
+                              for _, r in bad.iterrows()}))
+    lines.append(f"\n{int(fine['agree'].sum())} of {len(fine)} comparisons agree with the paper's dt"
+                 + (f" (not: {where})" if where else "") + "; the largest dt at which every point agrees, and "
+                 + "every smaller one too: " + (f"contact/{n:g}." if n == n else "none by this rule alone."))
     slopes = trends(table)
     slopes.to_csv(args.out / "dt_trends.csv", index=False)
     lines += ["", "Straight-line fits over all six time steps (value = a + b dt/t_c), and the shift they predict "
               "at t_c/10 against the paper's dt:", "",
               "| confinement | f (Hz) | A_γ/g | quantity | slope b | b / σ_b | shift at t_c/10 |",
               "| --- | --- | --- | --- | --- | --- | --- |"]
-    for _, r in slopes[slopes["N"] == slopes["N"].min()].iterrows():
+    first = slopes[slopes["N"] == slopes["N"].min()]
+    for _, r in first.iterrows():
         lines.append(f"| {r['confinement']} | {r['frequency_hz']:g} | {r['accel_g']:g} | {r['quantity']} | "
                      f"{r['slope']:+.4f} ± {r['slope_err']:.4f} | {r['slope'] / r['slope_err']:+.1f} | "
                      f"{r['shift']:+.4f} ± {abs(r['shift_err']):.4f} |")
+    worst = float((first["slope"] / first["slope_err"]).abs().max())
+    lines.append(f"\nThe largest |b / σ_b| is {worst:.1f}: " + ("no point shows a trend with the time step."
+                 if worst < 2 else "at least one point shows a trend with the time step."))
     (args.out / "dt_study.md").write_text("\n".join(lines) + "\n")
     print("\n".join(lines))
     return 0
