@@ -29,13 +29,13 @@ def main(argv=None) -> int:
     ap.add_argument("--accel", type=float, default=3.4)
     args = ap.parse_args(argv)
     from pdsim import analysis, statistics  # noqa: F401  (everything a run imports, before the baseline)
-    from pdsim.config import PAPER_DURATION_S, RunConfig
+    from pdsim.config import RunConfig, paper_periods
     from pdsim.native import engine
     from pdsim.run import simulate
 
     engine.compile_seconds()
     transient = 20
-    periods = int(PAPER_DURATION_S * args.frequency) - transient
+    periods = paper_periods(args.frequency, transient)
     config = RunConfig(engine="native", confinement=args.confinement, frequency_hz=args.frequency,
                        accel_g=args.accel, transient=transient, periods=periods)
     baseline = _peak_mb()

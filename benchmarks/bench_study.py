@@ -37,7 +37,7 @@ import pandas as pd
 
 from pdsim import engines, model
 from pdsim.campaign import spec
-from pdsim.config import RunConfig
+from pdsim.config import RunConfig, paper_periods
 from pdsim.rundir import RunDir
 
 HERE = Path(__file__).resolve().parent
@@ -162,7 +162,7 @@ def main(argv=None) -> int:
                                                           args.target_error)
                             if source and source != c.confinement:
                                 borrowed.add((c.confinement, c.frequency_hz, source))
-                            cap = math.floor(13.12 * c.frequency_hz + 1e-9) - c.transient
+                            cap = paper_periods(c.frequency_hz, c.transient)
                             least = args.min_periods[0] if c.frequency_hz > 50 else args.min_periods[1]
                             periods = c.periods if math.isnan(need) else int(min(cap, max(least, OVERSHOOT * need)))
                         steps = c.total_steps_for(periods)

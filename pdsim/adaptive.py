@@ -71,10 +71,6 @@ class StopRule:
         """Drive periods at the first check: the transient and the least analysed periods."""
         return self.config.transient + self.config.periods
 
-    @property
-    def last_periods(self) -> int:
-        return self.config.drive_periods
-
     def __call__(self, series) -> int | None:
         """None to stop now; else the drive periods at which to ask again."""
         from . import analysis

@@ -36,6 +36,11 @@ and beyond them the step counts of absurd frequencies or time steps overflow wha
 
 PAPER_DURATION_S = 13.12
 """Simulated time of every run of the paper (section 4): the default cap of an adaptive run."""
+
+
+def paper_periods(frequency_hz: float, transient: int) -> int:
+    """Analysed periods of a run of the paper's length at ``frequency_hz`` after ``transient``."""
+    return math.floor(PAPER_DURATION_S * frequency_hz + 1e-9) - transient
 DEFAULT_BLOCKS = 10
 
 BYTES_PER_SPHERE = 2000
@@ -400,7 +405,7 @@ class RunConfig(Schema):
             return self.periods
         if self.max_periods is not None:
             return self.max_periods
-        return max(self.periods, math.floor(PAPER_DURATION_S * self.frequency_hz + 1e-9) - self.transient)
+        return max(self.periods, paper_periods(self.frequency_hz, self.transient))
 
     @property
     def drive_periods(self) -> int:

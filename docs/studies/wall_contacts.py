@@ -35,10 +35,10 @@ def placements(setup) -> dict[str, tuple[float, float, float]]:
     r = setup.spheres.radius_m
     wx, wy, h = setup.box.width_x_m, setup.box.width_y_m, setup.box.height_m
     z = setup.drive.z0_m + r + 1e-4  # just above the floor: it lands within the first steps
-    on_floor_diagonal_x = wx * (wy / 2) / wy  # the floor's diagonal runs (0, 0) -> (wx, wy)
+    # the floor's two triangles meet on the diagonal (0, 0) -> (wx, wy), which crosses y = wy/2 at x = wx/2
     return {
         "floor, off the mesh diagonal": (3 * 2 * r, wy / 2, z),
-        "floor, on the mesh diagonal": (on_floor_diagonal_x, wy / 2, z),
+        "floor, on the mesh diagonal": (wx / 2, wy / 2, z),
         "side wall y=0, on its diagonal": (wx * r / h, r - PRESS_M, z),
         "corner: floor, end wall x=0, side wall y=0": (r - PRESS_M, r - PRESS_M, z),
     }

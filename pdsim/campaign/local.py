@@ -116,11 +116,7 @@ def _assign(worker: _Worker, record: RunRecord, events) -> None:
 def _answered(worker: _Worker, code: int | None, pool: list[_Worker], events) -> None:
     if code is None:  # the worker ended
         returncode = worker.proc.wait()
-        for pipe in (worker.proc.stdin, worker.proc.stdout):
-            try:
-                pipe.close()
-            except OSError:
-                pass
+        _close_pipes(worker.proc)
         if worker in pool:
             pool.remove(worker)
         if worker.record is not None:
@@ -149,7 +145,7 @@ def _retire(worker: _Worker) -> None:
         worker.proc.wait()
     if worker.reader is not None:
         worker.reader.join(timeout=STOP_GRACE_S)
-    worker.proc.stdout.close()
+    _close_pipes(worker.proc)
 
 
 def _outcome(record: RunRecord, code: int) -> Outcome:
@@ -201,12 +197,16 @@ def _stop_all(procs: list[subprocess.Popen]) -> None:
         except subprocess.TimeoutExpired:
             _signal(proc, signal.SIGKILL)
             proc.wait()
-        for pipe in (proc.stdin, proc.stdout):
-            try:
-                if pipe is not None:
-                    pipe.close()
-            except OSError:
-                pass
+        _close_pipes(proc)
+
+
+def _close_pipes(proc: subprocess.Popen) -> None:
+    for pipe in (proc.stdin, proc.stdout):
+        try:
+            if pipe is not None and not pipe.closed:
+                pipe.close()
+        except OSError:
+            pass
 
 
 def _signal(proc: subprocess.Popen, signum: int) -> None:
