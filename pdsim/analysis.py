@@ -197,19 +197,35 @@ def _check_valid(series: TimeSeries, config: RunConfig) -> str:
     return ""
 
 
-def _quarter_impulses(series: TimeSeries, rows: np.ndarray, omega: float, phi_z: float, periods: int) -> list:
-    """Impulse of F_p per period in quarters (1)-(4) of the box motion z_1 = A cos(psi).
+def motion_phase(series: TimeSeries, rows: np.ndarray, omega: float, phi_z: float) -> np.ndarray:
+    """Phase in [0, 2 pi) of each sample window's middle within the box motion z_1 = A cos(psi), counted
+    from the start of quarter (1) of Fig. 3(a), so that quarter q (0-3) is ``phase // (pi/2)``.
 
-    With psi = w t + phi_z, the quarters of Fig. 3(a) in time order are
-    (1) psi in [pi/2, pi): below equilibrium, moving down; (2) [pi, 3pi/2):
-    below, moving up; (3) [3pi/2, 2pi): above, moving up; (4) [0, pi/2): above,
-    moving down.
+    With psi = w t + phi_z, the quarters in time order are (1) psi in [pi/2, pi): below equilibrium,
+    moving down; (2) [pi, 3pi/2): below, moving up; (3) [3pi/2, 2pi): above, moving up; (4)
+    [0, pi/2): above, moving down.
     """
     t_mid = series.column("t_s")[rows] - 0.5 * series.sample_interval_s
-    psi = np.mod(omega * t_mid + phi_z - math.pi / 2.0, 2.0 * math.pi)
-    quarter = np.minimum((psi // (math.pi / 2.0)).astype(int), 3)
+    return np.mod(omega * t_mid + phi_z - math.pi / 2.0, 2.0 * math.pi)
+
+
+def _quarter_impulses(series: TimeSeries, rows: np.ndarray, omega: float, phi_z: float, periods: int) -> list:
+    """Impulse of F_p per period in quarters (1)-(4) of the box motion (:func:`motion_phase`)."""
+    quarter = np.minimum((motion_phase(series, rows, omega, phi_z) // (math.pi / 2.0)).astype(int), 3)
     impulse = series.fp_N[rows] * series.sample_interval_s
     return [float(impulse[quarter == q].sum() / periods) for q in range(4)]
+
+
+def impulse_by_phase(series: TimeSeries, config: RunConfig) -> tuple[np.ndarray, np.ndarray]:
+    """Fig. 3(d-f): the impulse I = F_p tau of every sample window (tau the sample interval) and the
+    window's phase within the period as a fraction in [0, 1) from the start of quarter (1), gathered
+    over all analysed periods."""
+    config = adaptive.analysed(config, series)
+    rows = analysed_indices(series, config.transient, config.periods)
+    omega = config.omega_rad_s
+    phi_z = fundamentals(series, rows, omega).displacement_phase
+    phase = motion_phase(series, rows, omega, phi_z) / (2.0 * math.pi)
+    return phase, series.fp_N[rows] * series.sample_interval_s
 
 
 def analyse(

@@ -28,6 +28,7 @@ RESULT_COLUMNS = (
     "eta_over_mass_ratio", "eta_over_mass_ratio_err", "m_kg", "m_err_kg", "mp_kg", "amplitude_m",
     "particles", "valid", "invalid_reason", "n_periods", "transient_periods", "steps", "dt_s",
     "n_eff_m", "n_eff_eta", "equilibration_period", "converged", "convergence_note", "stop_reason",
+    "impulse_fraction_12",
 )
 POOLED = ("measured_accel_g", "m_over_mp", "eta_over_mass_ratio")
 """Quantities combined over the seeds of a state point in the ``pooled`` rows."""

@@ -1,0 +1,67 @@
+"""Regenerate the small campaign tables and run directories that tests/test_paper.py reads.
+
+    .venv/bin/python tests/data/paper/make_fixture.py
+
+Two tiny native campaigns (strict 1D at 160 Hz, coupled and kinematic, two seeds; quasi-1D at 8 Hz
+at Fig. 5's accelerations), collected, then copied here with only the files the report reads. The
+tests read the tables, not the campaign files, so the copies stay readable when a later kernel
+change re-keys runs.
+"""
+
+import shutil
+import subprocess
+import sys
+import tempfile
+from pathlib import Path
+
+HERE = Path(__file__).resolve().parent
+CAMPAIGNS = {
+    "tiny_160": """description = "test fixture: strict 1D at 160 Hz"
+output = "out"
+[base]
+engine = "native"
+confinement = "1d"
+frequency_hz = 160
+transient = 2
+periods = 10
+samples_per_period = 40
+[sweep]
+accel_g = [2.0, 6.0, 12.0]
+drive = ["coupled", "kinematic"]
+seeds = 2
+""",
+    "tiny_8": """description = "test fixture: quasi-1D at 8 Hz"
+output = "out"
+[base]
+engine = "native"
+confinement = "q1d"
+frequency_hz = 8
+transient = 1
+periods = 5
+samples_per_period = 40
+[sweep]
+accel_g = [4.61, 6.99, 7.56, 9.66, 10.78]
+""",
+}
+KEEP = ("config.json", "result.json", "provenance.json", "timeseries.npz")
+
+
+def main() -> int:
+    with tempfile.TemporaryDirectory() as tmp:
+        tmp = Path(tmp)
+        for name, text in CAMPAIGNS.items():
+            path = tmp / f"{name}.toml"
+            path.write_text(text)
+            for command in ("run", "collect"):
+                subprocess.run([sys.executable, "-m", "pdsim.cli", "-q", "campaign", command, str(path)], check=True)
+            shutil.copy(tmp / "out" / f"{name}.csv", HERE / f"{name}.csv")
+        shutil.rmtree(HERE / "runs", ignore_errors=True)
+        for run in (tmp / "out" / "runs").iterdir():
+            (HERE / "runs" / run.name).mkdir(parents=True)
+            for file in KEEP:
+                shutil.copy(run / file, HERE / "runs" / run.name / file)
+    return 0
+
+
+if __name__ == "__main__":
+    sys.exit(main())

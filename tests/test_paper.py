@@ -1,0 +1,165 @@
+"""The paper's figures and report: the tests behind the verdicts on synthetic data with known answers,
+and every figure and the report page from a small committed campaign table (tests/data/paper)."""
+
+import math
+import shutil
+from pathlib import Path
+
+import numpy as np
+import pandas as pd
+import pytest
+
+from pdsim.cli import main
+from pdsim.errors import ReadError
+from pdsim.paper import claims, figures, report, study
+
+DATA = Path(__file__).parent / "data" / "paper"
+TABLES = [DATA / "tiny_160.csv", DATA / "tiny_8.csv"]
+
+
+def test_a_power_law_comes_back_exactly():
+    a = np.geomspace(2.0, 6.0, 7)
+    fit = claims.power_law(a, 0.7 * a**-2.0, 0.01 * a**-2.0, 2.0, 6.0)
+    assert fit.exponent == pytest.approx(-2.0, abs=1e-12)
+    assert fit.prefactor == pytest.approx(0.7, rel=1e-12)
+    assert fit.points == 7 and fit.chi2_per_dof == pytest.approx(0.0, abs=1e-20)
+
+
+def test_the_power_law_uses_the_range_and_positive_values_only():
+    a = np.array([1.0, 2.0, 3.0, 4.0, 8.0, 9.0])
+    y = np.array([5.0, 1 / 2, 1 / 3, 1 / 4, -0.1, 1 / 9 + 10])
+    fit = claims.power_law(a, y, np.full(6, 0.01), 2.0, 8.0)
+    assert fit.exponent == pytest.approx(-1.0, abs=1e-12) and (fit.lo, fit.hi, fit.points) == (2.0, 4.0, 3)
+    assert claims.power_law(a, y, np.full(6, 0.01), 8.0, 9.0) is None
+
+
+def test_the_exponent_error_is_scaled_up_when_points_scatter_more_than_their_errors():
+    rng = np.random.default_rng(1)
+    a = np.geomspace(2.0, 6.0, 12)
+    y = a**-2.0 * np.exp(rng.normal(0, 0.05, a.size))
+    tiny = claims.power_law(a, y, 0.005 * y, 2.0, 6.0)
+    tinier = claims.power_law(a, y, 0.0005 * y, 2.0, 6.0)
+    unscaled = claims.power_law(a, y, 0.05 * y, 2.0, 6.0).exponent_err / 10  # this draw's chi2/dof is < 1
+    # errors 10x too small come back scaled to the scatter of the points, whatever their size
+    assert tiny.exponent_err == pytest.approx(tinier.exponent_err, rel=1e-9)
+    assert tiny.exponent_err == pytest.approx(unscaled * math.sqrt(tiny.chi2_per_dof), rel=1e-9)
+    assert tiny.exponent_err > 5 * unscaled
+
+
+def test_a_known_crossing_comes_back_with_its_error():
+    a = np.arange(1.0, 13.0)
+    exact = claims.crossing(a, 0.6 - 0.1 * a, np.full(a.size, 0.01))
+    assert exact.state == "crossing" and exact.at == pytest.approx(6.0, abs=1e-12)
+    rng = np.random.default_rng(7)
+    found = [claims.crossing(a, 0.6 - 0.1 * a + rng.normal(0, 0.01, a.size), np.full(a.size, 0.01)) for _ in range(400)]
+    ats = np.array([c.at for c in found])
+    assert np.mean(ats) == pytest.approx(6.0, abs=0.02)
+    # the reported error is the scatter of the crossings found in independent draws
+    assert np.median([c.err for c in found]) == pytest.approx(np.std(ats), rel=0.25)
+
+
+def test_a_noise_dip_is_not_taken_for_the_crossing():
+    a = np.arange(1.0, 11.0)
+    y = np.array([0.5, 0.4, -0.01, 0.3, 0.25, 0.15, 0.05, -0.05, -0.15, -0.25])
+    cross = claims.crossing(a, y, np.full(a.size, 0.01))
+    assert 7.0 < cross.at < 8.0
+
+
+def test_no_crossing_is_said_so():
+    a = np.arange(1.0, 6.0)
+    assert claims.crossing(a, 1 / a, np.full(5, 0.01)).state == "above"
+    assert claims.crossing(a, -1 / a, np.full(5, 0.01)).state == "below"
+    assert claims.crossing(a, 0.4 / a, np.full(5, 0.01), level=0.5).state == "below"
+
+
+def test_jumps_are_found_where_the_values_rise_sharply():
+    a = np.arange(1.0, 12.0, 0.5)
+    y = 1 / a + 0.3 * (a > 4.6) + 0.3 * (a > 7.8)
+    found = claims.jumps(a, y, np.full(a.size, 0.01), min_step=0.1)
+    assert [j.at for j in found] == [4.75, 7.75] and all(j.err == 0.25 for j in found)
+    assert claims.jumps(a, 1 / a, np.full(a.size, 0.01), 0.1) == []
+
+
+def test_bounds_and_negative_values_count_only_significant_departures():
+    a = np.array([2.0, 4.0, 8.0])
+    bound = claims.upper_bound(a, np.array([0.5, 0.3, 0.125]), np.full(3, 0.01), lambda x: 1 / x)
+    assert (bound.above, bound.worst_at) == (1, 4.0)
+    neg = claims.negative(a, np.array([0.1, -0.005, -0.05]), np.full(3, 0.01))
+    assert neg.accel_g == (8.0,) and neg.most_negative == -0.05
+
+
+def test_same_curves_pass_and_shifted_ones_differ():
+    rng = np.random.default_rng(3)
+    a = np.arange(1.0, 11.0)
+    y = 1 / a
+    e = np.full(a.size, 0.01)
+    curves = {"x": (a, y + rng.normal(0, 0.01, a.size), e), "y": (a, y + rng.normal(0, 0.01, a.size), e),
+              "z": (a, y + 0.05, e)}
+    tests = {(t.first, t.second): t for t in claims.same_curve(curves)}
+    assert not tests[("x", "y")].differ and tests[("x", "z")].differ and tests[("y", "z")].differ
+
+
+def test_a_periodic_orbit_is_told_from_chaos():
+    s = 50
+    t = np.arange(20 * s) / s
+    two = claims.periodicity(np.abs(np.sin(np.pi * t / 2)), s)
+    assert two.periodic and two.periods == 2
+    noise = claims.periodicity(np.random.default_rng(0).normal(size=20 * s), s)
+    assert not noise.periodic and noise.mismatch > 1.0
+
+
+def test_the_committed_tables_load_with_their_variants():
+    loaded = study.load(TABLES)
+    assert len(loaded.runs) == 17
+    assert set(loaded.runs["variant"]) == {"", "kinematic"}
+    points = loaded.points()
+    assert len(points) == 11 and set(points[points["frequency_hz"] == 160.0]["seeds"]) == {2}
+    assert points["m_over_mp_err"].gt(0).all()
+
+
+def test_a_variant_label_names_what_departs_from_the_paper():
+    from pdsim.config import RunConfig
+
+    base = dict(confinement="1d", frequency_hz=160, accel_g=3.0)
+    assert study.variant(RunConfig(**base)) == ""
+    label = study.variant(RunConfig(**base, particles=30, damping_factor=1.0, limit_force=True, dt="paper",
+                                    primary={"mass_kg": 1.0}))
+    assert label == "particles 30, damping x1, limit_force, dt paper, M 1 kg"
+
+
+def test_every_figure_is_drawn_from_the_committed_runs(tmp_path):
+    loaded = study.load(TABLES)
+    for name, draw in figures.FIGURES.items():
+        paths = draw(loaded, tmp_path)
+        assert [p.suffix for p in paths] == [".png", ".pdf"], name
+        assert all(p.stat().st_size > 10_000 for p in paths), name
+
+
+def test_the_report_states_a_verdict_for_every_claim(tmp_path):
+    loaded = study.load(TABLES)
+    page, files, skipped = report.write(loaded, tmp_path)
+    assert skipped == [] and len(files) == 10
+    text = page.read_text()
+    assert text.count("data:image/png;base64,") == 5
+    found = report.verdicts(loaded)
+    assert all(v.verdict in ("agrees", "partly", "disagrees", "not tested") for v in found)
+    assert all(v.finding for v in found)
+    # the kinematic variant is in the runs, so the coupling claim is tested, not skipped
+    coupling = next(v for v in found if "kinematic drive" in v.claim)
+    assert coupling.verdict != "not tested" and "kinematic:" in coupling.finding
+    assert "git_commit" not in text and "pdsim" in text and "Provenance" in text
+    assert (tmp_path / "claims.md").read_text().count("| **") == len(found)
+
+
+def test_report_command_writes_the_page_and_refuses_a_missing_source(tmp_path, capsys):
+    assert main(["report", *map(str, TABLES), "--out", str(tmp_path)]) == 0
+    assert (tmp_path / "report.html").exists() and (tmp_path / "fig2.pdf").exists()
+    assert main(["report", str(tmp_path / "nothing.csv"), "--out", str(tmp_path)]) == 4
+    assert "nothing.csv" in capsys.readouterr().err
+
+
+def test_figure_command_says_what_is_missing(tmp_path, capsys):
+    assert main(["figure", "fig4", str(TABLES[0]), "--out", str(tmp_path)]) == 4
+    assert "no state point" in capsys.readouterr().err
+    assert main(["figure", "fig2", str(TABLES[0]), "--out", str(tmp_path)]) == 0
+    assert (tmp_path / "fig2.png").exists()
