@@ -163,3 +163,10 @@ def test_figure_command_says_what_is_missing(tmp_path, capsys):
     assert "no state point" in capsys.readouterr().err
     assert main(["figure", "fig2", str(TABLES[0]), "--out", str(tmp_path)]) == 0
     assert (tmp_path / "fig2.png").exists()
+
+
+def test_a_run_in_two_campaigns_counts_once(tmp_path):
+    shutil.copytree(DATA / "runs", tmp_path / "runs")
+    shutil.copy(TABLES[0], tmp_path / "copy.csv")
+    loaded = study.load([TABLES[0], tmp_path / "copy.csv"])
+    assert len(loaded.runs) == 12 and set(loaded.points()["seeds"]) == {2}

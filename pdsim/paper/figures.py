@@ -181,10 +181,10 @@ def fig3(study: Study, out_dir: Path) -> list[Path]:
         which = np.clip(np.digitize(phase, bins) - 1, 0, 99)
         mean = np.bincount(which, impulse_mN_s, 100) / np.maximum(np.bincount(which, minlength=100), 1)
         ax.plot(phase, impulse_mN_s, ",", color="0.6", alpha=0.3, rasterized=True)
-        ax.plot(0.5 * (bins[1:] + bins[:-1]), mean, "k-", lw=0.9, label="mean over the periods")
+        ax.plot(0.5 * (bins[1:] + bins[:-1]), mean, "-", color="tab:red", lw=1.2, label="mean per 1/100 period")
         for q in range(1, 4):
             ax.axvline(q / 4, color="grey", lw=0.5)
-        top = np.percentile(impulse_mN_s, 99.9) if impulse_mN_s.size else 1.0
+        top = np.percentile(impulse_mN_s, 99.5) if impulse_mN_s.size else 1.0
         for q in range(4):
             ax.text(q / 4 + 0.125, 0.92, f"({q + 1})", transform=ax.get_xaxis_transform(), ha="center", fontsize=7)
         ax.set_ylim(min(0.0, float(mean.min())) * 1.1, top * 1.15 if top > 0 else 1.0)
@@ -192,6 +192,8 @@ def fig3(study: Study, out_dir: Path) -> list[Path]:
         ax.set_ylabel("$-I$ per sample (mN s)")
         ax.set_title(f"({panel}) $A_\\gamma/g$ = {run['measured_accel_g']:.2f}, seed {int(run['seed'])}, "
                      f"{int(run['n_periods'])} periods", loc="left", fontsize=8)
+        if row == 0:
+            ax.legend(frameon=False, loc="center right")
         if row == 2:
             ax.set_xlabel("phase within the period, from the start of quarter (1)")
     fig.suptitle("Fig. 3: strict 1D at 160 Hz", fontsize=9)
@@ -258,6 +260,12 @@ def knob(variant: str) -> str:
     return variant.split(" ")[0].rstrip(",") if variant else "paper"
 
 
+def _natural(label: str) -> tuple:
+    """Sort key of variant labels by their numbers: 'particles 5' before 'particles 10'."""
+    return tuple((0, float(part), "") if part.replace(".", "", 1).isdigit() else (1, 0.0, part)
+                 for part in label.replace("x", " ").replace(",", " ").split())
+
+
 def sensitivity(study: Study, out_dir: Path) -> list[Path]:
     """m/m_p of the strict 1D column at 160 Hz against A_gamma/g, one panel per model choice, each with
     the paper's model beside the variants."""
@@ -273,7 +281,8 @@ def sensitivity(study: Study, out_dir: Path) -> list[Path]:
     for ax, name in zip(axes.flat, knobs):
         ax.errorbar(base["measured_accel_g"], base["m_over_mp"], yerr=base["m_over_mp_err"], color="k", marker="o",
                     ms=3, lw=0.9, capsize=1.5, label="paper's model")
-        for i, (label, rows_v) in enumerate(points[points["variant"].map(knob) == name].groupby("variant")):
+        variants = points[points["variant"].map(knob) == name].groupby("variant")
+        for i, (label, rows_v) in enumerate(sorted(variants, key=lambda item: _natural(item[0]))):
             ax.errorbar(rows_v["measured_accel_g"], rows_v["m_over_mp"], yerr=rows_v["m_over_mp_err"],
                         marker="sdv^<>"[i % 6], ms=3, lw=0.8, capsize=1.5, label=label)
         ax.axhline(0, color="grey", lw=0.5)

@@ -69,6 +69,10 @@ def load(paths: list[Path]) -> Study:
         frames.append(_complete_runs(frame, source))
         sources.append(source)
     runs = pd.concat(frames, ignore_index=True) if frames else pd.DataFrame()
+    if not runs.empty:
+        # the same run (same key: same configuration, engine and model) in two campaigns is one run,
+        # not two seeds
+        runs = runs.drop_duplicates("key", ignore_index=True)
     if runs.empty:
         raise ReadError(Path(paths[0]) if paths else Path("."), "no complete, valid run in the given campaigns")
     return Study(runs, tuple(sources))
