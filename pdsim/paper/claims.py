@@ -83,6 +83,8 @@ class Crossing:
     lo: float = math.nan
     hi: float = math.nan
     """The range of A_gamma/g searched."""
+    stays_below: bool = False
+    """At least half of the points above the crossing are below the level: a change of sign, not a dip."""
 
 
 def crossing(accel_g, values, errors, level: float = 0.0, half_width: int = 2) -> Crossing:
@@ -114,7 +116,8 @@ def crossing(accel_g, values, errors, level: float = 0.0, half_width: int = 2) -
         c, cov, _ = _line(a[i:i + 2], y[i:i + 2], np.where(pair > 0, pair, 1.0))
     at = -c[0] / c[1]
     grad = np.array([-1.0 / c[1], c[0] / c[1] ** 2])
-    return Crossing("crossing", float(at), float(math.sqrt(grad @ cov @ grad)), **span)
+    stays = bool(np.mean(y[i + 1:] <= 0) >= 0.5)
+    return Crossing("crossing", float(at), float(math.sqrt(grad @ cov @ grad)), stays_below=stays, **span)
 
 
 @dataclass(frozen=True)

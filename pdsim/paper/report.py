@@ -47,7 +47,7 @@ class Verdict:
     source: str
     finding: str
     verdict: str
-    """'agrees', 'disagrees', 'partly' or 'not tested'."""
+    """'agrees', 'disagrees', 'partly', 'inconclusive' (the runs cannot decide) or 'not tested' (no runs)."""
 
 
 def _pm(value: float, err: float, digits: int = 2) -> str:
@@ -110,8 +110,14 @@ def _high_frequency(points: pd.DataFrame) -> list[Verdict]:
     lines, agree = [], []
     for conf in _confinements(points):
         cross = claims.crossing(*_curve(points, conf, "m_over_mp"))
-        if cross.state == "crossing":
-            lines.append(f"{figures.LABELS[conf]}: m = 0 at A<sub>γ</sub>/g = {_pm(cross.at, cross.err)}")
+        neg = claims.negative(*_curve(points, conf, "m_over_mp"))
+        significant = f"; lowest m/m<sub>p</sub> {_pm(neg.most_negative, neg.most_negative_err, 3)} at {neg.most_negative_at:.1f}"
+        if cross.state == "crossing" and not cross.stays_below:
+            lines.append(f"{figures.LABELS[conf]}: m dips below 0 at A<sub>γ</sub>/g = {_pm(cross.at, cross.err)} "
+                         f"but is positive again above" + significant)
+            agree.append(False)
+        elif cross.state == "crossing":
+            lines.append(f"{figures.LABELS[conf]}: m = 0 at A<sub>γ</sub>/g = {_pm(cross.at, cross.err)}" + significant)
             agree.append(abs(cross.at - 6.0) <= ABOUT + 3 * cross.err)
         else:
             lines.append(f"{figures.LABELS[conf]}: m stays {'positive' if cross.state == 'above' else 'negative'} "
@@ -276,11 +282,18 @@ def sensitivity_table(study: Study) -> pd.DataFrame:
     rows = []
     for label, group in points.groupby("variant"):
         cross = claims.crossing(group["measured_accel_g"], group["m_over_mp"], group["m_over_mp_err"])
+        neg = claims.negative(group["measured_accel_g"], group["m_over_mp"], group["m_over_mp_err"])
+        if cross.state == "crossing" and cross.stays_below:
+            zero = _pm(cross.at, cross.err)
+        elif cross.state == "crossing":
+            zero = f"a dip at {_pm(cross.at, cross.err)}, positive again above"
+        else:
+            zero = f"none: m {'> 0' if cross.state == 'above' else '< 0'} over {cross.lo:.1f}-{cross.hi:.1f}"
+        proper = cross.state == "crossing" and cross.stays_below
         rows.append({"variant": label or "paper's model", "knob": figures.knob(label), "points": len(group),
                      "seeds": int(group["seeds"].min()), "m_p/M": float(group["mass_ratio"].mean()),
-                     "zero of m (A_γ/g)": _pm(cross.at, cross.err) if cross.state == "crossing"
-                     else f"none: m {'> 0' if cross.state == 'above' else '< 0'} over {cross.lo:.1f}-{cross.hi:.1f}",
-                     "at": cross.at, "err": cross.err,
+                     "zero of m (A_γ/g)": zero, "points < 0 by > 2σ": len(neg.accel_g),
+                     "at": cross.at if proper else math.nan, "err": cross.err if proper else math.nan,
                      "lowest m/m_p": _pm(float(group['m_over_mp'].min()),
                                         float(group.loc[group['m_over_mp'].idxmin(), 'm_over_mp_err']), 3)})
     return pd.DataFrame(rows)
@@ -301,9 +314,22 @@ def _coupling(study: Study) -> Verdict:
             shifts.append(f"{row['variant']}: {row['at'] - paper['at']:+.2f}")
     finding = (f"zero of m, coupled: {paper['zero of m (A_γ/g)']}; kinematic: {kin['zero of m (A_γ/g)']}. "
                "Shift of the zero by each model choice: " + ("; ".join(shifts) or "none found"))
-    kinematic_negative = math.isfinite(kin["at"])
-    verdict = "disagrees" if kinematic_negative and math.isfinite(paper["at"]) and abs(kin["at"] - paper["at"]) < 3 * math.hypot(kin["err"], paper["err"]) else (
-        "agrees" if not kinematic_negative and math.isfinite(paper["at"]) else "partly")
+    base = study.where(frequency_hz=160.0, confinement="1d", engine="native").points()
+    base = base[base["variant"] == ""]
+    coupled_negative = claims.negative(base["measured_accel_g"], base["m_over_mp"], base["m_over_mp_err"])
+    finding += (f". Below zero by more than 2σ under the coupled drive: {len(coupled_negative.accel_g)} of "
+                f"{coupled_negative.points} points (lowest m/m<sub>p</sub> "
+                f"{_pm(coupled_negative.most_negative, coupled_negative.most_negative_err, 3)})")
+    coupled_zero, kinematic_zero = math.isfinite(paper["at"]), math.isfinite(kin["at"])
+    if not coupled_zero or not coupled_negative.accel_g:
+        # with no m < 0 under the coupled drive there is nothing for the kinematic drive to hide
+        verdict = "inconclusive"
+    elif not kinematic_zero:
+        verdict = "agrees"
+    elif abs(kin["at"] - paper["at"]) <= 3 * math.hypot(kin["err"], paper["err"]):
+        verdict = "disagrees"
+    else:
+        verdict = "partly"
     return Verdict(claim, "sec. 5.2", finding, verdict)
 
 
@@ -394,10 +420,11 @@ def write(study: Study, out_dir: Path) -> tuple[Path, list[Path], list[str]]:
              "<p>Each claim of the paper is quoted with its section; the finding is computed from the runs listed "
              "below (seed means, errors the larger of the seed spread and the runs' correlation-aware errors). "
              "Verdicts: <span class=agrees>agrees</span>, <span class=partly>partly</span>, "
-             "<span class=disagrees>disagrees</span>, <span class=not>not tested</span>.</p>",
+             "<span class=disagrees>disagrees</span>, <span class=not>inconclusive</span> (the runs cannot decide), "
+             "<span class=not>not tested</span> (no runs).</p>",
              "<h2>Claims</h2><table><tr><th>the paper says</th><th>where</th><th>our runs show</th><th>verdict</th></tr>"]
     for v in found:
-        css = v.verdict.split()[0]
+        css = {"not tested": "not", "inconclusive": "not"}.get(v.verdict, v.verdict)
         parts.append(f"<tr><td>{v.claim}</td><td>{v.source}</td><td>{v.finding}</td><td class={css}>{v.verdict}</td></tr>")
     parts.append("</table>")
     table = sensitivity_table(study)
