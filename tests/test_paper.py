@@ -15,6 +15,8 @@ from pdsim.paper import claims, figures, report, study
 
 DATA = Path(__file__).parent / "data" / "paper"
 TABLES = [DATA / "tiny_160.csv", DATA / "tiny_8.csv"]
+ALL = [*TABLES, DATA / "tiny_fr.csv"]
+"""A frequency response of three points besides the strict 1D and the 8 Hz runs."""
 
 
 def test_a_power_law_comes_back_exactly():
@@ -128,7 +130,7 @@ def test_a_variant_label_names_what_departs_from_the_paper():
 
 
 def test_every_figure_is_drawn_from_the_committed_runs(tmp_path):
-    loaded = study.load(TABLES)
+    loaded = study.load(ALL)
     for name, draw in figures.FIGURES.items():
         paths = draw(loaded, tmp_path)
         assert [p.suffix for p in paths] == [".png", ".pdf"], name
@@ -136,13 +138,13 @@ def test_every_figure_is_drawn_from_the_committed_runs(tmp_path):
 
 
 def test_the_report_states_a_verdict_for_every_claim(tmp_path):
-    loaded = study.load(TABLES)
+    loaded = study.load(ALL)
     page, files, skipped = report.write(loaded, tmp_path)
-    assert skipped == [] and len(files) == 10
+    assert skipped == [] and len(files) == 12
     text = page.read_text()
-    assert text.count("data:image/png;base64,") == 5
+    assert text.count("data:image/png;base64,") == 6
     found = report.verdicts(loaded)
-    assert all(v.verdict in ("agrees", "partly", "disagrees", "not tested") for v in found)
+    assert all(v.verdict in ("agrees", "partly", "disagrees", "inconclusive", "not tested") for v in found)
     assert all(v.finding for v in found)
     # the kinematic variant is in the runs, so the coupling claim is tested, not skipped
     coupling = next(v for v in found if "kinematic drive" in v.claim)
@@ -170,3 +172,29 @@ def test_a_run_in_two_campaigns_counts_once(tmp_path):
     shutil.copy(TABLES[0], tmp_path / "copy.csv")
     loaded = study.load([TABLES[0], tmp_path / "copy.csv"])
     assert len(loaded.runs) == 12 and set(loaded.points()["seeds"]) == {2}
+
+
+def test_the_frequency_response_example_validates_and_a_two_point_version_runs(tmp_path):
+    from pdsim.campaign import spec
+
+    campaign, points = spec.load(Path(__file__).parents[1] / "campaigns" / "frequency_response.toml")
+    freqs = sorted({p.config.frequency_hz for p in points})
+    assert len(points) == 32 and freqs[0] == pytest.approx(5.0) and freqs[-1] == pytest.approx(300.0)
+    small = tmp_path / "fr.toml"
+    small.write_text("""description = "two-point frequency response"
+output = "out"
+[base]
+engine = "native"
+confinement = "q1d"
+accel_g = 3.4
+transient = 1
+periods = 3
+samples_per_period = 40
+[sweep]
+frequency_hz = [40, 160]
+""")
+    assert main(["-q", "campaign", "run", "--workers", "1", str(small)]) == 0
+    assert main(["figure", "frequency_response", str(small), "--out", str(tmp_path)]) == 0
+    assert (tmp_path / "frequency_response.png").stat().st_size > 10_000
+    # one frequency is no response: refused with the reason, exit 4
+    assert main(["figure", "frequency_response", str(TABLES[0]), "--out", str(tmp_path)]) == 4

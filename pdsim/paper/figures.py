@@ -119,9 +119,7 @@ def fig4(study: Study, out_dir: Path) -> list[Path]:
 
 
 def _load_run(run_dir: str) -> tuple[TimeSeries, RunConfig]:
-    path = Path(run_dir)
-    config = RunConfig.model_validate(json.loads((path / "config.json").read_text()))
-    return TimeSeries.load(path / "timeseries.npz"), config
+    return TimeSeries.load(Path(run_dir) / "timeseries.npz"), _load_run_config(run_dir)
 
 
 def nearest_run(runs: pd.DataFrame, accel_g: float) -> pd.Series:
@@ -297,4 +295,52 @@ def sensitivity(study: Study, out_dir: Path) -> list[Path]:
     return _save(fig, out_dir, "sensitivity")
 
 
-FIGURES = {"fig2": fig2, "fig3": fig3, "fig4": fig4, "fig5": fig5, "sensitivity": sensitivity}
+def frequency_response(study: Study, out_dir: Path, min_frequencies: int = 2) -> list[Path]:
+    """m/m_p and eta/(m_p/M) against the drive frequency f and against f/f_0, one series per confinement
+    and target acceleration, with the primary's resonance f_0 = sqrt(K/M)/2 pi marked and the
+    quasi-static (f < f_0) and inertial (f > f_0) regimes of sections 5-6 labelled."""
+    runs = study.baseline().runs
+    points = study.baseline().points()
+    counts = points.groupby(["confinement", "target_accel_g", "engine"])["frequency_hz"].nunique()
+    swept = counts[counts >= min_frequencies]
+    if swept.empty:
+        raise ValueError(f"frequency_response: no damper was run at {min_frequencies} or more frequencies")
+    f0 = _load_run_config(runs["run_dir"].iloc[0]).primary.natural_frequency_hz
+    fig, axes = plt.subplots(2, 2, figsize=(7.0, 5.5))
+    for (conf, accel, engine), _ in swept.items():
+        rows = points[(points["confinement"] == conf) & (points["target_accel_g"] == accel)
+                      & (points["engine"] == engine)].sort_values("frequency_hz")
+        label = f"{LABELS[conf]}, {accel:g} g" + ("" if engine == "native" else " (LIGGGHTS)")
+        for col, (ax_f, ax_r) in (("m_over_mp", axes[:, 0]), ("eta_over_mass_ratio", axes[:, 1])):
+            for ax, x in ((ax_f, rows["frequency_hz"]), (ax_r, rows["frequency_hz"] / f0)):
+                ax.errorbar(x, rows[col], yerr=rows[f"{col}_err"], marker=MARKERS[conf], color=COLOURS[conf],
+                            mfc=COLOURS[conf] if engine == "native" else "white", ms=4, lw=0.8, capsize=1.5,
+                            label=label)
+    for ax in axes[0]:
+        ax.axvline(f0, color="k", ls="--", lw=0.7)
+        ax.set_xlabel("drive frequency f (Hz)")
+    for ax in axes[1]:
+        ax.axvline(1.0, color="k", ls="--", lw=0.7)
+        ax.set_xlabel("$f/f_0$")
+    for ax, (col, name) in zip(axes.flat, (("m", M_LABEL), ("eta", ETA_LABEL), ("m", M_LABEL), ("eta", ETA_LABEL))):
+        ax.set_xscale("log")
+        ax.set_ylabel(name)
+        ax.grid(True, which="both", lw=0.2)
+        ax.axhline(0.0, color="grey", lw=0.5)
+        ax.text(0.02, 0.04, "quasi-static\n$f < f_0$", transform=ax.transAxes, fontsize=7, va="bottom")
+        ax.text(0.98, 0.04, "inertial\n$f > f_0$", transform=ax.transAxes, fontsize=7, va="bottom", ha="right")
+    axes[0, 0].text(f0, 1.0, f" $f_0$ = {f0:.2f} Hz", transform=axes[0, 0].get_xaxis_transform(), fontsize=7,
+                    va="top")
+    axes[0, 0].legend(frameon=False, fontsize=6)
+    for ax, panel in zip(axes.flat, "abcd"):
+        ax.set_title(f"({panel})", loc="left", fontsize=8)
+    fig.suptitle("Frequency response: the primary's resonance $f_0$ parts the two regimes", fontsize=9)
+    return _save(fig, out_dir, "frequency_response")
+
+
+def _load_run_config(run_dir: str) -> RunConfig:
+    return RunConfig.model_validate(json.loads((Path(run_dir) / "config.json").read_text()))
+
+
+FIGURES = {"fig2": fig2, "fig3": fig3, "fig4": fig4, "fig5": fig5, "sensitivity": sensitivity,
+           "frequency_response": frequency_response}

@@ -409,7 +409,9 @@ def write(study: Study, out_dir: Path) -> tuple[Path, list[Path], list[str]]:
     drawn, skipped = {}, []
     for name, draw in figures.FIGURES.items():
         try:
-            drawn[name] = draw(study, out_dir)
+            # the paper's studies share a few accelerations across 8 and 160 Hz: a frequency
+            # response needs a sweep
+            drawn[name] = draw(study, out_dir, min_frequencies=3) if name == "frequency_response" else draw(study, out_dir)
         except ValueError as err:
             skipped.append(f"{name}: {err}")
     found = verdicts(study)
@@ -432,7 +434,8 @@ def write(study: Study, out_dir: Path) -> tuple[Path, list[Path], list[str]]:
         parts.append("<h2>What moves the zero of m (strict 1D, 160 Hz)</h2>")
         parts.append(table.drop(columns=["at", "err"]).to_html(index=False, border=0))
     captions = {"fig2": "Fig. 2, 160 Hz", "fig3": "Fig. 3, strict 1D at 160 Hz", "fig4": "Fig. 4, 8 Hz",
-                "fig5": "Fig. 5, quasi-1D at 8 Hz", "sensitivity": "Sensitivity of m in strict 1D at 160 Hz"}
+                "fig5": "Fig. 5, quasi-1D at 8 Hz", "sensitivity": "Sensitivity of m in strict 1D at 160 Hz",
+                "frequency_response": "Frequency response"}
     for name, paths in drawn.items():
         parts.append(f"<h2>{captions[name]}</h2>{_embed(paths[0])}")
     if skipped:

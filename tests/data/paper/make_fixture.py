@@ -3,7 +3,7 @@
     .venv/bin/python tests/data/paper/make_fixture.py
 
 Two tiny native campaigns (strict 1D at 160 Hz, coupled and kinematic, two seeds; quasi-1D at 8 Hz
-at Fig. 5's accelerations), collected, then copied here with only the files the report reads. The
+at Fig. 5's accelerations; quasi-1D at 3.4 g at 10, 40 and 160 Hz), collected, then copied here with only the files the report reads. The
 tests read the tables, not the campaign files, so the copies stay readable when a later kernel
 change re-keys runs.
 """
@@ -41,6 +41,18 @@ periods = 5
 samples_per_period = 40
 [sweep]
 accel_g = [4.61, 6.99, 7.56, 9.66, 10.78]
+""",
+    "tiny_fr": """description = "test fixture: a frequency response of quasi-1D at 3.4 g"
+output = "out"
+[base]
+engine = "native"
+confinement = "q1d"
+accel_g = 3.4
+transient = 2
+periods = 4
+samples_per_period = 40
+[sweep]
+frequency_hz = [10, 40, 160]
 """,
 }
 KEEP = ("config.json", "result.json", "provenance.json", "timeseries.npz")
