@@ -327,11 +327,11 @@ def frequency_response(study: Study, out_dir: Path, min_frequencies: int = 2) ->
         ax.set_ylabel(name)
         ax.grid(True, which="both", lw=0.2)
         ax.axhline(0.0, color="grey", lw=0.5)
-        ax.text(0.02, 0.04, "quasi-static\n$f < f_0$", transform=ax.transAxes, fontsize=7, va="bottom")
-        ax.text(0.98, 0.04, "inertial\n$f > f_0$", transform=ax.transAxes, fontsize=7, va="bottom", ha="right")
-    axes[0, 0].text(f0, 1.0, f" $f_0$ = {f0:.2f} Hz", transform=axes[0, 0].get_xaxis_transform(), fontsize=7,
+        ax.text(0.02, 0.97, "quasi-static\n$f < f_0$", transform=ax.transAxes, fontsize=7, va="top")
+        ax.text(0.98, 0.97, "inertial\n$f > f_0$", transform=ax.transAxes, fontsize=7, va="top", ha="right")
+    axes[0, 0].text(f0, 0.8, f" $f_0$ = {f0:.2f} Hz", transform=axes[0, 0].get_xaxis_transform(), fontsize=7,
                     va="top")
-    axes[0, 0].legend(frameon=False, fontsize=6)
+    axes[0, 0].legend(frameon=False, fontsize=6, loc="lower right")
     for ax, panel in zip(axes.flat, "abcd"):
         ax.set_title(f"({panel})", loc="left", fontsize=8)
     fig.suptitle("Frequency response: the primary's resonance $f_0$ parts the two regimes", fontsize=9)
