@@ -206,6 +206,9 @@ class PairTest:
     p_value: float
     largest_z: float
     largest_at: float
+    largest_diff: float = math.nan
+    """The largest |first - second| over the common points, and where."""
+    largest_diff_at: float = math.nan
 
     @property
     def differ(self) -> bool:
@@ -221,15 +224,16 @@ def same_curve(curves: dict[str, tuple], decimals: int = 3) -> list[PairTest]:
         table1 = {round(float(a), decimals): (y, e) for a, y, e in zip(*c1)}
         table2 = {round(float(a), decimals): (y, e) for a, y, e in zip(*c2)}
         common = sorted(set(table1) & set(table2))
-        z = np.array([(table1[a][0] - table2[a][0]) / math.hypot(table1[a][1], table2[a][1]) for a in common])
+        diff = np.array([table1[a][0] - table2[a][0] for a in common])
+        z = diff / np.array([math.hypot(table1[a][1], table2[a][1]) for a in common])
         keep = np.isfinite(z)
-        z, at = z[keep], np.array(common)[keep]
+        z, at, diff = z[keep], np.array(common)[keep], diff[keep]
         if z.size == 0:
             continue
         chi2 = float(np.sum(z**2))
-        worst = int(np.argmax(np.abs(z)))
+        worst, widest = int(np.argmax(np.abs(z))), int(np.argmax(np.abs(diff)))
         out.append(PairTest(n1, n2, int(z.size), chi2, float(stats.chi2.sf(chi2, z.size)), float(z[worst]),
-                            float(at[worst])))
+                            float(at[worst]), float(abs(diff[widest])), float(at[widest])))
     return out
 
 

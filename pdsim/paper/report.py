@@ -167,7 +167,8 @@ def _confinement_test(points: pd.DataFrame, where: str, source: str) -> Verdict:
             if test.differ:
                 differ.append(f"{name}: {figures.LABELS[test.first]} vs {figures.LABELS[test.second]} "
                               f"(χ² = {test.chi2:.1f} for {test.points} points, p = {test.p_value:.1g}; largest "
-                              f"{test.largest_z:+.1f}σ at A<sub>γ</sub>/g = {test.largest_at:g})")
+                              f"{test.largest_z:+.1f}σ at A<sub>γ</sub>/g = {test.largest_at:g}; largest difference "
+                              f"{test.largest_diff:.3f} at {test.largest_diff_at:g})")
     if not tested:
         return Verdict(f"lateral confinement changes neither m nor η ({where})", source,
                        "fewer than two confinements at common accelerations", "not tested")
