@@ -239,8 +239,8 @@ def same_curve(curves: dict[str, tuple], decimals: int = 3) -> list[PairTest]:
 
 @dataclass(frozen=True)
 class Periodicity:
-    """How closely a signal repeats after n drive periods (n = 1..4): the best n and the rms
-    difference x(t) - x(t - nT) over the rms of x about its mean."""
+    """How closely a signal repeats after n drive periods (n = 1..4): the shortest n that repeats (else
+    the closest) and the rms difference x(t) - x(t - nT) over the rms of x about its mean."""
 
     periods: int
     mismatch: float
@@ -264,6 +264,9 @@ def periodicity(signal, samples_per_period: int, max_periods: int = 4) -> Period
         if x.size <= 2 * lag:
             break
         mismatch = float(np.sqrt(np.mean((x[lag:] - x[:-lag]) ** 2))) / spread if spread > 0 else 0.0
-        if mismatch < best.mismatch - 1e-12:
+        if mismatch < PERIODIC_MISMATCH:
+            # the shortest period that repeats (an orbit of 2 T also repeats after 4 T)
+            return Periodicity(n, mismatch)
+        if mismatch < best.mismatch:
             best = Periodicity(n, mismatch)
     return best
