@@ -77,6 +77,15 @@ def _matrix(pp: float, pw: float) -> str:
     return " ".join(_num(v) for v in m.ravel())
 
 
+SLIVER_DEG = 0.27
+"""A wall triangle with a smaller angle gets :data:`MESH_CURVATURE_DEG`: LIGGGHTS stops on an angle below its
+default curvature, 0.256235 degrees (and warns below 0.5); a deck it accepts stays as it was."""
+MESH_CURVATURE_DEG = 1e-5
+"""``curvature`` of the walls' mesh for such slivers, as LIGGGHTS suggests: faces meeting at less than this
+angle are one surface (no edge contact). The walls' faces meet at 0 (a quad's diagonal) or 90 degrees,
+so this is the same surface test as the default; decks that do not need it leave it out."""
+
+
 def context(setup: Setup) -> dict:
     """Every value the templates use, computed from the model."""
     spheres, drive, time, primary = setup.spheres, setup.drive, setup.time, setup.primary
@@ -142,6 +151,8 @@ def context(setup: Setup) -> dict:
         "thermo_every": max(time.steps_per_sample, time.total_steps // PROGRESS_LINES),
         "sentinel": SENTINEL,
         "box": box,
+        "walls_curvature": (MESH_CURVATURE_DEG if not spheres.strict_1d and geometry.smallest_facet_angle_deg(
+            geometry.wall_triangles(box)) < SLIVER_DEG else None),
     }
 
 

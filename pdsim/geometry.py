@@ -138,3 +138,17 @@ def wall_triangles(box: Box) -> list:
         + _quad((wx, wy, 0), (0, wy, 0), (0, wy, h), (wx, wy, h), (0, -1, 0))
         + _quad((0, wy, 0), (0, 0, 0), (0, 0, h), (0, wy, h), (1, 0, 0))
     )
+
+
+def smallest_facet_angle_deg(facets: list) -> float:
+    """The smallest interior angle of the triangles (normal, (p0, p1, p2)), degrees: LIGGGHTS refuses a
+    mesh with an angle below its ``curvature`` (0.256 degrees by default), as tall walls of narrow
+    boxes at low frequency have."""
+    smallest = 180.0
+    for _, points in facets:
+        p = [np.asarray(v, dtype=float) for v in points]
+        for k in range(3):
+            a, b = p[(k + 1) % 3] - p[k], p[(k + 2) % 3] - p[k]
+            cos = float(np.dot(a, b) / (np.linalg.norm(a) * np.linalg.norm(b)))
+            smallest = min(smallest, math.degrees(math.acos(max(-1.0, min(1.0, cos)))))
+    return smallest

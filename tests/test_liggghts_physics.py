@@ -105,3 +105,17 @@ def test_short_coupled_q1d_run_at_160hz(tmp_path):
     assert result.eta > 0.0
     assert 2.5 < result.measured_accel_g < 3.5
     assert (RunDir(tmp_path).result).exists()
+
+
+def test_tall_narrow_walls_are_accepted_by_liggghts(tmp_path):
+    """At 8 Hz and 10.78 g the q1d column's walls rise some 40 widths, with triangle angles near 0.1
+    degree, below LIGGGHTS's default curvature: the deck sets a smaller one (it stopped with 'Bad
+    mesh' before), and the spheres keep touching the walls."""
+    from pdsim import deck, model
+
+    config = small_config(frequency_hz=8.0, accel_g=10.78, periods=1, transient=0, blocks=1, samples_per_period=8,
+                          engine="liggghts")
+    assert " curvature 1e-05" in deck.render(model.setup(config))["in.pdsim"]
+    assert " curvature" not in deck.render(model.setup(small_config(engine="liggghts")))["in.pdsim"]
+    result = simulate(config, tmp_path)
+    assert result.valid and 9.0 < result.measured_accel_g < 12.5
