@@ -253,7 +253,7 @@ def _periodic(study: Study) -> Verdict:
         return Verdict(claim, "sec. 6.1, Fig. 5", "no quasi-1D run at 8 Hz", "not tested")
     lines, right, total = [], 0, 0
     for target, expect in zip(figures.FIG5_ACCELS, (True, True, True, False, False)):
-        near = runs[(runs["target_accel_g"] - target).abs() < 0.02]
+        near = runs[(runs["target_accel_g"] - target).abs() < 0.005]
         if near.empty:
             lines.append(f"{target}: no run")
             continue
