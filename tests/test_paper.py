@@ -139,7 +139,7 @@ def test_every_figure_is_drawn_from_the_committed_runs(tmp_path):
 
 def test_the_report_states_a_verdict_for_every_claim(tmp_path):
     loaded = study.load(ALL)
-    page, files, skipped = report.write(loaded, tmp_path)
+    page, files, skipped, _ = report.write(loaded, tmp_path)
     assert skipped == [] and len(files) == 12
     text = page.read_text()
     assert text.count("data:image/png;base64,") == 6

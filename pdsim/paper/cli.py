@@ -18,10 +18,9 @@ def cmd_report(args: argparse.Namespace) -> int:
     from . import report, study
 
     loaded = study.load(args.campaigns)
-    page, files, skipped = report.write(loaded, Path(args.out))
+    page, files, skipped, verdicts = report.write(loaded, Path(args.out))
     for line in skipped:
         print(f"not drawn: {line}")
-    verdicts = report.verdicts(loaded)
     counts = {}
     for v in verdicts:
         counts[v.verdict] = counts.get(v.verdict, 0) + 1

@@ -122,6 +122,17 @@ def _load_run(run_dir: str) -> tuple[TimeSeries, RunConfig]:
     return TimeSeries.load(Path(run_dir) / "timeseries.npz"), _load_run_config(run_dir)
 
 
+LANDING_PERIODS = 24
+"""Periods at the end of a run over which Fig. 5's landings are tested for periodicity."""
+
+
+def landing_periodicity(series: TimeSeries) -> claims.Periodicity:
+    """Does the lowest sphere's height above the floor repeat, over the last :data:`LANDING_PERIODS`?"""
+    s = series.samples_per_period
+    height = series.column("z_low_m") - series.column("z_m")
+    return claims.periodicity(height[-min(len(series), LANDING_PERIODS * s):], s)
+
+
 def nearest_run(runs: pd.DataFrame, accel_g: float) -> pd.Series:
     """The run (native first, lowest seed) whose measured A_gamma/g is closest to ``accel_g``."""
     order = runs.assign(distance=(runs["measured_accel_g"] - accel_g).abs(),
@@ -218,8 +229,7 @@ def fig5(study: Study, out_dir: Path, periods: int = 6) -> list[Path]:
         t = series.column("t_s")[last]
         floor_mm = 1e3 * series.column("z_m")[last]
         lowest_mm = 1e3 * (series.column("z_low_m")[last] - config.material.radius_m)
-        rel = series.column("z_low_m") - series.column("z_m")
-        check = claims.periodicity(rel[len(series) - 4 * periods * s:], s)
+        check = landing_periodicity(series)
         ax.plot(t / config.period_s, floor_mm, color="tab:red", lw=0.9, label="floor")
         ax.plot(t / config.period_s, lowest_mm, color="tab:blue", lw=0.9, label="lowest sphere (bottom)")
         force = ax.twinx()

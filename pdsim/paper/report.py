@@ -259,10 +259,7 @@ def _periodic(study: Study) -> Verdict:
             continue
         verdicts_here = []
         for _, run in near.iterrows():
-            series, _ = figures._load_run(run["run_dir"])
-            s = series.samples_per_period
-            rel = (series.column("z_low_m") - series.column("z_m"))[-min(len(series), 24 * s):]
-            check = claims.periodicity(rel, s)
+            check = figures.landing_periodicity(figures._load_run(run["run_dir"])[0])
             verdicts_here.append(check)
             total += 1
             right += check.periodic == expect
@@ -271,7 +268,7 @@ def _periodic(study: Study) -> Verdict:
                                  + (f"period {c.periods} T" if c.periodic else "not periodic") + f" ({c.mismatch:.2g})"
                                  for c, (_, run) in zip(verdicts_here, near.iterrows())))
     finding = ("mismatch = rms of h(t) − h(t − nT) over the spread of h, h the lowest sphere's height above the "
-               f"floor over the last 24 periods, best n ≤ 4; periodic below {claims.PERIODIC_MISMATCH}. "
+               f"floor over the last {figures.LANDING_PERIODS} periods, best n ≤ 4; periodic below {claims.PERIODIC_MISMATCH}. "
                + "; ".join(lines))
     verdict = "not tested" if not total else "agrees" if right == total else "partly" if right else "disagrees"
     return Verdict(claim, "sec. 6.1, Fig. 5", finding, verdict)
@@ -344,7 +341,7 @@ def _engines(study: Study) -> Verdict:
         if "liggghts" not in set(group["engine"]) or "native" not in set(group["engine"]):
             continue
         for accel, row in both.iterrows():
-            if any(not math.isfinite(row.get((c, e), math.nan)) for c in ("m_over_mp",) for e in ("native", "liggghts")):
+            if not all(math.isfinite(row.get(("m_over_mp", e), math.nan)) for e in ("native", "liggghts")):
                 continue
             for column, name in (("m_over_mp", "m/m<sub>p</sub>"), ("eta_over_mass_ratio", "η/(m<sub>p</sub>/M)")):
                 diff = row[(column, "native")] - row[(column, "liggghts")]
@@ -404,8 +401,9 @@ img{max-width:100%}.agrees{color:#176917}.disagrees{color:#a11}.partly{color:#a6
 details{margin:1em 0}"""
 
 
-def write(study: Study, out_dir: Path) -> tuple[Path, list[Path], list[str]]:
-    """Draw every figure the runs allow, write report.html; returns (page, figure files, figures skipped)."""
+def write(study: Study, out_dir: Path) -> tuple[Path, list[Path], list[str], list[Verdict]]:
+    """Draw every figure the runs allow, write report.html; returns (page, figure files, figures skipped,
+    the verdicts)."""
     out_dir.mkdir(parents=True, exist_ok=True)
     drawn, skipped = {}, []
     for name, draw in figures.FIGURES.items():
@@ -450,7 +448,7 @@ def write(study: Study, out_dir: Path) -> tuple[Path, list[Path], list[str]]:
     page = out_dir / "report.html"
     atomic_write_text(page, "\n".join(parts) + "\n")
     atomic_write_text(out_dir / "claims.md", claims_markdown(found, prov))
-    return page, [p for paths in drawn.values() for p in paths], skipped
+    return page, [p for paths in drawn.values() for p in paths], skipped, found
 
 
 def _plain(text: str) -> str:

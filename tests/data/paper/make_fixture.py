@@ -15,45 +15,23 @@ import tempfile
 from pathlib import Path
 
 HERE = Path(__file__).resolve().parent
+
+
+def _campaign(description: str, base: str, sweep: str) -> str:
+    """A tiny native campaign: 40 samples per period, a few periods."""
+    return (f'description = "test fixture: {description}"\noutput = "out"\n[base]\nengine = "native"\n'
+            f"samples_per_period = 40\n{base}\n[sweep]\n{sweep}\n")
+
+
 CAMPAIGNS = {
-    "tiny_160": """description = "test fixture: strict 1D at 160 Hz"
-output = "out"
-[base]
-engine = "native"
-confinement = "1d"
-frequency_hz = 160
-transient = 2
-periods = 10
-samples_per_period = 40
-[sweep]
-accel_g = [2.0, 6.0, 12.0]
-drive = ["coupled", "kinematic"]
-seeds = 2
-""",
-    "tiny_8": """description = "test fixture: quasi-1D at 8 Hz"
-output = "out"
-[base]
-engine = "native"
-confinement = "q1d"
-frequency_hz = 8
-transient = 1
-periods = 5
-samples_per_period = 40
-[sweep]
-accel_g = [4.61, 6.99, 7.56, 9.66, 10.78]
-""",
-    "tiny_fr": """description = "test fixture: a frequency response of quasi-1D at 3.4 g"
-output = "out"
-[base]
-engine = "native"
-confinement = "q1d"
-accel_g = 3.4
-transient = 2
-periods = 4
-samples_per_period = 40
-[sweep]
-frequency_hz = [10, 40, 160]
-""",
+    "tiny_160": _campaign("strict 1D at 160 Hz",
+                          'confinement = "1d"\nfrequency_hz = 160\ntransient = 2\nperiods = 10',
+                          'accel_g = [2.0, 6.0, 12.0]\ndrive = ["coupled", "kinematic"]\nseeds = 2'),
+    "tiny_8": _campaign("quasi-1D at 8 Hz", 'confinement = "q1d"\nfrequency_hz = 8\ntransient = 1\nperiods = 5',
+                        "accel_g = [4.61, 6.99, 7.56, 9.66, 10.78]"),
+    "tiny_fr": _campaign("a frequency response of quasi-1D at 3.4 g",
+                         'confinement = "q1d"\naccel_g = 3.4\ntransient = 2\nperiods = 4',
+                         "frequency_hz = [10, 40, 160]"),
 }
 KEEP = ("config.json", "result.json", "provenance.json", "timeseries.npz")
 
