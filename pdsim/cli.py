@@ -63,6 +63,10 @@ def cmd_run(args: argparse.Namespace) -> int:
         log.warning("%s", text)
     if args.seeds < 1:
         raise ConfigError("--seeds", f"must be at least 1, got {args.seeds}")
+    if args.dump_every is not None:
+        from . import frames, model
+
+        frames.schedule(model.setup(config).time, args.dump_every)  # refused before anything is launched
     engine = engines.get(config.engine)
     engine.check()  # fail before creating anything if the engine is missing
     plot_path = writable_file(plot.target(args.plot), "--plot") if args.plot else None
@@ -98,7 +102,7 @@ def _one_run(config, workdir: Path, engine, args):
     label = f"{config.confinement} {config.frequency_hz:g} Hz" + (f" seed {config.seed}" if args.seeds > 1 else "")
     progress = None if args.quiet else Progress(label, config.dt_s)
     try:
-        return simulate(config, workdir, progress, engine, overwrite=args.overwrite)
+        return simulate(config, workdir, progress, engine, overwrite=args.overwrite, dump_every=args.dump_every)
     finally:
         if progress is not None:
             progress.close()
@@ -134,6 +138,14 @@ def _pooled_summary(results) -> str:
     return "\n".join(lines)
 
 
+def _whole(text: str) -> int:
+    """An argparse type: a whole number (argparse's own message names the option)."""
+    try:
+        return int(text)
+    except ValueError:
+        raise argparse.ArgumentTypeError(f"must be a whole number, got {text!r}") from None
+
+
 def writable_file(path: Path, flag: str) -> Path:
     """``path`` if a file can be written there (its directory exists and is writable), else bad input."""
     path = Path(path)
@@ -162,6 +174,9 @@ def build_parser() -> argparse.ArgumentParser:
                      "--workdir/seed<k>; prints each and their combination (default 1)")
     run.add_argument("--json", action="store_true", help="print the result as one JSON line last")
     run.add_argument("--plot", help="write a PNG of the last periods of z, gamma, F, F_p")
+    run.add_argument("--dump-every", type=_whole, metavar="SAMPLES", help="write the spheres and the box every "
+                     "SAMPLES samples of the drive (samples_per_period of them per period) into WORKDIR/dump, "
+                     "for ParaView (bed.pvd) and OVITO (particles.dump); off by default")
     run.set_defaults(func=cmd_run)
     from .campaign.cli import register as register_campaign
     from .crossval import register as register_crossval

@@ -15,7 +15,7 @@ from functools import lru_cache
 import jinja2
 import numpy as np
 
-from . import __version__, geometry
+from . import __version__, geometry, rundir
 from .model import PROXY_GAP_DIAMETERS, Setup
 
 DECK_NAME = "in.pdsim"
@@ -156,9 +156,15 @@ def context(setup: Setup) -> dict:
     }
 
 
-def render(setup: Setup) -> dict[str, str]:
-    """The deck and its mesh files, as ``{file name: text}``."""
+def render(setup: Setup, dump=None) -> dict[str, str]:
+    """The deck and its mesh files, as ``{file name: text}``.
+
+    ``dump``: a :class:`~pdsim.frames.Schedule` of particle frames; output only, so
+    the engine's inputs digest (what a run's key holds) is that of the deck without it.
+    """
     ctx = context(setup)
+    ctx["dump"] = None if dump is None else {"first_step": dump.first_step, "every_steps": dump.every_steps,
+                                             "file": rundir.RAW_DUMP}
     env = environment()
     box = ctx["box"]
     files = {

@@ -61,8 +61,11 @@ class Engine(Protocol):
     def inputs_digest(self, setup) -> str:
         """Hash of what the engine consumes for ``setup``: equal digests compute the same numbers."""
 
-    def run(self, setup, run_dir, progress: ProgressFn | None = None, stop=None) -> EngineOutput:
+    def run(self, setup, run_dir, progress: ProgressFn | None = None, stop=None, frames=None) -> EngineOutput:
         """Run ``setup`` in ``run_dir`` (a :class:`~pdsim.rundir.RunDir`).
+
+        ``frames``: a :class:`~pdsim.frames.Recorder`, handed the spheres on its schedule's steps
+        (particle output); the run computes the same numbers with or without it.
 
         ``stop`` (engines in :data:`ADAPTIVE` only): a :class:`~pdsim.adaptive.StopRule`. The engine
         hands it the series of the drive so far at ``stop.first_periods`` drive periods and then

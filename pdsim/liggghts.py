@@ -134,17 +134,26 @@ class LiggghtsEngine:
         """Hash of the rendered deck and meshes, comments and blank lines left out."""
         return inputs_digest(deck.render(setup))
 
-    def run(self, setup: Setup, run_dir: RunDir, progress: ProgressFn | None = None) -> EngineOutput:
+    def run(self, setup: Setup, run_dir: RunDir, progress: ProgressFn | None = None, frames=None) -> EngineOutput:
+        """``frames``: a :class:`~pdsim.frames.Recorder`; LIGGGHTS dumps the spheres on its steps."""
         cmd = self.profile.argv(deck.DECK_NAME, run_dir.log.name)
-        run_dir.prepare(deck.render(setup))
+        run_dir.prepare(deck.render(setup, None if frames is None else frames.schedule))
         wall = execute(run_dir, setup.time.total_steps, progress, cmd)
         series = read_series(run_dir, setup)
+        if frames is not None:
+            read_frames(run_dir, frames)
         loops = loop_times(run_dir)
         return EngineOutput(series, wall, {"loop_s": [s for s, _ in loops]})
 
 
+UNDIGESTED = ("processors",)
+"""Deck commands left out of the digest: how the domain is cut among MPI processes decides, like the
+launcher, only the order of floating-point sums, not the model (and serially it is no cut at all)."""
+
+
 def inputs_digest(files: dict[str, str]) -> str:
-    """SHA-256 of deck files without LIGGGHTS comments (``#`` to the end of a line) and blank lines.
+    """SHA-256 of deck files without LIGGGHTS comments (``#`` to the end of a line), blank lines and
+    the :data:`UNDIGESTED` commands.
 
     The deck has no '#' inside quotes, so cutting at the first '#' is exact here.
     """
@@ -153,7 +162,7 @@ def inputs_digest(files: dict[str, str]) -> str:
         h.update(name.encode() + b"\0")
         for line in files[name].splitlines():
             text = line.partition("#")[0].strip()
-            if text:
+            if text and text.split()[0] not in UNDIGESTED:
                 h.update(" ".join(text.split()).encode() + b"\n")
     return h.hexdigest()[:16]
 
@@ -318,3 +327,19 @@ def read_series(run_dir: RunDir, setup: Setup) -> TimeSeries:
     settle_ke = float(markers["PDSIM_SETTLED"][0])
     return from_samples(setup, dict(zip(SAMPLE_FIELDS, raw.T)), engine=LiggghtsEngine.name,
                         extra_meta={"settle_ke_J": settle_ke})
+
+
+def read_frames(run_dir: RunDir, recorder) -> None:
+    """Hand the frames LIGGGHTS dumped to ``recorder``, and remove the raw dump (pdsim rewrites it)."""
+    from . import dump
+
+    raw = run_dir.raw_dump
+    shots = dump.frames_from_text(raw, recorder.dt_s, recorder.schedule.first_step)
+    expected = recorder.schedule.steps
+    got = np.array([f.step for f in shots], dtype=np.int64)
+    if not np.array_equal(got, expected):
+        raise ReadError(raw, f"frames at steps {got[:3].tolist()}..., expected {expected[:3].tolist()}... "
+                        f"({len(got)} of {len(expected)})")
+    for f in shots:
+        recorder.add(f.step, f.ids, f.x_m, f.v_m_s)
+    raw.unlink()

@@ -14,7 +14,7 @@ from pathlib import Path
 
 import numpy as np
 
-from . import adaptive, analysis, engines, model
+from . import adaptive, analysis, dump, engines, frames, model
 from .config import RunConfig
 from .errors import ReadError
 from .rundir import RunDir, atomic_write_bytes, write_json
@@ -24,25 +24,32 @@ log = logging.getLogger(__name__)
 
 
 def simulate(config: RunConfig, workdir: Path, progress=None, engine: engines.Engine | None = None,
-             overwrite: bool = False) -> analysis.Result:
+             overwrite: bool = False, dump_every: int | None = None) -> analysis.Result:
     """Run ``config`` in ``workdir`` and analyse it; keeps every file in ``workdir``.
 
     ``engine``: an engine instance with its profile; default the registry's ``config.engine``.
     A finished run already in ``workdir`` is replaced only with ``overwrite``; a directory of
     files pdsim did not write is refused (:meth:`~pdsim.rundir.RunDir.claim`).
+    ``dump_every``: also write the spheres every this many samples of the drive into
+    ``workdir/dump`` (:mod:`pdsim.dump`). Output only: the run and its key are the same without it.
     """
     engine = engine or engines.get(config.engine)
     engine.check()
     setup = model.setup(config)
+    recorder = None if dump_every is None else frames.Recorder(frames.schedule(setup.time, dump_every),
+                                                               setup.time.dt_s)
     run_dir = RunDir(Path(workdir))
     run_dir.claim(overwrite)
     write_json(run_dir.config, config.to_dict())
     log.info("%s: %d steps of %.4g s in %s", engine.name, setup.time.total_steps, setup.time.dt_s, run_dir.path)
+    extra = {} if recorder is None else {"frames": recorder}
     if config.adaptive:
-        out = engine.run(setup, run_dir, progress, stop=adaptive.StopRule(config))
+        out = engine.run(setup, run_dir, progress, stop=adaptive.StopRule(config), **extra)
     else:
-        out = engine.run(setup, run_dir, progress)
+        out = engine.run(setup, run_dir, progress, **extra)
     out.series.save(run_dir.timeseries)
+    if recorder is not None:
+        dump.write(run_dir, setup, out.series, recorder.frames)
     periods = analysis.period_fundamentals(out.series, config)
     result = analysis.analyse(out.series, config, wall_s=out.wall_s, workdir=str(run_dir.path), periods=periods)
     save_periods(run_dir, *periods)

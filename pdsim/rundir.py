@@ -8,6 +8,7 @@
     <run>/timeseries.npz     the time series, the same for every engine
     <run>/periods.npz        the fundamentals of F and gamma in every period (the error analysis)
     <run>/result.json        the analysis, written last: its presence marks a finished run
+    <run>/dump/              particle output for ParaView and OVITO (``--dump-every``; :mod:`pdsim.dump`)
     <run>/.pdsim-run         written first: this directory is pdsim's (see :meth:`RunDir.claim`)
 
 Every file pdsim writes goes through a temporary file and a rename, so a
@@ -18,6 +19,7 @@ from __future__ import annotations
 
 import json
 import os
+import shutil
 import tempfile
 from dataclasses import dataclass
 from datetime import datetime, timezone
@@ -72,8 +74,12 @@ ENGINE_INPUTS = ("in.pdsim", "floor.stl", "walls.stl")
 """Input files an engine may write into a run directory (the LIGGGHTS deck and meshes)."""
 
 MARKER = ".pdsim-run"
+RAW_DUMP = "frames.liggghts"
+"""LIGGGHTS's own particle dump (``--dump-every``), read and rewritten into ``dump/`` by :mod:`pdsim.dump`."""
+OUTPUT_DIRS = ("dump", ".dump.tmp")
+"""Directories a run writes (the particle output, and where it is assembled)."""
 OWN_FILES = ("config.json", *ENGINE_INPUTS, "log.liggghts", "stdout.txt", "samples.txt", "native.log",
-             "timeseries.npz", "periods.npz", "result.json", "log.cite")
+             "timeseries.npz", "periods.npz", "result.json", "log.cite", RAW_DUMP, *OUTPUT_DIRS)
 """What a run writes; ``--overwrite`` removes these and nothing else."""
 
 
@@ -105,8 +111,15 @@ def claim_directory(path: Path, finished: str, overwrite: bool, own_files: tuple
             raise WorkdirRefused(f"{flag} {path} holds a finished result ({finished} of {when}); give "
                                  "--overwrite to replace it, or another directory")
         for name in own_files:
-            (path / name).unlink(missing_ok=True)
+            _remove(path / name)
     mark(path)
+
+
+def _remove(path: Path) -> None:
+    if path.is_dir() and not path.is_symlink():
+        shutil.rmtree(path)
+    else:
+        path.unlink(missing_ok=True)
 
 
 def mark(path: Path) -> None:
@@ -155,6 +168,14 @@ class RunDir:
         return self.path / "periods.npz"
 
     @property
+    def dump(self) -> Path:
+        return self.path / OUTPUT_DIRS[0]
+
+    @property
+    def raw_dump(self) -> Path:
+        return self.path / RAW_DUMP
+
+    @property
     def result(self) -> Path:
         return self.path / "result.json"
 
@@ -177,11 +198,12 @@ class RunDir:
         different run can be read back as this run's.
         """
         self.path.mkdir(parents=True, exist_ok=True)
-        outputs = (self.result, self.timeseries, self.periods, self.samples, self.log, self.stdout, self.native_log)
+        outputs = (self.result, self.timeseries, self.periods, self.samples, self.log, self.stdout, self.native_log,
+                   self.path / RAW_DUMP, *(self.path / name for name in OUTPUT_DIRS))
         # another engine's inputs from an earlier attempt would sit beside this run's result
         inputs = [self.path / name for name in ENGINE_INPUTS if name not in files]
         for stale in (*outputs, *inputs):
-            stale.unlink(missing_ok=True)
+            _remove(stale)
         for name, text in files.items():
             atomic_write_text(self.path / name, text)
 

@@ -25,7 +25,7 @@ from ..engines import EngineOutput, ProgressFn, code_digest
 from ..errors import RunFailed
 from ..rundir import RunDir, atomic_write_text
 from ..timeseries import SAMPLE_FIELDS, from_samples
-from . import kernels, params
+from . import identity, kernels, params
 
 log = logging.getLogger(__name__)
 
@@ -119,9 +119,12 @@ def compile_seconds() -> float:
     return _compile_s
 
 
-def _phase(state, problem, first_step, n_steps, driving, samples, progress, total, clock, chunk, run_dir, row=0):
+def _phase(state, problem, first_step, n_steps, driving, samples, progress, total, clock, chunk, run_dir, row=0,
+           frames=None):
     """Run ``n_steps`` from ``first_step`` in chunks, reporting progress; samples go from ``row`` on.
 
+    ``frames``: a :class:`~pdsim.frames.Recorder`; calls then also end on its steps, where it gets
+    the spheres (frame steps are sample steps, so the trajectory is the same bit for bit).
     Returns the next sample row, the phase's wall seconds and the CPU seconds
     of this thread in the kernel (what other load on the machine does not inflate).
     """
@@ -130,6 +133,8 @@ def _phase(state, problem, first_step, n_steps, driving, samples, progress, tota
     done = 0
     while done < n_steps:
         n = min(chunk, n_steps - done)
+        if frames is not None:
+            n = min(n, frames.schedule.next_after(first_step + done) - first_step - done)
         tick = time.thread_time()
         row = state.advance(problem, first_step + done, n, driving, samples, row)
         cpu += time.thread_time() - tick
@@ -146,6 +151,9 @@ def _phase(state, problem, first_step, n_steps, driving, samples, progress, tota
                 "the time step is too large for these contact parameters",
                 run_dir.path, run_dir.tail(),
             )
+        if frames is not None and frames.schedule.is_frame(step):
+            on = state.active
+            frames.add(step, np.flatnonzero(on) + 1, state.x[on], state.v[on])
         if progress is not None:
             progress(step, total, time.monotonic() - clock)
     return row, time.monotonic() - start, cpu
@@ -160,7 +168,8 @@ class NativeEngine:
         pass  # numba is a dependency of pdsim: if pdsim imports, the engine runs
 
     def version(self) -> str:
-        return f"pdsim-native {code_digest([Path(__file__).parent / n for n in CODE])}; numba {numba.__version__}"
+        digest = identity.canonical(code_digest([Path(__file__).parent / n for n in CODE]))
+        return f"pdsim-native {digest}; numba {numba.__version__}"
 
     def provenance(self) -> dict:
         return {"numba_version": numba.__version__}
@@ -169,15 +178,17 @@ class NativeEngine:
         return params.digest(params.build(setup), setup.time.total_steps)
 
     def run(self, setup: model.Setup, run_dir: RunDir, progress: ProgressFn | None = None,
-            stop=None) -> EngineOutput:
-        return run(setup, run_dir, progress, stop)
+            stop=None, frames=None) -> EngineOutput:
+        return run(setup, run_dir, progress, stop, frames)
 
 
-def run(setup: model.Setup, run_dir: RunDir, progress: ProgressFn | None = None, stop=None) -> EngineOutput:
+def run(setup: model.Setup, run_dir: RunDir, progress: ProgressFn | None = None, stop=None,
+        frames=None) -> EngineOutput:
     """Settle, drive, and build the series from the kernel's samples; ``native.log`` says how it went.
 
     With a ``stop`` rule (:class:`pdsim.adaptive.StopRule`) the drive goes in pieces of whole
-    periods, and ends where the rule says, at most at the time grid's last period.
+    periods, and ends where the rule says, at most at the time grid's last period. ``frames``
+    (a :class:`~pdsim.frames.Recorder`) collects the spheres on its steps of the drive.
     """
     run_dir.prepare({})
     compile_s = compile_seconds()
@@ -214,7 +225,7 @@ def run(setup: model.Setup, run_dir: RunDir, progress: ProgressFn | None = None,
     while True:
         n = goal * steps_per_period - done
         rows, wall_s, cpu_s = _phase(state, problem, grid.settle_steps + done, n, True, samples, progress, total,
-                                     clock, chunk, run_dir, rows)
+                                     clock, chunk, run_dir, rows, frames)
         done += n
         drive_s += wall_s
         drive_cpu_s += cpu_s

@@ -1,0 +1,58 @@
+"""The native engine computes, bit for bit, what the code of the digests it claims to equal computed.
+
+:mod:`pdsim.native.identity` lets a changed engine keep the run keys of an earlier one. The hashes
+below are of series the earlier code (digest 2e44640612d10c8e) computed; the current code must give
+the same, with and without particle frames, or the alias is false and must go.
+"""
+
+import hashlib
+
+import numpy as np
+import pytest
+
+from pdsim import adaptive, frames, model
+from pdsim.config import RunConfig
+from pdsim.native import engine, identity
+from pdsim.rundir import RunDir
+
+CASES = {
+    "q1d_160": (dict(confinement="q1d", frequency_hz=160.0, accel_g=4.0, periods=3, transient=1, settle_s=0.01),
+                800, "2f950361af0ea395"),
+    "3d_160": (dict(confinement="3d", frequency_hz=160.0, accel_g=3.4, periods=2, transient=1, settle_s=0.005,
+                    particles=40), 600, "552e3eeddd6edb71"),
+    "1d_kinematic": (dict(confinement="1d", frequency_hz=160.0, accel_g=8.0, periods=3, transient=1,
+                          settle_s=0.01, drive="kinematic"), 800, "d2130f244bdc282b"),
+    "q2d_adaptive": (dict(confinement="q2d", frequency_hz=160.0, accel_g=3.4, periods=3, transient=1,
+                          settle_s=0.005, particles=30, target_error=0.001, max_periods=6), 1400, "9e91b97019f840d6"),
+}
+
+
+def series_hash(series) -> str:
+    h = hashlib.sha256()
+    for name in sorted(series.frame.columns):
+        h.update(name.encode())
+        h.update(np.ascontiguousarray(series.frame[name].to_numpy(dtype=float)).tobytes())
+    h.update(repr(series.meta["settle_ke_J"]).encode())
+    return h.hexdigest()[:16]
+
+
+@pytest.mark.parametrize("name", sorted(CASES))
+@pytest.mark.parametrize("dump_every", [None, 7])
+def test_series_are_those_of_the_earlier_code(tmp_path, name, dump_every):
+    changes, rows, expected = CASES[name]
+    config = RunConfig(engine="native", **changes)
+    setup = model.setup(config)
+    recorder = None if dump_every is None else frames.Recorder(frames.schedule(setup.time, dump_every),
+                                                               setup.time.dt_s)
+    stop = adaptive.StopRule(config) if config.adaptive else None
+    out = engine.run(setup, RunDir(tmp_path), None, stop, recorder)
+    assert len(out.series) == rows
+    assert series_hash(out.series) == expected
+    if recorder is not None:
+        assert len(recorder.frames) == rows // dump_every
+
+
+def test_the_current_digest_keeps_the_earlier_key():
+    version = engine.NativeEngine().version()
+    assert version.startswith("pdsim-native 2e44640612d10c8e;")
+    assert identity.canonical("unknown") == "unknown"
