@@ -1,4 +1,4 @@
-"""The ``pdsim`` command line: ``run``, ``crossval``, ``campaign``, ``report``, ``figure``.
+"""The ``pdsim`` command line: ``run``, ``crossval``, ``campaign``, ``report``, ``figure``, ``animate``.
 
 Exit status: 0 done; 2 bad input (nothing launched); 3 engine missing;
 4 the engine failed (run directory kept); 5 the run finished but is invalid
@@ -180,11 +180,13 @@ def build_parser() -> argparse.ArgumentParser:
     run.set_defaults(func=cmd_run)
     from .campaign.cli import register as register_campaign
     from .crossval import register as register_crossval
+    from .animate import register as register_animate
     from .paper.cli import register as register_paper
 
     register_crossval(sub)
     register_campaign(sub)
     register_paper(sub)
+    register_animate(sub)
     return parser
 
 
