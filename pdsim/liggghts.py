@@ -102,6 +102,21 @@ class Profile:
     def executable(self) -> Path:
         return binary(self.binary)
 
+    def check(self) -> None:
+        """The binary and the launcher's program exist (before anything is launched)."""
+        self.executable()
+        argv = self.launcher_argv
+        if argv and not shutil.which(argv[0]):
+            raise EngineNotFound(f"the LIGGGHTS launcher {argv[0]!r} (from {shlex.join(argv)!r}) is not on the "
+                                 "PATH; for MPI: apt-get install -y --no-install-recommends openmpi-bin")
+
+    def environment(self) -> dict | None:
+        """The launched process's environment: pdsim's, and under a launcher run as root, OpenMPI's
+        consent to run as root (it refuses otherwise, and containers run as root); None: unchanged."""
+        if not self.launcher_argv or os.geteuid() != 0:
+            return None
+        return {**os.environ, "OMPI_ALLOW_RUN_AS_ROOT": "1", "OMPI_ALLOW_RUN_AS_ROOT_CONFIRM": "1"}
+
     def argv(self, deck_name: str, log_name: str) -> list[str]:
         exe = self.executable()
         cmd = [*self.launcher_argv, str(exe), "-in", deck_name, "-log", log_name]
@@ -120,8 +135,7 @@ class LiggghtsEngine:
         self.profile = Profile(binary, launcher)
 
     def check(self) -> None:
-        self.profile.executable()
-        self.profile.launcher_argv  # noqa: B018 - a launcher that cannot be split is refused here
+        self.profile.check()
 
     def version(self) -> str:
         return binary_version(str(self.profile.executable()))
@@ -138,7 +152,7 @@ class LiggghtsEngine:
         """``frames``: a :class:`~pdsim.frames.Recorder`; LIGGGHTS dumps the spheres on its steps."""
         cmd = self.profile.argv(deck.DECK_NAME, run_dir.log.name)
         run_dir.prepare(deck.render(setup, None if frames is None else frames.schedule))
-        wall = execute(run_dir, setup.time.total_steps, progress, cmd)
+        wall = execute(run_dir, setup.time.total_steps, progress, cmd, self.profile.environment())
         series = read_series(run_dir, setup)
         if frames is not None:
             read_frames(run_dir, frames)
@@ -167,8 +181,11 @@ def inputs_digest(files: dict[str, str]) -> str:
     return h.hexdigest()[:16]
 
 
-def execute(run_dir: RunDir, total_steps: int, progress: ProgressFn | None, cmd: list[str]) -> float:
+def execute(run_dir: RunDir, total_steps: int, progress: ProgressFn | None, cmd: list[str],
+            env: dict | None = None) -> float:
     """Run ``cmd`` (LIGGGHTS on ``run_dir``'s deck) in ``run_dir``; return the wall time in seconds.
+
+    ``env``: the process's environment (None: pdsim's own).
 
     LIGGGHTS runs in its own process group, so an interrupt stops it and any
     MPI helpers it started; the run directory is kept either way.
@@ -182,6 +199,7 @@ def execute(run_dir: RunDir, total_steps: int, progress: ProgressFn | None, cmd:
             stdout=subprocess.PIPE,
             stderr=subprocess.STDOUT,
             stdin=subprocess.DEVNULL,
+            env=env,
             text=True,
             encoding="utf-8",
             errors="replace",
