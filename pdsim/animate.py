@@ -103,10 +103,20 @@ def animate(run_dir: Path, out: Path, periods: float = 3.0, fps: int = 20, progr
     bed.set_ylabel("z (mm), lab frame")
     first = shots[0]
     size = np.full(len(first.ids), 2 * radius * 1e3)
+    depth_axis = 1 - axis
+    depth_m = box.width_y_m if depth_axis == 1 else box.width_x_m
+
+    def nearest_last(x_m: np.ndarray) -> np.ndarray:
+        # the far spheres first, so the near ones are drawn over them; the colour is the depth
+        return np.argsort(-x_m[:, depth_axis], kind="stable")
+
     spheres = EllipseCollection(size, size, np.zeros_like(size), units="xy", offsets=first.x_m[:, [axis, 2]] * 1e3,
-                                offset_transform=bed.transData, facecolors="tab:blue", edgecolors="k",
-                                linewidths=0.3, alpha=0.85)
+                                offset_transform=bed.transData, cmap="viridis", edgecolors="k",
+                                linewidths=0.3)
+    spheres.set_clim(0.0, depth_m * 1e3)
     bed.add_collection(spheres)
+    if depth_m > 2.5 * radius:
+        fig.colorbar(spheres, ax=bed, shrink=0.6, label=f"{'xy'[depth_axis]} (mm), depth")
     wx = width_m * 1e3
     (outline,) = bed.plot([], [], color="0.2", lw=2)
     title = forces.set_title("", fontsize=9)
@@ -125,7 +135,9 @@ def animate(run_dir: Path, out: Path, periods: float = 3.0, fps: int = 20, progr
 
     def draw(k: int):
         frame, z_box = shots[k], heights[k] * 1e3
-        spheres.set_offsets(frame.x_m[:, [axis, 2]] * 1e3)
+        order = nearest_last(frame.x_m)
+        spheres.set_offsets(frame.x_m[order][:, [axis, 2]] * 1e3)
+        spheres.set_array(frame.x_m[order, depth_axis] * 1e3)
         top = z_box + box.height_m * 1e3
         if setup.spheres.strict_1d:
             outline.set_data([0, wx], [z_box, z_box])

@@ -63,8 +63,8 @@ def add_config_arguments(parser: argparse.ArgumentParser, defaults: dict | None 
     group.add_argument("--set", dest="settings", action="append", default=[], metavar="NAME=VALUE",
                        help="set any field by its campaign-file name, e.g. --set material.radius_m=0.002 "
                             "--set primary.mass_kg=3 (repeatable)")
-    group.add_argument("--config", metavar="FILE", help="a TOML table of fields, like a campaign's [base]; "
-                       "flags and --set override it")
+    group.add_argument("--config", metavar="FILE", help="a TOML table of fields, like a campaign's [base], "
+                       "or a campaign file (its [base] is read); flags and --set override it")
     parser.set_defaults(command_defaults=dict(defaults))
 
 
@@ -156,9 +156,14 @@ def _explain(err: ConfigError) -> str:
 
 
 def _read_config(path: Path) -> dict:
+    """The table of ``path``; of a campaign file (it has ``[base]`` and ``[sweep]``), its ``[base]``,
+    so that one point of a campaign is a ``pdsim run --config CAMPAIGN --accel ...``."""
     try:
         with open(path, "rb") as handle:
-            return tomllib.load(handle)
+            table = tomllib.load(handle)
+        if isinstance(table.get("base"), dict) and "sweep" in table:
+            return table["base"]
+        return table
     except OSError as err:
         raise ConfigError("--config", f"cannot read {path} ({err.strerror or err})") from None
     except tomllib.TOMLDecodeError as err:

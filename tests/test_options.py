@@ -88,6 +88,15 @@ def test_the_config_file_reads_like_a_campaign_base(tmp_path):
     assert parse(["--config", str(tmp_path / "run.toml")]) == point.config
 
 
+def test_a_campaign_file_as_config_gives_its_base(tmp_path):
+    from pdsim.campaign import spec
+
+    (tmp_path / "c.toml").write_text('output = "x"\n[base]\nconfinement = "3d"\nfrequency_hz = 100\n'
+                                     '[base.material]\nradius_m = 0.0025\n[sweep]\naccel_g = [2, 4]\n')
+    _, points = spec.load(tmp_path / "c.toml")
+    assert parse(["--config", str(tmp_path / "c.toml"), "--accel", "4"]) == points[1].config
+
+
 @pytest.mark.parametrize(
     "argv, parameter, words",
     [
