@@ -14,13 +14,10 @@ writes benchmarks/results/dump.json and prints a table.
 from __future__ import annotations
 
 import argparse
-import os
-import platform
 import statistics
 import sys
 import tempfile
 import time
-from datetime import datetime, timezone
 from pathlib import Path
 
 from pdsim import engines
@@ -28,6 +25,8 @@ from pdsim.config import RunConfig
 from pdsim.native import engine as native
 from pdsim.run import simulate
 from pdsim.rundir import write_json
+
+from _record import header
 
 RESULTS = Path(__file__).parent / "results" / "dump.json"
 EVERY = (None, 50, 10)
@@ -78,9 +77,7 @@ def main() -> int:
         print(f"{r['engine']:9s} {str(r['dump_every_samples']):>6s} {r['wall_s_median']:8.2f} {r['ratio_to_no_dump']:8.2f} "
               f"{r.get('frames', ''):>7} {r.get('ms_per_frame', float('nan')):9.1f} {r.get('mb_per_frame', float('nan')):9.3f}")
     write_json(args.out, {
-        "benchmark": "bench_dump.py", "date": datetime.now(timezone.utc).strftime("%Y-%m-%d %H:%M UTC"),
-        "machine": {"cpus": os.cpu_count(), "platform": platform.platform(), "python": sys.version.split()[0],
-                    "load_before": os.getloadavg()[0]},
+        **header("bench_dump.py"),
         "case": "q2d, 160 Hz, 3.4 g, 250 spheres", "periods": args.periods, "repeats": args.repeats, "rows": rows,
     })
     print(f"written: {args.out}")

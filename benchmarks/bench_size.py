@@ -16,19 +16,18 @@ writes benchmarks/results/size.json and prints a table.
 from __future__ import annotations
 
 import argparse
-import os
-import platform
 import statistics
 import sys
 import tempfile
 import time
-from datetime import datetime, timezone
 from pathlib import Path
 
 from pdsim import engines, model
 from pdsim.config import RunConfig
 from pdsim.native import engine as native
 from pdsim.rundir import RunDir, write_json
+
+from _record import header
 
 RESULTS = Path(__file__).parent / "results" / "size.json"
 PAPER_N, PAPER_BOX_M = 250, 0.0366
@@ -96,9 +95,7 @@ def main() -> int:
         print(f"{r['spheres']:8d} {r['engine']:<22} {r['us_per_step_median']:10.1f} {r['us_per_sphere_step']:15.3f} "
               f"{r['speed_vs_liggghts_serial']:9.2f} {r['seconds_per_period_160hz']:9.2f} {r['hours_per_13_12_s']:14.1f}")
     write_json(args.out, {
-        "benchmark": "bench_size.py", "date": datetime.now(timezone.utc).strftime("%Y-%m-%d %H:%M UTC"),
-        "machine": {"cpus": os.cpu_count(), "platform": platform.platform(), "python": sys.version.split()[0],
-                    "load_before": os.getloadavg()[0]},
+        **header("bench_size.py"),
         "liggghts": engines.get("liggghts").version(), "native": engines.get("native").version(),
         "periods": args.periods, "repeats": args.repeats, "rows": table,
     })
