@@ -119,3 +119,23 @@ def test_demo_is_small():
     _, points = shipped("demo.toml")
     steps = sum(p.config.total_steps for p in points)
     assert 2 <= len(points) <= 16 and steps < 1.5e7
+
+
+@pytest.mark.parametrize("name", sorted(p.name for p in CAMPAIGNS.glob("*.toml")))
+def test_every_shipped_campaign_validates(name):
+    campaign, points = shipped(name)
+    assert points, name
+
+
+def test_the_design_example_is_one_glass_damper_at_five_fill_levels():
+    _, points = shipped("design_glass.toml")
+    assert {p.config.n_particles for p in points} == {50, 100, 200, 400, 800}
+    assert {p.config.material.density_kg_m3 for p in points} == {2500.0}
+    assert {p.config.primary.mass_kg for p in points} == {1.0}
+    _, sweep = shipped("design_glass_frequency.toml")
+    # the same damper: everything but the frequency (and the seed) as in design_glass.toml at 400 spheres, 4 g
+    same = {p.config.replace(frequency_hz=100.0, seed=1) for p in sweep}
+    assert len(same) == 1
+    reference = next(p.config for p in points if p.config.n_particles == 400 and p.config.accel_g == 4
+                     and p.config.seed == 1)
+    assert same.pop() == reference.replace(periods=100)
