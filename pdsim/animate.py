@@ -169,15 +169,9 @@ def register(subparsers) -> None:
 
 def cmd_animate(args) -> int:
     from .cli import writable_file
+    from .progress import Count
 
     out = writable_file(args.out, "--out")
-    shown = {"done": 0}
-
-    def progress(done: int, total: int) -> None:
-        if not args.quiet and (done == total or done * 10 // total != shown["done"] * 10 // total):
-            print(f"animate: frame {done} of {total}", flush=True)
-        shown["done"] = done
-
-    path = animate(args.run_dir, out, args.periods, args.fps, progress)
+    path = animate(args.run_dir, out, args.periods, args.fps, None if args.quiet else Count("animate", "frames"))
     print(f"animation: {path}")
     return 0

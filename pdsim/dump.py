@@ -48,11 +48,12 @@ def box_heights_m(shots: list[Frame], series, grid) -> np.ndarray:
     return z[rows]
 
 
-def write(run_dir, setup, series, shots: list[Frame]) -> Path:
+def write(run_dir, setup, series, shots: list[Frame], progress=None) -> Path:
     """Write the particle output of the frames ``shots`` into ``run_dir``'s dump directory; return it.
 
     The files go into a fresh directory that replaces the old one only when all are written, so a
-    killed run never leaves a partial series under the final name.
+    killed run never leaves a partial series under the final name. ``progress``: called with
+    (frames written, frames in all).
     """
     import meshio
 
@@ -80,6 +81,8 @@ def write(run_dir, setup, series, shots: list[Frame]) -> Path:
             box = f"box_{frame.step:012d}.vtu"
             meshio.write(work / box, meshio.Mesh(corners + [0.0, 0.0, z_box], [("triangle", cells)]), binary=True)
             datasets.append((frame.time_s, part, box))
+            if progress is not None:
+                progress(len(datasets), len(shots))
     atomic_write_text(work / SERIES_NAME, _pvd(datasets))
     shutil.rmtree(final, ignore_errors=True)
     work.rename(final)

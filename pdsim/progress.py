@@ -58,3 +58,26 @@ class Progress:
         if self.tty and self._last_draw:
             self.stream.write("\n")
             self.stream.flush()
+
+
+class Count:
+    """Progress of ``total`` like items (frames written, frames drawn): called with (done, total).
+
+    On a terminal it redraws one line; elsewhere it prints a line every 10 %.
+    """
+
+    def __init__(self, label: str, unit: str, stream=None):
+        self.label, self.unit = label, unit
+        self.stream = stream or sys.stderr
+        self.tty = hasattr(self.stream, "isatty") and self.stream.isatty()
+        self._last_decile = -1
+
+    def __call__(self, done: int, total: int) -> None:
+        decile = 10 if total <= 0 else int(10 * done / total)
+        if not self.tty and decile == self._last_decile:
+            return
+        self._last_decile = decile
+        text = f"{self.label}: {done} of {total} {self.unit}"
+        end = "\n" if (not self.tty or done >= total) else ""
+        self.stream.write(("\r" if self.tty else "") + text + end)
+        self.stream.flush()

@@ -16,6 +16,7 @@ import numpy as np
 
 from . import adaptive, analysis, dump, engines, frames, model
 from .config import RunConfig
+from .progress import Count
 from .errors import ReadError
 from .rundir import RunDir, atomic_write_bytes, write_json
 from .timeseries import TimeSeries
@@ -49,7 +50,8 @@ def simulate(config: RunConfig, workdir: Path, progress=None, engine: engines.En
         out = engine.run(setup, run_dir, progress, **extra)
     out.series.save(run_dir.timeseries)
     if recorder is not None:
-        dump.write(run_dir, setup, out.series, recorder.frames)
+        dump.write(run_dir, setup, out.series, recorder.frames,
+                   None if progress is None else Count("particle output", "frames"))
     periods = analysis.period_fundamentals(out.series, config)
     result = analysis.analyse(out.series, config, wall_s=out.wall_s, workdir=str(run_dir.path), periods=periods)
     save_periods(run_dir, *periods)

@@ -26,7 +26,7 @@ def test_gif_of_the_last_period(dumped, tmp_path):
 def test_command_writes_the_animation(dumped, tmp_path, capsys):
     assert main(["animate", str(dumped), "--out", str(tmp_path / "a.gif"), "--periods", "0.5"]) == 0
     assert (tmp_path / "a.gif").stat().st_size > 1000
-    assert "frame 5 of 5" in capsys.readouterr().out
+    assert "animate: 5 of 5 frames" in capsys.readouterr().err
 
 
 def test_run_without_particle_output_is_refused(tmp_path, capsys):
