@@ -68,3 +68,19 @@ def test_lattice_fits_the_box_without_overlaps():
         d = np.linalg.norm(p[:, None, :] - p[None, :, :], axis=-1) + np.eye(len(p))
         assert d.min() > 2 * r
         assert geometry.wall_height_m(c, p) > p[:, 2].max() + r
+
+
+@pytest.mark.parametrize("name", sorted(CASES))
+def test_output_and_decomposition_lines_leave_the_digest_alone(name):
+    """Runs keep their keys: neither the MPI decomposition nor particle output is part of the model."""
+    from pdsim import frames, liggghts
+
+    setup = model.setup(CASES[name])
+    plain = deck.render(setup)
+    without_cut = {k: "\n".join(l for l in v.splitlines() if not l.startswith("processors")) for k, v in plain.items()}
+    assert without_cut[deck.DECK_NAME] != plain[deck.DECK_NAME]
+    assert liggghts.inputs_digest(without_cut) == liggghts.inputs_digest(plain)
+    dumped = deck.render(setup, frames.schedule(setup.time, 3))[deck.DECK_NAME]
+    extra = [l for l in dumped.splitlines() if l not in plain[deck.DECK_NAME].splitlines()]
+    assert [l.split()[0] for l in extra if not l.startswith("#")] == ["variable", "dump", "dump_modify"]
+    assert liggghts.LiggghtsEngine().inputs_digest(setup) == liggghts.inputs_digest(plain)
