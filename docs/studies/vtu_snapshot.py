@@ -30,15 +30,17 @@ def main(run_dir: Path, out: Path) -> None:
     speed = np.linalg.norm(spheres.point_data["velocity"], axis=1)
     fig = plt.figure(figsize=(5.5, 5))
     ax = fig.add_subplot(projection="3d")
-    dots = ax.scatter(x[:, 0], x[:, 1], x[:, 2], c=speed, cmap="plasma", s=(r.mean() * 9) ** 2 / 4,
-                      edgecolors="k", linewidths=0.2, depthshade=True)
     tri = box.points[box.cells_dict["triangle"]] * 1e3
+    # marker diameter in points: the sphere's share of the box's largest extent, of about 250 points
+    extent = np.ptp(tri.reshape(-1, 3), axis=0).max()
+    dots = ax.scatter(x[:, 0], x[:, 1], x[:, 2], c=speed, cmap="plasma", s=(2 * r.mean() / extent * 250) ** 2,
+                      edgecolors="k", linewidths=0.2, depthshade=True)
     ax.add_collection3d(Poly3DCollection(tri, facecolors=(0.5, 0.5, 0.5, 0.08), edgecolors=(0.2, 0.2, 0.2, 0.3)))
     ax.set_xlabel("x (mm)")
     ax.set_ylabel("y (mm)")
     ax.set_zlabel("z (mm)")
     ax.set_box_aspect(np.ptp(tri.reshape(-1, 3), axis=0))
-    fig.colorbar(dots, ax=ax, shrink=0.6, label="speed (m/s)")
+    fig.colorbar(dots, ax=ax, shrink=0.6, pad=0.12, label="speed (m/s)")
     ax.set_title(f"{run_dir.name}/dump/{last[0].get('file')} (t = {1e3 * float(last[0].get('timestep')):.1f} ms)",
                  fontsize=8)
     fig.tight_layout()
