@@ -59,6 +59,8 @@ def main() -> None:
     axes[2].set_ylabel("shift of a mode at 100 Hz (%)")
     for ax in axes:
         ax.set_xscale("log")
+        ax.set_xticks(n, [str(k) for k in n])
+        ax.minorticks_off()
         ax.set_xlabel("spheres in the box")
         ax.legend(fontsize=7)
     fig.suptitle(f"5 mm glass spheres, 40 mm box, M = {M:g} kg, f₀ = {f0:.1f} Hz, driven at "
