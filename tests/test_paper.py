@@ -198,3 +198,14 @@ frequency_hz = [40, 160]
     assert (tmp_path / "frequency_response.png").stat().st_size > 10_000
     # one frequency is no response: refused with the reason, exit 4
     assert main(["figure", "frequency_response", str(TABLES[0]), "--out", str(tmp_path)]) == 4
+
+
+def test_other_grains_and_boxes_are_variants_not_the_papers_model():
+    from pdsim.config import RunConfig
+    from pdsim.paper.study import variant
+
+    paper = RunConfig(confinement="3d", frequency_hz=100.0, accel_g=4.0)
+    assert variant(paper) == ""
+    assert variant(paper.replace(box_m=paper.box_size_m)) == ""  # the confinement's own box, given explicitly
+    glass = paper.replace(box_m=(0.04, 0.04), material=paper.material.model_copy(update={"density_kg_m3": 2500.0}))
+    assert variant(glass) == "density 2500, box 40 x 40 mm"

@@ -10,6 +10,7 @@ from __future__ import annotations
 
 import json
 import math
+import textwrap
 from pathlib import Path
 
 import matplotlib
@@ -309,25 +310,35 @@ def frequency_response(study: Study, out_dir: Path, min_frequencies: int = 2) ->
     """m/m_p and eta/(m_p/M) against the drive frequency f and against f/f_0, one series per confinement
     and target acceleration, with the primary's resonance f_0 = sqrt(K/M)/2 pi marked and the
     quasi-static (f < f_0) and inertial (f > f_0) regimes of sections 5-6 labelled."""
-    runs = study.baseline().runs
-    points = study.baseline().points()
-    counts = points.groupby(["confinement", "target_accel_g", "engine"])["frequency_hz"].nunique()
+    runs = study.runs
+    points = study.points()
+    damper = ["confinement", "variant", "target_accel_g", "engine"]
+    counts = points.groupby(damper)["frequency_hz"].nunique()
     swept = counts[counts >= min_frequencies]
     if swept.empty:
         raise ValueError(f"frequency_response: no damper was run at {min_frequencies} or more frequencies")
-    f0 = _load_run_config(runs["run_dir"].iloc[0]).primary.natural_frequency_hz
     fig, axes = plt.subplots(2, 2, figsize=(7.0, 5.5))
-    for (conf, accel, engine), _ in swept.items():
-        rows = points[(points["confinement"] == conf) & (points["target_accel_g"] == accel)
-                      & (points["engine"] == engine)].sort_values("frequency_hz")
-        label = f"{LABELS[conf]}, {accel:g} g" + ("" if engine == "native" else " (LIGGGHTS)")
+    resonances = set()
+    variants = sorted({key[1] for key in swept.index})
+    # one damper: its description goes under the title; several: each series says which it is
+    named = len(variants) > 1
+    for (conf, variant, accel, engine), _ in swept.items():
+        rows = points[(points["confinement"] == conf) & (points["variant"] == variant)
+                      & (points["target_accel_g"] == accel) & (points["engine"] == engine)].sort_values("frequency_hz")
+        # f_0 of this damper's primary system (a variant may have its own M and K)
+        where = runs[(runs["confinement"] == conf) & (runs["variant"] == variant)]
+        f0 = _load_run_config(where["run_dir"].iloc[0]).primary.natural_frequency_hz
+        resonances.add(round(f0, 6))
+        label = (f"{LABELS[conf]}, {accel:g} g" + (f" ({textwrap.shorten(variant, 40)})" if named and variant else "")
+                 + ("" if engine == "native" else " (LIGGGHTS)"))
         for col, (ax_f, ax_r) in (("m_over_mp", axes[:, 0]), ("eta_over_mass_ratio", axes[:, 1])):
             for ax, x in ((ax_f, rows["frequency_hz"]), (ax_r, rows["frequency_hz"] / f0)):
                 ax.errorbar(x, rows[col], yerr=rows[f"{col}_err"], marker=MARKERS[conf], color=COLOURS[conf],
                             mfc=COLOURS[conf] if engine == "native" else "white", ms=4, lw=0.8, capsize=1.5,
                             label=label)
     for ax in axes[0]:
-        ax.axvline(f0, color="k", ls="--", lw=0.7)
+        for f0 in resonances:
+            ax.axvline(f0, color="k", ls="--", lw=0.7)
         ax.set_xlabel("drive frequency f (Hz)")
     for ax in axes[1]:
         ax.axvline(1.0, color="k", ls="--", lw=0.7)
@@ -339,12 +350,16 @@ def frequency_response(study: Study, out_dir: Path, min_frequencies: int = 2) ->
         ax.axhline(0.0, color="grey", lw=0.5)
         ax.text(0.02, 0.97, "quasi-static\n$f < f_0$", transform=ax.transAxes, fontsize=7, va="top")
         ax.text(0.98, 0.97, "inertial\n$f > f_0$", transform=ax.transAxes, fontsize=7, va="top", ha="right")
-    axes[0, 0].text(f0, 0.8, f" $f_0$ = {f0:.2f} Hz", transform=axes[0, 0].get_xaxis_transform(), fontsize=7,
-                    va="top")
+    for f0 in resonances:
+        axes[0, 0].text(f0, 0.8, f" $f_0$ = {f0:.2f} Hz", transform=axes[0, 0].get_xaxis_transform(), fontsize=7,
+                        va="top")
     axes[0, 0].legend(frameon=False, fontsize=6, loc="lower right")
     for ax, panel in zip(axes.flat, "abcd"):
         ax.set_title(f"({panel})", loc="left", fontsize=8)
-    fig.suptitle("Frequency response: the primary's resonance $f_0$ parts the two regimes", fontsize=9)
+    title = "Frequency response: the primary's resonance $f_0$ parts the two regimes"
+    if not named and variants[0]:
+        title += "\n" + textwrap.fill(f"the paper's model but {variants[0]}", 110)
+    fig.suptitle(title, fontsize=8 if not named and variants[0] else 9)
     return _save(fig, out_dir, "frequency_response")
 
 

@@ -19,7 +19,7 @@ import numpy as np
 import pandas as pd
 
 from .. import statistics
-from ..config import CONFINEMENTS, RunConfig
+from ..config import CONFINEMENTS, Material, RunConfig
 from ..errors import ReadError
 from ..primary import PrimarySystem
 
@@ -30,6 +30,7 @@ POINT_KEYS = ("confinement", "frequency_hz", "engine", "drive", "target_accel_g"
 """What makes a state point: runs that share these are seeds of one point."""
 
 _DEFAULT_PRIMARY = PrimarySystem()
+_DEFAULT_MATERIAL = Material()
 
 
 @dataclass(frozen=True)
@@ -143,7 +144,23 @@ def variant(config: RunConfig) -> str:
     if (primary.mass_kg, primary.stiffness_N_m, primary.damping_N_s_m) != (
             _DEFAULT_PRIMARY.mass_kg, _DEFAULT_PRIMARY.stiffness_N_m, _DEFAULT_PRIMARY.damping_N_s_m):
         parts.append(f"M {primary.mass_kg:g} kg")
+    material = config.material
+    for name, label in _MATERIAL_LABELS.items():
+        if not math.isclose(getattr(material, name), getattr(_DEFAULT_MATERIAL, name)):
+            parts.append(f"{label} {getattr(material, name):g}")
+    if config.box_m is not None and not all(math.isclose(a, b) for a, b in zip(config.box_m, _confinement_box(config))):
+        parts.append("box {:g} x {:g} mm".format(*(1e3 * w for w in config.box_m)))
     return ", ".join(parts)
+
+
+_MATERIAL_LABELS = {"radius_m": "radius_m", "density_kg_m3": "density", "youngs_modulus_pa": "E",
+                    "poisson_ratio": "nu", "friction": "mu", "gamma_n": "gamma_n", "gamma_s": "gamma_s"}
+"""Material fields a variant names when they differ from Table 1's (other grains: not the paper's model)."""
+
+
+def _confinement_box(config: RunConfig) -> tuple[float, float]:
+    """The confinement's own box for ``config``'s spheres (what ``box_m`` replaces)."""
+    return config.replace(box_m=None).box_size_m
 
 
 def pooled(runs: pd.DataFrame) -> pd.DataFrame:
