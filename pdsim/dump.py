@@ -3,7 +3,8 @@
 From the frames a run recorded (:mod:`pdsim.frames`), into ``<run>/dump/``:
 
     particles.dump          every frame in LAMMPS's text dump format (OVITO opens it as one series;
-                            LIGGGHTS writes this format itself, which is how its frames are read)
+                            LIGGGHTS writes this format itself, which is how its frames are read);
+                            its cell is the damper's box at that frame
     particles_<step>.vtu    one VTK file per frame: the centres as vertices, with radius and velocity
     box_<step>.vtu          the box's floor and walls (triangles) where the box is at that frame
     bed.pvd                 the series file: ParaView opens it and gets every frame, spheres and box
@@ -66,13 +67,12 @@ def write(run_dir, setup, series, shots: list[Frame], progress=None) -> Path:
     corners = tri.reshape(-1, 3)
     cells = np.arange(len(corners), dtype=np.int64).reshape(-1, 3)
     heights = box_heights_m(shots, series, setup.time)
-    bounds = _bounds(setup)
     datasets = []
     with open(work / TEXT_NAME, "w") as text:
         for frame, z_box in zip(shots, heights):
             n = len(frame.ids)
             radii = np.full(n, radius)
-            text.write(_text_frame(frame, radii, bounds))
+            text.write(_text_frame(frame, radii, _bounds(setup.box, z_box)))
             part = f"particles_{frame.step:012d}.vtu"
             meshio.write(work / part, meshio.Mesh(
                 frame.x_m, [("vertex", np.arange(n, dtype=np.int64).reshape(-1, 1))],
@@ -89,9 +89,10 @@ def write(run_dir, setup, series, shots: list[Frame], progress=None) -> Path:
     return final
 
 
-def _bounds(setup) -> tuple:
-    d = setup.domain
-    return ((d.xlo, d.xhi), (d.ylo, d.yhi), (d.zlo, d.zhi))
+def _bounds(box, z_box_m: float) -> tuple:
+    """The text dump's cell: the damper's box where it is at the frame (viewers draw the cell), not
+    the engine's simulation domain."""
+    return ((0.0, box.width_x_m), (0.0, box.width_y_m), (z_box_m, z_box_m + box.height_m))
 
 
 def _text_frame(frame: Frame, radii: np.ndarray, bounds) -> str:
