@@ -39,6 +39,12 @@ def check_dump(run_dir: RunDir, config):
     np.testing.assert_array_equal(last.points, shots[-1].x_m)
     np.testing.assert_allclose(first.point_data["radius"], setup.spheres.radius_m)
     np.testing.assert_array_equal(first.point_data["velocity"], shots[0].v_m_s)
+    # OVITO draws the text dump's cell: the damper's box where it is at the frame
+    head = (run_dir.dump / dump.TEXT_NAME).read_text().splitlines()[5:8]
+    cell = np.array([line.split() for line in head], dtype=float)
+    np.testing.assert_allclose(cell[:2], [[0, setup.box.width_x_m], [0, setup.box.width_y_m]])
+    assert cell[2, 0] == series.column("z_m")[rows[0]]
+    assert cell[2, 1] == pytest.approx(cell[2, 0] + setup.box.height_m)
     box = meshio.read(run_dir.dump / entries[-1].get("file"))
     assert box.cells_dict["triangle"].shape == (10, 3)  # floor and four walls
     assert box.points[:, 2].min() == pytest.approx(series.column("z_m")[rows[-1]], abs=1e-15)
