@@ -6,14 +6,12 @@ Made with matplotlib: MP4 through ffmpeg where it is installed, GIF through Pill
 
 from __future__ import annotations
 
-import json
 from pathlib import Path
 
 import numpy as np
 
-from . import dump, model
-from .config import RunConfig
-from .errors import ConfigError, ReadError
+from . import dump, model, run
+from .errors import ConfigError
 from .rundir import RunDir
 from .timeseries import TimeSeries
 
@@ -42,12 +40,8 @@ def load(run_dir: RunDir):
     if not (run_dir.dump / dump.TEXT_NAME).exists():
         raise ConfigError("RUNDIR", f"{run_dir.path} has no particle output: run it with --dump-every N "
                           "(e.g. --dump-every 10 for 20 frames a period at 200 samples a period)")
-    try:
-        config = RunConfig.model_validate(json.loads(run_dir.config.read_text()))
-    except (OSError, ValueError) as err:
-        raise ReadError(run_dir.config, f"the run's configuration cannot be read ({err})") from err
+    config, series, _ = run.load(run_dir.path)
     setup = model.setup(config)
-    series = TimeSeries.load(run_dir.timeseries)
     shots = dump.read(run_dir, setup.time.dt_s, setup.time.settle_steps)
     return config, setup, series, shots
 

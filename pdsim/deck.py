@@ -98,6 +98,7 @@ def context(setup: Setup) -> dict:
     omega = drive.omega_rad_s
     phase0 = math.fmod(phase_per_step * time.settle_steps, 2.0 * math.pi)
     K, C = primary.stiffness_N_m, primary.damping_N_s_m
+    meshes = geometry.meshes(box, spheres.strict_1d)
     psi = math.atan2(C * omega, K)
     U = drive.amplitude_m
     return {
@@ -150,9 +151,9 @@ def context(setup: Setup) -> dict:
         "steps_per_sample": time.steps_per_sample,
         "thermo_every": max(time.steps_per_sample, time.total_steps // PROGRESS_LINES),
         "sentinel": SENTINEL,
-        "box": box,
-        "walls_curvature": (MESH_CURVATURE_DEG if not spheres.strict_1d and geometry.smallest_facet_angle_deg(
-            geometry.wall_triangles(box)) < SLIVER_DEG else None),
+        "meshes": meshes,
+        "walls_curvature": (MESH_CURVATURE_DEG if "walls" in meshes and geometry.smallest_facet_angle_deg(
+            meshes["walls"]) < SLIVER_DEG else None),
     }
 
 
@@ -166,13 +167,7 @@ def render(setup: Setup, dump=None) -> dict[str, str]:
     ctx["dump"] = None if dump is None else {"first_step": dump.first_step, "every_steps": dump.every_steps,
                                              "file": rundir.RAW_DUMP}
     env = environment()
-    box = ctx["box"]
-    files = {
-        DECK_NAME: env.get_template("damper.in.j2").render(ctx),
-        "floor.stl": env.get_template("mesh.stl.j2").render(name="floor", facets=geometry.floor_triangles(box)),
-    }
-    if not setup.spheres.strict_1d:
-        files["walls.stl"] = env.get_template("mesh.stl.j2").render(
-            name="walls", facets=geometry.wall_triangles(box)
-        )
+    files = {DECK_NAME: env.get_template("damper.in.j2").render(ctx)}
+    for name, facets in ctx["meshes"].items():
+        files[f"{name}.stl"] = env.get_template("mesh.stl.j2").render(name=name, facets=facets)
     return files

@@ -34,10 +34,8 @@ _ATOMS = "ITEM: ATOMS id type x y z vx vy vz radius"
 
 def box_triangles(setup) -> np.ndarray:
     """(n, 3, 3) corners of the box's triangles in the box's frame (floor at z = 0); no walls in strict 1D."""
-    facets = geometry.floor_triangles(setup.box)
-    if not setup.spheres.strict_1d:
-        facets = facets + geometry.wall_triangles(setup.box)
-    return np.array([corners for _, corners in facets], dtype=float)
+    meshes = geometry.meshes(setup.box, setup.spheres.strict_1d)
+    return np.array([corners for facets in meshes.values() for _, corners in facets], dtype=float)
 
 
 def box_heights_m(shots: list[Frame], series, grid) -> np.ndarray:
@@ -58,8 +56,7 @@ def write(run_dir, setup, series, shots: list[Frame], progress=None) -> Path:
     """
     import meshio
 
-    final = run_dir.dump
-    work = final.with_name(f".{final.name}.tmp")
+    final, work = run_dir.dump, run_dir.dump_work
     shutil.rmtree(work, ignore_errors=True)
     work.mkdir(parents=True)
     radius = setup.spheres.radius_m

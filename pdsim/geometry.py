@@ -140,6 +140,15 @@ def wall_triangles(box: Box) -> list:
     )
 
 
+def meshes(box: Box, strict_1d: bool) -> dict[str, list]:
+    """The box's meshes, name -> facets: the floor, and the lateral walls unless the column is strict
+    1D, whose spheres never touch them (section 3)."""
+    out = {"floor": floor_triangles(box)}
+    if not strict_1d:
+        out["walls"] = wall_triangles(box)
+    return out
+
+
 def smallest_facet_angle_deg(facets: list) -> float:
     """The smallest interior angle of the triangles (normal, (p0, p1, p2)), degrees: LIGGGHTS refuses a
     mesh with an angle below its ``curvature`` (0.256 degrees by default), as tall walls of narrow

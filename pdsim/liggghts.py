@@ -358,6 +358,5 @@ def read_frames(run_dir: RunDir, recorder) -> None:
     if not np.array_equal(got, expected):
         raise ReadError(raw, f"frames at steps {got[:3].tolist()}..., expected {expected[:3].tolist()}... "
                         f"({len(got)} of {len(expected)})")
-    for f in shots:
-        recorder.add(f.step, f.ids, f.x_m, f.v_m_s)
+    recorder.frames.extend(shots)  # read with the recorder's step and time origin: nothing to convert
     raw.unlink()

@@ -43,11 +43,10 @@ def simulate(config: RunConfig, workdir: Path, progress=None, engine: engines.En
     run_dir.claim(overwrite)
     write_json(run_dir.config, config.to_dict())
     log.info("%s: %d steps of %.4g s in %s", engine.name, setup.time.total_steps, setup.time.dt_s, run_dir.path)
-    extra = {} if recorder is None else {"frames": recorder}
     if config.adaptive:
-        out = engine.run(setup, run_dir, progress, stop=adaptive.StopRule(config), **extra)
+        out = engine.run(setup, run_dir, progress, stop=adaptive.StopRule(config), frames=recorder)
     else:
-        out = engine.run(setup, run_dir, progress, **extra)
+        out = engine.run(setup, run_dir, progress, frames=recorder)
     out.series.save(run_dir.timeseries)
     if recorder is not None:
         dump.write(run_dir, setup, out.series, recorder.frames,
@@ -86,14 +85,23 @@ def reanalyse(workdir: Path) -> analysis.Result:
     return result
 
 
+def load_config(workdir: Path) -> RunConfig:
+    """The configuration a run directory was made with (its ``config.json``)."""
+    path = RunDir(Path(workdir)).config
+    try:
+        return RunConfig.from_dict(json.loads(path.read_text()))
+    except (OSError, ValueError, TypeError) as err:  # ConfigError is a ValueError
+        raise ReadError(path, f"unreadable run configuration ({err})") from err
+
+
 def load(workdir: Path) -> tuple[RunConfig, TimeSeries, analysis.Result]:
     """Read back a finished run directory."""
     run_dir = RunDir(Path(workdir))
     if not run_dir.result.exists():
         raise ReadError(run_dir.result, "no result: the run did not finish")
+    config = load_config(workdir)
     try:
-        config = RunConfig.from_dict(json.loads(run_dir.config.read_text()))
         result = analysis.Result.from_dict(json.loads(run_dir.result.read_text()))
-    except (OSError, ValueError, TypeError) as err:  # ConfigError is a ValueError
+    except (OSError, ValueError, TypeError) as err:
         raise ReadError(run_dir.path, f"unreadable run record ({err})") from err
     return config, TimeSeries.load(run_dir.timeseries), result

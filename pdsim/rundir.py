@@ -172,6 +172,11 @@ class RunDir:
         return self.path / OUTPUT_DIRS[0]
 
     @property
+    def dump_work(self) -> Path:
+        """Where the particle output is assembled before it is renamed to :attr:`dump`."""
+        return self.path / OUTPUT_DIRS[1]
+
+    @property
     def raw_dump(self) -> Path:
         return self.path / RAW_DUMP
 
@@ -199,7 +204,7 @@ class RunDir:
         """
         self.path.mkdir(parents=True, exist_ok=True)
         outputs = (self.result, self.timeseries, self.periods, self.samples, self.log, self.stdout, self.native_log,
-                   self.path / RAW_DUMP, *(self.path / name for name in OUTPUT_DIRS))
+                   self.raw_dump, self.dump, self.dump_work)
         # another engine's inputs from an earlier attempt would sit beside this run's result
         inputs = [self.path / name for name in ENGINE_INPUTS if name not in files]
         for stale in (*outputs, *inputs):

@@ -8,7 +8,6 @@ page's width (two columns of panels, 7 inches) at 8-9 pt text.
 
 from __future__ import annotations
 
-import json
 import math
 import textwrap
 from pathlib import Path
@@ -23,6 +22,8 @@ import pandas as pd  # noqa: E402
 
 from .. import analysis, ibbm  # noqa: E402
 from ..config import CONFINEMENTS, RunConfig  # noqa: E402
+from ..rundir import RunDir  # noqa: E402
+from ..run import load_config  # noqa: E402
 from ..timeseries import TimeSeries  # noqa: E402
 from . import claims  # noqa: E402
 from .study import Study  # noqa: E402
@@ -120,7 +121,7 @@ def fig4(study: Study, out_dir: Path) -> list[Path]:
 
 
 def _load_run(run_dir: str) -> tuple[TimeSeries, RunConfig]:
-    return TimeSeries.load(Path(run_dir) / "timeseries.npz"), _load_run_config(run_dir)
+    return TimeSeries.load(RunDir(Path(run_dir)).timeseries), load_config(run_dir)
 
 
 LANDING_PERIODS = 24
@@ -327,7 +328,7 @@ def frequency_response(study: Study, out_dir: Path, min_frequencies: int = 2) ->
                       & (points["target_accel_g"] == accel) & (points["engine"] == engine)].sort_values("frequency_hz")
         # f_0 of this damper's primary system (a variant may have its own M and K)
         where = runs[(runs["confinement"] == conf) & (runs["variant"] == variant)]
-        f0 = _load_run_config(where["run_dir"].iloc[0]).primary.natural_frequency_hz
+        f0 = load_config(where["run_dir"].iloc[0]).primary.natural_frequency_hz
         resonances.add(round(f0, 6))
         label = (f"{LABELS[conf]}, {accel:g} g" + (f" ({textwrap.shorten(variant, 40)})" if named and variant else "")
                  + ("" if engine == "native" else " (LIGGGHTS)"))
@@ -361,10 +362,6 @@ def frequency_response(study: Study, out_dir: Path, min_frequencies: int = 2) ->
         title += "\n" + textwrap.fill(f"the paper's model but {variants[0]}", 110)
     fig.suptitle(title, fontsize=8 if not named and variants[0] else 9)
     return _save(fig, out_dir, "frequency_response")
-
-
-def _load_run_config(run_dir: str) -> RunConfig:
-    return RunConfig.model_validate(json.loads((Path(run_dir) / "config.json").read_text()))
 
 
 FIGURES = {"fig2": fig2, "fig3": fig3, "fig4": fig4, "fig5": fig5, "sensitivity": sensitivity,

@@ -10,7 +10,6 @@ of the paper use the empty variant; the sensitivity study compares the others wi
 
 from __future__ import annotations
 
-import json
 import math
 from dataclasses import dataclass
 from pathlib import Path
@@ -22,6 +21,7 @@ from .. import statistics
 from ..config import CONFINEMENTS, Material, RunConfig
 from ..errors import ReadError
 from ..primary import PrimarySystem
+from ..run import load_config
 
 QUANTITIES = ("measured_accel_g", "m_over_mp", "eta_over_mass_ratio", "impulse_fraction_12")
 """Pooled over the seeds of a state point; the first three carry a run's own error (``*_err``)."""
@@ -106,12 +106,7 @@ def _complete_runs(frame: pd.DataFrame, source: Source) -> pd.DataFrame:
     if rows.empty:
         return rows
     run_dirs = [source.runs_dir / str(key) for key in rows["key"]]
-    configs = []
-    for run_dir in run_dirs:
-        try:
-            configs.append(RunConfig.model_validate(json.loads((run_dir / "config.json").read_text())))
-        except (OSError, ValueError) as err:
-            raise ReadError(run_dir / "config.json", f"a complete run's configuration cannot be read ({err})") from err
+    configs = [load_config(run_dir) for run_dir in run_dirs]
     rows["source"] = source.name
     rows["run_dir"] = [str(d) for d in run_dirs]
     rows["seed"] = [c.seed for c in configs]
