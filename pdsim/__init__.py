@@ -17,11 +17,11 @@ __all__ = ["RunConfig", "simulate", "load", "__version__"]
 def __getattr__(name):
     # lazily, so that ``import pdsim`` (and the CLI's start) does not pay for numpy, pandas and pydantic
     if name == "RunConfig":
-        from .config import RunConfig
+        from pdsim.model.config import RunConfig
 
         return RunConfig
     if name in ("simulate", "load"):
-        from . import run
+        from pdsim import run
 
         return getattr(run, name)
     raise AttributeError(f"module 'pdsim' has no attribute {name!r}")

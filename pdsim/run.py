@@ -14,12 +14,14 @@ from pathlib import Path
 
 import numpy as np
 
-from . import adaptive, analysis, dump, engines, frames, model
-from .config import RunConfig
-from .progress import Count
-from .errors import ReadError
-from .rundir import RunDir, atomic_write_bytes, write_json
-from .timeseries import TimeSeries
+from pdsim.analysis import adaptive
+from pdsim import analysis, engines, model
+from pdsim.rundir import dump, frames
+from pdsim.model.config import RunConfig
+from pdsim.progress import Count
+from pdsim.errors import ReadError
+from pdsim.rundir.layout import RunDir, atomic_write_bytes, write_json
+from pdsim.rundir.timeseries import TimeSeries
 
 log = logging.getLogger(__name__)
 
@@ -30,10 +32,11 @@ def simulate(config: RunConfig, workdir: Path, progress=None, engine: engines.En
 
     ``engine``: an engine instance with its profile; default the registry's ``config.engine``.
     A finished run already in ``workdir`` is replaced only with ``overwrite``; a directory of
-    files pdsim did not write is refused (:meth:`~pdsim.rundir.RunDir.claim`).
+    files pdsim did not write is refused (:meth:`~pdsim.rundir.layout.RunDir.claim`).
     ``dump_every``: also write the spheres every this many samples of the drive into
-    ``workdir/dump`` (:mod:`pdsim.dump`). Output only: the run and its key are the same without it.
+    ``workdir/dump`` (:mod:`pdsim.rundir.dump`). Output only: the run and its key are the same without it.
     """
+    engines.check_supported(config)
     engine = engine or engines.get(config.engine)
     engine.check()
     setup = model.setup(config)

@@ -6,7 +6,7 @@ import shutil
 
 import pytest
 
-from pdsim.config import RunConfig
+from pdsim.model.config import RunConfig
 
 HAVE_LIGGGHTS = shutil.which("liggghts") is not None
 

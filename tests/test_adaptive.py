@@ -9,11 +9,12 @@ import pandas as pd
 import pytest
 
 from campaign_util import cli, output_dir
-from pdsim import adaptive
+from pdsim.analysis import adaptive, stopping
+from pdsim import engines
 from pdsim.errors import ConfigError
-from pdsim.rundir import RunDir
+from pdsim.rundir.layout import RunDir
 from pdsim.run import reanalyse, simulate
-from pdsim.timeseries import TimeSeries
+from pdsim.rundir.timeseries import TimeSeries
 from tests.conftest import small_config
 
 
@@ -23,7 +24,7 @@ def _config(**changes):
 
 def test_a_loose_target_stops_at_the_first_check_with_enough_independent_periods(tmp_path):
     result = simulate(_config(target_error=1.0, max_periods=200), tmp_path / "r")
-    assert result.stop_reason == adaptive.TARGET_REACHED
+    assert result.stop_reason == stopping.TARGET_REACHED
     assert result.m_over_mp_err <= 1.0 and result.n_eff_m >= 20  # the error itself must be trustworthy
     log = (tmp_path / "r" / "native.log").read_text()
     checks = [line for line in log.splitlines() if "drive periods:" in line]
@@ -34,7 +35,7 @@ def test_a_loose_target_stops_at_the_first_check_with_enough_independent_periods
 def test_an_unreachable_target_runs_to_the_cap_and_says_so(tmp_path):
     config = _config(target_error=1e-9, max_periods=60)
     result = simulate(config, tmp_path / "r")
-    assert result.stop_reason == adaptive.CAP_REACHED and result.n_periods == 60
+    assert result.stop_reason == stopping.CAP_REACHED and result.n_periods == 60
     series = TimeSeries.load(RunDir(tmp_path / "r").timeseries)
     assert len(series) == (5 + 60) * config.samples_per_period
     assert result.steps == config.total_steps_for(60) == config.total_steps
@@ -43,7 +44,7 @@ def test_an_unreachable_target_runs_to_the_cap_and_says_so(tmp_path):
 def test_a_run_stopped_early_equals_a_fixed_run_of_that_length(tmp_path):
     """The drive goes on in pieces, so an adaptive run is the fixed-length run it stopped at."""
     adaptive_run = simulate(_config(target_error=0.02, max_periods=400), tmp_path / "a")
-    assert adaptive_run.stop_reason == adaptive.TARGET_REACHED and 20 < adaptive_run.n_periods < 400
+    assert adaptive_run.stop_reason == stopping.TARGET_REACHED and 20 < adaptive_run.n_periods < 400
     assert adaptive_run.m_over_mp_err <= 0.02
     fixed = simulate(_config(periods=adaptive_run.n_periods), tmp_path / "f")
     assert fixed.stop_reason == "" and fixed.n_periods == adaptive_run.n_periods
@@ -66,7 +67,7 @@ def test_bad_adaptive_settings_are_refused_by_name(changes, field):
     base = dict(engine="native", periods=20)
     base.update(changes)
     with pytest.raises(ConfigError) as err:
-        small_config(**base)
+        engines.check_supported(small_config(**base))  # the schema, then what the engine can do
     assert err.value.parameter == field
 
 
@@ -96,8 +97,8 @@ target_error = [1.0, 1e-9]
     frame = pd.read_csv(output_dir(path) / "a.csv")
     assert len(frame) == 4 and (frame["status"] == "complete").all()
     loose, tight = frame[frame["target_error"] == 1.0], frame[frame["target_error"] == 1e-9]
-    assert (loose["n_periods"] < 60).all() and (loose["stop_reason"] == adaptive.TARGET_REACHED).all()
-    assert (tight["n_periods"] == 60).all() and (tight["stop_reason"] == adaptive.CAP_REACHED).all()
+    assert (loose["n_periods"] < 60).all() and (loose["stop_reason"] == stopping.TARGET_REACHED).all()
+    assert (tight["n_periods"] == 60).all() and (tight["stop_reason"] == stopping.CAP_REACHED).all()
     status = cli("campaign", "status", str(path))
     assert "4 complete" in status.stdout, status.stdout
     assert cli("campaign", "verify", str(path)).returncode == 0

@@ -6,9 +6,10 @@ import numpy as np
 import pandas as pd
 import pytest
 
-from pdsim import analysis, fourier
+from pdsim import analysis
+from pdsim.analysis import fourier
 from pdsim.errors import InvalidRun
-from pdsim.timeseries import ALWAYS_WINDOW, TimeSeries
+from pdsim.rundir.timeseries import ALWAYS_WINDOW, TimeSeries
 from tests.conftest import small_config
 
 W = 2 * math.pi * 160.0

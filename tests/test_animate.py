@@ -3,8 +3,8 @@
 import pytest
 from PIL import Image
 
-from pdsim.animate import animate
-from pdsim.cli import main
+from pdsim.studies.animate import animate
+from pdsim.cli.main import main
 from pdsim.run import simulate
 from tests.conftest import small_config
 

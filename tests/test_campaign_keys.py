@@ -18,7 +18,7 @@ from pdsim.campaign.errors import RecordMismatch
 from pdsim.campaign.keys import normalise, run_key, state_point
 from pdsim.campaign.record import DAMAGED, PENDING, RunRecord, inspect, read_state, write_state
 from pdsim.campaign.runner import plan
-from pdsim.config import RunConfig
+from pdsim.model.config import RunConfig
 
 PINNED_STATE = {"config": {"frequency_hz": 160, "dt": "paper", "box_m": None, "limit_force": False,
                            "n": [1, 2.5]}, "engine": "liggghts"}
@@ -84,7 +84,7 @@ def test_the_inputs_digest_follows_the_physics(name):
 
 
 def test_the_liggghts_digest_ignores_comments_and_blank_lines():
-    from pdsim import liggghts
+    from pdsim.engines.liggghts import engine as liggghts
 
     deck = {"in.pdsim": "# pdsim 0.1.0\nunits si\n\nrun 10  # the drive\n"}
     same = {"in.pdsim": "# pdsim 9.9.9, reworded\nunits   si\nrun 10\n"}
@@ -107,7 +107,7 @@ def test_the_code_digest_ignores_comments_and_docstrings(tmp_path):
 KEYS_OF = """
 import json, sys
 from pdsim.campaign.keys import run_key, state_point
-from pdsim.config import RunConfig
+from pdsim.model.config import RunConfig
 out = {}
 for engine in ("liggghts", "native"):
     for accel in (2.0, 3.0):
@@ -132,8 +132,9 @@ def _keys_of_a_copy(tmp_path: Path, name: str, edit=None) -> dict:
 
 
 def _comment_everywhere(package: Path) -> None:
-    for module in ("config.py", "contact.py", "primary.py", "geometry.py", "model.py", "deck.py",
-                   "native/kernels.py", "native/engine.py", "native/params.py"):
+    for module in ("model/config.py", "model/contact.py", "model/primary.py", "model/geometry.py", "model/build.py",
+                   "engines/liggghts/deck.py", "engines/native/kernels.py", "engines/native/engine.py",
+                   "engines/native/params.py"):
         path = package / module
         text = path.read_text().replace('"""', '"""Reworded. ', 1)
         path.write_text("# a comment added by a test\n" + text + "\n# and one at the end\n")
@@ -142,12 +143,12 @@ def _comment_everywhere(package: Path) -> None:
 
 
 def _change_a_default(package: Path) -> None:
-    path = package / "config.py"
+    path = package / "model" / "config.py"
     path.write_text(path.read_text().replace('settle_s: float = Field(0.1,', 'settle_s: float = Field(0.12,'))
 
 
 def _change_the_kernel(package: Path) -> None:
-    path = package / "native" / "kernels.py"
+    path = package / "engines" / "native" / "kernels.py"
     text = path.read_text()
     assert "fn = 0.0" in text
     path.write_text(text.replace("fn = 0.0", "fn = 0.0 * 1.0", 1))

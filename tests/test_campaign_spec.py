@@ -8,7 +8,7 @@ import pytest
 
 from pdsim.campaign import spec
 from pdsim.campaign.errors import CampaignError
-from pdsim.config import CONFINEMENTS
+from pdsim.model.config import CONFINEMENTS
 
 CAMPAIGNS = Path(__file__).resolve().parent.parent / "campaigns"
 

@@ -4,8 +4,9 @@ import math
 
 import pytest
 
-from pdsim import primary
-from pdsim.config import PAPER_DT_S, RunConfig
+from pdsim.model import primary
+from pdsim.model.config import PAPER_DT_S, RunConfig
+from pdsim import engines
 from pdsim.errors import ConfigError
 from tests.conftest import small_config
 
@@ -55,7 +56,7 @@ from tests.conftest import small_config
 )
 def test_bad_input_names_the_parameter_and_the_reason(changes, parameter, words):
     with pytest.raises(ConfigError) as err:
-        small_config(**changes)
+        engines.check_supported(small_config(**changes))  # the schema, then the engine registry
     assert err.value.parameter == parameter
     assert words in str(err.value)
 

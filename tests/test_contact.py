@@ -4,8 +4,8 @@ import math
 
 import pytest
 
-from pdsim import contact
-from pdsim.config import Material
+from pdsim.model import contact
+from pdsim.model.config import Material
 
 STEEL = Material()
 

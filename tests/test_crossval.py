@@ -3,7 +3,7 @@
 With many spheres the trajectories part after a few impacts (the dynamics is
 chaotic), so the check is statistical: A_gamma/g, m/m_p and eta/(m_p/M) of
 the two engines within three combined block standard errors (with the small
-floors of :mod:`pdsim.crossval`).
+floors of :mod:`pdsim.studies.crossval`).
 """
 
 import json
@@ -13,9 +13,9 @@ from types import SimpleNamespace
 import numpy as np
 import pytest
 
-from pdsim import crossval
-from pdsim.cli import main
-from pdsim.crossval import Row
+from pdsim.studies import crossval
+from pdsim.cli.main import main
+from pdsim.studies.crossval import Row
 from tests.conftest import needs_liggghts
 
 
@@ -100,7 +100,7 @@ def test_many_spheres_agree_in_the_statistics(tmp_path, capsys, confinement, per
 def test_compare_pairs_the_pooled_rows_of_two_engines():
     import pandas as pd
 
-    from pdsim import compare
+    from pdsim.studies import compare
 
     base = {"row": "pooled", "confinement": "q1d", "frequency_hz": 160.0, "accel_g": 3.4, "seeds": 6,
             "measured_accel_g": 3.42, "measured_accel_g_err": 0.001, "eta_over_mass_ratio": 0.57,

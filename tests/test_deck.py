@@ -11,8 +11,10 @@ from pathlib import Path
 import numpy as np
 import pytest
 
-from pdsim import deck, geometry, model
-from pdsim.config import RunConfig
+from pdsim.engines.liggghts import deck
+from pdsim.model import geometry
+from pdsim import model
+from pdsim.model.config import RunConfig
 
 GOLDEN = Path(__file__).parent / "golden"
 CASES = {
@@ -73,7 +75,8 @@ def test_lattice_fits_the_box_without_overlaps():
 @pytest.mark.parametrize("name", sorted(CASES))
 def test_output_and_decomposition_lines_leave_the_digest_alone(name):
     """Runs keep their keys: neither the MPI decomposition nor particle output is part of the model."""
-    from pdsim import frames, liggghts
+    from pdsim.rundir import frames
+    from pdsim.engines.liggghts import engine as liggghts
 
     setup = model.setup(CASES[name])
     plain = deck.render(setup)

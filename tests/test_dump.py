@@ -8,13 +8,14 @@ import meshio
 import numpy as np
 import pytest
 
-from pdsim import dump, frames, model
+from pdsim.rundir import dump, frames
+from pdsim import model
 from pdsim.campaign import keys
-from pdsim.cli import main
+from pdsim.cli.main import main
 from pdsim.errors import ConfigError
-from pdsim.rundir import RunDir
+from pdsim.rundir.layout import RunDir
 from pdsim.run import simulate
-from pdsim.timeseries import TimeSeries
+from pdsim.rundir.timeseries import TimeSeries
 from tests.conftest import needs_liggghts, small_config
 
 EVERY = 5

@@ -6,7 +6,8 @@ import stat
 
 import pytest
 
-from pdsim import engines, liggghts, model
+from pdsim import engines, model
+from pdsim.engines.liggghts import engine as liggghts
 from pdsim.campaign import spec
 from pdsim.campaign.errors import CampaignError
 from pdsim.campaign.keys import run_key, state_point

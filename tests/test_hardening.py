@@ -22,7 +22,8 @@ import pytest
 from campaign_util import cli as cli_process
 from campaign_util import output_dir, statuses, write_campaign
 from conftest import needs_liggghts
-from pdsim import cli, rundir
+from pdsim.cli import main as cli
+from pdsim.rundir import layout as rundir
 
 SHORT = ["--confinement", "q1d", "--frequency", "160", "--accel", "3", "--periods", "2", "--transient", "0",
          "--samples-per-period", "50", "--settle", "0.002"]
@@ -374,7 +375,7 @@ def test_campaign_verify_reproduces_a_campaign_and_finds_a_changed_result(native
 @pytest.mark.parametrize("damage", [b"not an npz", b""])
 def test_a_damaged_time_series_is_a_read_error(tmp_path, damage):
     from pdsim.errors import ReadError
-    from pdsim.timeseries import TimeSeries
+    from pdsim.rundir.timeseries import TimeSeries
 
     (tmp_path / "timeseries.npz").write_bytes(damage)
     with pytest.raises(ReadError, match="not a pdsim time series"):

@@ -4,7 +4,7 @@ import math
 
 import pytest
 
-from pdsim import ibbm
+from pdsim.analysis import ibbm
 
 
 def test_eq12_at_three_g_by_hand():

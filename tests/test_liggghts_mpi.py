@@ -12,8 +12,8 @@ import pytest
 from pdsim import engines
 from pdsim.errors import EngineNotFound
 from pdsim.run import simulate
-from pdsim.rundir import RunDir
-from pdsim.timeseries import TimeSeries
+from pdsim.rundir.layout import RunDir
+from pdsim.rundir.timeseries import TimeSeries
 from tests.conftest import needs_liggghts, small_config
 
 pytestmark = [needs_liggghts, pytest.mark.liggghts,

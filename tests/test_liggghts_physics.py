@@ -6,10 +6,10 @@ Each run is kept short (seconds); long runs belong in campaigns.
 import numpy as np
 import pytest
 
-from pdsim import contact, primary
+from pdsim.model import contact, primary
 from pdsim.run import simulate
-from pdsim.timeseries import TimeSeries
-from pdsim.rundir import RunDir
+from pdsim.rundir.timeseries import TimeSeries
+from pdsim.rundir.layout import RunDir
 from tests.conftest import needs_liggghts, small_config
 
 pytestmark = [needs_liggghts, pytest.mark.liggghts]
@@ -111,7 +111,8 @@ def test_tall_narrow_walls_are_accepted_by_liggghts(tmp_path):
     """At 8 Hz and 10.78 g the q1d column's walls rise some 40 widths, with triangle angles near 0.1
     degree, below LIGGGHTS's default curvature: the deck sets a smaller one (it stopped with 'Bad
     mesh' before), and the spheres keep touching the walls."""
-    from pdsim import deck, model
+    from pdsim.engines.liggghts import deck
+    from pdsim import model
 
     config = small_config(frequency_hz=8.0, accel_g=10.78, periods=1, transient=0, blocks=1, samples_per_period=8,
                           engine="liggghts")

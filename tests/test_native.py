@@ -11,12 +11,13 @@ import math
 import numpy as np
 import pytest
 
-from pdsim import contact, ibbm, primary
-from pdsim.config import Material, RunConfig
+from pdsim.model import contact, primary
+from pdsim.analysis import ibbm
+from pdsim.model.config import Material, RunConfig
 from pdsim.errors import ConfigError
-from pdsim.rundir import RunDir
+from pdsim.rundir.layout import RunDir
 from pdsim.run import simulate
-from pdsim.timeseries import COLUMNS, TimeSeries
+from pdsim.rundir.timeseries import COLUMNS, TimeSeries
 from tests.conftest import needs_liggghts, small_config
 
 COLUMN = {name: k for k, name in enumerate(COLUMNS)}
@@ -187,12 +188,14 @@ def test_native_time_step_above_a_tenth_of_the_contact_time_is_refused():
 
 
 def test_unknown_engine_is_refused():
+    from pdsim import engines
+
     with pytest.raises(ConfigError, match="engine"):
-        small_config(engine="numba")
+        engines.check_supported(small_config(engine="numba"))
 
 
 def test_cli_runs_the_native_engine(tmp_path, capsys):
-    from pdsim.cli import main
+    from pdsim.cli.main import main
 
     code = main(["run", "--confinement", "q1d", "--frequency", "160", "--accel", "3", "--periods", "2",
                  "--transient", "0", "--blocks", "2", "--samples-per-period", "50", "--settle", "0.002",
@@ -203,7 +206,7 @@ def test_cli_runs_the_native_engine(tmp_path, capsys):
 
 def test_strict_1d_seeds_are_independent_replicas():
     """The 1D column has no lateral jitter: seeds start it from other heights (upward, no overlap)."""
-    from pdsim import geometry
+    from pdsim.model import geometry
 
     a, b = (geometry.initial_positions(small_config(confinement="1d", seed=s)) for s in (1, 2))
     assert not np.array_equal(a[:, 2], b[:, 2]) and np.array_equal(a[:, :2], b[:, :2])
@@ -222,9 +225,9 @@ def test_a_sphere_that_leaves_the_domain_is_deleted_and_parked():
     the last neighbour-list build saw it, so the bed's extent stays inside the domain and the step
     does not fall back to the per-sphere domain test, nor rebuild the list, at every later step."""
     from pdsim import model
-    from pdsim.native import kernels, params
-    from pdsim.native.engine import State
-    from pdsim.timeseries import SAMPLE_FIELDS
+    from pdsim.engines.native import kernels, params
+    from pdsim.engines.native.engine import State
+    from pdsim.rundir.timeseries import SAMPLE_FIELDS
 
     config = small_config(engine="native", confinement="3d", particles=20, periods=2)
     setup = model.setup(config)

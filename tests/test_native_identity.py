@@ -1,6 +1,6 @@
 """The native engine computes, bit for bit, what the code of the digests it claims to equal computed.
 
-:mod:`pdsim.native.identity` lets a changed engine keep the run keys of an earlier one. The hashes
+:mod:`pdsim.engines.native.identity` lets a changed engine keep the run keys of an earlier one. The hashes
 below are of series the earlier code (digest 2e44640612d10c8e) computed; the current code must give
 the same, with and without particle frames, or the alias is false and must go.
 """
@@ -10,10 +10,12 @@ import hashlib
 import numpy as np
 import pytest
 
-from pdsim import adaptive, frames, model
-from pdsim.config import RunConfig
-from pdsim.native import engine, identity
-from pdsim.rundir import RunDir
+from pdsim.analysis import adaptive
+from pdsim.rundir import frames
+from pdsim import model
+from pdsim.model.config import RunConfig
+from pdsim.engines.native import engine, identity
+from pdsim.rundir.layout import RunDir
 
 CASES = {
     "q1d_160": (dict(confinement="q1d", frequency_hz=160.0, accel_g=4.0, periods=3, transient=1, settle_s=0.01),

@@ -7,10 +7,11 @@ import json
 
 import pytest
 
-from pdsim import cli, schema
-from pdsim.config import RunConfig
+from pdsim.cli import main as cli
+from pdsim.model import schema
+from pdsim.model.config import RunConfig
 from pdsim.errors import ConfigError
-from pdsim.options import add_config_arguments, config_from_args, literal
+from pdsim.cli.options import add_config_arguments, config_from_args, literal
 
 REQUIRED = ["--confinement", "q1d", "--frequency", "160", "--accel", "3"]
 

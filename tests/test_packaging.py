@@ -38,8 +38,8 @@ def test_a_wheel_installed_elsewhere_renders_and_runs_a_deck(tmp_path):
     elsewhere.mkdir()
     env = {k: v for k, v in os.environ.items() if not k.startswith("PYTHON")}
     env["PYTHONPATH"] = str(site)
-    where = subprocess.run([sys.executable, "-c", "import pdsim.deck, pdsim.templates; "
-                            "print(pdsim.deck.__file__); print(pdsim.templates.__file__)"],
+    where = subprocess.run([sys.executable, "-c", "import pdsim.engines.liggghts.deck, pdsim.templates; "
+                            "print(pdsim.engines.liggghts.deck.__file__); print(pdsim.templates.__file__)"],
                            cwd=elsewhere, env=env, capture_output=True, text=True, timeout=60, check=True)
     assert all(line.startswith(str(site)) for line in where.stdout.split()), where.stdout
     run = subprocess.run([sys.executable, "-m", "pdsim.cli", "-q", "run", "--confinement", "q1d",

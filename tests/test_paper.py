@@ -9,9 +9,9 @@ import numpy as np
 import pandas as pd
 import pytest
 
-from pdsim.cli import main
+from pdsim.cli.main import main
 from pdsim.errors import ReadError
-from pdsim.paper import claims, figures, report, study
+from pdsim.studies.paper import claims, figures, report, study
 
 DATA = Path(__file__).parent / "data" / "paper"
 TABLES = [DATA / "tiny_160.csv", DATA / "tiny_8.csv"]
@@ -120,7 +120,7 @@ def test_the_committed_tables_load_with_their_variants():
 
 
 def test_a_variant_label_names_what_departs_from_the_paper():
-    from pdsim.config import RunConfig
+    from pdsim.model.config import RunConfig
 
     base = dict(confinement="1d", frequency_hz=160, accel_g=3.0)
     assert study.variant(RunConfig(**base)) == ""
@@ -201,8 +201,8 @@ frequency_hz = [40, 160]
 
 
 def test_other_grains_and_boxes_are_variants_not_the_papers_model():
-    from pdsim.config import RunConfig
-    from pdsim.paper.study import variant
+    from pdsim.model.config import RunConfig
+    from pdsim.studies.paper.study import variant
 
     paper = RunConfig(confinement="3d", frequency_hz=100.0, accel_g=4.0)
     assert variant(paper) == ""

@@ -8,11 +8,12 @@ from pathlib import Path
 import numpy as np
 import pytest
 
-from pdsim import analysis, liggghts, model
-from pdsim.config import RunConfig
+from pdsim import analysis, model
+from pdsim.engines.liggghts import engine as liggghts
+from pdsim.model.config import RunConfig
 from pdsim.errors import ReadError
-from pdsim.rundir import RunDir
-from pdsim.timeseries import TimeSeries
+from pdsim.rundir.layout import RunDir
+from pdsim.rundir.timeseries import TimeSeries
 
 FIXTURE = Path(__file__).parent / "fixtures" / "q1d_160hz_short"
 

@@ -5,7 +5,7 @@ import stat
 
 import pytest
 
-from pdsim import cli
+from pdsim.cli import main as cli
 
 ARGS = ["run", "--confinement", "q1d", "--frequency", "160", "--accel", "3", "--periods", "2",
         "--transient", "0", "--blocks", "2", "--samples-per-period", "50", "--settle", "0.001"]

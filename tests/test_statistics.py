@@ -7,7 +7,7 @@ import math
 import numpy as np
 import pytest
 
-from pdsim import fourier, statistics
+from pdsim.analysis import fourier, statistics
 
 
 def ar1(phi: float, n: int, seed: int = 0, sigma: float = 1.0) -> np.ndarray:

@@ -18,10 +18,10 @@ from __future__ import annotations
 import time
 import uuid
 
-from ..errors import PdsimError
-from .execute import Outcome, execute_run
-from .local import record_crash
-from .record import FAILED, RunRecord
+from pdsim.errors import PdsimError
+from pdsim.campaign.execute import Outcome, execute_run
+from pdsim.campaign.local import record_crash
+from pdsim.campaign.record import FAILED, RunRecord
 
 POLL_S = 0.5
 CONNECT_TIMEOUT_S = 30

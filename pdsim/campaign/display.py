@@ -12,9 +12,9 @@ import json
 import sys
 import time
 
-from ..progress import _clock
-from .execute import Outcome
-from .record import FAILED, RunRecord
+from pdsim.progress import _clock
+from pdsim.campaign.execute import Outcome
+from pdsim.campaign.record import FAILED, RunRecord
 
 
 def run_fraction(record: RunRecord) -> float:

@@ -4,7 +4,7 @@ from __future__ import annotations
 
 from pathlib import Path
 
-from ..errors import ConfigError, PdsimError
+from pdsim.errors import ConfigError, PdsimError
 
 
 class CampaignError(ConfigError):

@@ -17,14 +17,13 @@ import traceback
 from dataclasses import dataclass
 from pathlib import Path
 
-from .. import engines
-from ..rundir import atomic_write_bytes, atomic_write_text, write_json
-from ..run import simulate
-from . import provenance
-from .errors import RecordMismatch
-from .keys import run_key, state_point
-from .record import (COMPLETE, DAMAGED, FAILED, RunRecord, check_result, config_of, locked, read_provenance,
-                     read_state)
+from pdsim import engines
+from pdsim.rundir.layout import atomic_write_bytes, atomic_write_text, write_json
+from pdsim.run import simulate
+from pdsim.campaign import provenance
+from pdsim.campaign.errors import RecordMismatch
+from pdsim.campaign.keys import run_key, state_point
+from pdsim.campaign.record import COMPLETE, DAMAGED, FAILED, RunRecord, check_result, config_of, locked, read_provenance, read_state
 
 SKIPPED, BUSY, INTERRUPTED = "skipped", "busy", "interrupted"
 """Outcomes besides complete / failed / damaged: already complete; another process has it; stopped."""

@@ -20,8 +20,8 @@ from __future__ import annotations
 import hashlib
 import json
 
-from .. import engines, model
-from ..config import RunConfig
+from pdsim import engines, model
+from pdsim.model.config import RunConfig
 
 KEY_LENGTH = 16
 """Hex digits kept of the SHA-256: 64 bits, no collision in any plausible campaign."""

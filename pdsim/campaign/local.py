@@ -24,11 +24,11 @@ import time
 from dataclasses import dataclass, field
 from pathlib import Path
 
-from ..rundir import write_json
-from . import provenance
-from .execute import BUSY, INTERRUPTED, SKIPPED, Outcome
-from .record import COMPLETE, DAMAGED, FAILED, RunRecord, locked, read_provenance
-from .worker import EXIT_CODES, EXIT_INTERRUPTED
+from pdsim.rundir.layout import write_json
+from pdsim.campaign import provenance
+from pdsim.campaign.execute import BUSY, INTERRUPTED, SKIPPED, Outcome
+from pdsim.campaign.record import COMPLETE, DAMAGED, FAILED, RunRecord, locked, read_provenance
+from pdsim.campaign.worker import EXIT_CODES, EXIT_INTERRUPTED
 
 POLL_S = 0.2
 STOP_GRACE_S = 10.0

@@ -1,6 +1,6 @@
 """One run of a campaign on disk, ``<output>/runs/<key>/``, and what state it is in.
 
-Besides the files of :mod:`pdsim.rundir` (config.json, the rendered deck,
+Besides the files of :mod:`pdsim.rundir.layout` (config.json, the rendered deck,
 log.liggghts, stdout.txt, timeseries.npz, result.json) a campaign run holds:
 
     state.json        the normalised state point; its hash is the directory name
@@ -29,12 +29,12 @@ from contextlib import contextmanager
 from dataclasses import dataclass
 from pathlib import Path
 
-from ..analysis import Result
-from ..config import RunConfig
-from ..errors import ConfigError
-from ..rundir import RunDir, write_json
-from .errors import RecordMismatch
-from .keys import normalise, run_key
+from pdsim.analysis.apparent import Result
+from pdsim.model.config import RunConfig
+from pdsim.errors import ConfigError
+from pdsim.rundir.layout import RunDir, write_json
+from pdsim.campaign.errors import RecordMismatch
+from pdsim.campaign.keys import normalise, run_key
 
 COMPLETE, FAILED, PENDING, RUNNING, DAMAGED = "complete", "failed", "pending", "running", "damaged"
 STATUSES = (COMPLETE, FAILED, RUNNING, PENDING, DAMAGED)

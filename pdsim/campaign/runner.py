@@ -15,13 +15,13 @@ import sys
 from collections import Counter
 from dataclasses import dataclass, field
 
-from .. import engines
-from . import provenance
-from .display import CampaignDisplay
-from .execute import BUSY, INTERRUPTED, SKIPPED, Outcome, finish_record
-from .keys import run_key, state_point
-from .record import COMPLETE, DAMAGED, FAILED, PENDING, RUNNING, Inspection, RunRecord, first_line, inspect, write_state
-from .spec import Campaign, Point
+from pdsim import engines
+from pdsim.campaign import provenance
+from pdsim.campaign.display import CampaignDisplay
+from pdsim.campaign.execute import BUSY, INTERRUPTED, SKIPPED, Outcome, finish_record
+from pdsim.campaign.keys import run_key, state_point
+from pdsim.campaign.record import COMPLETE, DAMAGED, FAILED, PENDING, RUNNING, Inspection, RunRecord, first_line, inspect, write_state
+from pdsim.campaign.spec import Campaign, Point
 
 
 def available_cores() -> int:
@@ -146,11 +146,11 @@ def run(campaign: Campaign, planned: list[Planned], *, executor: str = "local", 
         if not records:
             pass
         elif executor == "local":
-            from .local import run_local
+            from pdsim.campaign.local import run_local
 
             run_local(records, command, events, workers or available_cores())
         elif executor == "dask":
-            from .cluster import run_dask
+            from pdsim.campaign.cluster import run_dask
 
             if not scheduler:
                 raise ValueError("the dask executor needs --scheduler ADDRESS")

@@ -22,7 +22,7 @@ varies slowest). Without ``output`` the campaign's directory is
 ``<dir of the file>/<file stem>.out``. The same ``[base]`` table, without
 the ``base.`` prefix, is what ``pdsim run --config FILE`` reads.
 
-The values are judged by the one schema (:mod:`pdsim.schema`, RunConfig's
+The values are judged by the one schema (:mod:`pdsim.model.schema`, RunConfig's
 pydantic model): :func:`read` checks the file's structure and that every key
 names a field; :func:`expand` builds every RunConfig and refuses duplicates.
 Both name the file, the key as written (``base.material.radius_m``,
@@ -39,11 +39,12 @@ from pathlib import Path
 
 import numpy as np
 
-from .. import engines, schema
-from ..config import RunConfig
-from ..errors import ConfigError
-from .errors import CampaignError
-from .keys import canonical_json, normalise
+from pdsim import engines
+from pdsim.model import schema
+from pdsim.model.config import RunConfig
+from pdsim.errors import ConfigError
+from pdsim.campaign.errors import CampaignError
+from pdsim.campaign.keys import canonical_json, normalise
 
 TOP_KEYS = ("description", "output", "base", "sweep")
 SEEDS = "seeds"
@@ -307,7 +308,9 @@ def _build(campaign: Campaign, params: dict, where: str) -> RunConfig:
     for name, value in params.items():
         schema.set_dotted(data, name, list(value) if isinstance(value, tuple) else value)
     try:
-        return RunConfig(**data)
+        config = RunConfig(**data)
+        engines.check_supported(config)
+        return config
     except ConfigError as err:
         key = _toml_key(err.parameter, campaign)
         raise CampaignError(campaign.path, key, f"{err.reason} ({where})") from err

@@ -16,9 +16,9 @@ from pathlib import Path
 
 import pandas as pd
 
-from ..rundir import atomic_write_bytes, atomic_write_text
-from .record import Inspection
-from .runner import Planned
+from pdsim.rundir.layout import atomic_write_bytes, atomic_write_text
+from pdsim.campaign.record import Inspection
+from pdsim.campaign.runner import Planned
 
 IDENTITY = ("confinement", "frequency_hz", "engine", "drive")
 """Always in the table, swept or not, so rows of different campaigns can be concatenated."""
@@ -66,7 +66,7 @@ def table(planned: list[Planned], inspections: dict[str, Inspection]) -> pd.Data
 def pooled_rows(rows: list[dict], params: list[dict]) -> list[dict]:
     """One ``pooled`` row per state point swept over seeds: the seeds' mean, the standard error of
     their spread, the pooled correlation-aware error and the larger of the two (``*_err``)."""
-    from .. import statistics
+    from pdsim.analysis import statistics
 
     if not params or "seed" not in params[0] or len({p["seed"] for p in params}) < 2:
         return []

@@ -20,13 +20,13 @@ import tempfile
 from dataclasses import dataclass, field
 from pathlib import Path
 
-from ..run import simulate
-from . import provenance
-from .errors import RecordMismatch
-from .keys import canonical_json, normalise
-from .record import RunRecord, check_result, config_of, read_provenance, read_state
-from .runner import engine_for
-from .spec import Campaign, Point
+from pdsim.run import simulate
+from pdsim.campaign import provenance
+from pdsim.campaign.errors import RecordMismatch
+from pdsim.campaign.keys import canonical_json, normalise
+from pdsim.campaign.record import RunRecord, check_result, config_of, read_provenance, read_state
+from pdsim.campaign.runner import engine_for
+from pdsim.campaign.spec import Campaign, Point
 
 IGNORED = ("wall_s", "workdir")
 """Result fields that describe the run, not its numbers."""
@@ -82,7 +82,7 @@ def compare(recorded: dict, rerun: dict) -> dict:
 def verify(campaign: Campaign, points: list[Point], sample: int | None = None, seed: int = 0,
            scratch: Path | None = None, stream=None) -> list[Verdict]:
     """Rerun the chosen finished runs; one verdict each, printed as it comes."""
-    from ..analysis import Result
+    from pdsim.analysis.apparent import Result
     import json
 
     stream = stream or sys.stderr

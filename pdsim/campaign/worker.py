@@ -9,7 +9,7 @@ run's ``worker.log``.
 
 Each worker has its own session (process group). SIGTERM becomes an exception in the main
 thread, so the engine's own clean-up runs (LIGGGHTS's process group is stopped by
-:func:`pdsim.liggghts.execute`), the run is marked 'interrupted' and the worker exits. The worker
+:func:`pdsim.engines.liggghts.engine.execute`), the run is marked 'interrupted' and the worker exits. The worker
 asks the kernel for SIGTERM when its parent dies, so even a SIGKILL of the runner leaves no
 engine running.
 
@@ -26,9 +26,9 @@ import signal
 import sys
 from pathlib import Path
 
-from .execute import BUSY, SKIPPED, execute_run
-from .record import COMPLETE, DAMAGED, FAILED, RunRecord
-from ..signals import Terminated, die_with_parent, sigterm_raises
+from pdsim.campaign.execute import BUSY, SKIPPED, execute_run
+from pdsim.campaign.record import COMPLETE, DAMAGED, FAILED, RunRecord
+from pdsim.signals import Terminated, die_with_parent, sigterm_raises
 
 EXIT_CODES = {COMPLETE: 0, SKIPPED: 10, BUSY: 11, DAMAGED: 12, FAILED: 1}
 EXIT_INTERRUPTED = 143

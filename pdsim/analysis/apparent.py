@@ -1,0 +1,354 @@
+"""From a time series to the apparent mass m and the loss factor eta (section 4).
+
+m   = A_F / A_gamma - M                          Eq. (11)
+eta = tan(phi_z - phi_F),  phi_z = phi_gamma + pi  Eq. (8)
+with A_F e^{i phi_F} and A_gamma e^{i phi_gamma} the fundamentals of F(t)
+(Eq. 2) and gamma(t) (Eq. 3) over the analysed whole periods, Eqs. (9)-(10).
+The uncertainties are standard errors over blocks of consecutive periods.
+Nothing here knows which engine produced the series.
+"""
+
+from __future__ import annotations
+
+import dataclasses
+import math
+import typing
+from dataclasses import MISSING, asdict, dataclass, field
+
+import numpy as np
+
+from pdsim.analysis import fourier, ibbm, statistics, stopping
+from pdsim.model import primary
+from pdsim.model.config import RunConfig
+from pdsim.errors import InvalidRun
+from pdsim.rundir.timeseries import TimeSeries
+
+
+@dataclass(frozen=True)
+class Fundamentals:
+    force: complex
+    """Eq. (9) component of F."""
+    accel: complex
+    """Eq. (10) component of gamma."""
+
+    def apparent_mass_kg(self, mass_kg: float) -> float:
+        return abs(self.force) / abs(self.accel) - mass_kg
+
+    @property
+    def loss_factor(self) -> float:
+        phi_z = np.angle(self.accel) + math.pi
+        return math.tan(phi_z - np.angle(self.force))
+
+    @property
+    def displacement_phase(self) -> float:
+        """phi_z of z_1(t) = A_z cos(w t + phi_z)."""
+        return float(np.angle(self.accel) + math.pi)
+
+
+@dataclass(frozen=True)
+class Result:
+    """Everything ``pdsim run --json`` reports for one run (SI units, ``_g`` in g)."""
+
+    confinement: str
+    drive: str
+    engine: str
+    frequency_hz: float
+    amplitude_m: float
+    target_accel_g: float
+    measured_accel_g: float
+    """A_gamma/g of the fundamental of gamma over the analysed periods (Eq. 10)."""
+    particles: int
+    mp_kg: float
+    m_kg: float
+    m_err_kg: float
+    m_over_mp: float
+    m_over_mp_err: float
+    eta: float
+    eta_err: float
+    eta_over_mass_ratio: float
+    eta_over_mass_ratio_err: float
+    n_periods: int
+    transient_periods: int
+    blocks: int
+    steps: int
+    dt_s: float
+    wall_s: float
+    workdir: str
+    mean_z_m: float
+    static_z_m: float
+    """-(M + m_p) g / K: the mean position the momentum balance demands."""
+    mean_fp_N: float
+    weight_N: float
+    """-m_p g: the mean force of the spheres on the box when none leaves it."""
+    impulse_quarters_N_s: list = field(default_factory=list)
+    """Impulse of F_p per period in the box-motion quarters (1)-(4) of Fig. 3(a)."""
+    impulse_fraction_12: float = float("nan")
+    """Share of the impulse in quarters (1)+(2) (Fig. 3b)."""
+    ibbm_eta_over_mass_ratio: float = float("nan")
+    """Eq. (12) at the measured A_gamma/g."""
+    valid: bool = True
+    invalid_reason: str = ""
+    measured_accel_g_err: float = float("nan")
+    """Its correlation-aware standard error (as for m and eta)."""
+    m_err_blocks_kg: float = float("nan")
+    """The standard error over ``blocks`` blocks of periods, as pdsim reported before the
+    correlation-aware error (kept for comparison: it undercounts correlated blocks)."""
+    eta_err_blocks: float = float("nan")
+    g_m: float = float("nan")
+    """Statistical inefficiency of m's per-period influence series (1: independent periods)."""
+    g_eta: float = float("nan")
+    n_eff_m: float = float("nan")
+    """Effectively independent periods behind m: n_periods / g_m."""
+    n_eff_eta: float = float("nan")
+    equilibration_period: int = -1
+    """First period of the steady state detected in the whole drive (m and eta, the later one)."""
+    converged: bool = False
+    """n_eff of m and eta at least statistics.N_EFF_MIN and the detected steady state starts within
+    the discarded transient."""
+    convergence_note: str = ""
+    stop_reason: str = ""
+    """Why a ``target_error`` run ended (:mod:`pdsim.analysis.adaptive`); empty for a fixed-length run."""
+
+    def to_dict(self) -> dict:
+        out = asdict(self)
+        for key, value in out.items():
+            if isinstance(value, float) and not math.isfinite(value):
+                out[key] = None
+        return out
+
+    @classmethod
+    def from_dict(cls, data: dict) -> "Result":
+        """A result read back, checked for shape and type: a damaged record raises ValueError.
+
+        Numbers may be null (NaN in the file's JSON); every field of the result must be there.
+        """
+        if not isinstance(data, dict):
+            raise ValueError(f"a result must be a JSON object, got {type(data).__name__}")
+        hints = typing.get_type_hints(cls)
+        values = {}
+        for name, f in cls.__dataclass_fields__.items():
+            if name not in data:
+                if f.default is not MISSING or f.default_factory is not MISSING:
+                    continue
+                raise ValueError(f"the result has no {name!r}")
+            values[name] = _checked(name, hints[name], data[name])
+        return cls(**values)
+
+
+def _checked(name: str, hint, value):
+    """``value`` as the type ``hint`` of a result field, or ValueError naming the field."""
+    if hint is float:
+        if value is None:
+            return float("nan")
+        if isinstance(value, (int, float)) and not isinstance(value, bool):
+            return float(value)
+    elif hint is int:
+        if isinstance(value, int) and not isinstance(value, bool):
+            return value
+    elif hint is bool or hint is str:
+        if isinstance(value, hint):
+            return value
+    elif typing.get_origin(hint) is list or hint is list:
+        if isinstance(value, list) and all(isinstance(v, (int, float)) and not isinstance(v, bool) for v in value):
+            return [float(v) for v in value]
+    raise ValueError(f"the result's {name!r} is {value!r}, not a {getattr(hint, '__name__', hint)}")
+
+
+def analysed_indices(series: TimeSeries, transient: int, periods: int) -> np.ndarray:
+    """Rows of the ``periods`` whole periods after the first ``transient`` periods.
+
+    A window-mean row at t covers (t - dt_sample, t], so period j holds the rows
+    with t in (j T, (j+1) T].
+    """
+    s = series.samples_per_period
+    t = series.column("t_s")
+    k = np.rint(t / series.sample_interval_s).astype(np.int64)
+    first, last = transient * s + 1, (transient + periods) * s
+    idx = np.flatnonzero((k >= first) & (k <= last))
+    if idx.size != periods * s:
+        raise InvalidRun(
+            f"the time series holds {idx.size} of the {periods * s} samples of periods "
+            f"{transient}..{transient + periods}: too short for the analysis"
+        )
+    return idx
+
+
+def fundamentals(series: TimeSeries, rows: np.ndarray, omega_rad_s: float) -> Fundamentals:
+    t = series.column("t_s")[rows]
+
+    def comp(name: str) -> complex:
+        window = series.sample_interval_s if name in series.window_columns else None
+        return fourier.fundamental(series.column(name)[rows], t, omega_rad_s, window)
+
+    return Fundamentals(force=comp("F_N"), accel=comp("gamma_m_s2"))
+
+
+def _check_valid(series: TimeSeries, config: RunConfig) -> str:
+    for name in ("z_m", "zdot_m_s", "F_N", "gamma_m_s2", "fp_floor_N", "fp_wall_N"):
+        if not np.isfinite(series.column(name)).all():
+            return f"the engine's {name} holds non-finite values"
+    n = series.column("n_grains")
+    if n.size and n.min() < config.n_particles:
+        return f"{int(config.n_particles - n.min())} sphere(s) left the simulation domain"
+    wall = series.meta.get("wall_height_m")
+    if wall is not None and config.n_particles:
+        top = series.column("z_high_m") - series.column("z_m") + config.material.radius_m
+        if top.max() > wall:
+            return f"a sphere rose to {top.max():.4g} m above the floor, over the {wall:.4g} m walls"
+    return ""
+
+
+def motion_phase(series: TimeSeries, rows: np.ndarray, omega: float, phi_z: float) -> np.ndarray:
+    """Phase in [0, 2 pi) of each sample window's middle within the box motion z_1 = A cos(psi), counted
+    from the start of quarter (1) of Fig. 3(a), so that quarter q (0-3) is ``phase // (pi/2)``.
+
+    With psi = w t + phi_z, the quarters in time order are (1) psi in [pi/2, pi): below equilibrium,
+    moving down; (2) [pi, 3pi/2): below, moving up; (3) [3pi/2, 2pi): above, moving up; (4)
+    [0, pi/2): above, moving down.
+    """
+    t_mid = series.column("t_s")[rows] - 0.5 * series.sample_interval_s
+    return np.mod(omega * t_mid + phi_z - math.pi / 2.0, 2.0 * math.pi)
+
+
+def _quarter_impulses(series: TimeSeries, rows: np.ndarray, omega: float, phi_z: float, periods: int) -> list:
+    """Impulse of F_p per period in quarters (1)-(4) of the box motion (:func:`motion_phase`)."""
+    quarter = np.minimum((motion_phase(series, rows, omega, phi_z) // (math.pi / 2.0)).astype(int), 3)
+    impulse = series.fp_N[rows] * series.sample_interval_s
+    return [float(impulse[quarter == q].sum() / periods) for q in range(4)]
+
+
+def impulse_by_phase(series: TimeSeries, config: RunConfig) -> tuple[np.ndarray, np.ndarray]:
+    """Fig. 3(d-f): the impulse I = F_p tau of every sample window (tau the sample interval) and the
+    window's phase within the period as a fraction in [0, 1) from the start of quarter (1), gathered
+    over all analysed periods."""
+    config = stopping.analysed(config, series)
+    rows = analysed_indices(series, config.transient, config.periods)
+    omega = config.omega_rad_s
+    phi_z = fundamentals(series, rows, omega).displacement_phase
+    phase = motion_phase(series, rows, omega, phi_z) / (2.0 * math.pi)
+    return phase, series.fp_N[rows] * series.sample_interval_s
+
+
+def analyse(
+    series: TimeSeries,
+    config: RunConfig,
+    *,
+    wall_s: float = float("nan"),
+    steps: int | None = None,
+    workdir: str = "",
+    periods: tuple[np.ndarray, np.ndarray] | None = None,
+) -> Result:
+    """m, eta and their uncertainties, plus the conservation checks, for one run.
+
+    An adaptive run (``target_error``) is analysed over the periods it ran, and says why it stopped.
+    """
+    asked = config
+    config = stopping.analysed(config, series)
+    M = config.primary.mass_kg
+    g = config.primary.gravity_m_s2
+    mp = config.particles_mass_kg
+    omega = config.omega_rad_s
+    common = dict(
+        confinement=config.confinement,
+        drive=config.drive,
+        engine=series.meta.get("engine", config.engine),
+        frequency_hz=float(config.frequency_hz),
+        amplitude_m=config.drive_amplitude_m,
+        target_accel_g=config.target_accel_g,
+        particles=config.n_particles,
+        mp_kg=mp,
+        n_periods=config.periods,
+        transient_periods=config.transient,
+        blocks=config.n_blocks,
+        steps=int(config.total_steps_for(config.periods) if steps is None else steps),
+        dt_s=config.dt_s,
+        wall_s=float(wall_s),
+        workdir=str(workdir),
+        static_z_m=primary.static_position_m(config.primary, mp),
+        weight_N=-mp * g,
+    )
+    rows = analysed_indices(series, config.transient, config.periods)
+    reason = _check_valid(series, config)
+    nan = float("nan")
+    if reason:
+        return Result(
+            **common, measured_accel_g=nan, m_kg=nan, m_err_kg=nan, m_over_mp=nan, m_over_mp_err=nan, eta=nan,
+            eta_err=nan, eta_over_mass_ratio=nan, eta_over_mass_ratio_err=nan,
+            mean_z_m=float(series.column("z_m")[rows].mean()), mean_fp_N=float(series.fp_N[rows].mean()),
+            valid=False, invalid_reason=reason, stop_reason=stopping.INVALID if asked.adaptive else "",
+        )
+
+    whole = fundamentals(series, rows, omega)
+    m = whole.apparent_mass_kg(M)
+    eta = whole.loss_factor
+    block_rows = np.array_split(rows.reshape(config.periods, series.samples_per_period), config.n_blocks)
+    per_block = [fundamentals(series, b.ravel(), omega) for b in block_rows]
+    m_blocks = np.array([f.apparent_mass_kg(M) for f in per_block])
+    eta_blocks = np.array([f.loss_factor for f in per_block])
+
+    def stderr(values: np.ndarray) -> float:
+        return float(values.std(ddof=1) / math.sqrt(values.size)) if values.size > 1 else nan
+
+    F_all, G_all = period_fundamentals(series, config) if periods is None else periods
+    est_m = statistics.estimate(m, statistics.influence_m(F_all, G_all, whole.force, whole.accel), config.transient)
+    est_eta = statistics.estimate(
+        eta, statistics.influence_eta(F_all, G_all, whole.force, whole.accel, eta), config.transient)
+    m_err, eta_err = est_m.error, est_eta.error
+    Gm = whole.accel
+    # A_gamma/g = 2 |G| / g: its per-period influence is 2 Re(conj(G) dG_k) / (|G| g)
+    est_accel = statistics.estimate(2 * abs(Gm) / g, 2 * np.real(np.conj(Gm) * (G_all - Gm)) / (abs(Gm) * g),
+                                    config.transient)
+    start = max(est_m.equilibration_period, est_eta.equilibration_period)
+    notes = []
+    if start > config.transient:
+        notes.append(f"the steady state starts at period {start}, after the {config.transient} discarded")
+    for name, est in (("m", est_m), ("eta", est_eta)):
+        if not est.n_eff >= statistics.N_EFF_MIN:
+            notes.append(f"n_eff of {name} is {est.n_eff:.1f} < {statistics.N_EFF_MIN:g}")
+    ratio = config.mass_ratio
+    accel_g = fourier.amplitude(whole.accel) / g
+    quarters = _quarter_impulses(series, rows, omega, whole.displacement_phase, config.periods)
+    total = sum(quarters)
+
+    result = Result(
+        **common,
+        measured_accel_g=accel_g,
+        m_kg=m,
+        m_err_kg=m_err,
+        m_over_mp=m / mp if mp else nan,
+        m_over_mp_err=m_err / mp if mp else nan,
+        eta=eta,
+        eta_err=eta_err,
+        eta_over_mass_ratio=eta / ratio if mp else nan,
+        eta_over_mass_ratio_err=eta_err / ratio if mp else nan,
+        mean_z_m=float(series.column("z_m")[rows].mean()),
+        mean_fp_N=float(series.fp_N[rows].mean()),
+        impulse_quarters_N_s=quarters,
+        impulse_fraction_12=(quarters[0] + quarters[1]) / total if total else nan,
+        ibbm_eta_over_mass_ratio=ibbm.loss_factor_over_mass_ratio(accel_g) if accel_g > 1 else nan,
+        measured_accel_g_err=est_accel.error,
+        m_err_blocks_kg=stderr(m_blocks),
+        eta_err_blocks=stderr(eta_blocks),
+        g_m=est_m.inefficiency,
+        g_eta=est_eta.inefficiency,
+        n_eff_m=est_m.n_eff,
+        n_eff_eta=est_eta.n_eff,
+        equilibration_period=start,
+        converged=not notes,
+        convergence_note="; ".join(notes),
+    )
+    return dataclasses.replace(result, stop_reason=stopping.stop_reason(asked, result))
+
+
+def period_fundamentals(series: TimeSeries, config: RunConfig) -> tuple[np.ndarray, np.ndarray]:
+    """(F_k, G_k): the Eq. (9)-(10) fundamentals of F and gamma in every period of the drive."""
+    config = stopping.analysed(config, series)
+    rows = analysed_indices(series, 0, config.transient + config.periods)
+    t = series.column("t_s")[rows]
+
+    def each(name: str) -> np.ndarray:
+        window = series.sample_interval_s if name in series.window_columns else None
+        return statistics.per_period(series.column(name)[rows], t, config.omega_rad_s, series.samples_per_period,
+                                     window)
+
+    return each("F_N"), each("gamma_m_s2")

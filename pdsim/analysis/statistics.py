@@ -1,0 +1,208 @@
+"""Honest uncertainties of m and eta: per-period fundamentals, their correlation, equilibration.
+
+m (Eq. 11) and eta (Eq. 8) are functions of the fundamentals A_F and A_gamma
+over the analysed periods (Eqs. 9-10). Over whole periods those are the means
+of the per-period fundamentals F_k and G_k, so the estimate is a smooth
+function of two sample means, and its error follows from the per-period
+*influence* series (the first-order change of m or eta that period k
+contributes; the delta method):
+
+    h_m,k   = Re(conj(F) dF_k) / (|F| |G|) - |F| Re(conj(G) dG_k) / |G|^3
+    h_eta,k = (1 + eta^2) [Im(dG_k / G) - Im(dF_k / F)]
+
+with dF_k = F_k - F, dG_k = G_k - G. Consecutive periods are correlated (the
+bed switches between long-lived states; the primary's 15.2 Hz mode rings down
+over ~100 periods at 160 Hz), so the standard error is sqrt(g var(h) / n) with
+g the statistical inefficiency (1 + 2 x the integrated autocorrelation time)
+of h, and n_eff = n / g the number of effectively independent periods. g and
+the start of the steady state are estimated with pymbar's ``timeseries``
+(Chodera, J. Chem. Theory Comput. 12, 1799 (2016)): the field's standard, and
+it brings only numexpr with it.
+"""
+
+from __future__ import annotations
+
+import contextlib
+import io
+import math
+from dataclasses import dataclass
+
+import numpy as np
+
+N_EFF_MIN = 20.0
+"""Fewest effectively independent periods for an error to mean something: the statistical
+inefficiency is itself estimated from the series, and with fewer than ~20 independent periods
+its relative error (roughly sqrt(2 / n_eff) for the variance alone) exceeds 30 %."""
+
+EQUILIBRATION_CANDIDATES = 100
+"""Start points tried by the equilibration detection (its cost grows with each)."""
+
+
+def _timeseries():
+    # pymbar prints two banners on import (an advice on timescales, a missing optional JAX)
+    with contextlib.redirect_stderr(io.StringIO()), contextlib.redirect_stdout(io.StringIO()):
+        from pymbar import timeseries
+    return timeseries
+
+
+def statistical_inefficiency(values: np.ndarray) -> float:
+    """g >= 1 of a series (1 for independent samples); 1 for a constant or very short series."""
+    values = np.asarray(values, dtype=float)
+    if values.size < 4 or not np.isfinite(values).all() or np.ptp(values) == 0.0:
+        return 1.0
+    return max(1.0, float(_timeseries().statistical_inefficiency(values, fast=False)))
+
+
+def equilibration_start(values: np.ndarray) -> int:
+    """Index where the series is steady: the start that maximises the effective sample size after it."""
+    values = np.asarray(values, dtype=float)
+    if values.size < 8 or not np.isfinite(values).all() or np.ptp(values) == 0.0:
+        return 0
+    skip = max(1, values.size // EQUILIBRATION_CANDIDATES)
+    t0, _, _ = _timeseries().detect_equilibration(values, fast=True, nskip=skip)
+    return int(t0)
+
+
+def per_period(values: np.ndarray, t_s: np.ndarray, omega_rad_s: float, samples_per_period: int,
+               window_s: float | None = None) -> np.ndarray:
+    """The Eq. (9)-(10) fundamental of each whole period (the same arithmetic as :mod:`pdsim.analysis.fourier`)."""
+    values = np.asarray(values, dtype=float).reshape(-1, samples_per_period)
+    t = np.asarray(t_s, dtype=float).reshape(-1, samples_per_period)
+    if window_s is None:
+        return np.mean(values * np.exp(-1j * omega_rad_s * t), axis=1)
+    centre = t - 0.5 * window_s
+    return np.mean(values * np.exp(-1j * omega_rad_s * centre), axis=1) / np.sinc(0.5 * omega_rad_s * window_s / np.pi)
+
+
+@dataclass(frozen=True)
+class Estimate:
+    """A quantity with its correlation-aware standard error."""
+
+    value: float
+    error: float
+    inefficiency: float
+    """g of its influence series."""
+    n_eff: float
+    equilibration_period: int
+    """First period (counted from the start of the drive) of the steady state detected in it."""
+
+
+def influence_m(F: np.ndarray, G: np.ndarray, Fm: complex, Gm: complex) -> np.ndarray:
+    """Per-period first-order contributions to m = |F| / |G| - M (kg)."""
+    aF, aG = abs(Fm), abs(Gm)
+    return (np.real(np.conj(Fm) * (F - Fm)) / (aF * aG)) - aF * np.real(np.conj(Gm) * (G - Gm)) / aG**3
+
+
+def influence_eta(F: np.ndarray, G: np.ndarray, Fm: complex, Gm: complex, eta: float) -> np.ndarray:
+    """Per-period first-order contributions to eta = tan(arg G + pi - arg F)."""
+    return (1.0 + eta * eta) * (np.imag((G - Gm) / Gm) - np.imag((F - Fm) / Fm))
+
+
+BIN_PERIODS = 10
+"""Periods averaged before the statistical inefficiency is estimated. The per-period influence of m
+and eta is anti-correlated over a few periods (a bed that lands late in one period lands early in
+the next), which pymbar's estimator, truncated at the first negative autocorrelation, cannot credit;
+averaging over 10 periods removes that, and the inefficiency of the bins then counts the slower,
+positive correlations it can see (docs/statistics.md compares the choices against 20 seeds)."""
+
+MIN_BINS = 8
+"""Fewer bins than this and the per-period series is used unbinned."""
+
+
+def estimate(value: float, influence_all: np.ndarray, first: int) -> Estimate:
+    """The error of ``value`` from the influence series of every drive period; the analysed ones start
+    at ``first``. The equilibration is detected on the whole series, transient included.
+
+    ``n_eff`` is the number of independent periods that would give the same error: var(h) / error^2;
+    ``inefficiency`` is n / n_eff.
+    """
+    analysed = influence_all[first:]
+    n = analysed.size
+    binned = n // BIN_PERIODS >= MIN_BINS
+    error = binned_error(analysed, BIN_PERIODS if binned else 1, True) if n > 1 else math.nan
+    variance = float(np.var(analysed, ddof=1)) if n > 1 else math.nan
+    n_eff = variance / error**2 if error > 0 else float(n)
+    return Estimate(float(value), error, n / n_eff if n_eff > 0 else math.inf, n_eff,
+                    equilibration_start(influence_all))
+
+
+ESTIMATORS = {
+    "blocks10": (-10, False),
+    "periods+g": (1, True),
+    "bins5+g": (5, True),
+    "bins10+g": (10, True),
+    "bins20+g": (20, True),
+}
+"""Error estimators compared by :mod:`pdsim.studies.calibration`: (bin, use g). A negative bin is a number
+of fixed blocks with no correlation correction (pdsim's old error); a positive one averages the
+influence series over bins of that many periods, then corrects by the bins' statistical inefficiency."""
+
+
+def binned_error(influence: np.ndarray, bin_periods: int, use_g: bool) -> float:
+    """Standard error of the mean of ``influence`` (analysed periods) by one of :data:`ESTIMATORS`."""
+    h = np.asarray(influence, dtype=float)
+    if bin_periods < 0:
+        means = np.array([b.mean() for b in np.array_split(h, -bin_periods)])
+    else:
+        n = h.size // bin_periods * bin_periods
+        means = h[h.size - n:].reshape(-1, bin_periods).mean(axis=1)  # drop the earliest periods
+    if means.size < 2:
+        return math.nan
+    g = statistical_inefficiency(means) if use_g else 1.0
+    return math.sqrt(g * float(np.var(means, ddof=1)) / means.size)
+
+
+@dataclass(frozen=True)
+class Pooled:
+    """Independent runs (seeds) of one state point, combined."""
+
+    mean: float
+    seed_error: float
+    """Standard error of the mean from the spread between the runs (nan for one run)."""
+    pooled_error: float
+    """Standard error of the mean from the runs' own errors: sqrt(sum sigma_i^2) / n."""
+    runs: int
+    scatter: float = math.nan
+    """sqrt(sum z_i^2 / (n - 1)) with z_i = (x_i - mean) / sigma_i: how far the runs scatter in units of
+    their own errors. Near 1 when those errors are honest; nan for one run or without errors."""
+
+    @property
+    def scatter_limit(self) -> float:
+        """The scatter that honest errors exceed only 5 % of the time with this many runs
+        (sqrt of the chi-square 95 % quantile over its degrees of freedom)."""
+        if self.runs < 2:
+            return math.nan
+        from scipy.stats import chi2
+
+        return math.sqrt(chi2.ppf(SCATTER_CONFIDENCE, self.runs - 1) / (self.runs - 1))
+
+    @property
+    def run_errors_honest(self) -> bool | None:
+        """False when the runs scatter significantly more than their own errors allow: a single run's
+        error is then a lower bound at this state point (the bed keeps a state for longer than a run,
+        docs/statistics.md), and only the seed spread is to be quoted. None when it cannot be judged."""
+        if math.isnan(self.scatter):
+            return None
+        return bool(self.scatter <= self.scatter_limit)
+
+    @property
+    def error(self) -> float:
+        """The error to quote: the larger of the two (the seed spread is the final check)."""
+        return self.pooled_error if math.isnan(self.seed_error) else max(self.seed_error, self.pooled_error)
+
+
+SCATTER_CONFIDENCE = 0.95
+"""Runs whose scatter exceeds this quantile of what their errors allow are reported as having
+dishonest (too small) run errors."""
+
+
+def pool(values, errors) -> Pooled:
+    """Combine one quantity of independent runs of the same state point."""
+    values, errors = np.asarray(values, dtype=float), np.asarray(errors, dtype=float)
+    n = values.size
+    seed = float(values.std(ddof=1) / math.sqrt(n)) if n > 1 else math.nan
+    scatter = math.nan
+    if n > 1 and np.all(np.isfinite(errors)) and np.all(errors > 0):
+        z = (values - values.mean()) / errors
+        scatter = float(math.sqrt(np.sum(z**2) / (n - 1)))
+    return Pooled(float(values.mean()), seed, float(np.sqrt(np.sum(errors**2)) / n), n, scatter)

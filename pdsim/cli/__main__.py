@@ -1,0 +1,5 @@
+import sys
+
+from pdsim.cli.main import main
+
+sys.exit(main())

@@ -1,0 +1,221 @@
+"""``pdsim campaign run|status|collect FILE``.
+
+Exit status of ``run``: 0 every run complete; 1 some run failed, is damaged
+or is still being run elsewhere; 2 the campaign file is refused (nothing
+started); 3 an engine is missing; 7 a file could not be written (named);
+130 interrupted (Ctrl-C), 143 terminated (SIGTERM). ``status`` exits 0 when
+every run is complete, 1 otherwise. ``verify`` exits 0 when every rerun run
+gives the recorded numbers exactly, 1 when some differ or none is finished.
+"""
+
+from __future__ import annotations
+
+import argparse
+import math
+import sys
+from collections import Counter
+
+from pdsim.errors import ConfigError
+from pdsim.campaign import spec
+from pdsim.campaign.record import COMPLETE, DAMAGED, FAILED, PENDING, RUNNING, locked
+from pdsim.campaign.runner import EXECUTORS, describe, plan, run, survey
+from pdsim.campaign.table import keep_older_table
+from pdsim.signals import Terminated, sigterm_raises
+
+EXIT_INCOMPLETE, EXIT_INTERRUPTED, EXIT_TERMINATED = 1, 130, 143
+"""Bad input (2) and a missing engine (3) are mapped by :func:`pdsim.cli.main`, as for ``pdsim run``."""
+
+
+def register(subparsers) -> None:
+    """Add ``campaign`` and its subcommands to the ``pdsim`` parser."""
+    campaign = subparsers.add_parser("campaign", help="many runs from a TOML file: run, status, collect, verify")
+    sub = campaign.add_subparsers(dest="campaign_command", required=True)
+
+    p = sub.add_parser("run", help="run every run of the campaign that is not complete")
+    p.add_argument("file", help="campaign file (campaigns/*.toml)")
+    p.add_argument("--workers", type=int, help="concurrent runs (local executor; default: the number of cores)")
+    p.add_argument("--executor", choices=EXECUTORS, default="local")
+    p.add_argument("--scheduler", help="dask scheduler address, e.g. tcp://10.0.0.1:8786 (dask executor)")
+    p.add_argument("--connect-timeout", type=float, default=30.0, metavar="SECONDS",
+                   help="how long to wait for the dask scheduler (default 30)")
+    p.add_argument("--retry-failed", action="store_true", help="run failed runs again too")
+    p.set_defaults(func=cmd_run)
+
+    p = sub.add_parser("status", help="count complete, failed and pending runs (runs nothing)")
+    p.add_argument("file")
+    p.add_argument("--list", action="store_true", help="one line per run")
+    p.set_defaults(func=cmd_status)
+
+    p = sub.add_parser("collect", help="one table of every run: CSV and Parquet")
+    p.add_argument("file")
+    p.add_argument("--out", help="path without extension (default: <output>/<campaign name>)")
+    p.set_defaults(func=cmd_collect)
+
+    p = sub.add_parser("reanalyse", help="recompute every finished run's result.json from its time series "
+                       "with this pdsim's analysis (runs nothing)")
+    p.add_argument("file")
+    p.set_defaults(func=cmd_reanalyse)
+
+    p = sub.add_parser("verify", help="rerun finished runs in a scratch directory and compare the numbers")
+    p.add_argument("file")
+    p.add_argument("--sample", type=int, metavar="N", help="rerun N finished runs chosen at random (default: all)")
+    p.add_argument("--seed", type=int, default=0, help="seed of the random choice (default 0)")
+    p.set_defaults(func=cmd_verify)
+
+
+def _load(path: str):
+    campaign, points = spec.load(path)
+    return campaign, plan(campaign, points)
+
+
+def cmd_run(args: argparse.Namespace) -> int:
+    if args.workers is not None and args.workers < 1:
+        raise ConfigError("--workers", f"must be at least 1, got {args.workers}")
+    if args.executor == "dask" and not args.scheduler:
+        raise ConfigError("--scheduler", "the dask executor needs the scheduler's address")
+    if args.executor != "dask" and args.scheduler:
+        raise ConfigError("--scheduler", "is only for --executor dask (the local executor would ignore it)")
+    if not (args.connect_timeout > 0 and math.isfinite(args.connect_timeout)):
+        raise ConfigError("--connect-timeout", f"must be a positive number of seconds, got {args.connect_timeout}")
+    campaign, planned = _load(args.file)
+    print(f"campaign {campaign.path.name}: {len(planned)} runs in {campaign.output_dir}", file=sys.stderr)
+    status = 0
+    summary = None
+    try:
+        with sigterm_raises():
+            summary = run(campaign, planned, executor=args.executor, workers=args.workers,
+                          scheduler=args.scheduler, connect_timeout_s=args.connect_timeout,
+                          retry_failed=args.retry_failed)
+    except KeyboardInterrupt:
+        status = EXIT_INTERRUPTED
+    except Terminated:
+        status = EXIT_TERMINATED
+    if summary is None:
+        # Interrupted: the runs that finished are recorded; say where things stand from the files.
+        print(_status_text(planned, survey(planned)), file=sys.stderr)
+        print("interrupted: completed runs are kept; run the same command again to finish the rest",
+              file=sys.stderr)
+        return status
+    print(describe(summary, planned))
+    invalid = _invalid_text(planned, survey(planned))
+    if invalid:
+        print(invalid)
+    return 0 if summary.all_complete else EXIT_INCOMPLETE
+
+
+def _invalid_text(planned, inspections) -> str:
+    """Complete runs whose physics cannot be analysed (a sphere left the box): rerunning gives the same."""
+    lines = [f"  invalid   {p.label} [{p.key}]: {inspections[p.key].result.invalid_reason}" for p in planned
+             if inspections[p.key].result is not None and not inspections[p.key].result.valid]
+    return "\n".join([f"{len(lines)} complete runs are invalid (no m, eta):", *lines] if lines else [])
+
+
+def _unconverged_text(planned, inspections) -> str:
+    """Complete, valid runs whose errors cannot be trusted (too few independent periods, or a steady
+    state that starts after the discarded transient): run them longer."""
+    lines = [f"  unconverged {p.label} [{p.key}]: {inspections[p.key].result.convergence_note}" for p in planned
+             if inspections[p.key].result is not None and inspections[p.key].result.valid
+             and not inspections[p.key].result.converged]
+    return "\n".join([f"{len(lines)} complete runs are not converged (their errors are not to be trusted):",
+                      *lines] if lines else [])
+
+
+def _status_text(planned, inspections, listing: bool = False) -> str:
+    counts = Counter(i.status for i in inspections.values())
+    lines = [f"{len(planned)} runs: " + ", ".join(
+        f"{counts[s]} {s}" for s in (COMPLETE, FAILED, RUNNING, PENDING, DAMAGED))]
+    for p in planned:
+        inspection = inspections[p.key]
+        if listing or inspection.status in (FAILED, DAMAGED):
+            result = inspection.result
+            note = "" if result is None or not result.valid else " converged" if result.converged else " unconverged"
+            lines.append(f"  {inspection.status:<9}{note} {p.label} [{p.key}]"
+                         + (f": {inspection.reason}" if inspection.reason else ""))
+    return "\n".join(lines)
+
+
+def cmd_status(args: argparse.Namespace) -> int:
+    campaign, planned = _load(args.file)
+    print(f"campaign {campaign.path.name} ({campaign.output_dir})")
+    inspections = survey(planned)
+    print(_status_text(planned, inspections, args.list))
+    unconverged = _unconverged_text(planned, inspections)
+    if unconverged:
+        print(unconverged)
+    stray = _stray_text(campaign, planned)
+    if stray:
+        print(stray)
+    invalid = _invalid_text(planned, inspections)
+    if invalid:
+        print(invalid)
+    complete = sum(1 for i in inspections.values() if i.status == COMPLETE)
+    return 0 if complete == len(planned) else EXIT_INCOMPLETE
+
+
+def cmd_collect(args: argparse.Namespace) -> int:
+    from pathlib import Path
+
+    from pdsim.campaign.table import table, write
+
+    campaign, planned = _load(args.file)
+    frame = table(planned, survey(planned))
+    stem = Path(args.out) if args.out else campaign.output_dir / campaign.path.stem
+    kept = keep_older_table(stem, set(frame["key"][frame["status"] == COMPLETE]))
+    if kept:
+        print(f"the table there held complete runs this campaign file no longer has; kept it as {kept}")
+    csv_path, parquet_path = write(frame, stem)
+    runs = frame[frame["row"] == "run"]
+    counts = Counter(runs["status"])
+    pooled = len(frame) - len(runs)
+    print(f"{len(runs)} runs ({counts[COMPLETE]} complete)" + (f" and {pooled} pooled rows" if pooled else "")
+          + f" -> {csv_path}, {parquet_path}")
+    stray = _stray_text(campaign, planned)
+    if stray:
+        print(stray)
+    return 0
+
+
+def _stray_text(campaign, planned) -> str:
+    """Finished run directories of this output that no point of the file reaches (an edited base, a new
+    engine version): say so, rather than leave them unmentioned."""
+    runs = campaign.runs_dir
+    keys = {p.key for p in planned}
+    stray = [path.name for path in sorted(runs.iterdir()) if path.name not in keys
+             and (path / "result.json").exists()] if runs.is_dir() else []
+    if not stray:
+        return ""
+    return (f"{len(stray)} finished runs in {runs} belong to no point of this campaign file (made with another "
+            f"version of it, or another engine or pdsim model); they are kept, and left out of the table: "
+            + ", ".join(stray[:5]) + (", ..." if len(stray) > 5 else ""))
+
+
+def cmd_reanalyse(args: argparse.Namespace) -> int:
+    """The analysis is not part of a run's key (it does not change what the engine computed), so a
+    newer analysis leaves finished runs complete with an older result.json: this brings them up to date."""
+    from pdsim.run import reanalyse
+
+    campaign, planned = _load(args.file)
+    inspections = survey(planned)
+    done = [p for p in planned if inspections[p.key].status == COMPLETE]
+    for n, p in enumerate(done, start=1):
+        with locked(p.record) as mine:
+            if not mine:
+                print(f"[{n}/{len(done)}] {p.label} [{p.key}]: being run elsewhere, left alone", file=sys.stderr)
+                continue
+            reanalyse(p.record.path)
+    print(f"{len(done)} finished runs reanalysed with this pdsim ({len(planned) - len(done)} not finished)")
+    return 0
+
+
+def cmd_verify(args: argparse.Namespace) -> int:
+    from pdsim.campaign.verify import describe, verify
+
+    if args.sample is not None and args.sample < 1:
+        raise ConfigError("--sample", f"must be at least 1, got {args.sample}")
+    campaign, points = spec.load(args.file)
+    verdicts = verify(campaign, points, args.sample, args.seed, scratch=campaign.output_dir)
+    if not verdicts:
+        print(f"campaign {campaign.path.name}: no finished runs to verify")
+        return EXIT_INCOMPLETE
+    print(describe(verdicts))
+    return 0 if all(v.identical for v in verdicts) else EXIT_INCOMPLETE

@@ -1,0 +1,59 @@
+"""``pdsim report CAMPAIGN...`` and ``pdsim figure NAME CAMPAIGN...``.
+
+A CAMPAIGN is a campaign file (its runs are surveyed as ``campaign collect`` does) or a table written
+by ``campaign collect``, beside the campaign's ``runs/``. Nothing is run.
+"""
+
+from __future__ import annotations
+
+import argparse
+from pathlib import Path
+
+from pdsim.errors import ReadError
+
+SOURCES_HELP = "campaign files (.toml) or their collected tables (.csv, .parquet)"
+
+
+def cmd_report(args: argparse.Namespace) -> int:
+    from pdsim.studies.paper import report, study
+
+    loaded = study.load(args.campaigns)
+    page, files, skipped, verdicts = report.write(loaded, Path(args.out))
+    for line in skipped:
+        print(f"not drawn: {line}")
+    counts = {}
+    for v in verdicts:
+        counts[v.verdict] = counts.get(v.verdict, 0) + 1
+    print(f"{len(loaded.runs)} runs from {len(loaded.sources)} campaign(s); {len(files)} figure files; claims: "
+          + ", ".join(f"{n} {k}" for k, n in sorted(counts.items())))
+    print(f"report: {page}")
+    return 0
+
+
+def cmd_figure(args: argparse.Namespace) -> int:
+    from pdsim.studies.paper import figures, study
+
+    loaded = study.load(args.campaigns)
+    try:
+        paths = figures.FIGURES[args.name](loaded, Path(args.out))
+    except ValueError as err:
+        raise ReadError(Path(args.campaigns[0]), str(err)) from err
+    for path in paths:
+        print(f"figure: {path}")
+    return 0
+
+
+def register(subparsers) -> None:
+    from pdsim.studies.paper.figures import FIGURES
+
+    report = subparsers.add_parser("report", help="the paper's figures and an HTML page of its claims tested "
+                                   "on campaigns' runs", description=__doc__.splitlines()[0])
+    report.add_argument("campaigns", nargs="+", type=Path, help=SOURCES_HELP)
+    report.add_argument("--out", default="docs/results", help="directory of report.html and the figures "
+                        "(default docs/results)")
+    report.set_defaults(func=cmd_report)
+    figure = subparsers.add_parser("figure", help="one of the paper's figures from campaigns' runs")
+    figure.add_argument("name", choices=sorted(FIGURES))
+    figure.add_argument("campaigns", nargs="+", type=Path, help=SOURCES_HELP)
+    figure.add_argument("--out", default=".", help="directory of <name>.png and <name>.pdf (default .)")
+    figure.set_defaults(func=cmd_figure)

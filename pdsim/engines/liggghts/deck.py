@@ -1,0 +1,175 @@
+"""Render a :class:`~pdsim.model.build.Setup` into the text of a LIGGGHTS input deck and its meshes.
+
+``render(setup)`` returns ``{file name: text}`` and writes nothing; the run
+directory code writes it. Jinja runs with ``StrictUndefined``, so a misspelt
+name is an error here instead of a stray ``$name`` that LIGGGHTS would read as
+one of its own variables. The templates ship inside the package
+(``pdsim.templates``, kept at the top-level ``templates/`` of the source tree).
+"""
+
+from __future__ import annotations
+
+import math
+from functools import lru_cache
+
+import jinja2
+import numpy as np
+
+from pdsim import __version__
+from pdsim.rundir import layout
+from pdsim.model import geometry
+from pdsim.model.build import PROXY_GAP_DIAMETERS, Setup
+
+DECK_NAME = "in.pdsim"
+SENTINEL = "PDSIM_COMPLETE"
+"""Printed by the deck's last line: a run is complete when LIGGGHTS exits 0 *and* printed this."""
+
+PROGRESS_LINES = 200
+"""Thermo lines per run, read back for the progress display."""
+
+
+NEIGH_ONE = 100
+"""Most neighbours of one sphere LIGGGHTS may list: spheres within d + skin and mesh triangles,
+at most about 12 + 10 here; LIGGGHTS stops with an error, never silently, if it overflows."""
+NEIGH_PAGE = 10 * NEIGH_ONE
+"""Neighbour page size: LIGGGHTS requires at least ten times NEIGH_ONE and adds pages as needed."""
+
+
+def _finite(value) -> float:
+    value = float(value)
+    if not math.isfinite(value):
+        raise ValueError(f"non-finite number {value!r} in a deck")
+    return value
+
+
+def _num(value) -> str:
+    """Shortest text that reads back as the same double."""
+    return repr(_finite(value))
+
+
+def _fast_num(value) -> str:
+    """15 significant digits, for expressions LIGGGHTS parses every step.
+
+    glibc's strtod takes a slow multi-precision path for the 17-digit texts of
+    :func:`_num`; 15 digits are within a few units in the last place of the
+    double, so a phase error stays below 1e-10 rad after 1e8 steps.
+    """
+    return f"{_finite(value):.15g}"
+
+
+@lru_cache(maxsize=1)
+def environment() -> jinja2.Environment:
+    env = jinja2.Environment(
+        loader=jinja2.PackageLoader("pdsim.templates", "."),
+        undefined=jinja2.StrictUndefined,
+        trim_blocks=True,
+        lstrip_blocks=True,
+        keep_trailing_newline=True,
+        autoescape=False,
+    )
+    env.filters["num"] = _num
+    env.filters["fastnum"] = _fast_num
+    return env
+
+
+def _matrix(pp: float, pw: float) -> str:
+    """2x2 per-type-pair table: 1-1 particle pair, 1-2 particle-wall (2-2 is never used)."""
+    m = np.full((2, 2), pp)
+    m[0, 1] = m[1, 0] = pw
+    return " ".join(_num(v) for v in m.ravel())
+
+
+SLIVER_DEG = 0.27
+"""A wall triangle with a smaller angle gets :data:`MESH_CURVATURE_DEG`: LIGGGHTS stops on an angle below its
+default curvature, 0.256235 degrees (and warns below 0.5); a deck it accepts stays as it was."""
+MESH_CURVATURE_DEG = 1e-5
+"""``curvature`` of the walls' mesh for such slivers, as LIGGGHTS suggests: faces meeting at less than this
+angle are one surface (no edge contact). The walls' faces meet at 0 (a quad's diagonal) or 90 degrees,
+so this is the same surface test as the default; decks that do not need it leave it out."""
+
+
+def context(setup: Setup) -> dict:
+    """Every value the templates use, computed from the model."""
+    spheres, drive, time, primary = setup.spheres, setup.drive, setup.time, setup.primary
+    box = setup.box
+    d = spheres.diameter_m
+    z0, v0 = drive.z0_m, drive.v0_m_s
+    pp, pw = setup.pair.liggghts_table(), setup.wall.liggghts_table()
+    steps_per_period = time.steps_per_period
+    phase_per_step = 2.0 * math.pi / steps_per_period
+    omega = drive.omega_rad_s
+    phase0 = math.fmod(phase_per_step * time.settle_steps, 2.0 * math.pi)
+    K, C = primary.stiffness_N_m, primary.damping_N_s_m
+    meshes = geometry.meshes(box, spheres.strict_1d)
+    psi = math.atan2(C * omega, K)
+    U = drive.amplitude_m
+    return {
+        "version": __version__,
+        "confinement": setup.confinement,
+        "drive": drive.kind,
+        "coupled": drive.coupled,
+        "strict_1d": spheres.strict_1d,
+        "limit_force": setup.limit_force,
+        "n_particles": spheres.count,
+        "positions": setup.positions_m.tolist(),
+        "diameter_m": d,
+        "density_kg_m3": spheres.density_kg_m3,
+        "tables": {name: _matrix(pp[name], pw[name]) for name in pp},
+        "domain": vars(setup.domain),
+        "skin_m": setup.skin_m,
+        "neigh_one": NEIGH_ONE,
+        "neigh_page": NEIGH_PAGE,
+        "floor_z0_m": z0,
+        "v0_m_s": v0,
+        "proxy": {
+            "id": spheres.count + 1,
+            "x": box.width_x_m + PROXY_GAP_DIAMETERS * d,
+            "y": box.width_y_m / 2.0,
+            "z": z0,
+            "density": primary.mass_kg / (math.pi / 6.0 * d**3),
+        },
+        "K": K,
+        "C": C,
+        "U": U,
+        "U_dot": U * omega,
+        "A": U,
+        "omega": omega,
+        "g": primary.gravity_m_s2,
+        "weight_N": primary.mass_kg * primary.gravity_m_s2,
+        "phase_per_step": phase_per_step,
+        "phase0": phase0,
+        # K U cos(theta) - C U w sin(theta) = B cos(theta + psi): one cosine in the per-step expression
+        "base_force_N": U * math.hypot(K, C * omega),
+        "base_phase_rad": psi,
+        "base_phase0": (phase0 - psi) % (2.0 * math.pi),
+        "tether_z_m": -primary.mass_kg * primary.gravity_m_s2 / K,
+        "period_s": drive.period_s,
+        "dt_s": time.dt_s,
+        "settle_steps": time.settle_steps,
+        "settle_drag_N_s_m": setup.settle_drag_N_s_m,
+        "drive_steps": time.drive_steps,
+        "drive_periods": time.drive_periods,
+        "steps_per_period": steps_per_period,
+        "steps_per_sample": time.steps_per_sample,
+        "thermo_every": max(time.steps_per_sample, time.total_steps // PROGRESS_LINES),
+        "sentinel": SENTINEL,
+        "meshes": meshes,
+        "walls_curvature": (MESH_CURVATURE_DEG if "walls" in meshes and geometry.smallest_facet_angle_deg(
+            meshes["walls"]) < SLIVER_DEG else None),
+    }
+
+
+def render(setup: Setup, dump=None) -> dict[str, str]:
+    """The deck and its mesh files, as ``{file name: text}``.
+
+    ``dump``: a :class:`~pdsim.rundir.frames.Schedule` of particle frames; output only, so
+    the engine's inputs digest (what a run's key holds) is that of the deck without it.
+    """
+    ctx = context(setup)
+    ctx["dump"] = None if dump is None else {"first_step": dump.first_step, "every_steps": dump.every_steps,
+                                             "file": layout.RAW_DUMP}
+    env = environment()
+    files = {DECK_NAME: env.get_template("damper.in.j2").render(ctx)}
+    for name, facets in ctx["meshes"].items():
+        files[f"{name}.stl"] = env.get_template("mesh.stl.j2").render(name=name, facets=facets)
+    return files

@@ -1,0 +1,366 @@
+"""The LIGGGHTS engine: a profile (the command), a rendered deck, its run, its samples.
+
+Three separate steps, as in ASE's file-I/O calculators: :func:`pdsim.engines.liggghts.deck.render`
+turns the model into deck text and :meth:`pdsim.rundir.layout.RunDir.prepare`
+writes it, :func:`execute` launches LIGGGHTS in the run directory and watches
+its screen output for progress, :func:`read_series` parses the samples into
+the common :class:`~pdsim.rundir.timeseries.TimeSeries`. A run is complete only
+when LIGGGHTS exits 0 *and* printed the deck's sentinel. Nothing outside this
+module reads LIGGGHTS's formats.
+"""
+
+from __future__ import annotations
+
+import hashlib
+import logging
+import math
+import os
+import re
+import shlex
+import shutil
+import signal
+import subprocess
+import threading
+import time
+from dataclasses import dataclass
+from functools import lru_cache
+from pathlib import Path
+
+import numpy as np
+
+from pdsim.engines.liggghts import deck
+from pdsim.engines.registry import EngineOutput, ProgressFn
+from pdsim.errors import ConfigError, EngineNotFound, ReadError, RunFailed
+from pdsim.model.build import Setup
+from pdsim.rundir.layout import RunDir
+from pdsim.signals import kill_with_parent
+from pdsim.rundir.timeseries import SAMPLE_FIELDS, TimeSeries, from_samples
+
+log = logging.getLogger(__name__)
+
+INSTALL_HINT = "install it with: apt-get install -y --no-install-recommends liggghts (or set PDSIM_LIGGGHTS)"
+BINARY_ENV, LAUNCHER_ENV = "PDSIM_LIGGGHTS", "PDSIM_LIGGGHTS_LAUNCHER"
+_THERMO = re.compile(r"^\s*(\d+)(\s+[-+0-9.eE]+){1,2}\s*$")
+_VERSION = re.compile(r"^LIGGGHTS \(Version .*\)\s*$", re.M)
+
+_live: set[subprocess.Popen] = set()
+"""LIGGGHTS processes this process is running (several at once under crossval's threads)."""
+_live_lock = threading.Lock()
+
+
+def binary(explicit: str | None = None) -> Path:
+    """The LIGGGHTS executable: ``explicit``, else $PDSIM_LIGGGHTS, else ``liggghts`` on the PATH."""
+    explicit = explicit or os.environ.get(BINARY_ENV)
+    if explicit:
+        path = Path(explicit)
+        if not path.is_absolute() and shutil.which(explicit):
+            path = Path(shutil.which(explicit))
+        if not (path.is_file() and os.access(path, os.X_OK)):
+            raise EngineNotFound(f"the LIGGGHTS binary {explicit} is not an executable file; {INSTALL_HINT}")
+        return path
+    found = shutil.which("liggghts")
+    if not found:
+        raise EngineNotFound(f"the LIGGGHTS binary 'liggghts' is not on the PATH; {INSTALL_HINT}")
+    return Path(found)
+
+
+@lru_cache(maxsize=None)
+def binary_version(exe: str) -> str:
+    """The banner the binary prints of itself (``LIGGGHTS (Version LIGGGHTS-PUBLIC 3.8.0, compiled ...)``)."""
+    try:
+        # -log none: otherwise LIGGGHTS leaves a log.liggghts in the current directory
+        out = subprocess.run([exe, "-log", "none", "-h"], capture_output=True, text=True, timeout=30,
+                             stdin=subprocess.DEVNULL)
+    except (OSError, subprocess.SubprocessError) as err:
+        raise EngineNotFound(f"cannot ask {exe} for its version ({err}); {INSTALL_HINT}") from err
+    match = _VERSION.search(out.stdout)
+    if not match:
+        raise EngineNotFound(f"{exe} -h did not print a LIGGGHTS version banner: is it LIGGGHTS?")
+    return match.group(0).strip()
+
+
+@dataclass(frozen=True)
+class Profile:
+    """How to launch LIGGGHTS: the binary and an optional launcher (``mpirun -np 4``).
+
+    From the arguments, else $PDSIM_LIGGGHTS and $PDSIM_LIGGGHTS_LAUNCHER, else
+    ``liggghts`` on the PATH with no launcher. A campaign file sets both in its
+    ``[liggghts]`` table.
+    """
+
+    binary: str | None = None
+    launcher: str | None = None
+
+    @property
+    def launcher_argv(self) -> list[str]:
+        text = self.launcher if self.launcher is not None else os.environ.get(LAUNCHER_ENV, "")
+        try:
+            return shlex.split(text)
+        except ValueError as err:
+            raise ConfigError("liggghts.launcher", f"cannot be split into words ({err})") from err
+
+    def executable(self) -> Path:
+        return binary(self.binary)
+
+    def check(self) -> None:
+        """The binary and the launcher's program exist (before anything is launched)."""
+        self.executable()
+        argv = self.launcher_argv
+        if argv and not shutil.which(argv[0]):
+            raise EngineNotFound(f"the LIGGGHTS launcher {argv[0]!r} (from {shlex.join(argv)!r}) is not on the "
+                                 "PATH; for MPI: apt-get install -y --no-install-recommends openmpi-bin")
+
+    def environment(self) -> dict | None:
+        """The launched process's environment: pdsim's, and under a launcher run as root, OpenMPI's
+        consent to run as root (it refuses otherwise, and containers run as root); None: unchanged."""
+        if not self.launcher_argv or os.geteuid() != 0:
+            return None
+        return {**os.environ, "OMPI_ALLOW_RUN_AS_ROOT": "1", "OMPI_ALLOW_RUN_AS_ROOT_CONFIRM": "1"}
+
+    def argv(self, deck_name: str, log_name: str) -> list[str]:
+        exe = self.executable()
+        cmd = [*self.launcher_argv, str(exe), "-in", deck_name, "-log", log_name]
+        # Into a pipe LIGGGHTS's stdio is block-buffered: its thermo lines (the progress) would
+        # arrive in 4 kB bursts, often only at the end. stdbuf makes them line-buffered.
+        stdbuf = shutil.which("stdbuf")
+        return [stdbuf, "-oL", *cmd] if stdbuf else cmd
+
+
+class LiggghtsEngine:
+    """The reference engine: Debian's LIGGGHTS 3.8.0 on a Jinja-rendered deck."""
+
+    name = "liggghts"
+    stops_early = False
+
+    def stop_all(self) -> None:
+        stop_all()
+
+    def __init__(self, binary: str | None = None, launcher: str | None = None):
+        self.profile = Profile(binary, launcher)
+
+    def check(self) -> None:
+        self.profile.check()
+
+    def version(self) -> str:
+        return binary_version(str(self.profile.executable()))
+
+    def provenance(self) -> dict:
+        return {"liggghts_version": self.version(), "liggghts_binary": str(self.profile.executable()),
+                "liggghts_launcher": self.profile.launcher_argv}
+
+    def inputs_digest(self, setup: Setup) -> str:
+        """Hash of the rendered deck and meshes, comments and blank lines left out."""
+        return inputs_digest(deck.render(setup))
+
+    def run(self, setup: Setup, run_dir: RunDir, progress: ProgressFn | None = None, frames=None) -> EngineOutput:
+        """``frames``: a :class:`~pdsim.rundir.frames.Recorder`; LIGGGHTS dumps the spheres on its steps."""
+        cmd = self.profile.argv(deck.DECK_NAME, run_dir.log.name)
+        run_dir.prepare(deck.render(setup, None if frames is None else frames.schedule))
+        wall = execute(run_dir, setup.time.total_steps, progress, cmd, self.profile.environment())
+        series = read_series(run_dir, setup)
+        if frames is not None:
+            read_frames(run_dir, frames)
+        loops = loop_times(run_dir)
+        return EngineOutput(series, wall, {"loop_s": [s for s, _ in loops]})
+
+
+UNDIGESTED = ("processors",)
+"""Deck commands left out of the digest: how the domain is cut among MPI processes decides, like the
+launcher, only the order of floating-point sums, not the model (and serially it is no cut at all)."""
+
+
+def inputs_digest(files: dict[str, str]) -> str:
+    """SHA-256 of deck files without LIGGGHTS comments (``#`` to the end of a line), blank lines and
+    the :data:`UNDIGESTED` commands.
+
+    The deck has no '#' inside quotes, so cutting at the first '#' is exact here.
+    """
+    h = hashlib.sha256()
+    for name in sorted(files):
+        h.update(name.encode() + b"\0")
+        for line in files[name].splitlines():
+            text = line.partition("#")[0].strip()
+            if text and text.split()[0] not in UNDIGESTED:
+                h.update(" ".join(text.split()).encode() + b"\n")
+    return h.hexdigest()[:16]
+
+
+def execute(run_dir: RunDir, total_steps: int, progress: ProgressFn | None, cmd: list[str],
+            env: dict | None = None) -> float:
+    """Run ``cmd`` (LIGGGHTS on ``run_dir``'s deck) in ``run_dir``; return the wall time in seconds.
+
+    ``env``: the process's environment (None: pdsim's own).
+
+    LIGGGHTS runs in its own process group, so an interrupt stops it and any
+    MPI helpers it started; the run directory is kept either way.
+    """
+    log.info("launching %s in %s", shlex.join(cmd), run_dir.path)
+    start = time.monotonic()
+    with open(run_dir.stdout, "w") as screen:
+        proc = subprocess.Popen(
+            cmd,
+            cwd=run_dir.path,
+            stdout=subprocess.PIPE,
+            stderr=subprocess.STDOUT,
+            stdin=subprocess.DEVNULL,
+            env=env,
+            text=True,
+            encoding="utf-8",
+            errors="replace",
+            bufsize=1,
+            start_new_session=True,  # its own process group: a Ctrl-C at the terminal reaches pdsim only
+            preexec_fn=kill_with_parent,  # and it dies with pdsim, however pdsim dies
+        )
+        with _live_lock:
+            _live.add(proc)
+        try:
+            for line in proc.stdout:
+                screen.write(line)
+                match = _THERMO.match(line)
+                if match:
+                    screen.flush()  # so that stdout.txt can be followed while the run goes on
+                    if progress is not None:
+                        progress(int(match.group(1)), total_steps, time.monotonic() - start)
+            proc.wait()
+        except BaseException as stop:
+            _stop(proc)
+            screen.write(f"\npdsim: LIGGGHTS was stopped ({type(stop).__name__}: {stop}) before the end\n")
+            raise
+        finally:
+            with _live_lock:
+                _live.discard(proc)
+            proc.stdout.close()
+    wall = time.monotonic() - start
+    tail = run_dir.tail()
+    if proc.returncode != 0:
+        raise RunFailed(f"LIGGGHTS exited with status {proc.returncode}", run_dir.path, tail)
+    error = next((l for l in tail.splitlines() if l.startswith("ERROR")), None)
+    if error:
+        raise RunFailed(f"LIGGGHTS reported {error}", run_dir.path, tail)
+    if deck.SENTINEL not in run_dir.stdout.read_text(errors="replace"):
+        raise RunFailed("LIGGGHTS stopped before the end of the deck (no completion mark)", run_dir.path, tail)
+    return wall
+
+
+def stop_all() -> None:
+    """Stop every LIGGGHTS this process is running (from any thread): their runs then fail as stopped."""
+    with _live_lock:
+        procs = list(_live)
+    for proc in procs:
+        try:
+            os.killpg(proc.pid, signal.SIGTERM)
+        except ProcessLookupError:
+            pass
+
+
+def _stop(proc: subprocess.Popen) -> None:
+    if proc.poll() is not None:
+        return
+    try:
+        os.killpg(proc.pid, signal.SIGTERM)
+        proc.wait(timeout=5)
+    except (ProcessLookupError, subprocess.TimeoutExpired):
+        try:
+            os.killpg(proc.pid, signal.SIGKILL)
+        except ProcessLookupError:
+            pass
+        proc.wait()
+
+
+def _markers(run_dir: RunDir, names: tuple[str, ...]) -> dict[str, list[str]]:
+    """Fields after the first line of each of ``names`` the deck printed, from one read of stdout."""
+    found: dict[str, list[str]] = {}
+    for line in run_dir.stdout.read_text(errors="replace").splitlines():
+        name, _, rest = line.partition(" ")
+        if name in names and name not in found:
+            found[name] = rest.split()
+    for name in names:
+        if name not in found:
+            raise ReadError(run_dir.stdout, f"no {name} line: the run never got there")
+    return found
+
+
+_LOOP = re.compile(r"^Loop time of ([-+0-9.eE]+) on \d+ procs for (\d+) steps")
+
+
+def loop_times(run_dir: RunDir) -> list[tuple[float, int]]:
+    """(seconds, steps) of each ``run`` the engine timed, in order: settling, then the drive.
+
+    The engine's own loop timer excludes start-up and set-up, so seconds/steps is the cost
+    of a time step itself.
+    """
+    found = []
+    for line in run_dir.stdout.read_text(errors="replace").splitlines():
+        match = _LOOP.match(line)
+        if match:
+            found.append((float(match.group(1)), int(match.group(2))))
+    return found
+
+
+def _drive_start(fields: list[str], run_dir: RunDir) -> tuple[int, float, float]:
+    try:
+        return int(fields[0]), float(fields[1]), float(fields[2])
+    except (IndexError, ValueError) as err:
+        raise ReadError(run_dir.stdout, f"malformed drive-start line {fields!r}") from err
+
+
+def read_samples(path: Path, expected_rows: int) -> np.ndarray:
+    """The raw sample table (rows x fields); any malformed or missing row is an error."""
+    path = Path(path)
+    if not path.exists():
+        raise ReadError(path, "file does not exist")
+    rows = []
+    with open(path) as handle:
+        for number, line in enumerate(handle, start=1):
+            if line.startswith("#") or not line.strip():
+                continue
+            fields = line.split()
+            if len(fields) != len(SAMPLE_FIELDS) or not line.endswith("\n"):
+                raise ReadError(
+                    path, f"line {number} has {len(fields)} fields, expected {len(SAMPLE_FIELDS)} (truncated?)"
+                )
+            try:
+                rows.append([float(f) for f in fields])
+            except ValueError as err:
+                raise ReadError(path, f"line {number} is not numeric: {line.strip()!r}") from err
+    if len(rows) != expected_rows:
+        raise ReadError(path, f"{len(rows)} samples, expected {expected_rows} (the run stopped early?)")
+    return np.array(rows, dtype=float)
+
+
+def read_series(run_dir: RunDir, setup: Setup) -> TimeSeries:
+    """Parse the samples of a finished run into the common time series."""
+    k = setup.time.steps_per_sample
+    n = setup.time.drive_samples
+    raw = read_samples(run_dir.samples, n)
+    markers = _markers(run_dir, ("PDSIM_DRIVE_START", "PDSIM_SETTLED"))
+    step0, z0, zdot0 = _drive_start(markers["PDSIM_DRIVE_START"], run_dir)
+    # the deck starts the drive at the model's state; a deck that did not is not this run's
+    drive = setup.drive
+    if step0 != setup.time.settle_steps or not (math.isclose(z0, drive.z0_m, rel_tol=1e-9, abs_tol=1e-12)
+                                                and math.isclose(zdot0, drive.v0_m_s, rel_tol=1e-9, abs_tol=1e-12)):
+        raise ReadError(run_dir.stdout, f"the drive started at step {step0}, z {z0!r}, z' {zdot0!r}; the model "
+                        f"says step {setup.time.settle_steps}, z {drive.z0_m!r}, z' {drive.v0_m_s!r}")
+    steps = raw[:, 0].astype(np.int64)
+    expected = step0 + k * np.arange(1, n + 1)
+    if not np.array_equal(steps, expected):
+        bad = int(np.flatnonzero(steps != expected)[0])
+        raise ReadError(run_dir.samples, f"sample {bad + 1} is at step {steps[bad]}, expected {expected[bad]}")
+    settle_ke = float(markers["PDSIM_SETTLED"][0])
+    return from_samples(setup, dict(zip(SAMPLE_FIELDS, raw.T)), engine=LiggghtsEngine.name,
+                        extra_meta={"settle_ke_J": settle_ke})
+
+
+def read_frames(run_dir: RunDir, recorder) -> None:
+    """Hand the frames LIGGGHTS dumped to ``recorder``, and remove the raw dump (pdsim rewrites it)."""
+    from pdsim.rundir import dump
+
+    raw = run_dir.raw_dump
+    shots = dump.frames_from_text(raw, recorder.dt_s, recorder.schedule.first_step)
+    expected = recorder.schedule.steps
+    got = np.array([f.step for f in shots], dtype=np.int64)
+    if not np.array_equal(got, expected):
+        raise ReadError(raw, f"frames at steps {got[:3].tolist()}..., expected {expected[:3].tolist()}... "
+                        f"({len(got)} of {len(expected)})")
+    recorder.frames.extend(shots)  # read with the recorder's step and time origin: nothing to convert
+    raw.unlink()

@@ -1,0 +1,254 @@
+"""The native engine behind the engine interface of :mod:`pdsim.engines.registry`.
+
+:class:`NativeEngine` integrates a :class:`~pdsim.model.build.Setup` with the
+compiled kernels and hands the samples over as arrays: the series goes
+straight from the kernel's sample buffer into the common
+:class:`~pdsim.rundir.timeseries.TimeSeries`. The only file it writes itself is
+``native.log``, a few lines for people (phases, timings, neighbour-list
+rebuilds). Compilation is timed apart (:func:`compile_seconds`) and is not
+part of ``wall_s``.
+"""
+
+from __future__ import annotations
+
+import logging
+import time
+from dataclasses import dataclass
+from pathlib import Path
+
+import numba
+import numpy as np
+
+from pdsim import __version__, model
+from pdsim.model.config import RunConfig
+from pdsim.engines.registry import EngineOutput, ProgressFn, code_digest
+from pdsim.errors import RunFailed
+from pdsim.rundir.layout import RunDir, atomic_write_text
+from pdsim.rundir.timeseries import SAMPLE_FIELDS, from_samples
+from pdsim.engines.native import identity, kernels, params
+
+log = logging.getLogger(__name__)
+
+PROGRESS_UPDATES = 200
+"""Progress reports per run."""
+MIN_CHUNK_STEPS = 20_000
+"""Fewest steps per call into the kernel: each call unpacks its arguments (tens of microseconds),
+which would be a tenth of the cost of a short run of a 15-sphere column in 200 chunks."""
+CODE = ("kernels.py", "engine.py", "params.py")
+"""The modules whose code decides what the native engine computes (their digest ignores comments)."""
+
+_compile_s: float | None = None
+
+
+@dataclass
+class State:
+    """Arrays the kernels update in place (sphere i is row i), and the neighbour-list workspaces."""
+
+    x: np.ndarray
+    v: np.ndarray
+    w: np.ndarray
+    f: np.ndarray
+    tq: np.ndarray
+    active: np.ndarray
+    x_ref: np.ndarray
+    pairs: np.ndarray
+    head: np.ndarray
+    after: np.ndarray
+    cell_of: np.ndarray
+    box: np.ndarray
+
+    @classmethod
+    def at_rest(cls, problem: params.Problem) -> "State":
+        """Spheres at rest on their lattice, the box static at z0, pair list and initial forces computed."""
+        x = np.ascontiguousarray(problem.positions, dtype=float)
+        n = len(x)
+        zeros = lambda: np.zeros((n, 3))  # noqa: E731
+        drive = problem.drive
+        state = cls(
+            x=x.copy(), v=zeros(), w=zeros(), f=zeros(), tq=zeros(), active=np.ones(n, dtype=np.bool_),
+            x_ref=x.copy(), pairs=np.zeros((kernels.pair_capacity(n), 2), dtype=np.int64),
+            head=np.zeros(kernels.CELL_SLOTS, dtype=np.int64), after=np.zeros(n, dtype=np.int64),
+            cell_of=np.zeros(n, dtype=np.int64), box=np.zeros(kernels.BOX_STATE_SIZE),
+        )
+        count = kernels.build_pairs(state.x, state.active, 2 * problem.spheres.radius + drive.skin, state.pairs,
+                                    state.head, state.after, state.cell_of)
+        if count < 0:
+            raise RunFailed(f"the initial lattice of {n} spheres overflows the pair list")
+        state.box[kernels.N_PAIRS] = count
+        state.box[kernels.Z_BOX] = drive.z0
+        state.box[kernels.Z_MASS] = drive.z0
+        kernels.compute_forces(state.x, state.v, state.w, state.f, state.tq, state.active, state.pairs, count,
+                               drive.z0, 0.0, 0.0, problem.spheres, problem.pair, problem.wall, problem.walls)
+        return state
+
+    def advance(self, problem, first_step, n_steps, driving, samples, row) -> int:
+        """Run the kernel; returns the next sample row (-1: the pair list overflowed)."""
+        return kernels.advance(
+            first_step, n_steps, driving, self.x, self.v, self.w, self.f, self.tq, self.active, self.x_ref,
+            self.pairs, self.head, self.after, self.cell_of, self.box, samples, row, *problem.arguments,
+        )
+
+    def start_drive(self, problem) -> None:
+        kernels.start_drive(self.x, self.v, self.w, self.f, self.tq, self.active, self.pairs, self.box,
+                            *problem.arguments[:4], problem.drive)
+
+    def kinetic_energy_J(self, mass_kg: float) -> float:
+        """Translational kinetic energy of the spheres (what LIGGGHTS's ``compute ke`` reports)."""
+        v = self.v[self.active]
+        return float(0.5 * mass_kg * (v * v).sum())
+
+    def finite(self) -> bool:
+        return bool(np.isfinite(self.x[self.active]).all() and np.isfinite(self.box).all())
+
+
+def compile_seconds() -> float:
+    """Time to compile the kernels (or load them from numba's on-disk cache), once per process."""
+    global _compile_s
+    if _compile_s is None:
+        start = time.monotonic()
+        tiny = RunConfig(confinement="q1d", frequency_hz=160.0, accel_g=2.0, particles=2, periods=1,
+                         samples_per_period=8, settle_s=0.0)
+        problem = params.build(model.setup(tiny))
+        state = State.at_rest(problem)
+        samples = np.zeros((2, len(SAMPLE_FIELDS)))
+        state.advance(problem, 0, 2, False, samples, 0)
+        state.start_drive(problem)
+        state.advance(problem, 2, 2, True, samples, 0)
+        _compile_s = time.monotonic() - start
+        log.info("native kernels ready in %.2f s (compiled or loaded from numba's cache)", _compile_s)
+    return _compile_s
+
+
+def _phase(state, problem, first_step, n_steps, driving, samples, progress, total, clock, chunk, run_dir, row=0,
+           frames=None):
+    """Run ``n_steps`` from ``first_step`` in chunks, reporting progress; samples go from ``row`` on.
+
+    ``frames``: a :class:`~pdsim.rundir.frames.Recorder`; calls then also end on its steps, where it gets
+    the spheres (frame steps are sample steps, so the trajectory is the same bit for bit).
+    Returns the next sample row, the phase's wall seconds and the CPU seconds
+    of this thread in the kernel (what other load on the machine does not inflate).
+    """
+    start = time.monotonic()
+    cpu = 0.0
+    done = 0
+    while done < n_steps:
+        n = min(chunk, n_steps - done)
+        if frames is not None:
+            n = min(n, frames.schedule.next_after(first_step + done) - first_step - done)
+        tick = time.thread_time()
+        row = state.advance(problem, first_step + done, n, driving, samples, row)
+        cpu += time.thread_time() - tick
+        done += n
+        step = first_step + done
+        if row < 0:
+            raise RunFailed(
+                f"more neighbour pairs than the list holds ({len(state.pairs)}) by step {step}: "
+                "spheres must be interpenetrating", run_dir.path, run_dir.tail(),
+            )
+        if not state.finite():
+            raise RunFailed(
+                f"the native integration became unstable (non-finite state) by step {step}; "
+                "the time step is too large for these contact parameters",
+                run_dir.path, run_dir.tail(),
+            )
+        if frames is not None and frames.schedule.is_frame(step):
+            on = state.active
+            frames.add(step, np.flatnonzero(on) + 1, state.x[on], state.v[on])
+        if progress is not None:
+            progress(step, total, time.monotonic() - clock)
+    return row, time.monotonic() - start, cpu
+
+
+class NativeEngine:
+    """The numba engine: the same discrete equations as the LIGGGHTS deck, integrated in-process."""
+
+    name = "native"
+    stops_early = True
+
+    def stop_all(self) -> None:
+        pass  # a native run in another thread stops at its next chunk, when its progress callback raises
+
+    def check(self) -> None:
+        pass  # numba is a dependency of pdsim: if pdsim imports, the engine runs
+
+    def version(self) -> str:
+        digest = identity.canonical(code_digest([Path(__file__).parent / n for n in CODE]))
+        return f"pdsim-native {digest}; numba {numba.__version__}"
+
+    def provenance(self) -> dict:
+        return {"numba_version": numba.__version__}
+
+    def inputs_digest(self, setup: model.Setup) -> str:
+        return params.digest(params.build(setup), setup.time.total_steps)
+
+    def run(self, setup: model.Setup, run_dir: RunDir, progress: ProgressFn | None = None,
+            stop=None, frames=None) -> EngineOutput:
+        return run(setup, run_dir, progress, stop, frames)
+
+
+def run(setup: model.Setup, run_dir: RunDir, progress: ProgressFn | None = None, stop=None,
+        frames=None) -> EngineOutput:
+    """Settle, drive, and build the series from the kernel's samples; ``native.log`` says how it went.
+
+    With a ``stop`` rule (:class:`pdsim.analysis.adaptive.StopRule`) the drive goes in pieces of whole
+    periods, and ends where the rule says, at most at the time grid's last period. ``frames``
+    (a :class:`~pdsim.rundir.frames.Recorder`) collects the spheres on its steps of the drive.
+    """
+    run_dir.prepare({})
+    compile_s = compile_seconds()
+    problem = params.build(setup)
+    grid = setup.time
+    n_samples = grid.drive_samples
+    samples = np.full((n_samples, len(SAMPLE_FIELDS)), np.nan)
+    total = grid.total_steps
+    # whole samples per call: the kernel recomputes cos and sin of w t exactly at every sample and at
+    # the start of a call, so calls ending on samples give the trajectory of one call, bit for bit,
+    # however a run is cut (an adaptive run is the fixed-length run it stopped at)
+    k = grid.steps_per_sample
+    chunk = k * max(1, -(-max(total // PROGRESS_UPDATES, MIN_CHUNK_STEPS) // k))
+    lines = [f"pdsim {__version__} native engine (numba {numba.__version__}): confinement {setup.confinement}, "
+             f"drive {setup.drive.kind}, {setup.spheres.count} spheres, dt {grid.dt_s!r} s",
+             f"kernels ready in {compile_s:.3g} s"]
+
+    def note(text: str) -> None:
+        lines.append(text)
+        atomic_write_text(run_dir.native_log, "\n".join(lines) + "\n")
+
+    clock = time.monotonic()
+    note(f"settling: {grid.settle_steps} steps")
+    state = State.at_rest(problem)
+    _, settle_s, _ = _phase(state, problem, 0, grid.settle_steps, False, samples, progress, total, clock, chunk,
+                            run_dir)
+    settle_ke = state.kinetic_energy_J(problem.spheres.mass)
+    state.start_drive(problem)
+    note(f"settled in {settle_s:.3g} s, kinetic energy {settle_ke:.6g} J; drive: "
+         + (f"{grid.drive_steps} steps" if stop is None else f"up to {grid.drive_steps} steps, stopping at a target error"))
+    steps_per_period = grid.steps_per_period
+    goal = grid.drive_periods if stop is None else min(stop.first_periods, grid.drive_periods)
+    rows, done, drive_s, drive_cpu_s = 0, 0, 0.0, 0.0
+    while True:
+        n = goal * steps_per_period - done
+        rows, wall_s, cpu_s = _phase(state, problem, grid.settle_steps + done, n, True, samples, progress, total,
+                                     clock, chunk, run_dir, rows, frames)
+        done += n
+        drive_s += wall_s
+        drive_cpu_s += cpu_s
+        if stop is None or goal >= grid.drive_periods:
+            break
+        series = from_samples(setup, dict(zip(SAMPLE_FIELDS, samples[:rows].T)), engine=NativeEngine.name)
+        asked = stop(series)
+        note(f"{goal} drive periods: " + ("stop" if asked is None else f"on to {min(asked, grid.drive_periods)}"))
+        if asked is None:
+            break
+        goal = min(max(asked, goal + 1), grid.drive_periods)
+    expected = done // grid.steps_per_sample
+    if rows != expected:
+        raise RunFailed(f"the native kernel wrote {rows} samples, expected {expected}", run_dir.path)
+    samples = samples[:rows]
+    wall = time.monotonic() - clock
+    note(f"drive done in {drive_s:.3g} s ({drive_cpu_s:.3g} s CPU in the kernel), "
+         f"{int(state.box[kernels.REBUILDS])} neighbour-list builds")
+    columns = dict(zip(SAMPLE_FIELDS, samples.T))  # views: the series' frame copies them once
+    timings = {"compile_s": compile_s, "loop_s": [settle_s, drive_s], "drive_cpu_s": drive_cpu_s}
+    meta = {"settle_ke_J": settle_ke, **timings}
+    return EngineOutput(from_samples(setup, columns, engine=NativeEngine.name, extra_meta=meta), wall, timings)

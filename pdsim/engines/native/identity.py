@@ -1,0 +1,30 @@
+"""Code digests of the native engine that compute the same numbers as an earlier one.
+
+The native engine's version (and so every native run's key) holds the digest
+of its code (:data:`pdsim.engines.native.engine.CODE`), because a change there may
+change what it computes. A change that provably does not, such as the hook
+for particle frames, would otherwise turn every finished native run into a
+pending one. An entry here says: this digest computes, bit for bit, what that
+earlier digest computed, so its runs keep their keys. The claim is checked by
+``tests/test_native_identity.py``, which holds hashes of the series the
+earlier code computed; an entry without that check passing is a lie.
+"""
+
+from __future__ import annotations
+
+EQUIVALENT = {
+    # particle frames (pdsim run --dump-every): calls into the kernel may also end on frame steps,
+    # which are sample steps; the series are identical (test_native_identity)
+    "76e0f5e97b576df5": "2e44640612d10c8e",
+    # the package in layers: the engine's modules import from their new places, and the engine class
+    # declares its capabilities (stops_early, stop_all); the kernels are unchanged (test_native_identity)
+    "ab855768d52443b1": "76e0f5e97b576df5",
+}
+"""digest -> the earlier digest whose numbers it reproduces (the key a run keeps)."""
+
+
+def canonical(digest: str) -> str:
+    """The earliest digest known to compute what ``digest`` computes."""
+    while digest in EQUIVALENT:
+        digest = EQUIVALENT[digest]
+    return digest

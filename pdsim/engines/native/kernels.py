@@ -1,0 +1,592 @@
+"""The compiled kernels of the native engine: contact forces, neighbour list, time stepping.
+
+Every model parameter arrives as an argument (the namedtuples of
+:mod:`pdsim.engines.native.params`), never as a module global: numba freezes globals
+into the compiled code, and with ``cache=True`` a cached function would keep
+the old values silently. The only module-level names used inside the kernels
+are the indices of the ``box`` state array and the cap of the cell grid below,
+which are layout, not physics.
+
+All kernels live in this one module on purpose: numba's on-disk cache is
+invalidated by the modification time of the file that defines a function, not
+of the files defining the functions it calls (and inlines), so a kernel split
+over several modules could keep running a stale copy of an edited helper.
+
+The scheme follows the LIGGGHTS deck (templates/damper.in.j2) step by step,
+so that the two engines integrate the same discrete equations:
+
+1. half kick of the spheres with the previous forces, drift, half kick of the
+   angular velocities (``fix nve/sphere``, I = 0.4 m R^2);
+2. coupled drive: the same for the primary mass (``fix nve``); the box moves by
+   the mass's half-step velocity times dt and has that velocity
+   (``move/mesh linear/variable``). Kinematic drive: the box velocity is
+   A w cos(w t_{n+1}) and the box moves by it times dt (``move/mesh wiggle``
+   integrates the velocity, so the position is a Riemann sum of A sin(w t));
+3. forces: Eqs. (6)-(7) between spheres and with the five walls, gravity, and
+   while settling the drag of the deck's ``fix viscous``;
+4. the force on the mass, Eqs. (1)-(2): K(u - z) + C(u' - z'_{n+1/2}) + F_p - M g,
+   with F_p the force of the spheres on the box of the *previous* step (what
+   ``f_floor[3]`` holds while a step is being assembled);
+5. second half kicks; sampling at the end of the step.
+"""
+
+from __future__ import annotations
+
+import math
+
+import numpy as np
+from numba import njit
+
+# indices into the ``box`` state array (layout only)
+Z_BOX, V_BOX, Z_MASS, V_MASS, F_MASS, FP_PREV, WIN_FLOOR, WIN_WALL, REBUILDS, N_PAIRS = range(10)
+BOX_STATE_SIZE = 10
+
+MAX_CELLS_PER_AXIS = 64
+"""Caps the cell grid when a sphere flies far from the others; cells only grow, so no pair is missed."""
+CELL_SLOTS = MAX_CELLS_PER_AXIS**3
+"""Size of the cell-list workspace (the grid's head array)."""
+
+
+def pair_capacity(n: int) -> int:
+    """Room in the pair list: all pairs for a few spheres, else 8 per sphere.
+
+    Equal spheres that do not interpenetrate have at most 12-13 neighbours
+    within 1.1 d, so about 6.5 pairs per sphere; the kernel reports an
+    overflow rather than drop a pair.
+    """
+    return max(1, min(n * (n - 1) // 2, 8 * n + 16))
+
+
+# -- Eqs. (6)-(7) ---------------------------------------------------------------
+#
+# The per-contact helpers take and return scalars only: passing an array into a
+# non-inlined numba function costs an atomic reference-count increment and
+# decrement per array and call, which for 250 spheres and five walls made the
+# force loop ten times slower than the arithmetic in it.
+
+
+@njit(cache=True, _nrt=False)
+def _normal_force(contact, overlap, vn):
+    """Eq. (6) as LIGGGHTS's hertz/stiffness computes it: F_n = k_n a^3/2 - gamma_n sqrt(a) v_n.
+
+    ``vn`` is the relative normal velocity (negative while approaching).
+    Optionally clipped at zero (``limitForce on``: no attraction at the end of
+    a contact). Returns F_n and sqrt(a).
+    """
+    root = math.sqrt(overlap)
+    fn = contact.k_n * overlap * root - contact.gamma_n * root * vn
+    if contact.limit_force and fn < 0.0:
+        fn = 0.0
+    return fn, root
+
+
+@njit(cache=True, _nrt=False)
+def _contact(ex, ey, ez, overlap, vrx, vry, vrz, sx, sy, sz, contact):
+    """Eqs. (6)-(7) for one contact, as LIGGGHTS's hertz/stiffness + tangential no_history compute it.
+
+    ``e`` is the unit normal pointing at the body the force acts on, ``vr``
+    that body's velocity relative to the other, ``s`` the sum of lever arm
+    times angular velocity of the bodies (R - a/2 each, as LIGGGHTS's default
+    surface model). Returns the force (fx, fy, fz) and the torque (cx, cy, cz)
+    on that body; for two equal spheres the other sphere's torque is the same.
+
+    F_n = k_n a^3/2 - gamma_n sqrt(a) v_n (v_n < 0 approaching), optionally
+    clipped at zero; F_t = -gamma v_t with gamma = gamma_s sqrt(a), or
+    mu |F_n| / |v_t| when that is strictly smaller (LIGGGHTS's branch, which
+    never divides by |v_t| = 0).
+    """
+    vn = vrx * ex + vry * ey + vrz * ez
+    # relative velocity of the contact points: v_t + e x s
+    tx = vrx - vn * ex + (ey * sz - ez * sy)
+    ty = vry - vn * ey + (ez * sx - ex * sz)
+    tz = vrz - vn * ez + (ex * sy - ey * sx)
+    fn, root = _normal_force(contact, overlap, vn)
+    gammat = contact.gamma_s * root
+    vrel2 = tx * tx + ty * ty + tz * tz
+    friction = contact.friction * abs(fn)
+    # friction < gammat |v_t|, compared squared (both sides >= 0): the root only when friction applies
+    gamma = gammat
+    if friction * friction < gammat * gammat * vrel2:
+        vrel = math.sqrt(vrel2)
+        if friction < gammat * vrel:
+            gamma = friction / vrel
+    ftx, fty, ftz = -gamma * tx, -gamma * ty, -gamma * tz
+    # the contact point is at -arm e: torque -arm (e x F_t); arm is folded into s, so use it here
+    return (fn * ex + ftx, fn * ey + fty, fn * ez + ftz, ey * ftz - ez * fty, ez * ftx - ex * ftz, ex * fty - ey * ftx)
+
+
+@njit(cache=True, _nrt=False)
+def _pair_forces(x, v, w, f, tq, active, pairs, n_pairs, radius, contact):
+    """Eqs. (6)-(7) for every listed pair in contact; normal from j to i, torque at the contact point.
+
+    The list holds active spheres only: it is rebuilt in the step a sphere is deleted, before the forces.
+    """
+    radsum = 2.0 * radius
+    for p in range(n_pairs):
+        i = pairs[p, 0]
+        j = pairs[p, 1]
+        dx = x[i, 0] - x[j, 0]
+        dy = x[i, 1] - x[j, 1]
+        dz = x[i, 2] - x[j, 2]
+        rsq = dx * dx + dy * dy + dz * dz
+        if rsq >= radsum * radsum:
+            continue
+        r = math.sqrt(rsq)
+        rinv = 1.0 / r  # as LIGGGHTS: the normal is delta * (1/r)
+        overlap = radsum - r
+        arm = radius - 0.5 * overlap
+        fx, fy, fz, cx, cy, cz = _contact(
+            dx * rinv, dy * rinv, dz * rinv, overlap,
+            v[i, 0] - v[j, 0], v[i, 1] - v[j, 1], v[i, 2] - v[j, 2],
+            arm * (w[i, 0] + w[j, 0]), arm * (w[i, 1] + w[j, 1]), arm * (w[i, 2] + w[j, 2]),
+            contact,
+        )
+        f[i, 0] += fx
+        f[i, 1] += fy
+        f[i, 2] += fz
+        f[j, 0] -= fx
+        f[j, 1] -= fy
+        f[j, 2] -= fz
+        # i's contact point is at -arm e with F_t, j's at +arm e with -F_t: the same torque
+        tq[i, 0] -= arm * cx
+        tq[i, 1] -= arm * cy
+        tq[i, 2] -= arm * cz
+        tq[j, 0] -= arm * cx
+        tq[j, 1] -= arm * cy
+        tq[j, 2] -= arm * cz
+
+
+@njit(cache=True, _nrt=False)
+def _wall(axis, distance, radius, vx, vy, vz, wx, wy, wz, contact):
+    """Eqs. (6)-(7) between a sphere and a planar wall normal to ``axis`` at signed ``distance``.
+
+    ``distance`` is the centre minus the wall along the axis, so the normal
+    points from the wall to the sphere; ``v`` is the sphere's velocity relative
+    to the wall. Returns (force, torque) on the sphere, zero without overlap.
+    """
+    overlap = radius - abs(distance)
+    if overlap <= 0.0:
+        return 0.0, 0.0, 0.0, 0.0, 0.0, 0.0
+    sign = 1.0 if distance >= 0.0 else -1.0
+    ex = sign if axis == 0 else 0.0
+    ey = sign if axis == 1 else 0.0
+    ez = sign if axis == 2 else 0.0
+    arm = radius - 0.5 * overlap  # LIGGGHTS's lever arm for a wall contact is also R - a/2
+    fx, fy, fz, cx, cy, cz = _contact(ex, ey, ez, overlap, vx, vy, vz, arm * wx, arm * wy, arm * wz, contact)
+    return fx, fy, fz, -arm * cx, -arm * cy, -arm * cz
+
+
+@njit(cache=True, _nrt=False)
+def _forces_1d(x, v, f, active, pairs, n_pairs, z_box, v_box, drag, spheres, pp, pw):
+    """:func:`compute_forces` for the strict 1D column: the same numbers, fewer operations.
+
+    The spheres share one vertical line and move only along it, so every
+    normal is +-z, no tangential force or torque arises, and only the floor
+    can be touched (in the general code the tangential velocity and the x, y
+    components are exactly zero).
+    """
+    n = x.shape[0]
+    r = spheres.radius
+    radsum = 2.0 * r
+    for i in range(n):
+        for k in range(3):
+            f[i, k] = 0.0
+    for p in range(n_pairs):
+        i = pairs[p, 0]
+        j = pairs[p, 1]
+        dz = x[i, 2] - x[j, 2]
+        rsq = dz * dz
+        if rsq >= radsum * radsum:
+            continue
+        dist = math.sqrt(rsq)
+        ez = dz * (1.0 / dist)
+        fn, _ = _normal_force(pp, radsum - dist, (v[i, 2] - v[j, 2]) * ez)
+        f[i, 2] += fn * ez
+        f[j, 2] -= fn * ez
+    fp_floor = 0.0
+    weight = spheres.mass * spheres.gravity
+    for i in range(n):
+        if not active[i]:
+            continue
+        pz = x[i, 2] - z_box
+        fz = f[i, 2]
+        if abs(pz) < r:
+            ez = 1.0 if pz >= 0.0 else -1.0
+            fn, _ = _normal_force(pw, r - abs(pz), (v[i, 2] - v_box) * ez)
+            fz += fn * ez
+            fp_floor -= fn * ez
+        fz -= weight
+        if drag != 0.0:
+            fz -= drag * v[i, 2]
+        f[i, 2] = fz
+    return fp_floor, 0.0
+
+
+@njit(cache=True, _nrt=False, inline="always")
+def compute_forces(x, v, w, f, tq, active, pairs, n_pairs, z_box, v_box, drag, spheres, pp, pw, walls):
+    """All forces and torques on the spheres; returns (F_p floor, F_p walls), the vertical
+    forces *on the box by the spheres* (negative when the spheres push down).
+
+    Walls are the faces of the open box (floor at z_box, lateral walls at
+    x = 0, W_x and y = 0, W_y up to the wall height), two-sided like LIGGGHTS
+    mesh faces; a sphere acts on a face only while its centre projects inside
+    it. Edge and corner contacts of LIGGGHTS's meshes arise only for a sphere
+    above the walls, a run the analysis rejects anyway. ``drag`` is the
+    settling drag -c v (``fix viscous``, N s/m; zero during the drive).
+    """
+    if spheres.strict_1d:
+        return _forces_1d(x, v, f, active, pairs, n_pairs, z_box, v_box, drag, spheres, pp, pw)
+    n = x.shape[0]
+    r = spheres.radius
+    for i in range(n):
+        for k in range(3):
+            f[i, k] = 0.0
+            tq[i, k] = 0.0
+    _pair_forces(x, v, w, f, tq, active, pairs, n_pairs, r, pp)
+    fp_floor = 0.0
+    fp_wall = 0.0
+    width_x, width_y, height = walls.width_x, walls.width_y, walls.height
+    weight = spheres.mass * spheres.gravity
+    for i in range(n):
+        if not active[i]:
+            continue
+        px, py, pz = x[i, 0], x[i, 1], x[i, 2] - z_box
+        # a sphere reaches a lateral wall only within r of it: one test skips all four for most
+        lateral = (walls.lateral and 0.0 <= pz <= height
+                   and min(px, width_x - px, py, width_y - py) < r)
+        if lateral or abs(pz) < r:
+            vx, vy, vz = v[i, 0], v[i, 1], v[i, 2] - v_box
+            wx, wy, wz = w[i, 0], w[i, 1], w[i, 2]
+            inside_x = 0.0 <= px <= width_x
+            inside_y = 0.0 <= py <= width_y
+            # sums in LIGGGHTS's order: pair forces, then floor and walls (fix wall/gran), then gravity
+            fx, fy, fz, cx, cy, cz = f[i, 0], f[i, 1], f[i, 2], tq[i, 0], tq[i, 1], tq[i, 2]
+            # face 0 the floor, then the four lateral walls (LIGGGHTS's mesh order)
+            for face in range(5 if lateral else 1):
+                if face == 0:
+                    axis, dist, reach = 2, pz, inside_x and inside_y
+                elif face < 3:
+                    axis, dist, reach = 0, (px if face == 1 else px - width_x), inside_y
+                else:
+                    axis, dist, reach = 1, (py if face == 3 else py - width_y), inside_x
+                if not (reach and abs(dist) < r):
+                    continue
+                ax, ay, az, bx, by, bz = _wall(axis, dist, r, vx, vy, vz, wx, wy, wz, pw)
+                fx += ax
+                fy += ay
+                fz += az
+                cx += bx
+                cy += by
+                cz += bz
+                if face == 0:
+                    fp_floor -= az
+                else:
+                    fp_wall -= az
+            f[i, 0] = fx
+            f[i, 1] = fy
+            f[i, 2] = fz
+            tq[i, 0] = cx
+            tq[i, 1] = cy
+            tq[i, 2] = cz
+        f[i, 2] -= weight
+        if drag != 0.0:
+            # the settling drag comes last in the deck, on the lab velocity
+            f[i, 0] -= drag * v[i, 0]
+            f[i, 1] -= drag * v[i, 1]
+            f[i, 2] -= drag * v[i, 2]
+    return fp_floor, fp_wall
+
+
+# -- neighbour list ---------------------------------------------------------------
+
+
+@njit(cache=True, _nrt=False)
+def build_pairs(x, active, cutoff, pairs, head, after, cell_of):
+    """Verlet list: every pair (i < j) of active spheres closer than ``cutoff``, found with a cell list.
+
+    Cells are at least ``cutoff`` wide, so the partners of a sphere lie in its
+    own and the 26 adjacent cells. Fills ``pairs`` (the workspaces ``head``,
+    ``after``, ``cell_of`` are overwritten) and returns the number of pairs,
+    or -1 if ``pairs`` is too small. Allocates nothing, so the time stepping
+    can run without numba's reference counting.
+    """
+    n = x.shape[0]
+    lo0 = lo1 = lo2 = np.inf
+    hi0 = hi1 = hi2 = -np.inf
+    for i in range(n):
+        if active[i]:
+            lo0 = min(lo0, x[i, 0])
+            lo1 = min(lo1, x[i, 1])
+            lo2 = min(lo2, x[i, 2])
+            hi0 = max(hi0, x[i, 0])
+            hi1 = max(hi1, x[i, 1])
+            hi2 = max(hi2, x[i, 2])
+    if not lo0 <= hi0:
+        return 0
+    c0 = max(1, min(MAX_CELLS_PER_AXIS, int((hi0 - lo0) / cutoff)))
+    c1 = max(1, min(MAX_CELLS_PER_AXIS, int((hi1 - lo1) / cutoff)))
+    c2 = max(1, min(MAX_CELLS_PER_AXIS, int((hi2 - lo2) / cutoff)))
+    s0 = max((hi0 - lo0) / c0, cutoff)
+    s1 = max((hi1 - lo1) / c1, cutoff)
+    s2 = max((hi2 - lo2) / c2, cutoff)
+    for c in range(c0 * c1 * c2):
+        head[c] = -1
+    for i in range(n):
+        after[i] = -1
+        if not active[i]:
+            continue
+        a = min(c0 - 1, int((x[i, 0] - lo0) / s0))
+        b = min(c1 - 1, int((x[i, 1] - lo1) / s1))
+        c = min(c2 - 1, int((x[i, 2] - lo2) / s2))
+        cell = (a * c1 + b) * c2 + c
+        cell_of[i] = cell
+        after[i] = head[cell]
+        head[cell] = i
+    count = 0
+    cut2 = cutoff * cutoff
+    for i in range(n):
+        if not active[i]:
+            continue
+        cell = cell_of[i]
+        a0, rest = divmod(cell, c1 * c2)
+        b0, c_0 = divmod(rest, c2)
+        for a in range(max(0, a0 - 1), min(c0, a0 + 2)):
+            for b in range(max(0, b0 - 1), min(c1, b0 + 2)):
+                for c in range(max(0, c_0 - 1), min(c2, c_0 + 2)):
+                    j = head[(a * c1 + b) * c2 + c]
+                    while j >= 0:
+                        if j > i:
+                            d0 = x[i, 0] - x[j, 0]
+                            d1 = x[i, 1] - x[j, 1]
+                            d2 = x[i, 2] - x[j, 2]
+                            if d0 * d0 + d1 * d1 + d2 * d2 < cut2:
+                                if count == pairs.shape[0]:
+                                    return -1
+                                pairs[count, 0] = i
+                                pairs[count, 1] = j
+                                count += 1
+                        j = after[j]
+    return count
+
+
+# -- time stepping ----------------------------------------------------------------
+
+
+@njit(cache=True, _nrt=False)
+def _drive_phase(k, drive):
+    """w t at the k-th step of a period: t is reduced to one period before the trigonometry."""
+    return 2.0 * math.pi * k / drive.steps_per_period
+
+
+@njit(cache=True, _nrt=False)
+def spring_force(cos_wt, sin_wt, z, zdot, drive):
+    """Eq. (2): F = K (u - z) + C (u' - z'), u = U cos(w t), given cos(w t) and sin(w t)."""
+    u = drive.amplitude * cos_wt
+    udot = -drive.amplitude * drive.omega * sin_wt
+    return drive.stiffness * (u - z) + drive.damping * (udot - zdot)
+
+
+@njit(cache=True, _nrt=False)
+def start_drive(x, v, w, f, tq, active, pairs, box, spheres, pp, pw, walls, drive):
+    """t = 0: every sphere and the box take v0, the mass is released at (z0, v0).
+
+    The forces are recomputed for the new velocities, as LIGGGHTS does when the
+    drive's ``run`` starts: without the settling drag, and with the walls at
+    rest (the mesh velocity is only set from the first step on). The first
+    force on the mass uses their F_p. (LIGGGHTS's mesh force total also adds
+    the last settling step's F_p into that first value, once; a few 1e-12 m/s
+    on the mass, not reproduced.)
+    """
+    for i in range(x.shape[0]):
+        if active[i]:
+            v[i, 2] = drive.v0
+    box[Z_BOX] = drive.z0
+    box[V_BOX] = drive.v0
+    box[Z_MASS] = drive.z0
+    box[V_MASS] = drive.v0
+    fp_floor, fp_wall = compute_forces(x, v, w, f, tq, active, pairs, int(box[N_PAIRS]), drive.z0, 0.0, 0.0,
+                                       spheres, pp, pw, walls)
+    box[FP_PREV] = fp_floor + fp_wall
+    box[F_MASS] = spring_force(1.0, 0.0, drive.z0, drive.v0, drive) + box[FP_PREV] - drive.mass * drive.gravity
+    box[WIN_FLOOR] = 0.0
+    box[WIN_WALL] = 0.0
+
+
+@njit(cache=True, _nrt=False)
+def _record(row, step, cos_wt, sin_wt, x, active, box, drive, samples):
+    """One row of :data:`pdsim.rundir.timeseries.SAMPLE_FIELDS` at the end of ``step`` (drive phase w t)."""
+    k = drive.steps_per_sample
+    low, high, count = np.inf, -np.inf, 0
+    for i in range(x.shape[0]):
+        if active[i]:
+            low = min(low, x[i, 2])
+            high = max(high, x[i, 2])
+            count += 1
+    if drive.coupled:
+        zdot = box[V_MASS]
+        force = spring_force(cos_wt, sin_wt, box[Z_MASS], zdot, drive)
+    else:
+        zdot = drive.amplitude * drive.omega * cos_wt
+        force = 0.0
+    samples[row, 0] = step
+    samples[row, 1] = box[Z_BOX]
+    samples[row, 2] = zdot
+    samples[row, 3] = force
+    samples[row, 4] = box[WIN_FLOOR] / k
+    samples[row, 5] = box[WIN_WALL] / k
+    samples[row, 6] = low if count else np.nan
+    samples[row, 7] = high if count else np.nan
+    samples[row, 8] = count
+    samples[row, 9] = box[Z_BOX] - drive.z0
+    box[WIN_FLOOR] = 0.0
+    box[WIN_WALL] = 0.0
+
+
+@njit(cache=True, _nrt=False, inline="always")
+def _kick_drift(x, v, w, f, tq, active, x_ref, kick, spin, dt, half_skin2, vertical, domain):
+    """First half of a velocity-Verlet step of the spheres (``fix nve/sphere``'s initial_integrate).
+
+    Returns whether the neighbour list must be rebuilt: a sphere moved more
+    than half the skin since the last build (LIGGGHTS's ``check yes``), or
+    left the domain (it is then deleted, as LIGGGHTS deletes atoms outside a
+    fixed boundary, and parked at rest where the last build saw it).
+    """
+    # a deleted sphere feels no force (compute_forces leaves its f and tq at zero) and is parked at
+    # rest inside the domain: the updates need no test, and over the flat arrays they vectorise
+    n = x.shape[0]
+    if vertical:
+        # strict 1D: x, y, v_x, v_y stay as they are, no rotation
+        for i in range(n):
+            v[i, 2] += kick * f[i, 2]
+            x[i, 2] += dt * v[i, 2]
+    else:
+        xs, vs, ws, fs, ts = x.reshape(-1), v.reshape(-1), w.reshape(-1), f.reshape(-1), tq.reshape(-1)
+        for k in range(xs.size):
+            vs[k] += kick * fs[k]
+            xs[k] += dt * vs[k]
+            ws[k] += spin * ts[k]
+    # one pass for the largest displacement and the bed's extent; the per-sphere domain test only
+    # when the extent leaves the domain
+    moved2 = 0.0
+    lo0 = lo1 = lo2 = np.inf
+    hi0 = hi1 = hi2 = -np.inf
+    for i in range(n):
+        a, b, c = x[i, 0], x[i, 1], x[i, 2]
+        d0 = a - x_ref[i, 0]
+        d1 = b - x_ref[i, 1]
+        d2 = c - x_ref[i, 2]
+        moved2 = max(moved2, d0 * d0 + d1 * d1 + d2 * d2)
+        lo0, hi0 = min(lo0, a), max(hi0, a)
+        lo1, hi1 = min(lo1, b), max(hi1, b)
+        lo2, hi2 = min(lo2, c), max(hi2, c)
+    rebuild = moved2 > half_skin2
+    if not (domain.xlo <= lo0 and hi0 <= domain.xhi and domain.ylo <= lo1 and hi1 <= domain.yhi
+            and domain.zlo <= lo2 and hi2 <= domain.zhi):
+        for i in range(n):
+            if active[i] and not (domain.xlo <= x[i, 0] <= domain.xhi and domain.ylo <= x[i, 1] <= domain.yhi
+                                  and domain.zlo <= x[i, 2] <= domain.zhi):
+                active[i] = False
+                rebuild = True
+                for k in range(3):
+                    x[i, k] = x_ref[i, k]
+                    v[i, k] = 0.0
+                    w[i, k] = 0.0
+    return rebuild
+
+
+@njit(cache=True, _nrt=False, inline="always")
+def _kick(v, w, f, tq, active, kick, spin, vertical):
+    """Second half kick of the spheres (``fix nve/sphere``'s final_integrate); see :func:`_kick_drift`."""
+    if vertical:
+        for i in range(v.shape[0]):
+            v[i, 2] += kick * f[i, 2]
+        return
+    vs, ws, fs, ts = v.reshape(-1), w.reshape(-1), f.reshape(-1), tq.reshape(-1)
+    for k in range(vs.size):
+        vs[k] += kick * fs[k]
+        ws[k] += spin * ts[k]
+
+
+@njit(cache=True, nogil=True, _nrt=False)
+def advance(first_step, n_steps, driving, x, v, w, f, tq, active, x_ref, pairs, head, after, cell_of, box,
+            samples, row, spheres, pp, pw, walls, domain, drive):
+    """Velocity-Verlet steps first_step+1 .. first_step+n_steps (see the module docstring).
+
+    ``driving`` False: settling in the static box at z0 under the settling
+    drag, the mass held. Samples of the drive go to ``samples[row:]``.
+    Returns the next free sample row, or -1 if the pair list overflowed (the
+    state is then mid-step and the run cannot go on).
+
+    Compiled without numba's reference counting (``_nrt=False``; nothing here
+    allocates): its atomic increments and decrements of every array passed to
+    a helper otherwise cost more than the whole step of a 15-sphere column. It
+    releases the GIL, so a run can go on beside another in a thread.
+    """
+    dt = drive.dt
+    half = 0.5 * dt
+    kick = half / spheres.mass
+    spin = half / spheres.inertia
+    kick_mass = half / drive.mass  # LIGGGHTS's fix nve: dtf / m, then times f
+    vertical = spheres.strict_1d
+    half_skin2 = (0.5 * drive.skin) ** 2
+    cutoff = 2.0 * spheres.radius + drive.skin
+    coupled = driving and drive.coupled
+    drag = 0.0 if driving else drive.settle_drag
+    n_pairs = int(box[N_PAIRS])
+    # step counters within the period and the sample interval (no integer division per step)
+    in_period = (first_step - drive.settle_steps) % drive.steps_per_period
+    in_sample = (first_step - drive.settle_steps) % drive.steps_per_sample
+    # cos and sin of w t advance by a rotation each step, and are recomputed exactly at every
+    # sample: the drift in between (~1e-16 per step) is below the rounding of LIGGGHTS's own
+    # cos(w dt step - phase0) at large step numbers
+    rot_cos = math.cos(2.0 * math.pi / drive.steps_per_period)
+    rot_sin = math.sin(2.0 * math.pi / drive.steps_per_period)
+    phase = _drive_phase(in_period, drive)
+    cos_wt, sin_wt = math.cos(phase), math.sin(phase)
+    for step in range(first_step + 1, first_step + n_steps + 1):
+        rebuild = _kick_drift(x, v, w, f, tq, active, x_ref, kick, spin, dt, half_skin2, vertical, domain)
+        in_period += 1
+        if in_period == drive.steps_per_period:
+            in_period = 0
+        in_sample += 1
+        if in_sample == drive.steps_per_sample:
+            in_sample = 0
+        if driving:
+            if in_sample == 0:
+                phase = _drive_phase(in_period, drive)
+                cos_wt, sin_wt = math.cos(phase), math.sin(phase)
+            else:
+                cos_wt, sin_wt = cos_wt * rot_cos - sin_wt * rot_sin, sin_wt * rot_cos + cos_wt * rot_sin
+        if coupled:
+            box[V_MASS] += kick_mass * box[F_MASS]
+            box[Z_MASS] += dt * box[V_MASS]
+            box[V_BOX] = box[V_MASS]
+            box[Z_BOX] = box[Z_MASS]
+        elif driving:
+            box[V_BOX] = drive.amplitude * drive.omega * cos_wt
+            box[Z_BOX] += dt * box[V_BOX]
+        if rebuild:
+            n_pairs = build_pairs(x, active, cutoff, pairs, head, after, cell_of)
+            if n_pairs < 0:
+                return -1
+            box[N_PAIRS] = n_pairs
+            for i in range(x.shape[0]):
+                for k in range(3):
+                    x_ref[i, k] = x[i, k]
+            box[REBUILDS] += 1.0
+        fp_floor, fp_wall = compute_forces(x, v, w, f, tq, active, pairs, n_pairs, box[Z_BOX], box[V_BOX], drag,
+                                           spheres, pp, pw, walls)
+        if coupled:
+            box[F_MASS] = (spring_force(cos_wt, sin_wt, box[Z_MASS], box[V_MASS], drive) + box[FP_PREV]
+                           - drive.mass * drive.gravity)
+            box[FP_PREV] = fp_floor + fp_wall
+        _kick(v, w, f, tq, active, kick, spin, vertical)
+        if coupled:
+            box[V_MASS] += kick_mass * box[F_MASS]
+        if driving:
+            box[WIN_FLOOR] += fp_floor
+            box[WIN_WALL] += fp_wall
+            if in_sample == 0:
+                _record(row, step, cos_wt, sin_wt, x, active, box, drive, samples)
+                row += 1
+    return row

@@ -1,0 +1,106 @@
+"""The run-time arguments of the native kernels, built from a :class:`~pdsim.model.build.Setup`.
+
+Every number comes from the engine-neutral model (:func:`pdsim.model.build.setup`)
+that the LIGGGHTS deck is rendered from, so the two engines cannot be set up
+differently. The namedtuples are plain data that numba passes into compiled
+code by value; all fields are converted to one type (float, int or bool) so
+the cached compiled signatures stay the same.
+"""
+
+from __future__ import annotations
+
+import hashlib
+from collections import namedtuple
+from dataclasses import dataclass
+
+import numpy as np
+
+from pdsim.model.contact import PairCoefficients
+from pdsim.model.build import Setup
+
+Spheres = namedtuple("Spheres", "radius mass inertia gravity strict_1d")
+"""Identical spheres; ``strict_1d``: no rotation and no lateral force (section 3)."""
+
+Contact = namedtuple("Contact", "k_n gamma_n gamma_s friction limit_force")
+"""Eq. (6)-(7) coefficients of one kind of pair: F_n = k_n a^3/2 - gamma_n sqrt(a) v_n,
+F_t = -min(gamma_s sqrt(a) |v_t|, mu |F_n|) along v_t; ``limit_force`` clips F_n at zero."""
+
+Walls = namedtuple("Walls", "width_x width_y height lateral")
+"""Inner size of the open box; ``lateral`` False in strict 1D (floor only)."""
+
+Domain = namedtuple("Domain", "xlo xhi ylo yhi zlo zhi")
+"""Fixed lab-frame region; a sphere that leaves it is lost, as in LIGGGHTS."""
+
+Drive = namedtuple(
+    "Drive",
+    "coupled dt settle_steps steps_per_period steps_per_sample mass stiffness damping gravity "
+    "amplitude omega z0 v0 skin settle_drag",
+)
+"""The primary system of Eqs. (1)-(4) (M, K, C, g, U, w) or the kinematic drive (amplitude A),
+the time grid, the state (z0, v0) at the start of the drive, the neighbour-list skin and the
+settling drag coefficient c of -c v (N s/m, settling phase only)."""
+
+
+def contact_of(pair: PairCoefficients, limit_force: bool) -> Contact:
+    return Contact(float(pair.k_n_N_m32), float(pair.gamma_n), float(pair.gamma_s), float(pair.friction),
+                   bool(limit_force))
+
+
+@dataclass(frozen=True)
+class Problem:
+    """Everything the kernels need for one run."""
+
+    spheres: Spheres
+    pair: Contact
+    wall: Contact
+    walls: Walls
+    domain: Domain
+    drive: Drive
+    positions: np.ndarray
+    """Initial sphere centres (N, 3), lab frame."""
+
+    @property
+    def arguments(self) -> tuple:
+        """The trailing parameter arguments of :func:`pdsim.engines.native.kernels.advance`."""
+        return self.spheres, self.pair, self.wall, self.walls, self.domain, self.drive
+
+
+def build(setup: Setup) -> Problem:
+    spheres, box, drive, time, p = setup.spheres, setup.box, setup.drive, setup.time, setup.primary
+    d = setup.domain
+    return Problem(
+        spheres=Spheres(float(spheres.radius_m), float(spheres.mass_kg), float(spheres.inertia_kg_m2),
+                        float(p.gravity_m_s2), bool(spheres.strict_1d)),
+        pair=contact_of(setup.pair, setup.limit_force),
+        wall=contact_of(setup.wall, setup.limit_force),
+        walls=Walls(float(box.width_x_m), float(box.width_y_m), float(box.height_m), not spheres.strict_1d),
+        domain=Domain(float(d.xlo), float(d.xhi), float(d.ylo), float(d.yhi), float(d.zlo), float(d.zhi)),
+        drive=Drive(
+            coupled=drive.coupled,
+            dt=float(time.dt_s),
+            settle_steps=int(time.settle_steps),
+            steps_per_period=int(time.steps_per_period),
+            steps_per_sample=int(time.steps_per_sample),
+            mass=float(p.mass_kg),
+            stiffness=float(p.stiffness_N_m),
+            damping=float(p.damping_N_s_m),
+            gravity=float(p.gravity_m_s2),
+            amplitude=float(drive.amplitude_m),
+            omega=float(drive.omega_rad_s),
+            z0=float(drive.z0_m),
+            v0=float(drive.v0_m_s),
+            skin=float(setup.skin_m),
+            settle_drag=float(setup.settle_drag_N_s_m) if spheres.count else 0.0,
+        ),
+        positions=np.ascontiguousarray(setup.positions_m, dtype=float).reshape(-1, 3),
+    )
+
+
+def digest(problem: Problem, total_steps: int) -> str:
+    """Hash of every value the kernels receive: the parameter tuples (exact reprs) and the initial lattice."""
+    h = hashlib.sha256()
+    for part in problem.arguments:
+        h.update(f"{type(part).__name__}{tuple(part)!r}".encode())
+    h.update(repr(int(total_steps)).encode())
+    h.update(np.ascontiguousarray(problem.positions, dtype="<f8").tobytes())
+    return h.hexdigest()[:16]

@@ -1,0 +1,145 @@
+"""The registry of engines: the one place that knows their names.
+
+An engine is anything with the :class:`Engine` interface (compare ASE's
+calculators and their profiles): a name, an availability check with an
+install hint, its version asked of the binary or library itself, the digest
+of what it consumes, and ``run(setup, run_dir, progress)``. Adding an engine
+is one new module and one line in :data:`_REGISTRY`; nothing else in pdsim
+names an engine.
+"""
+
+from __future__ import annotations
+
+import ast
+import importlib
+from dataclasses import dataclass, field
+from pathlib import Path
+from typing import Callable, Protocol
+
+from pdsim.errors import ConfigError
+from pdsim.model.config import DEFAULT_ENGINE
+
+_REGISTRY = {
+    "liggghts": "pdsim.engines.liggghts.engine:LiggghtsEngine",
+    "native": "pdsim.engines.native.engine:NativeEngine",
+}
+"""name -> 'module:class'; imported only when asked for (numba takes a second to import)."""
+
+DEFAULT = DEFAULT_ENGINE
+"""The reference engine (the first of :func:`names`): what a run uses unless told otherwise."""
+
+ProgressFn = Callable[[int, int, float], None]
+"""Called with (steps done, steps in all, wall seconds so far)."""
+
+
+@dataclass(frozen=True)
+class EngineOutput:
+    """What a run of an engine hands back: the series, its wall time, and engine facts for the record."""
+
+    series: "object"
+    """The :class:`~pdsim.rundir.timeseries.TimeSeries` of the drive."""
+    wall_s: float
+    timings: dict = field(default_factory=dict)
+
+
+class Engine(Protocol):
+    name: str
+    stops_early: bool
+    """Whether ``run`` takes a ``stop`` rule and can end a run early (``target_error``)."""
+
+    def stop_all(self) -> None:
+        """Stop every run of this engine that this process has going (from any thread): they fail as stopped."""
+
+    def check(self) -> None:
+        """Raise :class:`~pdsim.errors.EngineNotFound` with an install hint if the engine cannot run here."""
+
+    def version(self) -> str:
+        """The engine's version, asked of the binary or library itself (part of a run's identity)."""
+
+    def provenance(self) -> dict:
+        """What a run record should say about the engine (command line, library versions)."""
+
+    def inputs_digest(self, setup) -> str:
+        """Hash of what the engine consumes for ``setup``: equal digests compute the same numbers."""
+
+    def run(self, setup, run_dir, progress: ProgressFn | None = None, stop=None, frames=None) -> EngineOutput:
+        """Run ``setup`` in ``run_dir`` (a :class:`~pdsim.rundir.layout.RunDir`).
+
+        ``frames``: a :class:`~pdsim.rundir.frames.Recorder`, handed the spheres on its schedule's steps
+        (particle output); the run computes the same numbers with or without it.
+
+        ``stop`` (engines that :attr:`stops_early` only): a :class:`~pdsim.analysis.adaptive.StopRule`. The engine
+        hands it the series of the drive so far at ``stop.first_periods`` drive periods and then
+        wherever it asks next, and ends the run at a period boundary when it says so.
+        """
+
+
+def names() -> tuple[str, ...]:
+    """The engines' names, the reference first."""
+    return tuple(_REGISTRY)
+
+
+def validate_name(name: str) -> str:
+    if name not in _REGISTRY:
+        raise ConfigError("engine", f"unknown {name!r}; choose one of {', '.join(_REGISTRY)}")
+    return name
+
+
+def check_supported(config) -> None:
+    """Refuse, as bad input naming the field, what ``config`` asks of its engine that the engine cannot do."""
+    validate_name(config.engine)
+    if config.adaptive and not engine_class(config.engine).stops_early:
+        able = [n for n in names() if engine_class(n).stops_early]
+        raise ConfigError("target_error", f"the {config.engine} engine runs to its end and cannot stop at a "
+                          f"target error; use engine {' or '.join(able)}, or fixed periods")
+
+
+def engine_class(name: str) -> type:
+    module, _, cls = _REGISTRY[validate_name(name)].partition(":")
+    return getattr(importlib.import_module(module), cls)
+
+
+_instances: dict[tuple, Engine] = {}
+
+
+def get(name: str, **profile) -> Engine:
+    """The engine called ``name``, one instance per profile per process (versions are asked once).
+
+    ``profile``: engine-specific settings, e.g. ``binary`` and ``launcher`` for LIGGGHTS.
+    """
+    validate_name(name)
+    key = (name, tuple(sorted((k, str(v)) for k, v in profile.items() if v is not None)))
+    if key not in _instances:
+        _instances[key] = engine_class(name)(**{k: v for k, v in profile.items() if v is not None})
+    return _instances[key]
+
+
+def code_digest(paths: list[Path]) -> str:
+    """Hash of Python modules' syntax trees without docstrings: comments and docstrings do not count.
+
+    What a module computes is its AST; a reworded comment or docstring leaves it
+    unchanged, a changed operation or constant does not.
+    """
+    import hashlib
+
+    h = hashlib.sha256()
+    for path in paths:
+        tree = _Unsaid().visit(ast.parse(Path(path).read_text()))
+        h.update(Path(path).name.encode())
+        h.update(ast.dump(tree, annotate_fields=False).encode())
+    return h.hexdigest()[:16]
+
+
+class _Unsaid(ast.NodeTransformer):
+    """Drops every bare string statement (docstrings of modules, classes, functions and attributes)."""
+
+    def visit_Expr(self, node):
+        if isinstance(node.value, ast.Constant) and isinstance(node.value.value, str):
+            return None
+        return node
+
+    def generic_visit(self, node):
+        super().generic_visit(node)
+        if getattr(node, "body", None) == []:
+            node.body = [ast.Pass()]
+        return node

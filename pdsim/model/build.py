@@ -1,0 +1,158 @@
+"""The engine-neutral model of one run, derived from a RunConfig once.
+
+:func:`setup` turns a configuration into everything an engine needs to
+integrate Eqs. (1)-(7): the spheres and their initial lattice, the box and its
+walls, the pair coefficients of Eqs. (6)-(7), the primary system of
+Eqs. (1)-(4) and its drive, the time grid, the settling drag, the region in
+which a sphere counts as present, the neighbour skin. The LIGGGHTS deck
+renderer and the native engine both read a :class:`Setup` and nothing else of
+each other, so they cannot be set up differently.
+"""
+
+from __future__ import annotations
+
+from dataclasses import dataclass
+
+import numpy as np
+
+from pdsim.model import geometry, primary
+from pdsim.model.config import RunConfig
+from pdsim.model.contact import PairCoefficients
+from pdsim.model.geometry import Box
+from pdsim.model.primary import PrimarySystem
+from pdsim.model.timegrid import TimeGrid
+
+INERTIA_FACTOR = 0.4
+"""I = 0.4 m R^2, a solid sphere (LIGGGHTS's fix nve/sphere)."""
+
+SKIN_DIAMETERS = 0.1
+"""Neighbour-list skin, in sphere diameters."""
+
+PROXY_GAP_DIAMETERS = 3.0
+"""The LIGGGHTS engine keeps the primary mass as an atom this far beyond the box's x wall; the
+region below leaves room for it, and the native engine uses the same region, so a sphere that
+flies off is lost at the same place in both."""
+
+
+@dataclass(frozen=True)
+class Spheres:
+    """Identical spheres; ``strict_1d``: no rotation and no lateral force (section 3)."""
+
+    count: int
+    radius_m: float
+    mass_kg: float
+    density_kg_m3: float
+    strict_1d: bool
+
+    @property
+    def diameter_m(self) -> float:
+        return 2.0 * self.radius_m
+
+    @property
+    def inertia_kg_m2(self) -> float:
+        return INERTIA_FACTOR * self.mass_kg * self.radius_m**2
+
+
+@dataclass(frozen=True)
+class Domain:
+    """Fixed lab-frame region (m); a sphere that leaves it is lost."""
+
+    xlo: float
+    xhi: float
+    ylo: float
+    yhi: float
+    zlo: float
+    zhi: float
+
+
+@dataclass(frozen=True)
+class Drive:
+    """How the box moves: coupled through the primary system of Eqs. (1)-(4), or prescribed.
+
+    ``amplitude_m``: U of Eq. (4) (coupled) or the box amplitude A (kinematic,
+    z = z0 + A sin(w t)); ``z0_m``, ``v0_m_s``: box position and velocity at
+    t = 0, the start of the drive.
+    """
+
+    kind: str
+    amplitude_m: float
+    omega_rad_s: float
+    period_s: float
+    z0_m: float
+    v0_m_s: float
+
+    @property
+    def coupled(self) -> bool:
+        return self.kind == "coupled"
+
+
+@dataclass(frozen=True)
+class Setup:
+    """Everything an engine integrates, in SI units; positions in the lab frame at the start."""
+
+    confinement: str
+    spheres: Spheres
+    positions_m: np.ndarray
+    """Initial sphere centres (N, 3), lab frame (the box floor at ``drive.z0_m``)."""
+    box: Box
+    pair: PairCoefficients
+    """Eqs. (6)-(7) between two spheres."""
+    wall: PairCoefficients
+    """Eqs. (6)-(7) between a sphere and a wall."""
+    limit_force: bool
+    primary: PrimarySystem
+    drive: Drive
+    time: TimeGrid
+    settle_drag_N_s_m: float
+    """c of the drag -c v on every sphere while the bed settles (0: none)."""
+    domain: Domain
+    skin_m: float
+
+
+def initial_state(config: RunConfig) -> tuple[float, float]:
+    """Box position and velocity (lab frame) at the start of the drive, t = 0.
+
+    Coupled: the linear steady state of the rigidly loaded oscillator (so the
+    transient is short). Kinematic: z = z0 + A sin(w t) with z0 the rest
+    position, so z'(0) = A w.
+    """
+    load = config.particles_mass_kg
+    if config.drive == "coupled":
+        return primary.steady_state(config.primary, load, config.omega_rad_s, config.drive_amplitude_m, 0.0)
+    return primary.static_position_m(config.primary, load), config.drive_amplitude_m * config.omega_rad_s
+
+
+def setup(config: RunConfig) -> Setup:
+    """The model of ``config``: computed here once, for every engine."""
+    material = config.material
+    d = material.diameter_m
+    positions_box = geometry.initial_positions(config)
+    box = geometry.box_for(config, positions_box)
+    z0, v0 = initial_state(config)
+    # the box's excursion from z0 is at most A_gamma/w^2; three times that leaves room for the transient
+    excursion = 3.0 * config.target_accel_g * config.primary.gravity_m_s2 / config.omega_rad_s**2
+    proxy_x = box.width_x_m + PROXY_GAP_DIAMETERS * d
+    domain = Domain(
+        xlo=-2.0 * d,
+        xhi=proxy_x + 2.0 * d,
+        ylo=-2.0 * d,
+        yhi=box.width_y_m + 2.0 * d,
+        zlo=z0 - excursion - 0.01,
+        zhi=z0 + excursion + box.height_m + 0.01,
+    )
+    return Setup(
+        confinement=config.confinement,
+        spheres=Spheres(config.n_particles, material.radius_m, material.particle_mass_kg, material.density_kg_m3,
+                        config.strict_1d),
+        positions_m=positions_box + np.array([0.0, 0.0, z0]),
+        box=box,
+        pair=config.pair_particle,
+        wall=config.pair_wall,
+        limit_force=config.limit_force,
+        primary=config.primary,
+        drive=Drive(config.drive, config.drive_amplitude_m, config.omega_rad_s, config.period_s, z0, v0),
+        time=config.time_grid,
+        settle_drag_N_s_m=material.particle_mass_kg / config.settle_drag_s if config.settle_drag_s > 0 else 0.0,
+        domain=domain,
+        skin_m=SKIN_DIAMETERS * d,
+    )

@@ -1,0 +1,70 @@
+"""The primary system of Eqs. (1)-(4) in its linear, rigid-load limit.
+
+With the particles moving as one rigid load (A_gamma < g), Eqs. (1)-(4) are a
+damped oscillator of mass M + m_p. Its steady state gives a first estimate of
+the base amplitude U for a target acceleration, and the initial state that
+starts a run close to its periodic regime, so the transient is short.
+"""
+
+from __future__ import annotations
+
+import math
+
+from pydantic import Field
+
+from pdsim.model.schema import Schema
+
+
+class PrimarySystem(Schema):
+    """Mass M, spring K and damper C of Eqs. (1)-(2); gravity g acts along -z."""
+
+    mass_kg: float = Field(2.37, gt=0, description="primary mass M, kg")
+    stiffness_N_m: float = Field(21500.0, gt=0, description="spring stiffness K, N/m")
+    damping_N_s_m: float = Field(7.6, ge=0, description="dashpot C, N s/m")
+    gravity_m_s2: float = Field(9.8, gt=0, description="gravity g (along -z), m/s^2")
+
+    @property
+    def natural_frequency_hz(self) -> float:
+        """f0 = sqrt(K/M)/2pi (15.16 Hz for the paper's values)."""
+        return math.sqrt(self.stiffness_N_m / self.mass_kg) / (2.0 * math.pi)
+
+
+def transfer(primary: PrimarySystem, load_kg: float, omega_rad_s: float) -> complex:
+    """Z/U: complex amplitude of z per unit base amplitude, for a rigid load.
+
+    (M + m) z'' = K(u - z) + C(u' - z')  =>  Z/U = (K + i w C) / (K - (M + m) w^2 + i w C).
+    """
+    k, c = primary.stiffness_N_m, primary.damping_N_s_m
+    w = omega_rad_s
+    total = primary.mass_kg + load_kg
+    return complex(k, w * c) / complex(k - total * w * w, w * c)
+
+
+def base_amplitude_for_accel(
+    primary: PrimarySystem, load_kg: float, omega_rad_s: float, accel_m_s2: float
+) -> float:
+    """U that gives an acceleration amplitude ``accel_m_s2`` of the rigidly loaded mass."""
+    return accel_m_s2 / (omega_rad_s**2 * abs(transfer(primary, load_kg, omega_rad_s)))
+
+
+def accel_for_base_amplitude(
+    primary: PrimarySystem, load_kg: float, omega_rad_s: float, amplitude_m: float
+) -> float:
+    """Acceleration amplitude of the rigidly loaded mass for base amplitude U."""
+    return amplitude_m * omega_rad_s**2 * abs(transfer(primary, load_kg, omega_rad_s))
+
+
+def static_position_m(primary: PrimarySystem, load_kg: float) -> float:
+    """z at rest: -(M + m) g / K (z = 0 is the unloaded spring with u = 0)."""
+    return -(primary.mass_kg + load_kg) * primary.gravity_m_s2 / primary.stiffness_N_m
+
+
+def steady_state(
+    primary: PrimarySystem, load_kg: float, omega_rad_s: float, amplitude_m: float, t_s: float
+) -> tuple[float, float]:
+    """(z, z') of the linear steady state under u = U cos(w t), at time t."""
+    z_hat = transfer(primary, load_kg, omega_rad_s) * amplitude_m
+    phase = complex(math.cos(omega_rad_s * t_s), math.sin(omega_rad_s * t_s))
+    z = static_position_m(primary, load_kg) + (z_hat * phase).real
+    zdot = (1j * omega_rad_s * z_hat * phase).real
+    return z, zdot

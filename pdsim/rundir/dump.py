@@ -1,0 +1,159 @@
+"""Particle output for ParaView and OVITO, written the same way for every engine.
+
+From the frames a run recorded (:mod:`pdsim.rundir.frames`), into ``<run>/dump/``:
+
+    particles.dump          every frame in LAMMPS's text dump format (OVITO opens it as one series;
+                            LIGGGHTS writes this format itself, which is how its frames are read);
+                            its cell is the damper's box at that frame
+    particles_<step>.vtu    one VTK file per frame: the centres as vertices, with radius and velocity
+    box_<step>.vtu          the box's floor and walls (triangles) where the box is at that frame
+    bed.pvd                 the series file: ParaView opens it and gets every frame, spheres and box
+
+In ParaView, open ``bed.pvd`` and apply *Glyph* (sphere, scale by ``radius``, scale factor 2) to
+part 0. The VTK files are written by meshio (the usual library for them), binary and compressed.
+"""
+
+from __future__ import annotations
+
+import shutil
+import xml.etree.ElementTree as ET
+from pathlib import Path
+
+import numpy as np
+
+from pdsim.model import geometry
+from pdsim.errors import ReadError
+from pdsim.rundir import frames
+from pdsim.rundir.frames import Frame
+from pdsim.rundir.layout import atomic_write, atomic_write_text
+
+TEXT_NAME = "particles.dump"
+SERIES_NAME = "bed.pvd"
+_ATOMS = "ITEM: ATOMS id type x y z vx vy vz radius"
+
+
+def box_triangles(setup) -> np.ndarray:
+    """(n, 3, 3) corners of the box's triangles in the box's frame (floor at z = 0); no walls in strict 1D."""
+    meshes = geometry.meshes(setup.box, setup.spheres.strict_1d)
+    return np.array([corners for facets in meshes.values() for _, corners in facets], dtype=float)
+
+
+def box_heights_m(shots: list[Frame], series, grid) -> np.ndarray:
+    """The box's z (its floor) at each frame: the series' ``z_m`` at the frame's sample."""
+    rows = np.array([(f.step - grid.settle_steps) // grid.steps_per_sample - 1 for f in shots], dtype=np.int64)
+    z = series.column("z_m")
+    if len(rows) and (rows.min() < 0 or rows.max() >= len(z)):
+        raise ReadError(Path("timeseries"), "a frame lies outside the run's samples")
+    return z[rows]
+
+
+def write(run_dir, setup, series, shots: list[Frame], progress=None) -> Path:
+    """Write the particle output of the frames ``shots`` into ``run_dir``'s dump directory; return it.
+
+    The files go into a fresh directory that replaces the old one only when all are written, so a
+    killed run never leaves a partial series under the final name. ``progress``: called with
+    (frames written, frames in all).
+    """
+    import meshio
+
+    final, work = run_dir.dump, run_dir.dump_work
+    shutil.rmtree(work, ignore_errors=True)
+    work.mkdir(parents=True)
+    radius = setup.spheres.radius_m
+    tri = box_triangles(setup)
+    corners = tri.reshape(-1, 3)
+    cells = np.arange(len(corners), dtype=np.int64).reshape(-1, 3)
+    heights = box_heights_m(shots, series, setup.time)
+    datasets = []
+    with open(work / TEXT_NAME, "w") as text:
+        for frame, z_box in zip(shots, heights):
+            n = len(frame.ids)
+            radii = np.full(n, radius)
+            text.write(_text_frame(frame, radii, _bounds(setup.box, z_box)))
+            part = f"particles_{frame.step:012d}.vtu"
+            meshio.write(work / part, meshio.Mesh(
+                frame.x_m, [("vertex", np.arange(n, dtype=np.int64).reshape(-1, 1))],
+                point_data={"radius": radii, "velocity": frame.v_m_s, "id": frame.ids.astype(np.int64)}),
+                binary=True)
+            box = f"box_{frame.step:012d}.vtu"
+            meshio.write(work / box, meshio.Mesh(corners + [0.0, 0.0, z_box], [("triangle", cells)]), binary=True)
+            datasets.append((frame.time_s, part, box))
+            if progress is not None:
+                progress(len(datasets), len(shots))
+    atomic_write_text(work / SERIES_NAME, _pvd(datasets))
+    shutil.rmtree(final, ignore_errors=True)
+    work.rename(final)
+    return final
+
+
+def _bounds(box, z_box_m: float) -> tuple:
+    """The text dump's cell: the damper's box where it is at the frame (viewers draw the cell), not
+    the engine's simulation domain."""
+    return ((0.0, box.width_x_m), (0.0, box.width_y_m), (z_box_m, z_box_m + box.height_m))
+
+
+def _text_frame(frame: Frame, radii: np.ndarray, bounds) -> str:
+    head = [f"ITEM: TIMESTEP\n{frame.step}\n", f"ITEM: NUMBER OF ATOMS\n{len(frame.ids)}\n",
+            "ITEM: BOX BOUNDS ff ff ff\n", *(f"{float(lo)!r} {float(hi)!r}\n" for lo, hi in bounds), _ATOMS + "\n"]
+    table = np.column_stack([frame.x_m, frame.v_m_s, radii])
+    rows = [f"{i} 1 " + " ".join(repr(float(v)) for v in row) + "\n" for i, row in zip(frame.ids, table)]
+    return "".join(head + rows)
+
+
+def _pvd(datasets) -> str:
+    root = ET.Element("VTKFile", type="Collection", version="0.1", byte_order="LittleEndian")
+    collection = ET.SubElement(root, "Collection")
+    for time_s, part, box in datasets:
+        ET.SubElement(collection, "DataSet", timestep=repr(time_s), group="", part="0", file=part)
+        ET.SubElement(collection, "DataSet", timestep=repr(time_s), group="", part="1", file=box)
+    ET.indent(root)
+    return '<?xml version="1.0"?>\n' + ET.tostring(root, encoding="unicode") + "\n"
+
+
+def read_text(path: Path) -> list[tuple[int, np.ndarray]]:
+    """(step, table) of every frame of a LAMMPS text dump; the table's columns as its ATOMS line names them.
+
+    Reads pdsim's ``particles.dump`` and the raw dump LIGGGHTS writes; a truncated frame is an error.
+    """
+    path = Path(path)
+    if not path.exists():
+        raise ReadError(path, "file does not exist")
+    lines = path.read_text().splitlines()
+    found, i = [], 0
+    try:
+        while i < len(lines):
+            if lines[i] != "ITEM: TIMESTEP":
+                raise ValueError(f"line {i + 1}: expected 'ITEM: TIMESTEP', got {lines[i]!r}")
+            step = int(lines[i + 1])
+            n = int(lines[i + 3])
+            header = lines[i + 8]
+            if not header.startswith("ITEM: ATOMS"):
+                raise ValueError(f"line {i + 9}: expected the ATOMS line, got {header!r}")
+            body = lines[i + 9:i + 9 + n]
+            if len(body) != n:
+                raise ValueError(f"frame at step {step} has {len(body)} of {n} atoms (truncated?)")
+            table = np.array([row.split() for row in body], dtype=float).reshape(n, -1)
+            found.append((step, header.split()[2:], table))
+            i += 9 + n
+    except (IndexError, ValueError) as err:
+        raise ReadError(path, f"not a complete LAMMPS text dump ({err})") from err
+    return found
+
+
+def read(run_dir, dt_s: float, first_step: int) -> list[Frame]:
+    """The frames of a run's ``dump/particles.dump`` (time from the drive's start)."""
+    return frames_from_text(run_dir.dump / TEXT_NAME, dt_s, first_step)
+
+
+def frames_from_text(path: Path, dt_s: float, first_step: int) -> list[Frame]:
+    out = []
+    for step, names, table in read_text(path):
+        col = {name: table[:, k] for k, name in enumerate(names)}
+        try:
+            ids = col["id"].astype(np.int64)
+            x = np.column_stack([col["x"], col["y"], col["z"]])
+            v = np.column_stack([col["vx"], col["vy"], col["vz"]])
+        except KeyError as err:
+            raise ReadError(Path(path), f"the dump lacks the column {err}") from err
+        out.append(frames.frame(step, first_step, dt_s, ids, x, v))
+    return out

@@ -1,0 +1,240 @@
+"""The layout of a run directory, the same for every engine, and atomic writes.
+
+    <run>/config.json        the full parameters (written first)
+    <run>/in.pdsim, *.stl    the rendered deck (LIGGGHTS engine)
+    <run>/log.liggghts       LIGGGHTS's log;  <run>/stdout.txt its screen output
+    <run>/samples.txt        LIGGGHTS's raw samples (its fix print)
+    <run>/native.log         the native engine's account of the run
+    <run>/timeseries.npz     the time series, the same for every engine
+    <run>/periods.npz        the fundamentals of F and gamma in every period (the error analysis)
+    <run>/result.json        the analysis, written last: its presence marks a finished run
+    <run>/dump/              particle output for ParaView and OVITO (``--dump-every``; :mod:`pdsim.rundir.dump`)
+    <run>/.pdsim-run         written first: this directory is pdsim's (see :meth:`RunDir.claim`)
+
+Every file pdsim writes goes through a temporary file and a rename, so a
+killed run never leaves a half-written file under a final name.
+"""
+
+from __future__ import annotations
+
+import json
+import os
+import shutil
+import tempfile
+from dataclasses import dataclass
+from datetime import datetime, timezone
+from pathlib import Path
+
+from pdsim.errors import PdsimError
+
+
+def atomic_write_bytes(path: Path, data: bytes) -> None:
+    """Write ``data`` to ``path`` through a temporary file and a rename: all of it or nothing.
+
+    An OSError (a full disk, a read-only file system) names ``path`` and leaves no temporary file.
+    """
+    atomic_write(path, lambda handle: handle.write(data))
+
+
+def atomic_write(path: Path, write) -> None:
+    """:func:`atomic_write_bytes` for a writer: ``write(handle)`` writes the contents into the open
+    temporary file, so a large file need not be held in memory first."""
+    path = Path(path)
+    try:
+        path.parent.mkdir(parents=True, exist_ok=True)
+        fd, tmp = tempfile.mkstemp(prefix=f".{path.name}.", suffix=".tmp", dir=path.parent)
+    except OSError as err:
+        raise OSError(err.errno, err.strerror, str(err.filename or path)) from err
+    try:
+        os.fchmod(fd, 0o644)  # mkstemp makes files private; results are for others on the machine too
+        with os.fdopen(fd, "wb") as handle:
+            write(handle)
+            handle.flush()
+            os.fsync(handle.fileno())
+        os.replace(tmp, path)
+    except BaseException as err:
+        try:
+            os.unlink(tmp)
+        except FileNotFoundError:
+            pass
+        if isinstance(err, OSError) and not err.filename:
+            raise OSError(err.errno, err.strerror, str(path)) from err
+        raise
+
+
+def atomic_write_text(path: Path, text: str) -> None:
+    atomic_write_bytes(path, text.encode())
+
+
+def write_json(path: Path, data) -> None:
+    atomic_write_text(path, json.dumps(data, indent=2, sort_keys=True) + "\n")
+
+
+MARKER = ".pdsim-run"
+"""Marks a directory as pdsim's; below its first line, the names of the input files an engine wrote
+there (each engine names its own inputs), so that an overwrite or a rerun removes exactly those."""
+RAW_DUMP = "frames.liggghts"
+"""LIGGGHTS's own particle dump (``--dump-every``), read and rewritten into ``dump/`` by :mod:`pdsim.rundir.dump`."""
+OUTPUTS = ("log.liggghts", "stdout.txt", "samples.txt", "native.log", "log.cite", RAW_DUMP, "timeseries.npz",
+           "periods.npz", "result.json", "dump", ".dump.tmp")
+"""Everything a run writes after its configuration: removed before an engine starts, so that nothing
+of an earlier attempt can be read back as this run's."""
+EARLIER_INPUTS = ("in.pdsim", "floor.stl", "walls.stl")
+"""Inputs of run directories made before their marker listed them (the LIGGGHTS deck and meshes)."""
+
+
+def own_files(path: Path) -> tuple[str, ...]:
+    """The one list of what pdsim wrote in the run directory ``path``: its configuration, the inputs
+    its marker lists, and :data:`OUTPUTS`. ``--overwrite`` removes these and nothing else."""
+    return ("config.json", *recorded_inputs(path), *OUTPUTS)
+
+
+def recorded_inputs(path: Path) -> tuple[str, ...]:
+    try:
+        lines = (Path(path) / MARKER).read_text().splitlines()[1:]
+    except OSError:
+        return ()
+    names = tuple(n for n in (line.strip() for line in lines) if n and "/" not in n and n not in (".", ".."))
+    return names or EARLIER_INPUTS
+
+
+class WorkdirRefused(PdsimError):
+    """The run directory cannot be used as asked (bad input: nothing was launched)."""
+
+
+def claim_directory(path: Path, finished: str, overwrite: bool, own: tuple[str, ...],
+                    flag: str = "--workdir") -> None:
+    """Make ``path`` pdsim's, or refuse, before anything is written or launched.
+
+    A new or empty directory is taken and marked. A directory pdsim marked before is taken
+    again if what it holds did not finish; a finished one (its ``finished`` file exists) only
+    with ``overwrite``, which removes ``own_files`` and nothing else. A file, or a directory
+    of someone else's files, is refused. ``own``: the names pdsim wrote there.
+    """
+    path = Path(path)
+    if path.exists() and not path.is_dir():
+        raise WorkdirRefused(f"{flag} {path} is a file, not a directory")
+    entries = sorted(p.name for p in path.iterdir()) if path.is_dir() else []
+    if entries and MARKER not in entries:
+        shown = ", ".join(entries[:4]) + (", ..." if len(entries) > 4 else "")
+        raise WorkdirRefused(f"{flag} {path} is not empty ({shown}) and is not a pdsim directory; give a new "
+                             "or empty directory (pdsim never deletes files it did not write)")
+    done = path / finished
+    if done.exists():
+        if not overwrite:
+            when = datetime.fromtimestamp(done.stat().st_mtime, timezone.utc).strftime("%Y-%m-%d %H:%M UTC")
+            raise WorkdirRefused(f"{flag} {path} holds a finished result ({finished} of {when}); give "
+                                 "--overwrite to replace it, or another directory")
+        for name in own:
+            _remove(path / name)
+    mark(path)
+
+
+def _remove(path: Path) -> None:
+    if path.is_dir() and not path.is_symlink():
+        shutil.rmtree(path)
+    else:
+        path.unlink(missing_ok=True)
+
+
+MARK = "this directory is pdsim's\n"
+
+
+def mark(path: Path, inputs: tuple[str, ...] | None = None) -> None:
+    """Create the directory if needed and mark it as pdsim's; ``inputs``: the engine's input files
+    it now holds (recorded in the marker)."""
+    path = Path(path)
+    path.mkdir(parents=True, exist_ok=True)
+    if inputs is not None:
+        atomic_write_text(path / MARKER, MARK + "".join(f"{name}\n" for name in inputs))
+    elif not (path / MARKER).exists():
+        atomic_write_text(path / MARKER, MARK)
+
+
+@dataclass(frozen=True)
+class RunDir:
+    """Paths inside one run directory."""
+
+    path: Path
+
+    def __post_init__(self):
+        object.__setattr__(self, "path", Path(self.path).resolve())
+
+    @property
+    def config(self) -> Path:
+        return self.path / "config.json"
+
+    @property
+    def log(self) -> Path:
+        return self.path / "log.liggghts"
+
+    @property
+    def stdout(self) -> Path:
+        return self.path / "stdout.txt"
+
+    @property
+    def samples(self) -> Path:
+        return self.path / "samples.txt"
+
+    @property
+    def native_log(self) -> Path:
+        return self.path / "native.log"
+
+    @property
+    def timeseries(self) -> Path:
+        return self.path / "timeseries.npz"
+
+    @property
+    def periods(self) -> Path:
+        return self.path / "periods.npz"
+
+    @property
+    def dump(self) -> Path:
+        return self.path / "dump"
+
+    @property
+    def dump_work(self) -> Path:
+        """Where the particle output is assembled before it is renamed to :attr:`dump`."""
+        return self.path / ".dump.tmp"
+
+    @property
+    def raw_dump(self) -> Path:
+        return self.path / RAW_DUMP
+
+    @property
+    def result(self) -> Path:
+        return self.path / "result.json"
+
+    @property
+    def marker(self) -> Path:
+        return self.path / MARKER
+
+    def claim(self, overwrite: bool = False, flag: str = "--workdir") -> None:
+        """Make this directory the run's, or refuse (see :func:`claim_directory`)."""
+        claim_directory(self.path, self.result.name, overwrite, own_files(self.path), flag)
+
+    def mark(self) -> None:
+        """Mark this directory as pdsim's (for directories pdsim made itself, such as a campaign's)."""
+        mark(self.path)
+
+    def prepare(self, files: dict[str, str]) -> None:
+        """Create the directory and write the input files; clear outputs of an earlier attempt.
+
+        Stale outputs are removed so that nothing from a previous, possibly
+        different run can be read back as this run's.
+        """
+        # an earlier attempt's outputs, and its engine's inputs (another engine's, perhaps), would sit
+        # beside this run's result
+        for name in (*recorded_inputs(self.path), *OUTPUTS):
+            _remove(self.path / name)
+        mark(self.path, tuple(files))
+        for name, text in files.items():
+            atomic_write_text(self.path / name, text)
+
+    def tail(self, lines: int = 25) -> str:
+        """Last lines of the engine's screen output (or log), for error messages."""
+        for candidate in (self.stdout, self.log, self.native_log):
+            if candidate.exists():
+                text = candidate.read_text(errors="replace").splitlines()
+                return "\n".join(text[-lines:])
+        return ""

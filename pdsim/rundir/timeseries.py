@@ -1,0 +1,182 @@
+"""The one columnar format every engine produces and the analysis reads.
+
+Samples are uniform in time, ``samples_per_period`` to a period, t = 0 at the
+start of the drive. Two kinds of column:
+
+* point values at t: ``t_s, u_m, z_m, zdot_m_s, z_low_m, z_high_m, n_grains``,
+  ``floor_ref_m`` (the floor's own displacement since the drive started: what
+  the engine moved the walls by, which must follow z) and ``F_N`` for the
+  coupled drive (Eq. 2 at the sample instant);
+* window means over (t - dt_sample, t]: ``gamma_m_s2, fp_floor_N, fp_wall_N``
+  (and ``F_N`` for the kinematic drive). Contact forces are impulses a few
+  tens of microseconds long; a point sample of them would alias, a window
+  mean keeps every impulse whole.
+
+Files are ``.npz`` (compressed, exact doubles) written atomically.
+"""
+
+from __future__ import annotations
+
+import json
+import zipfile
+from dataclasses import dataclass, field
+from pathlib import Path
+
+import numpy as np
+import pandas as pd
+
+from pdsim.errors import ReadError
+from pdsim.rundir.layout import atomic_write
+
+COLUMNS = (
+    "t_s",
+    "u_m",
+    "z_m",
+    "zdot_m_s",
+    "gamma_m_s2",
+    "F_N",
+    "fp_floor_N",
+    "fp_wall_N",
+    "z_low_m",
+    "z_high_m",
+    "n_grains",
+    "floor_ref_m",
+)
+ALWAYS_WINDOW = frozenset({"gamma_m_s2", "fp_floor_N", "fp_wall_N"})
+
+SAMPLE_FIELDS = (
+    "step", "z_m", "zdot_m_s", "F_N", "fp_floor_N", "fp_wall_N", "z_low_m", "z_high_m", "n_grains", "floor_ref_m",
+)
+"""What an engine records every sample: step number; box position and velocity (point values);
+F of Eq. (2) (coupled, point value; anything for kinematic); window means of the vertical forces
+on the floor and on the lateral walls; lowest and highest sphere centre; spheres in the domain;
+the floor's displacement since the drive started."""
+
+
+@dataclass(frozen=True)
+class TimeSeries:
+    """Sampled signals of one run plus what is needed to read them.
+
+    ``window_columns`` names the columns that are window means;
+    ``sample_interval_s`` is the window length and sample spacing.
+    """
+
+    frame: pd.DataFrame
+    sample_interval_s: float
+    samples_per_period: int
+    window_columns: frozenset = field(default=ALWAYS_WINDOW)
+    meta: dict = field(default_factory=dict)
+
+    def __post_init__(self):
+        missing = [c for c in COLUMNS if c not in self.frame.columns]
+        if missing:
+            raise ValueError(f"time series lacks columns {missing}")
+        if not ALWAYS_WINDOW <= set(self.window_columns):
+            raise ValueError("gamma and the particle forces are always window means")
+
+    def __len__(self) -> int:
+        return len(self.frame)
+
+    @property
+    def period_s(self) -> float:
+        return self.sample_interval_s * self.samples_per_period
+
+    @property
+    def fp_N(self) -> np.ndarray:
+        """F_p of Eq. (1): the total vertical force of the particles on the box (window means)."""
+        return self.frame["fp_floor_N"].to_numpy() + self.frame["fp_wall_N"].to_numpy()
+
+    def column(self, name: str) -> np.ndarray:
+        return self.frame[name].to_numpy()
+
+    def save(self, path: Path) -> None:
+        header = {
+            "sample_interval_s": self.sample_interval_s,
+            "samples_per_period": self.samples_per_period,
+            "window_columns": sorted(self.window_columns),
+            "meta": self.meta,
+            "columns": list(COLUMNS),
+        }
+        arrays = {"header": np.array(json.dumps(header))}
+        arrays.update({name: self.frame[name].to_numpy(dtype=float) for name in COLUMNS})
+        # np.savez_compressed's level 6 takes 2.5x as long as level 1 on these doubles for a file
+        # 0.5 % smaller; at level 1 saving is ~5 % of a short native run instead of ~14 %. The
+        # archive goes straight into the file: a full-length series is tens of MB.
+        def write(handle) -> None:
+            with zipfile.ZipFile(handle, "w", compression=zipfile.ZIP_DEFLATED, compresslevel=1) as archive:
+                for name, array in arrays.items():
+                    with archive.open(f"{name}.npy", "w", force_zip64=True) as member:
+                        np.lib.format.write_array(member, array, allow_pickle=False)
+
+        atomic_write(Path(path), write)
+
+    @classmethod
+    def load(cls, path: Path) -> "TimeSeries":
+        path = Path(path)
+        try:
+            with np.load(path, allow_pickle=False) as data:
+                header = json.loads(str(data["header"]))
+                frame = pd.DataFrame({name: data[name] for name in header["columns"]})
+            return cls(
+                frame=frame,
+                sample_interval_s=float(header["sample_interval_s"]),
+                samples_per_period=int(header["samples_per_period"]),
+                window_columns=frozenset(header["window_columns"]),
+                meta=dict(header["meta"]),
+            )
+        except (OSError, KeyError, ValueError, EOFError, TypeError) as err:
+            raise ReadError(path, f"not a pdsim time series ({err})") from err
+
+
+def from_samples(setup, raw_columns: dict, engine: str, extra_meta: dict | None = None) -> TimeSeries:
+    """Build the common series from an engine's raw samples (columns :data:`SAMPLE_FIELDS`).
+
+    ``setup`` is the run's :class:`~pdsim.model.build.Setup`; the box position and
+    velocity at t = 0 are its ``drive.z0_m`` and ``drive.v0_m_s``.
+
+    gamma's window mean is (z'(t) - z'(t - Delta)) / Delta, exact for either
+    drive. For the kinematic drive u is the prescribed box position and F the
+    force the drive exerts on the container: M gamma - F_p + M g.
+    """
+    n = len(raw_columns["z_m"])
+    drive = setup.drive
+    dt_sample = setup.time.sample_interval_s
+    t = dt_sample * np.arange(1, n + 1)
+    M, g = setup.primary.mass_kg, setup.primary.gravity_m_s2
+    fp = raw_columns["fp_floor_N"] + raw_columns["fp_wall_N"]
+    z, zdot = raw_columns["z_m"], raw_columns["zdot_m_s"]
+    u = drive.amplitude_m * np.cos(drive.omega_rad_s * t) if drive.coupled else z
+    gamma = np.diff(np.concatenate([[drive.v0_m_s], zdot])) / dt_sample
+    if drive.coupled:
+        force = raw_columns["F_N"]
+        window = ALWAYS_WINDOW
+    else:
+        force = M * gamma - fp + M * g
+        window = ALWAYS_WINDOW | {"F_N"}
+    has_spheres = setup.spheres.count > 0
+    frame = pd.DataFrame(
+        {
+            "t_s": t,
+            "u_m": u,
+            "z_m": z,
+            "zdot_m_s": zdot,
+            "gamma_m_s2": gamma,
+            "F_N": force,
+            "fp_floor_N": raw_columns["fp_floor_N"],
+            "fp_wall_N": raw_columns["fp_wall_N"],
+            "z_low_m": raw_columns["z_low_m"] if has_spheres else np.full(n, np.nan),
+            "z_high_m": raw_columns["z_high_m"] if has_spheres else np.full(n, np.nan),
+            "n_grains": raw_columns["n_grains"],
+            "floor_ref_m": raw_columns["floor_ref_m"],
+        }
+    )
+    meta = {
+        "engine": engine,
+        "drive": drive.kind,
+        "wall_height_m": setup.box.height_m,
+        "z0_m": drive.z0_m,
+        "zdot0_m_s": drive.v0_m_s,
+        "radius_m": setup.spheres.radius_m,
+        **(extra_meta or {}),
+    }
+    return TimeSeries(frame, dt_sample, setup.time.samples_per_period, frozenset(window), meta)

@@ -1,0 +1,82 @@
+"""Two engines compared point by point from a collected campaign table with seeds.
+
+``python -m pdsim.compare TABLE.csv [--out FILE.md]`` pairs the ``pooled`` rows
+(mean over seeds; error the larger of the seed spread's standard error and the
+pooled correlation-aware errors) of the two engines at each state point and
+judges m/m_p and eta/(m_p/M) by the agreement rule of ``pdsim crossval``
+(:class:`pdsim.studies.crossval.Row`). It prints a markdown table and writes it (and a
+CSV) beside the table or to ``--out``.
+"""
+
+from __future__ import annotations
+
+import argparse
+import sys
+from pathlib import Path
+
+import pandas as pd
+
+from pdsim import engines
+from pdsim.studies.crossval import DEFAULT_PAIR, Row
+
+QUANTITIES = (("m/m_p", "m_over_mp"), ("eta/(m_p/M)", "eta_over_mass_ratio"), ("A_gamma/g", "measured_accel_g"))
+POINT = ("confinement", "frequency_hz", "accel_g")
+
+
+def compare(frame: pd.DataFrame, names: tuple[str, str] = DEFAULT_PAIR) -> pd.DataFrame:
+    """One row per state point and quantity: both engines' pooled values, difference, tolerance, agree."""
+    pooled = frame[frame["row"] == "pooled"] if "row" in frame.columns else frame
+    if "status" in pooled.columns:
+        pooled = pooled[pooled["status"] == "complete"]  # a point is compared once all its seeds are in
+    out = []
+    for point, group in pooled.groupby(list(POINT), sort=False):
+        by_engine = {row["engine"]: row for _, row in group.iterrows()}
+        if not all(n in by_engine for n in names):
+            continue
+        ref, other = by_engine[names[0]], by_engine[names[1]]
+        for label, col in QUANTITIES:
+            err = f"{col}_err"
+            row = Row(label, float(ref[col]), float(ref.get(err, float("nan"))), float(other[col]),
+                      float(other.get(err, float("nan"))))
+            out.append({**dict(zip(POINT, point)), "quantity": label, "seeds": int(min(ref["seeds"], other["seeds"])),
+                        names[0]: row.reference, f"{names[0]}_err": row.reference_err,
+                        names[1]: row.other, f"{names[1]}_err": row.other_err,
+                        "difference": row.difference, "tolerance": row.tolerance, "agree": row.agree})
+    return pd.DataFrame(out)
+
+
+def markdown(table: pd.DataFrame, names: tuple[str, str] = DEFAULT_PAIR) -> str:
+    lines = [f"| confinement | f (Hz) | A_γ/g target | quantity | seeds | {names[0]} | {names[1]} | difference "
+             "| tolerance | agree |", "| --- | --- | --- | --- | --- | --- | --- | --- | --- | --- |"]
+    for _, r in table.iterrows():
+        lines.append(f"| {r['confinement']} | {r['frequency_hz']:g} | {r['accel_g']:g} | {r['quantity']} | "
+                     f"{r['seeds']} | {r[names[0]]:.4f} ± {r[names[0] + '_err']:.4f} | "
+                     f"{r[names[1]]:.4f} ± {r[names[1] + '_err']:.4f} | {r['difference']:+.4f} | "
+                     f"{r['tolerance']:.4f} | {'yes' if r['agree'] else '**no**'} |")
+    agree = int(table["agree"].sum()) if len(table) else 0
+    points = len(table.drop_duplicates(list(POINT))) if len(table) else 0
+    lines.append(f"\n{agree} of {len(table)} comparisons at {points} state points agree (within 3 combined errors, "
+                 "or 1 %, or 0.005); points whose seeds are not all finished are left out.")
+    return "\n".join(lines)
+
+
+def main(argv: list[str] | None = None) -> int:
+    parser = argparse.ArgumentParser(prog="python -m pdsim.compare", description=__doc__.splitlines()[0])
+    parser.add_argument("table", type=Path, help="CSV or Parquet from pdsim campaign collect (with seeds)")
+    parser.add_argument("--out", type=Path, help="markdown file (default: <table>.compare.md)")
+    args = parser.parse_args(argv)
+    frame = pd.read_parquet(args.table) if args.table.suffix == ".parquet" else pd.read_csv(args.table)
+    table = compare(frame)
+    if table.empty:
+        print(f"{args.table}: no state point has pooled rows of both engines", file=sys.stderr)
+        return 1
+    text = markdown(table)
+    out = args.out or args.table.with_name(args.table.stem + ".compare.md")
+    out.write_text(text + "\n")
+    table.to_csv(out.with_suffix(".csv"), index=False)
+    print(text)
+    return 0
+
+
+if __name__ == "__main__":
+    sys.exit(main())

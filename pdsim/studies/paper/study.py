@@ -1,0 +1,186 @@
+"""The runs of several campaigns as one table, and their state points pooled over seeds.
+
+A source is a campaign file (its runs are surveyed afresh, as ``campaign collect`` does) or a table
+that ``campaign collect`` wrote, beside the campaign's ``runs/`` directory. Every complete, valid
+run keeps its run directory, and its configuration (``config.json``) says how it differs from the
+paper's damper: its *variant*, empty for the paper's model (Table 1, its confinement's particles
+and damping factor, coupled drive, the normal force not clipped, the auto time step). The figures
+of the paper use the empty variant; the sensitivity study compares the others with it.
+"""
+
+from __future__ import annotations
+
+import math
+from dataclasses import dataclass
+from pathlib import Path
+
+import numpy as np
+import pandas as pd
+
+from pdsim.analysis import statistics
+from pdsim.model.config import CONFINEMENTS, Material, RunConfig
+from pdsim.errors import ReadError
+from pdsim.model.primary import PrimarySystem
+from pdsim.run import load_config
+
+QUANTITIES = ("measured_accel_g", "m_over_mp", "eta_over_mass_ratio", "impulse_fraction_12")
+"""Pooled over the seeds of a state point; the first three carry a run's own error (``*_err``)."""
+
+POINT_KEYS = ("confinement", "frequency_hz", "engine", "drive", "target_accel_g", "variant")
+"""What makes a state point: runs that share these are seeds of one point."""
+
+_DEFAULT_PRIMARY = PrimarySystem()
+_DEFAULT_MATERIAL = Material()
+
+
+@dataclass(frozen=True)
+class Source:
+    name: str
+    description: str
+    runs_dir: Path
+
+
+@dataclass(frozen=True)
+class Study:
+    runs: pd.DataFrame
+    """One row per complete, valid run: the campaign table's columns plus ``source``, ``run_dir``,
+    ``variant`` and the knobs of the sensitivity study."""
+    sources: tuple[Source, ...]
+
+    def points(self) -> pd.DataFrame:
+        """One row per state point (:data:`POINT_KEYS`): seed means with their errors."""
+        return pooled(self.runs)
+
+    def baseline(self) -> "Study":
+        """The runs of the paper's own model (empty variant)."""
+        return Study(self.runs[self.runs["variant"] == ""], self.sources)
+
+    def where(self, **equal) -> "Study":
+        rows = self.runs
+        for name, value in equal.items():
+            rows = rows[np.isclose(rows[name], value)] if isinstance(value, float) else rows[rows[name] == value]
+        return Study(rows, self.sources)
+
+
+def load(paths: list[Path]) -> Study:
+    """Read every source; raises :class:`ReadError` naming the source that cannot be read."""
+    frames, sources = [], []
+    for path in map(Path, paths):
+        frame, source = _read_source(path)
+        frames.append(_complete_runs(frame, source))
+        sources.append(source)
+    runs = pd.concat(frames, ignore_index=True) if frames else pd.DataFrame()
+    if not runs.empty:
+        # the same run (same key: same configuration, engine and model) in two campaigns is one run,
+        # not two seeds
+        runs = runs.drop_duplicates("key", ignore_index=True)
+    if runs.empty:
+        raise ReadError(Path(paths[0]) if paths else Path("."), "no complete, valid run in the given campaigns")
+    return Study(runs, tuple(sources))
+
+
+def _read_source(path: Path) -> tuple[pd.DataFrame, Source]:
+    if not path.exists():
+        raise ReadError(path, "no such file")
+    if path.suffix == ".toml":
+        from pdsim.campaign import spec
+        from pdsim.campaign.runner import plan, survey
+        from pdsim.campaign.table import table
+
+        campaign, points = spec.load(path)
+        planned = plan(campaign, points)
+        return table(planned, survey(planned)), Source(path.stem, campaign.description, campaign.runs_dir)
+    try:
+        frame = pd.read_parquet(path) if path.suffix == ".parquet" else pd.read_csv(path)
+    except (OSError, ValueError) as err:
+        raise ReadError(path, f"not a campaign table ({err})") from err
+    missing = {"key", "status", "valid", "confinement", "frequency_hz"} - set(frame.columns)
+    if missing:
+        raise ReadError(path, f"not a campaign table, no column(s) {', '.join(sorted(missing))}")
+    return frame, Source(path.stem, path.stem, path.parent / "runs")
+
+
+def _complete_runs(frame: pd.DataFrame, source: Source) -> pd.DataFrame:
+    rows = frame[frame["row"] == "run"] if "row" in frame.columns else frame
+    rows = rows[(rows["status"] == "complete") & rows["valid"].astype(bool)].copy()
+    if rows.empty:
+        return rows
+    run_dirs = [source.runs_dir / str(key) for key in rows["key"]]
+    configs = [load_config(run_dir) for run_dir in run_dirs]
+    rows["source"] = source.name
+    rows["run_dir"] = [str(d) for d in run_dirs]
+    rows["seed"] = [c.seed for c in configs]
+    rows["drive"] = [c.drive for c in configs]
+    rows["target_accel_g"] = [c.target_accel_g for c in configs]
+    rows["mass_kg"] = [c.primary.mass_kg for c in configs]
+    rows["mass_ratio"] = rows["mp_kg"].to_numpy(float) / rows["mass_kg"].to_numpy(float)
+    rows["damping"] = [c.damping for c in configs]
+    rows["limit_force"] = [c.limit_force for c in configs]
+    rows["dt_rule"] = [str(c.dt) for c in configs]
+    rows["variant"] = [variant(c) for c in configs]
+    return rows
+
+
+def variant(config: RunConfig) -> str:
+    """How ``config`` departs from the paper's model, e.g. ``'particles 30, kinematic'``; '' if not."""
+    conf = CONFINEMENTS[config.confinement]
+    parts = []
+    if config.n_particles != conf.particles:
+        parts.append(f"particles {config.n_particles}")
+    if not math.isclose(config.damping, conf.damping_factor):
+        parts.append(f"damping x{config.damping:g}")
+    if config.drive != "coupled":
+        parts.append(config.drive)
+    if config.limit_force:
+        parts.append("limit_force")
+    if str(config.dt) != "auto":
+        parts.append(f"dt {config.dt}")
+    primary = config.primary
+    if (primary.mass_kg, primary.stiffness_N_m, primary.damping_N_s_m) != (
+            _DEFAULT_PRIMARY.mass_kg, _DEFAULT_PRIMARY.stiffness_N_m, _DEFAULT_PRIMARY.damping_N_s_m):
+        parts.append(f"M {primary.mass_kg:g} kg")
+    material = config.material
+    for name, label in _MATERIAL_LABELS.items():
+        if not math.isclose(getattr(material, name), getattr(_DEFAULT_MATERIAL, name)):
+            parts.append(f"{label} {getattr(material, name):g}")
+    if config.box_m is not None and not all(math.isclose(a, b) for a, b in zip(config.box_m, _confinement_box(config))):
+        parts.append("box {:g} x {:g} mm".format(*(1e3 * w for w in config.box_m)))
+    return ", ".join(parts)
+
+
+_MATERIAL_LABELS = {"radius_m": "radius_m", "density_kg_m3": "density", "youngs_modulus_pa": "E",
+                    "poisson_ratio": "nu", "friction": "mu", "gamma_n": "gamma_n", "gamma_s": "gamma_s"}
+"""Material fields a variant names when they differ from Table 1's (other grains: not the paper's model)."""
+
+
+def _confinement_box(config: RunConfig) -> tuple[float, float]:
+    """The confinement's own box for ``config``'s spheres (what ``box_m`` replaces)."""
+    return config.replace(box_m=None).box_size_m
+
+
+def pooled(runs: pd.DataFrame) -> pd.DataFrame:
+    """Seed means of :data:`QUANTITIES` per state point, with ``*_err`` (the larger of the seed spread's
+    standard error and the pooled run errors, :func:`pdsim.analysis.statistics.pool`) and ``seeds``."""
+    out = []
+    for key, group in runs.groupby(list(POINT_KEYS), sort=True, dropna=False):
+        row = dict(zip(POINT_KEYS, key))
+        row["seeds"] = len(group)
+        row["mass_ratio"] = float(group["mass_ratio"].mean())
+        row["n_periods"] = float(group["n_periods"].mean())
+        row["sources"] = ", ".join(sorted(set(group["source"])))
+        for name in QUANTITIES:
+            values = group[name].to_numpy(float)
+            err_column = f"{name}_err"
+            errors = group[err_column].to_numpy(float) if err_column in group else np.full(values.size, np.nan)
+            p = statistics.pool(values, errors)
+            row[name] = p.mean
+            if math.isnan(p.pooled_error):
+                row[err_column] = p.seed_error
+            else:
+                row[err_column] = p.error
+        out.append(row)
+    columns = [*POINT_KEYS, "seeds", "mass_ratio", "n_periods", "sources",
+               *(c for name in QUANTITIES for c in (name, f"{name}_err"))]
+    frame = pd.DataFrame(out, columns=columns)
+    return frame.sort_values(["confinement", "frequency_hz", "engine", "variant", "measured_accel_g"],
+                             ignore_index=True)
