@@ -21,10 +21,10 @@ import time
 from pathlib import Path
 
 from pdsim import engines
-from pdsim.config import RunConfig
-from pdsim.native import engine as native
+from pdsim.model.config import RunConfig
+from pdsim.engines.native import engine as native
 from pdsim.run import simulate
-from pdsim.rundir import write_json
+from pdsim.rundir.layout import write_json
 
 from _record import header
 

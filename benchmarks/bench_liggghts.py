@@ -31,9 +31,10 @@ import tempfile
 import time
 from pathlib import Path
 
-from pdsim import deck, engines, liggghts, model
-from pdsim.config import RunConfig
-from pdsim.rundir import RunDir, write_json
+from pdsim.engines.liggghts import deck, engine as liggghts
+from pdsim import engines, model
+from pdsim.model.config import RunConfig
+from pdsim.rundir.layout import RunDir, write_json
 
 RESULTS = Path(__file__).parent / "results" / "liggghts.json"
 CASES = tuple((c, a) for c in ("q1d", "3d") for a in (0.5, 3.4))

@@ -28,9 +28,10 @@ def main(argv=None) -> int:
     ap.add_argument("--frequency", type=float, default=160.0)
     ap.add_argument("--accel", type=float, default=3.4)
     args = ap.parse_args(argv)
-    from pdsim import analysis, statistics  # noqa: F401  (everything a run imports, before the baseline)
-    from pdsim.config import RunConfig, paper_periods
-    from pdsim.native import engine
+    from pdsim import analysis  # noqa: F401  (everything a run imports, before the baseline)
+    from pdsim.analysis import statistics  # noqa: F401  (everything a run imports, before the baseline)
+    from pdsim.model.config import RunConfig, paper_periods
+    from pdsim.engines.native import engine
     from pdsim.run import simulate
 
     engine.compile_seconds()

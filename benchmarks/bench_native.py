@@ -42,8 +42,8 @@ import time
 from pathlib import Path
 
 from pdsim import engines, model
-from pdsim.config import RunConfig
-from pdsim.rundir import RunDir, write_json
+from pdsim.model.config import RunConfig
+from pdsim.rundir.layout import RunDir, write_json
 
 RESULTS = Path(__file__).parent / "results" / "native.json"
 CASES = {"1d": 1.0, "q1d": 1.0, "3d": 0.5}
@@ -90,7 +90,7 @@ def costs(confinement: str, periods: int, engine: str, workdir: Path) -> dict:
 
 def compile_seconds(cache_dir: Path) -> float:
     """Seconds a fresh process needs to get the kernels ready with numba's cache in ``cache_dir``."""
-    code = "from pdsim.native.engine import compile_seconds; print(compile_seconds())"
+    code = "from pdsim.engines.native.engine import compile_seconds; print(compile_seconds())"
     env = dict(os.environ, NUMBA_CACHE_DIR=str(cache_dir))
     out = subprocess.run([sys.executable, "-c", code], env=env, capture_output=True, text=True, check=True)
     return float(out.stdout.split()[-1])
@@ -109,7 +109,7 @@ def main(argv=None) -> int:
         compile_cold = compile_seconds(cache)
         compile_cached = compile_seconds(cache)
         print(f"  compile: {compile_cold:.1f} s cold, {compile_cached:.2f} s from the cache", file=sys.stderr)
-        from pdsim.native.engine import compile_seconds as warm_up
+        from pdsim.engines.native.engine import compile_seconds as warm_up
 
         warm_up()  # compile (or load) in this process before any timing
         for confinement, share in CASES.items():

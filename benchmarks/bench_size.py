@@ -23,9 +23,9 @@ import time
 from pathlib import Path
 
 from pdsim import engines, model
-from pdsim.config import RunConfig
-from pdsim.native import engine as native
-from pdsim.rundir import RunDir, write_json
+from pdsim.model.config import RunConfig
+from pdsim.engines.native import engine as native
+from pdsim.rundir.layout import RunDir, write_json
 
 from _record import header
 

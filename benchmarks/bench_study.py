@@ -37,8 +37,8 @@ import pandas as pd
 
 from pdsim import engines, model
 from pdsim.campaign import spec
-from pdsim.config import RunConfig, paper_periods
-from pdsim.rundir import RunDir
+from pdsim.model.config import RunConfig, paper_periods
+from pdsim.rundir.layout import RunDir
 
 HERE = Path(__file__).resolve().parent
 ROOT = HERE.parent

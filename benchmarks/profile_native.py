@@ -22,11 +22,11 @@ import numpy as np
 from numba import njit
 
 from pdsim import model
-from pdsim.config import RunConfig
-from pdsim.native import kernels, params
-from pdsim.native.engine import State
-from pdsim.rundir import write_json
-from pdsim.timeseries import SAMPLE_FIELDS
+from pdsim.model.config import RunConfig
+from pdsim.engines.native import kernels, params
+from pdsim.engines.native.engine import State
+from pdsim.rundir.layout import write_json
+from pdsim.rundir.timeseries import SAMPLE_FIELDS
 
 RESULTS = Path(__file__).parent / "results"
 

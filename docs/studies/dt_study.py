@@ -19,8 +19,8 @@ from pathlib import Path
 import numpy as np
 import pandas as pd
 
-from pdsim.compare import POINT, QUANTITIES
-from pdsim.crossval import Row
+from pdsim.studies.compare import POINT, QUANTITIES
+from pdsim.studies.crossval import Row
 
 REFERENCE = "paper"
 

@@ -18,9 +18,9 @@ from pathlib import Path
 
 import numpy as np
 
-from pdsim.config import RunConfig
+from pdsim.model.config import RunConfig
 from pdsim.run import simulate
-from pdsim.timeseries import TimeSeries
+from pdsim.rundir.timeseries import TimeSeries
 
 HERE = Path(__file__).parent
 COLUMNS = ("z_m", "z_low_m", "z_high_m", "fp_floor_N", "fp_wall_N")

@@ -19,8 +19,8 @@ import numpy as np
 ROOT = Path(__file__).resolve().parents[2]
 sys.path.insert(0, str(ROOT))
 
-from pdsim import statistics  # noqa: E402
-from pdsim.paper import study  # noqa: E402
+from pdsim.analysis import statistics  # noqa: E402
+from pdsim.studies.paper import study  # noqa: E402
 
 SETS = {
     # made when 'auto' was t_c/50: their runs no longer match those campaign files, so the tables

@@ -19,7 +19,7 @@ import numpy as np
 ROOT = Path(__file__).resolve().parents[2]
 sys.path.insert(0, str(ROOT))
 
-from pdsim.paper import study  # noqa: E402
+from pdsim.studies.paper import study  # noqa: E402
 
 
 def main() -> int:

@@ -22,8 +22,8 @@ from pathlib import Path
 import numpy as np
 
 from pdsim import engines, model
-from pdsim.config import RunConfig
-from pdsim.rundir import RunDir
+from pdsim.model.config import RunConfig
+from pdsim.rundir.layout import RunDir
 
 HERE = Path(__file__).parent
 COLUMNS = ("z_low_m", "z_high_m", "fp_floor_N", "fp_wall_N")
