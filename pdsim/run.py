@@ -10,6 +10,9 @@ from __future__ import annotations
 import io
 import json
 import logging
+import math
+import time
+from dataclasses import dataclass
 from pathlib import Path
 
 import numpy as np
@@ -19,31 +22,50 @@ from pdsim import analysis, engines, model
 from pdsim.rundir import dump, frames
 from pdsim.model.config import RunConfig
 from pdsim.progress import Count
-from pdsim.errors import ReadError
+from pdsim.errors import ConfigError, ReadError
 from pdsim.rundir.layout import RunDir, atomic_write_bytes, write_json
 from pdsim.rundir.timeseries import TimeSeries
 
 log = logging.getLogger(__name__)
 
 
-def simulate(config: RunConfig, workdir: Path, progress=None, engine: engines.Engine | None = None,
-             overwrite: bool = False, dump_every: int | None = None) -> analysis.Result:
+def default_workdir(config: RunConfig) -> Path:
+    """Where a run goes when no directory is named: ``runs/<confinement>-<f>hz-<local time>``."""
+    return Path("runs") / time.strftime(f"{config.confinement}-{config.frequency_hz:g}hz-%Y%m%d-%H%M%S")
+
+
+def simulate(config: RunConfig, workdir: Path | str | None = None, *, seeds: int = 1, overwrite: bool = False,
+             progress=None, engine: engines.Engine | None = None, dump_every: int | None = None):
     """Run ``config`` in ``workdir`` and analyse it; keeps every file in ``workdir``.
 
-    ``engine``: an engine instance with its profile; default the registry's ``config.engine``.
+    Returns the run's :class:`~pdsim.analysis.result.Result`; with ``seeds`` > 1, ``seeds``
+    independent replicas (seeds ``config.seed``, ``config.seed + 1``, ... in ``workdir/seed<k>``)
+    pooled into an :class:`Ensemble`. ``workdir``: default :func:`default_workdir`.
     A finished run already in ``workdir`` is replaced only with ``overwrite``; a directory of
     files pdsim did not write is refused (:meth:`~pdsim.rundir.layout.RunDir.claim`).
+    ``engine``: an engine instance with its profile; default the registry's ``config.engine``.
     ``dump_every``: also write the spheres every this many samples of the drive into
     ``workdir/dump`` (:mod:`pdsim.rundir.dump`). Output only: the run and its key are the same without it.
+    ``progress``: called with (steps done, steps in all, wall seconds) as the run goes.
     """
+    if not isinstance(seeds, int) or isinstance(seeds, bool) or seeds < 1:
+        raise ConfigError("seeds", f"must be a whole number of at least 1, got {seeds!r}")
     engines.check_supported(config)
     engine = engine or engines.get(config.engine)
     engine.check()
+    runs = replicas(config, Path(workdir) if workdir is not None else default_workdir(config), seeds)
+    for _, directory in runs:  # refuse a finished run before any starts
+        RunDir(directory).claim(overwrite, flag="workdir", how_to_overwrite="pass overwrite=True")
+    results = [_simulate_one(c, d, progress, engine, overwrite, dump_every) for c, d in runs]
+    return results[0] if seeds == 1 else pooled(results)
+
+
+def _simulate_one(config: RunConfig, workdir: Path, progress, engine, overwrite: bool, dump_every: int | None):
     setup = model.setup(config)
     recorder = None if dump_every is None else frames.Recorder(frames.schedule(setup.time, dump_every),
                                                                setup.time.dt_s)
     run_dir = RunDir(Path(workdir))
-    run_dir.claim(overwrite)
+    run_dir.claim(overwrite, flag="workdir", how_to_overwrite="pass overwrite=True")
     write_json(run_dir.config, config.to_dict())
     log.info("%s: %d steps of %.4g s in %s", engine.name, setup.time.total_steps, setup.time.dt_s, run_dir.path)
     if config.adaptive:
@@ -59,6 +81,57 @@ def simulate(config: RunConfig, workdir: Path, progress=None, engine: engines.En
     save_periods(run_dir, *periods)
     write_json(run_dir.result, result.to_dict())
     return result
+
+
+POOLED = ("measured_accel_g", "m_over_mp", "eta_over_mass_ratio")
+"""The quantities an ensemble pools: A_gamma/g, m/m_p and eta/(m_p/M)."""
+
+
+@dataclass(frozen=True)
+class Ensemble:
+    """Independent seeds of one state point and their pooled quantities (:data:`POOLED`): the mean, and
+    the error to quote (the larger of the seed spread's standard error and the pooled run errors)."""
+
+    runs: list
+    """Every seed's :class:`~pdsim.analysis.result.Result`, in seed order."""
+    quantities: dict
+    """name -> :class:`~pdsim.analysis.statistics.Pooled` over the valid runs."""
+
+    @property
+    def seeds(self) -> int:
+        return len(self.runs)
+
+    @property
+    def valid(self) -> int:
+        return sum(1 for r in self.runs if r.valid)
+
+    def __getattr__(self, name: str):
+        # ensemble.m_over_mp, ensemble.m_over_mp_err, ... read like a single Result's fields
+        quantities = self.__dict__.get("quantities", {})
+        if name in quantities:
+            return quantities[name].mean
+        if name.endswith("_err") and name[:-4] in quantities:
+            return quantities[name[:-4]].error
+        raise AttributeError(f"{type(self).__name__!r} has no attribute {name!r}")
+
+    def to_dict(self) -> dict:
+        out = {"seeds": self.seeds, "valid": self.valid}
+        for name, p in self.quantities.items():
+            out[name] = _finite({"mean": p.mean, "seed_error": p.seed_error, "pooled_error": p.pooled_error,
+                                 "error": p.error, "scatter": p.scatter, "scatter_limit": p.scatter_limit,
+                                 "run_errors_honest": p.run_errors_honest})
+        return out
+
+
+def _finite(values: dict) -> dict:
+    return {k: (None if isinstance(v, float) and not math.isfinite(v) else v) for k, v in values.items()}
+
+
+def pooled(results: list) -> Ensemble:
+    """The seeds ``results`` of one state point pooled (valid runs only; :func:`statistics.pool_runs`)."""
+    from pdsim.analysis import statistics
+
+    return Ensemble(list(results), statistics.pool_runs([r for r in results if r.valid], POOLED))
 
 
 def replicas(config: RunConfig, workdir: Path, seeds: int) -> list[tuple[RunConfig, Path]]:

@@ -80,8 +80,9 @@ def test_many_spheres_agree_in_the_statistics(tmp_path, capsys, confinement, per
     code = main(["crossval", "--confinement", confinement, "--frequency", "160", "--accel", "3.4",
                  "--periods", str(periods), "--transient", "5", "--blocks", "10", "--samples-per-period", "100",
                  "--workdir", str(tmp_path), "--json"])
-    out = capsys.readouterr().out
-    record = json.loads(out.strip().splitlines()[-1])
+    captured = capsys.readouterr()
+    out = captured.err  # the table, for people
+    record = json.loads(captured.out)  # with --json, stdout is the record alone
     assert [row["quantity"] for row in record["rows"]] == ["A_gamma/g", "m/m_p", "eta/(m_p/M)"]
     failed = [row for row in record["rows"] if not row["agree"]]
     assert not failed, out

@@ -269,9 +269,9 @@ def test_bad_values_are_refused_before_anything_starts(tmp_path, capsys, args, w
 
 def test_a_plot_into_a_directory_name_says_where_it_went(tmp_path, capsys):
     assert run(*NATIVE, "--workdir", str(tmp_path / "run"), "--plot", str(tmp_path / "picture"), "--json") == 0
-    out = capsys.readouterr().out
-    assert f"plot: {tmp_path / 'picture.png'}" in out and (tmp_path / "picture.png").exists()
-    assert json.loads(out.strip().splitlines()[-2])["engine"] == "native"  # --json before the plot line
+    captured = capsys.readouterr()
+    assert f"plot: {tmp_path / 'picture.png'}" in captured.err and (tmp_path / "picture.png").exists()
+    assert json.loads(captured.out)["engine"] == "native"  # with --json, stdout is the record alone
 
 
 @pytest.mark.parametrize("code", [errno.ENOSPC, errno.EROFS])

@@ -164,7 +164,7 @@ def test_pdsim_run_sets_nested_fields_and_the_damping_factor(tmp_path, capsys):
                      "--set", "primary.mass_kg=3", "--set", "material.radius_m=0.0025",
                      "--workdir", str(tmp_path), "--json"])
     assert code == 0
-    result = json.loads(capsys.readouterr().out.strip().splitlines()[-1])
+    result = json.loads(capsys.readouterr().out)
     stored = json.loads((tmp_path / "config.json").read_text())
     assert stored["damping_factor"] == 1.0 and stored["primary"]["mass_kg"] == 3.0
     assert stored["material"]["radius_m"] == 0.0025
@@ -185,10 +185,10 @@ def test_pdsim_run_with_seeds_runs_replicas_and_pools_them(tmp_path, capsys):
                      "--settle", "0.002", "--engine", "native", "--seeds", "3", "--seed", "7",
                      "--workdir", str(tmp_path), "--json"])
     assert code == 0
-    out = capsys.readouterr().out
-    record = json.loads(out.strip().splitlines()[-1])
+    captured = capsys.readouterr()
+    record = json.loads(captured.out)  # with --json, stdout is the record and nothing else
     assert [r["workdir"] for r in record["runs"]] == [str((tmp_path / f"seed{s}").resolve()) for s in (7, 8, 9)]
     m = [r["m_over_mp"] for r in record["runs"]]
     assert record["pooled"]["m_over_mp"]["mean"] == pytest.approx(sum(m) / 3)
-    assert "3 seeds (3 valid)" in out
+    assert "3 seeds (3 valid)" in captured.err
     assert cli.main(["-q", "run", *REQUIRED, "--seeds", "0", "--workdir", str(tmp_path / "x")]) == 2

@@ -48,6 +48,6 @@ def test_a_wheel_installed_elsewhere_renders_and_runs_a_deck(tmp_path):
                           "--workdir", "run", "--json"],
                          cwd=elsewhere, env=env, capture_output=True, text=True, timeout=300)
     assert run.returncode == 0, run.stdout + run.stderr
-    result = json.loads(run.stdout.strip().splitlines()[-1])
+    result = json.loads(run.stdout)  # with --json, stdout is the record alone
     assert result["engine"] == "liggghts" and result["valid"]
     assert (elsewhere / "run" / "in.pdsim").exists() and (elsewhere / "run" / "log.liggghts").exists()

@@ -11,6 +11,7 @@
 _EXPORTS = {name: "apparent" for name in (
     "Result", "analyse", "period_fundamentals", "impulse_by_phase", "analysed_indices", "fundamentals",
     "motion_phase", "Fundamentals")}
+_EXPORTS["Result"] = "result"
 
 
 def __getattr__(name):

@@ -12,12 +12,12 @@ from __future__ import annotations
 
 import dataclasses
 import math
-import typing
-from dataclasses import MISSING, asdict, dataclass, field
+from dataclasses import dataclass
 
 import numpy as np
 
 from pdsim.analysis import fourier, ibbm, statistics, stopping
+from pdsim.analysis.result import Result
 from pdsim.model import primary
 from pdsim.model.config import RunConfig
 from pdsim.errors import InvalidRun
@@ -43,115 +43,6 @@ class Fundamentals:
     def displacement_phase(self) -> float:
         """phi_z of z_1(t) = A_z cos(w t + phi_z)."""
         return float(np.angle(self.accel) + math.pi)
-
-
-@dataclass(frozen=True)
-class Result:
-    """Everything ``pdsim run --json`` reports for one run (SI units, ``_g`` in g)."""
-
-    confinement: str
-    drive: str
-    engine: str
-    frequency_hz: float
-    amplitude_m: float
-    target_accel_g: float
-    measured_accel_g: float
-    """A_gamma/g of the fundamental of gamma over the analysed periods (Eq. 10)."""
-    particles: int
-    mp_kg: float
-    m_kg: float
-    m_err_kg: float
-    m_over_mp: float
-    m_over_mp_err: float
-    eta: float
-    eta_err: float
-    eta_over_mass_ratio: float
-    eta_over_mass_ratio_err: float
-    n_periods: int
-    transient_periods: int
-    blocks: int
-    steps: int
-    dt_s: float
-    wall_s: float
-    workdir: str
-    mean_z_m: float
-    static_z_m: float
-    """-(M + m_p) g / K: the mean position the momentum balance demands."""
-    mean_fp_N: float
-    weight_N: float
-    """-m_p g: the mean force of the spheres on the box when none leaves it."""
-    impulse_quarters_N_s: list = field(default_factory=list)
-    """Impulse of F_p per period in the box-motion quarters (1)-(4) of Fig. 3(a)."""
-    impulse_fraction_12: float = float("nan")
-    """Share of the impulse in quarters (1)+(2) (Fig. 3b)."""
-    ibbm_eta_over_mass_ratio: float = float("nan")
-    """Eq. (12) at the measured A_gamma/g."""
-    valid: bool = True
-    invalid_reason: str = ""
-    measured_accel_g_err: float = float("nan")
-    """Its correlation-aware standard error (as for m and eta)."""
-    m_err_blocks_kg: float = float("nan")
-    """The standard error over ``blocks`` blocks of periods, as pdsim reported before the
-    correlation-aware error (kept for comparison: it undercounts correlated blocks)."""
-    eta_err_blocks: float = float("nan")
-    g_m: float = float("nan")
-    """Statistical inefficiency of m's per-period influence series (1: independent periods)."""
-    g_eta: float = float("nan")
-    n_eff_m: float = float("nan")
-    """Effectively independent periods behind m: n_periods / g_m."""
-    n_eff_eta: float = float("nan")
-    equilibration_period: int = -1
-    """First period of the steady state detected in the whole drive (m and eta, the later one)."""
-    converged: bool = False
-    """n_eff of m and eta at least statistics.N_EFF_MIN and the detected steady state starts within
-    the discarded transient."""
-    convergence_note: str = ""
-    stop_reason: str = ""
-    """Why a ``target_error`` run ended (:mod:`pdsim.analysis.adaptive`); empty for a fixed-length run."""
-
-    def to_dict(self) -> dict:
-        out = asdict(self)
-        for key, value in out.items():
-            if isinstance(value, float) and not math.isfinite(value):
-                out[key] = None
-        return out
-
-    @classmethod
-    def from_dict(cls, data: dict) -> "Result":
-        """A result read back, checked for shape and type: a damaged record raises ValueError.
-
-        Numbers may be null (NaN in the file's JSON); every field of the result must be there.
-        """
-        if not isinstance(data, dict):
-            raise ValueError(f"a result must be a JSON object, got {type(data).__name__}")
-        hints = typing.get_type_hints(cls)
-        values = {}
-        for name, f in cls.__dataclass_fields__.items():
-            if name not in data:
-                if f.default is not MISSING or f.default_factory is not MISSING:
-                    continue
-                raise ValueError(f"the result has no {name!r}")
-            values[name] = _checked(name, hints[name], data[name])
-        return cls(**values)
-
-
-def _checked(name: str, hint, value):
-    """``value`` as the type ``hint`` of a result field, or ValueError naming the field."""
-    if hint is float:
-        if value is None:
-            return float("nan")
-        if isinstance(value, (int, float)) and not isinstance(value, bool):
-            return float(value)
-    elif hint is int:
-        if isinstance(value, int) and not isinstance(value, bool):
-            return value
-    elif hint is bool or hint is str:
-        if isinstance(value, hint):
-            return value
-    elif typing.get_origin(hint) is list or hint is list:
-        if isinstance(value, list) and all(isinstance(v, (int, float)) and not isinstance(v, bool) for v in value):
-            return [float(v) for v in value]
-    raise ValueError(f"the result's {name!r} is {value!r}, not a {getattr(hint, '__name__', hint)}")
 
 
 def analysed_indices(series: TimeSeries, transient: int, periods: int) -> np.ndarray:

@@ -196,6 +196,26 @@ SCATTER_CONFIDENCE = 0.95
 dishonest (too small) run errors."""
 
 
+def pool_runs(runs, names, value=getattr) -> dict[str, Pooled]:
+    """Seed pooling, the one rule: quantity by quantity, independent runs of one state point combined by
+    :func:`pool`. ``runs``: results, or rows of a table (then ``value=`` a getter such as
+    ``lambda row, name: row.get(name)``); each quantity ``name`` comes with its own error ``name_err``
+    (missing or None: unknown)."""
+    out = {}
+    for name in names:
+        errors = [value(run, f"{name}_err") if _has(run, f"{name}_err", value) else None for run in runs]
+        out[name] = pool([value(run, name) for run in runs], [math.nan if e is None else e for e in errors])
+    return out
+
+
+def _has(run, name: str, value) -> bool:
+    try:
+        value(run, name)
+    except (AttributeError, KeyError):
+        return False
+    return True
+
+
 def pool(values, errors) -> Pooled:
     """Combine one quantity of independent runs of the same state point."""
     values, errors = np.asarray(values, dtype=float), np.asarray(errors, dtype=float)

@@ -93,7 +93,7 @@ def execute_run(path: str | Path, command: dict | None = None) -> Outcome:
         record.progress_file.unlink(missing_ok=True)
         record.run_dir.mark()
         try:
-            result = simulate(config, record.path, FileProgress(record.progress_file), engine)
+            result = simulate(config, record.path, progress=FileProgress(record.progress_file), engine=engine)
         except Exception as err:
             tail = getattr(err, "log_tail", "") or record.run_dir.tail()
             error = f"{type(err).__name__}: {err}"

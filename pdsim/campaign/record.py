@@ -29,7 +29,7 @@ from contextlib import contextmanager
 from dataclasses import dataclass
 from pathlib import Path
 
-from pdsim.analysis.apparent import Result
+from pdsim.analysis.result import Result
 from pdsim.model.config import RunConfig
 from pdsim.errors import ConfigError
 from pdsim.rundir.layout import RunDir, write_json

@@ -90,8 +90,7 @@ def pooled_rows(rows: list[dict], params: list[dict]) -> list[dict]:
                 row.update({name: None, f"{name}_err": None, f"{name}_seed_err": None, f"{name}_pooled_err": None,
                             f"{name}_scatter": None})
                 continue
-            errors = [r.get(f"{name}_err") for r in done]
-            pooled = statistics.pool([r[name] for r in done], [float("nan") if e is None else e for e in errors])
+            pooled = statistics.pool_runs(done, (name,), value=lambda row, field: row.get(field))[name]
             row[name] = pooled.mean
             row[f"{name}_err"] = pooled.error
             row[f"{name}_seed_err"] = pooled.seed_error if len(done) > 1 else None

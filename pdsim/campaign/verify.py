@@ -82,7 +82,7 @@ def compare(recorded: dict, rerun: dict) -> dict:
 def verify(campaign: Campaign, points: list[Point], sample: int | None = None, seed: int = 0,
            scratch: Path | None = None, stream=None) -> list[Verdict]:
     """Rerun the chosen finished runs; one verdict each, printed as it comes."""
-    from pdsim.analysis.apparent import Result
+    from pdsim.analysis.result import Result
     import json
 
     stream = stream or sys.stderr

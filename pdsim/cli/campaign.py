@@ -16,19 +16,20 @@ import sys
 from collections import Counter
 
 from pdsim.errors import ConfigError
-from pdsim.campaign import spec
-from pdsim.campaign.record import COMPLETE, DAMAGED, FAILED, PENDING, RUNNING, locked
-from pdsim.campaign.runner import EXECUTORS, describe, plan, run, survey
-from pdsim.campaign.table import keep_older_table
 from pdsim.signals import Terminated, sigterm_raises
+
+EXECUTORS = ("local", "dask")
+"""The executors of :func:`pdsim.campaign.runner.run` (checked against it by the tests)."""
+COMPLETE, DAMAGED, FAILED, PENDING, RUNNING = "complete", "damaged", "failed", "pending", "running"
+"""The states of :mod:`pdsim.campaign.record` (checked against it by the tests), named here so that
+the command's help needs none of the campaign machinery."""
 
 EXIT_INCOMPLETE, EXIT_INTERRUPTED, EXIT_TERMINATED = 1, 130, 143
 """Bad input (2) and a missing engine (3) are mapped by :func:`pdsim.cli.main`, as for ``pdsim run``."""
 
 
-def register(subparsers) -> None:
-    """Add ``campaign`` and its subcommands to the ``pdsim`` parser."""
-    campaign = subparsers.add_parser("campaign", help="many runs from a TOML file: run, status, collect, verify")
+def configure(campaign: argparse.ArgumentParser) -> None:
+    """``campaign``'s subcommands."""
     sub = campaign.add_subparsers(dest="campaign_command", required=True)
 
     p = sub.add_parser("run", help="run every run of the campaign that is not complete")
@@ -64,6 +65,9 @@ def register(subparsers) -> None:
 
 
 def _load(path: str):
+    from pdsim.campaign import spec
+    from pdsim.campaign.runner import plan
+
     campaign, points = spec.load(path)
     return campaign, plan(campaign, points)
 
@@ -77,6 +81,8 @@ def cmd_run(args: argparse.Namespace) -> int:
         raise ConfigError("--scheduler", "is only for --executor dask (the local executor would ignore it)")
     if not (args.connect_timeout > 0 and math.isfinite(args.connect_timeout)):
         raise ConfigError("--connect-timeout", f"must be a positive number of seconds, got {args.connect_timeout}")
+    from pdsim.campaign.runner import describe, run, survey
+
     campaign, planned = _load(args.file)
     print(f"campaign {campaign.path.name}: {len(planned)} runs in {campaign.output_dir}", file=sys.stderr)
     status = 0
@@ -135,6 +141,8 @@ def _status_text(planned, inspections, listing: bool = False) -> str:
 
 
 def cmd_status(args: argparse.Namespace) -> int:
+    from pdsim.campaign.runner import survey
+
     campaign, planned = _load(args.file)
     print(f"campaign {campaign.path.name} ({campaign.output_dir})")
     inspections = survey(planned)
@@ -155,7 +163,8 @@ def cmd_status(args: argparse.Namespace) -> int:
 def cmd_collect(args: argparse.Namespace) -> int:
     from pathlib import Path
 
-    from pdsim.campaign.table import table, write
+    from pdsim.campaign.runner import survey
+    from pdsim.campaign.table import keep_older_table, table, write
 
     campaign, planned = _load(args.file)
     frame = table(planned, survey(planned))
@@ -192,6 +201,8 @@ def _stray_text(campaign, planned) -> str:
 def cmd_reanalyse(args: argparse.Namespace) -> int:
     """The analysis is not part of a run's key (it does not change what the engine computed), so a
     newer analysis leaves finished runs complete with an older result.json: this brings them up to date."""
+    from pdsim.campaign.record import locked
+    from pdsim.campaign.runner import survey
     from pdsim.run import reanalyse
 
     campaign, planned = _load(args.file)
@@ -208,6 +219,7 @@ def cmd_reanalyse(args: argparse.Namespace) -> int:
 
 
 def cmd_verify(args: argparse.Namespace) -> int:
+    from pdsim.campaign import spec
     from pdsim.campaign.verify import describe, verify
 
     if args.sample is not None and args.sample < 1:

@@ -43,17 +43,19 @@ def cmd_figure(args: argparse.Namespace) -> int:
     return 0
 
 
-def register(subparsers) -> None:
-    from pdsim.studies.paper.figures import FIGURES
 
-    report = subparsers.add_parser("report", help="the paper's figures and an HTML page of its claims tested "
-                                   "on campaigns' runs", description=__doc__.splitlines()[0])
+
+def configure_report(report: argparse.ArgumentParser) -> None:
     report.add_argument("campaigns", nargs="+", type=Path, help=SOURCES_HELP)
     report.add_argument("--out", default="docs/results", help="directory of report.html and the figures "
                         "(default docs/results)")
     report.set_defaults(func=cmd_report)
-    figure = subparsers.add_parser("figure", help="one of the paper's figures from campaigns' runs")
-    figure.add_argument("name", choices=sorted(FIGURES))
+
+
+def configure_figure(figure: argparse.ArgumentParser) -> None:
+    from pdsim.studies.paper import FIGURE_NAMES
+
+    figure.add_argument("name", choices=FIGURE_NAMES)
     figure.add_argument("campaigns", nargs="+", type=Path, help=SOURCES_HELP)
     figure.add_argument("--out", default=".", help="directory of <name>.png and <name>.pdf (default .)")
     figure.set_defaults(func=cmd_figure)

@@ -20,8 +20,6 @@ from __future__ import annotations
 import math
 from dataclasses import dataclass
 
-import numpy as np
-
 
 @dataclass(frozen=True)
 class PairCoefficients:
@@ -94,6 +92,8 @@ def normal_force(pair: PairCoefficients, overlap_m, approach_speed_m_s):
     the force slightly attractive, as Eq. (6) is written (LIGGGHTS
     ``limitForce off``).
     """
+    import numpy as np  # here, so that building a configuration (and the command line's help) needs no numpy
+
     root = np.sqrt(np.maximum(overlap_m, 0.0))
     return pair.k_n_N_m32 * overlap_m * root + pair.gamma_n * approach_speed_m_s * root
 

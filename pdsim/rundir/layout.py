@@ -103,7 +103,7 @@ class WorkdirRefused(PdsimError):
 
 
 def claim_directory(path: Path, finished: str, overwrite: bool, own: tuple[str, ...],
-                    flag: str = "--workdir") -> None:
+                    flag: str = "--workdir", how_to_overwrite: str = "give --overwrite") -> None:
     """Make ``path`` pdsim's, or refuse, before anything is written or launched.
 
     A new or empty directory is taken and marked. A directory pdsim marked before is taken
@@ -123,8 +123,8 @@ def claim_directory(path: Path, finished: str, overwrite: bool, own: tuple[str, 
     if done.exists():
         if not overwrite:
             when = datetime.fromtimestamp(done.stat().st_mtime, timezone.utc).strftime("%Y-%m-%d %H:%M UTC")
-            raise WorkdirRefused(f"{flag} {path} holds a finished result ({finished} of {when}); give "
-                                 "--overwrite to replace it, or another directory")
+            raise WorkdirRefused(f"{flag} {path} holds a finished result ({finished} of {when}); "
+                                 f"{how_to_overwrite} to replace it, or use another directory")
         for name in own:
             _remove(path / name)
     mark(path)
@@ -209,9 +209,11 @@ class RunDir:
     def marker(self) -> Path:
         return self.path / MARKER
 
-    def claim(self, overwrite: bool = False, flag: str = "--workdir") -> None:
-        """Make this directory the run's, or refuse (see :func:`claim_directory`)."""
-        claim_directory(self.path, self.result.name, overwrite, own_files(self.path), flag)
+    def claim(self, overwrite: bool = False, flag: str = "--workdir", how_to_overwrite: str = "give --overwrite"
+              ) -> None:
+        """Make this directory the run's, or refuse (see :func:`claim_directory`); ``flag`` and
+        ``how_to_overwrite`` say it in the caller's words (the command line's, or Python's)."""
+        claim_directory(self.path, self.result.name, overwrite, own_files(self.path), flag, how_to_overwrite)
 
     def mark(self) -> None:
         """Mark this directory as pdsim's (for directories pdsim made itself, such as a campaign's)."""

@@ -148,25 +148,3 @@ def animate(run_dir: Path, out: Path, periods: float = 3.0, fps: int = 20, progr
     movie.save(out, writer=writer, dpi=100, progress_callback=callback)
     plt.close(fig)
     return out
-
-
-def register(subparsers) -> None:
-    parser = subparsers.add_parser("animate", help="an animation of a run with particle output (--dump-every)",
-                                   description=__doc__.splitlines()[0])
-    parser.add_argument("run_dir", metavar="RUNDIR", type=Path, help="a finished run directory with dump/")
-    parser.add_argument("--out", type=Path, default=Path("bed.gif"), help="bed.gif (Pillow) or bed.mp4 (ffmpeg); "
-                        "default bed.gif")
-    parser.add_argument("--periods", type=float, default=3.0, help="the last this many periods of the frames "
-                        "(default 3)")
-    parser.add_argument("--fps", type=int, default=20, help="frames per second (default 20)")
-    parser.set_defaults(func=cmd_animate)
-
-
-def cmd_animate(args) -> int:
-    from pdsim.cli.main import writable_file
-    from pdsim.progress import Count
-
-    out = writable_file(args.out, "--out")
-    path = animate(args.run_dir, out, args.periods, args.fps, None if args.quiet else Count("animate", "frames"))
-    print(f"animation: {path}")
-    return 0

@@ -13,28 +13,21 @@ arithmetic carried through a finite transient, not by noise. With
 ``--seeds N`` each engine runs N times from differently jittered lattices and
 the spread between those runs enters the errors (see :func:`estimates`).
 
-``pdsim crossval`` is registered into the main parser by :func:`register`.
-Exit status 0: every quantity agrees; 6: some disagree; otherwise as ``pdsim run``.
+The command ``pdsim crossval`` is :mod:`pdsim.cli.crossval`.
 """
 
 from __future__ import annotations
 
-import argparse
-import json
 import math
-import sys
-import time
 import threading
 from concurrent.futures import ThreadPoolExecutor, wait
 from dataclasses import asdict, dataclass
 from pathlib import Path
 
-
 from pdsim import engines
 from pdsim.analysis import statistics
 from pdsim.model.config import RunConfig
 from pdsim.errors import ConfigError
-from pdsim.cli.options import add_config_arguments, config_from_args
 from pdsim.run import replicas
 from pdsim.rundir.layout import RunDir, claim_directory, write_json
 
@@ -45,11 +38,8 @@ REL_FLOOR = 0.01
 ABS_FLOOR = 0.005
 """...or within this absolute difference (m/m_p and eta/(m_p/M) are of order 0.1-1)."""
 
-EXIT_DISAGREE = 6
 RECORD = "crossval.json"
 """The comparison, written last: its presence marks a finished cross-validation."""
-DEFAULTS = {"confinement": "1d", "frequency_hz": 160.0, "accel_g": 3.4}
-"""What ``pdsim crossval`` compares unless told otherwise."""
 
 DEFAULT_PAIR = engines.names()[:2]
 """The pair compared unless told otherwise: the reference engine (the registry lists it first) and the next."""
@@ -100,21 +90,17 @@ def estimates(results: list, accel_errors: list) -> dict:
     between the runs; in a 250-sphere bed that spread can be several block
     errors (slow changes of the bed outlast a block of periods).
     """
-    columns = {
-        "A_gamma/g": ([r.measured_accel_g for r in results], accel_errors),
-        "m/m_p": ([r.m_over_mp for r in results], [r.m_over_mp_err for r in results]),
-        "eta/(m_p/M)": ([r.eta_over_mass_ratio for r in results], [r.eta_over_mass_ratio_err for r in results]),
-    }
-    out = {}
-    for name, (values, errors) in columns.items():
-        pooled = statistics.pool(values, errors)
-        out[name] = (pooled.mean, pooled.error)
-    return out
+    records = [{"A_gamma/g": r.measured_accel_g, "A_gamma/g_err": accel_err,
+                "m/m_p": r.m_over_mp, "m/m_p_err": r.m_over_mp_err,
+                "eta/(m_p/M)": r.eta_over_mass_ratio, "eta/(m_p/M)_err": r.eta_over_mass_ratio_err}
+               for r, accel_err in zip(results, accel_errors)]
+    pooled = statistics.pool_runs(records, QUANTITIES, value=lambda record, name: record[name])
+    return {name: (p.mean, p.error) for name, p in pooled.items()}
 
 
 def compare(results: dict, accel_errors: dict, names: tuple[str, str] = DEFAULT_PAIR) -> list[Row]:
     """Rows for A_gamma/g, m/m_p and eta/(m_p/M) from the two engines' lists of
-    :class:`~pdsim.analysis.apparent.Result` (one per seed) and A_gamma/g block errors; ``names``: reference first."""
+    :class:`~pdsim.analysis.result.Result` (one per seed) and A_gamma/g block errors; ``names``: reference first."""
     ref = estimates(results[names[0]], accel_errors[names[0]])
     other = estimates(results[names[1]], accel_errors[names[1]])
     return [Row(q, *ref[q], *other[q]) for q in QUANTITIES]
@@ -149,7 +135,7 @@ def _one(config: RunConfig, engine: str, workdir: Path, stop: threading.Event | 
     from pdsim.run import simulate
 
     run_config = config.replace(engine=engine)
-    result = simulate(run_config, workdir / engine, _Watch(stop) if stop else None, overwrite=overwrite)
+    result = simulate(run_config, workdir / engine, progress=_Watch(stop) if stop else None, overwrite=overwrite)
     if finished is not None:
         finished.append((engine, run_config.seed, result))
     return result, result.measured_accel_g_err if result.valid else float("nan")
@@ -238,54 +224,3 @@ def table(config: RunConfig, results: dict, rows: list[Row]) -> str:
     )
     lines.append("  AGREE" if all(row.agree for row in rows) else "  DISAGREE")
     return "\n".join(lines)
-
-
-def cmd_crossval(args: argparse.Namespace) -> int:
-    names = tuple(args.engines)
-    for name in names:
-        engines.validate_name(name)
-    if len(set(names)) != 2:
-        raise ConfigError("--engines", f"needs two different engines, got {' '.join(names)}")
-    config = config_from_args(args, engine=names[0])
-    for text in config.warnings():
-        print(f"warning: {text}", file=sys.stderr)
-    if args.seeds == 1 and not config.strict_1d:
-        print("warning: one seed per engine: the errors are a run's own, which in q1d, q2d and 3d can be 2-3x "
-              "too small (the bed keeps a state longer than a run); compare several seeds (--seeds), see "
-              "docs/statistics.md", file=sys.stderr)
-    workdir = Path(args.workdir) if args.workdir else Path("runs") / time.strftime(
-        f"crossval-{config.confinement}-{config.frequency_hz:g}hz-%Y%m%d-%H%M%S"
-    )
-    try:
-        results, accel_errors = run_both(config, workdir, args.seeds, names, overwrite=args.overwrite)
-    except Interrupted as stop:
-        lines = [f"pdsim crossval: interrupted; {len(stop.finished)} of {2 * args.seeds} runs had finished"
-                 + (":" if stop.finished else "; no comparison")]
-        for engine, seed, result in stop.finished:
-            lines.append(f"  {engine} seed {seed}: m/m_p = {result.m_over_mp:.4f} ± {result.m_over_mp_err:.4f} "
-                         f"in {result.workdir}")
-        if stop.finished:
-            lines.append("  no comparison was written (crossval.json needs every run); the finished runs are kept")
-        print("\n".join(lines), file=sys.stderr)
-        raise stop.cause from None
-    rows = compare(results, accel_errors, names)
-    record = report(config, results, rows)
-    write_json(workdir / RECORD, record)
-    print(table(config, results, rows))
-    if args.json:
-        print(json.dumps(record, sort_keys=True))
-    return 0 if record["agree"] else EXIT_DISAGREE
-
-
-def register(subparsers) -> None:
-    """Add ``pdsim crossval`` to the main parser's subcommands."""
-    p = subparsers.add_parser("crossval", help="one configuration through two engines, compared")
-    add_config_arguments(p, defaults=DEFAULTS, skip=("engine",))
-    p.add_argument("--engines", nargs=2, default=list(DEFAULT_PAIR), metavar=("REFERENCE", "OTHER"),
-                   help=f"the two engines (default {' '.join(DEFAULT_PAIR)})")
-    p.add_argument("--seeds", type=int, default=1,
-                   help="runs per engine with consecutive seeds; their spread enters the uncertainties (default 1)")
-    p.add_argument("--workdir", help="directory for both runs (default runs/crossval-<confinement>-<f>hz-<time>)")
-    p.add_argument("--overwrite", action="store_true", help="replace a finished cross-validation in --workdir")
-    p.add_argument("--json", action="store_true", help="print the comparison as one JSON line last")
-    p.set_defaults(func=cmd_crossval)

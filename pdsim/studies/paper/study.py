@@ -168,16 +168,10 @@ def pooled(runs: pd.DataFrame) -> pd.DataFrame:
         row["mass_ratio"] = float(group["mass_ratio"].mean())
         row["n_periods"] = float(group["n_periods"].mean())
         row["sources"] = ", ".join(sorted(set(group["source"])))
-        for name in QUANTITIES:
-            values = group[name].to_numpy(float)
-            err_column = f"{name}_err"
-            errors = group[err_column].to_numpy(float) if err_column in group else np.full(values.size, np.nan)
-            p = statistics.pool(values, errors)
+        records = group.to_dict("records")
+        for name, p in statistics.pool_runs(records, QUANTITIES, value=lambda row, field: row[field]).items():
             row[name] = p.mean
-            if math.isnan(p.pooled_error):
-                row[err_column] = p.seed_error
-            else:
-                row[err_column] = p.error
+            row[f"{name}_err"] = p.error  # the seed spread's alone where the runs carry no errors
         out.append(row)
     columns = [*POINT_KEYS, "seeds", "mass_ratio", "n_periods", "sources",
                *(c for name in QUANTITIES for c in (name, f"{name}_err"))]

@@ -1,0 +1,134 @@
+"""``pdsim run``: one configuration, one or several seeds, m and eta with their errors."""
+
+from __future__ import annotations
+
+import argparse
+import logging
+import time
+from pathlib import Path
+
+from pdsim.cli.common import EXIT_INVALID, emit_json, human, whole, writable_file
+
+log = logging.getLogger("pdsim")
+
+
+
+def configure(parser: argparse.ArgumentParser) -> None:
+    from pdsim.cli.options import add_config_arguments
+
+    add_config_arguments(parser)
+    parser.add_argument("--workdir", help="run directory (default runs/<confinement>-<f>hz-<time>)")
+    parser.add_argument("--overwrite", action="store_true", help="replace a finished run in --workdir")
+    parser.add_argument("--seeds", type=whole, default=1, help="independent replicas with consecutive seeds, in "
+                        "--workdir/seed<k>; prints each and their combination (default 1)")
+    parser.add_argument("--json", action="store_true", help="write the result as JSON to stdout, and "
+                        "everything else to stderr")
+    parser.add_argument("--plot", help="write a PNG of the last periods of z, gamma, F, F_p")
+    parser.add_argument("--dump-every", type=whole, metavar="SAMPLES", help="write the spheres and the box every "
+                        "SAMPLES samples of the drive (samples_per_period of them per period) into WORKDIR/dump, "
+                        "for ParaView (bed.pvd) and OVITO (particles.dump); off by default")
+    parser.set_defaults(func=command)
+
+
+def command(args: argparse.Namespace) -> int:
+    from pdsim import engines
+    from pdsim.cli import plot
+    from pdsim.cli.options import config_from_args
+    from pdsim.errors import ConfigError
+    from pdsim.rundir.layout import RunDir
+    from pdsim.run import replicas
+
+    config = config_from_args(args)
+    for text in config.warnings():
+        log.warning("%s", text)
+    if args.seeds < 1:
+        raise ConfigError("--seeds", f"must be at least 1, got {args.seeds}")
+    if args.dump_every is not None:
+        from pdsim import model
+        from pdsim.rundir import frames
+
+        frames.schedule(model.setup(config).time, args.dump_every)  # refused before anything is launched
+    engine = engines.get(config.engine)
+    engine.check()  # fail before creating anything if the engine is missing
+    plot_path = writable_file(plot.target(args.plot), "--plot") if args.plot else None
+    workdir = Path(args.workdir) if args.workdir else Path("runs") / time.strftime(
+        f"{config.confinement}-{config.frequency_hz:g}hz-%Y%m%d-%H%M%S"
+    )
+    runs = replicas(config, workdir, args.seeds)
+    for _, directory in runs:
+        RunDir(directory).claim(args.overwrite)  # refuse before launching, not after
+    results = [_one_run(c, d, engine, args) for c, d in runs]
+    out = human(args.json)
+    for result in results:
+        print(summary(result), file=out)
+    if len(results) > 1:
+        print(pooled_summary(results), file=out)
+    if plot_path is not None:
+        from pdsim.rundir.timeseries import TimeSeries
+
+        series = TimeSeries.load(RunDir(runs[0][1]).timeseries)
+        print(f"  plot: {plot.last_periods(series, plot_path, title=summary(results[0]).splitlines()[0])}",
+              file=out)
+    if args.json:
+        from pdsim.run import pooled
+
+        emit_json(results[0].to_dict() if len(results) == 1 else
+                  {"runs": [r.to_dict() for r in results], "pooled": pooled(results).to_dict()})
+    return 0 if all(r.valid for r in results) else EXIT_INVALID
+
+
+def _one_run(config, workdir: Path, engine, args):
+    from pdsim.progress import Progress
+    from pdsim.run import simulate
+
+    label = f"{config.confinement} {config.frequency_hz:g} Hz" + (f" seed {config.seed}" if args.seeds > 1 else "")
+    progress = None if args.quiet else Progress(label, config.dt_s)
+    try:
+        return simulate(config, workdir, progress=progress, engine=engine, overwrite=args.overwrite,
+                        dump_every=args.dump_every)
+    finally:
+        if progress is not None:
+            progress.close()
+
+
+def summary(result) -> str:
+    lines = [
+        f"{result.confinement} {result.drive} ({result.engine}), f = {result.frequency_hz:g} Hz, "
+        f"{result.particles} spheres, {result.n_periods} periods after {result.transient_periods}",
+    ]
+    if not result.valid:
+        lines.append(f"INVALID: {result.invalid_reason}")
+        return "\n".join(lines)
+    lines += [
+        f"  A_gamma/g            = {result.measured_accel_g:.4f}   (target {result.target_accel_g:.3g})",
+        f"  m                    = {result.m_kg:.5g} ± {result.m_err_kg:.2g} kg",
+        f"  m/m_p                = {result.m_over_mp:.4f} ± {result.m_over_mp_err:.4f}",
+        f"  eta                  = {result.eta:.5f} ± {result.eta_err:.5f}",
+        f"  eta/(m_p/M)          = {result.eta_over_mass_ratio:.4f} ± {result.eta_over_mass_ratio_err:.4f}"
+        f"   (IBBM Eq. 12: {result.ibbm_eta_over_mass_ratio:.4f}, bound 2g/A: {2 / result.measured_accel_g:.4f})",
+        f"  mean z               = {result.mean_z_m:.6g} m   (-(M+m_p)g/K = {result.static_z_m:.6g} m)",
+        f"  errors               : n_eff {result.n_eff_m:.0f} (m), {result.n_eff_eta:.0f} (eta) of {result.n_periods} "
+        f"periods; steady from period {result.equilibration_period}; "
+        + ("converged" if result.converged else f"NOT converged: {result.convergence_note}"),
+        f"  {result.steps} steps of {result.dt_s:.4g} s in {result.wall_s:.1f} s; run directory {result.workdir}",
+    ]
+    if result.stop_reason:
+        lines.insert(-1, f"  length               : {result.stop_reason} after {result.n_periods} periods")
+    return "\n".join(lines)
+
+
+def pooled_summary(results) -> str:
+    from pdsim.run import pooled
+
+    ensemble = pooled(results)
+    lines = [f"{ensemble.seeds} seeds ({ensemble.valid} valid), mean ± the larger of the seed spread's "
+             "standard error and the pooled errors:"]
+    for name, label in (("m_over_mp", "m/m_p"), ("eta_over_mass_ratio", "eta/(m_p/M)")):
+        p = ensemble.quantities[name]
+        lines.append(f"  {label:<20} = {p.mean:.4f} ± {p.error:.4f}   (seed spread ± {p.seed_error:.4f}, "
+                     f"pooled ± {p.pooled_error:.4f})")
+        if p.run_errors_honest is False:
+            lines.append(f"  warning: the seeds of {label} scatter {p.scatter:.1f}× their own errors (more than "
+                         f"the {p.scatter_limit:.2f}× that honest errors reach 95 % of the time): here a single "
+                         "run's error is too small; quote the seed mean")
+    return "\n".join(lines)
