@@ -33,6 +33,7 @@ from pathlib import Path
 
 from pdsim.engines.liggghts import deck, engine as liggghts
 from pdsim import engines, model
+from pdsim.model import timestep
 from pdsim.model.config import RunConfig
 from pdsim.rundir.layout import RunDir, write_json
 
@@ -50,7 +51,7 @@ def config_for(confinement: str, accel_g: float, drive: str, periods: int, settl
 
 
 def contact_dt(confinement: str) -> float:
-    return RunConfig(confinement=confinement, frequency_hz=160.0, accel_g=3.4).dt_s
+    return timestep.time_grid(RunConfig(confinement=confinement, frequency_hz=160.0, accel_g=3.4)).dt_s
 
 
 def us_per_step(config: RunConfig, workdir: Path) -> float:

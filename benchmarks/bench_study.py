@@ -39,6 +39,7 @@ from pdsim import engines, model
 from pdsim.campaign import spec
 from pdsim.model.config import RunConfig, paper_periods
 from pdsim.rundir.layout import RunDir
+from pdsim.model import drive, timestep
 
 HERE = Path(__file__).resolve().parent
 ROOT = HERE.parent
@@ -99,10 +100,10 @@ def check(args, pilots) -> int:
     rows = []
     for p in planned:
         c, result = p.point.config, inspections[p.key].result
-        need, _ = needed_periods(pilot, c.confinement, c.frequency_hz, c.target_accel_g, c.target_error or 1.0)
+        need, _ = needed_periods(pilot, c.confinement, c.frequency_hz, drive.target_accel_g(c), c.target_error or 1.0)
         periods = c.periods if not c.adaptive else int(min(c.planned_periods, max(c.periods, OVERSHOOT * need)))
-        est = c.total_steps_for(periods) * cost[(c.engine, c.confinement, float(c.frequency_hz))] * 1e-6
-        rows.append({"confinement": c.confinement, "accel_g": round(c.target_accel_g, 3), "periods_estimated": periods,
+        est = timestep.total_steps_for(c, periods) * cost[(c.engine, c.confinement, float(c.frequency_hz))] * 1e-6
+        rows.append({"confinement": c.confinement, "accel_g": round(drive.target_accel_g(c), 3), "periods_estimated": periods,
                      "periods_run": result.n_periods if result else None, "run_s_estimated": est + args.overhead_s,
                      "engine_s_run": result.wall_s if result else None})
     table = pd.DataFrame(rows)
@@ -158,14 +159,14 @@ def main(argv=None) -> int:
                         if length == "fixed":
                             periods = c.periods
                         else:
-                            need, source = needed_periods(pilot, c.confinement, c.frequency_hz, c.target_accel_g,
+                            need, source = needed_periods(pilot, c.confinement, c.frequency_hz, drive.target_accel_g(c),
                                                           args.target_error)
                             if source and source != c.confinement:
                                 borrowed.add((c.confinement, c.frequency_hz, source))
                             cap = paper_periods(c.frequency_hz, c.transient)
                             least = args.min_periods[0] if c.frequency_hz > 50 else args.min_periods[1]
                             periods = c.periods if math.isnan(need) else int(min(cap, max(least, OVERSHOOT * need)))
-                        steps = c.total_steps_for(periods)
+                        steps = timestep.total_steps_for(c, periods)
                         run_s.append(steps * cost[(engine, c.confinement, float(c.frequency_hz))] * 1e-6
                                      + args.overhead_s)
                         periods_all.append(periods)

@@ -181,3 +181,15 @@ def load(workdir: Path) -> tuple[RunConfig, TimeSeries, analysis.Result]:
     except (OSError, ValueError, TypeError) as err:
         raise ReadError(run_dir.path, f"unreadable run record ({err})") from err
     return config, TimeSeries.load(run_dir.timeseries), result
+
+
+def load_frames(workdir: Path) -> list:
+    """The particle output of a finished run (``dump_every``): one :class:`~pdsim.rundir.frames.Frame`
+    per frame, each with the spheres' ids, centres ``x_m`` (n, 3) and velocities ``v_m_s`` (n, 3) and
+    its ``time_s`` since the drive started."""
+    run_dir = RunDir(Path(workdir))
+    if not (run_dir.dump / dump.TEXT_NAME).exists():
+        raise ReadError(run_dir.dump, "no particle output: the run was made without dump_every")
+    setup = model.setup(load_config(workdir))
+    return dump.read(run_dir, setup.time.dt_s, setup.time.settle_steps)
+

@@ -15,6 +15,7 @@ from pdsim.errors import ConfigError
 from pdsim.rundir.layout import RunDir
 from pdsim.run import reanalyse, simulate
 from pdsim.rundir.timeseries import TimeSeries
+from pdsim.model import timestep
 from tests.conftest import small_config
 
 
@@ -38,7 +39,7 @@ def test_an_unreachable_target_runs_to_the_cap_and_says_so(tmp_path):
     assert result.stop_reason == stopping.CAP_REACHED and result.n_periods == 60
     series = TimeSeries.load(RunDir(tmp_path / "r").timeseries)
     assert len(series) == (5 + 60) * config.samples_per_period
-    assert result.steps == config.total_steps_for(60) == config.total_steps
+    assert result.steps == timestep.total_steps_for(config, 60) == timestep.time_grid(config).total_steps
 
 
 def test_a_run_stopped_early_equals_a_fixed_run_of_that_length(tmp_path):

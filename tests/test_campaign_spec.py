@@ -8,7 +8,8 @@ import pytest
 
 from pdsim.campaign import spec
 from pdsim.campaign.errors import CampaignError
-from pdsim.model.config import CONFINEMENTS
+from pdsim.model.confinements import CONFINEMENTS
+from pdsim.model import timestep
 
 CAMPAIGNS = Path(__file__).resolve().parent.parent / "campaigns"
 
@@ -117,7 +118,7 @@ def test_crossval_runs_both_engines_on_the_same_points():
 
 def test_demo_is_small():
     _, points = shipped("demo.toml")
-    steps = sum(p.config.total_steps for p in points)
+    steps = sum(timestep.time_grid(p.config).total_steps for p in points)
     assert 2 <= len(points) <= 16 and steps < 1.5e7
 
 

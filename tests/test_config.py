@@ -5,9 +5,11 @@ import math
 import pytest
 
 from pdsim.model import primary
-from pdsim.model.config import PAPER_DT_S, RunConfig
+from pdsim.model.config import RunConfig
+from pdsim.model.timestep import PAPER_DT_S
 from pdsim import engines
 from pdsim.errors import ConfigError
+from pdsim.model import contact, drive, timestep
 from tests.conftest import small_config
 
 
@@ -64,16 +66,16 @@ def test_bad_input_names_the_parameter_and_the_reason(changes, parameter, words)
 def test_period_holds_whole_steps_and_samples_and_dt_never_grows():
     for dt in ("paper", "auto", 1e-7):
         c = small_config(dt=dt, samples_per_period=200)
-        assert c.steps_per_period == c.steps_per_sample * 200
-        assert c.dt_s * c.steps_per_period == pytest.approx(c.period_s, rel=1e-15)
-        assert c.dt_s <= c.requested_dt_s
-        assert c.settle_steps % c.steps_per_sample == 0
-    assert small_config(dt="paper").requested_dt_s == PAPER_DT_S
+        assert timestep.time_grid(c).steps_per_period == timestep.time_grid(c).steps_per_sample * 200
+        assert timestep.time_grid(c).dt_s * timestep.time_grid(c).steps_per_period == pytest.approx(c.period_s, rel=1e-15)
+        assert timestep.time_grid(c).dt_s <= timestep.requested_dt_s(c)
+        assert timestep.time_grid(c).settle_steps % timestep.time_grid(c).steps_per_sample == 0
+    assert timestep.requested_dt_s(small_config(dt="paper")) == PAPER_DT_S
 
 
 def test_auto_dt_resolves_the_contact():
     c = small_config(dt="auto")
-    assert c.contact_time_s / c.dt_s >= 20  # AUTO_DT_CONTACT_FRACTION, docs/timestep.md
+    assert timestep.contact_time_s(c) / timestep.time_grid(c).dt_s >= 20  # AUTO_DT_CONTACT_FRACTION, docs/timestep.md
 
 
 def test_paper_particle_mass_and_confinement_defaults():
@@ -82,16 +84,16 @@ def test_paper_particle_mass_and_confinement_defaults():
     assert c3.particles_mass_kg == pytest.approx(0.227, abs=5e-4)  # Table 1
     assert c3.box_size_m == pytest.approx((6.1 * 0.006, 6.1 * 0.006))
     q1 = RunConfig("q1d", 160.0, accel_g=3.0)
-    assert q1.n_particles == 15 and q1.pair_wall.gamma_n == pytest.approx(10 * 3.66e3)
+    assert q1.n_particles == 15 and contact.wall_pair(q1).gamma_n == pytest.approx(10 * 3.66e3)
     assert RunConfig("q2d", 8.0, accel_g=3.0).box_size_m[1] == pytest.approx(16.1 * 0.006)
 
 
 def test_amplitude_for_accel_follows_the_rigid_linear_response():
     c = RunConfig("3d", 160.0, accel_g=3.4)
-    accel = primary.accel_for_base_amplitude(c.primary, c.particles_mass_kg, c.omega_rad_s, c.drive_amplitude_m)
+    accel = primary.accel_for_base_amplitude(c.primary, c.particles_mass_kg, c.omega_rad_s, drive.amplitude_m(c))
     assert accel == pytest.approx(3.4 * 9.8, rel=1e-12)
     kin = RunConfig("3d", 160.0, accel_g=3.4, drive="kinematic")
-    assert kin.drive_amplitude_m * kin.omega_rad_s**2 == pytest.approx(3.4 * 9.8)
+    assert drive.amplitude_m(kin) * kin.omega_rad_s**2 == pytest.approx(3.4 * 9.8)
 
 
 def test_low_accel_warns_about_static_friction():
@@ -117,9 +119,9 @@ def test_blocks_default_to_at_most_ten_and_short_runs_are_allowed():
 
 def test_damping_factor_defaults_to_the_confinement_and_can_be_set():
     q1d = RunConfig(confinement="q1d", frequency_hz=160.0, accel_g=3.0)
-    assert q1d.damping == 10.0 and q1d.pair_particle.gamma_n == pytest.approx(10 * 3.66e3)
+    assert q1d.damping == 10.0 and contact.particle_pair(q1d).gamma_n == pytest.approx(10 * 3.66e3)
     one = q1d.replace(damping_factor=1.0)
-    assert one.pair_particle.gamma_n == pytest.approx(3.66e3) and one.pair_wall.gamma_s == pytest.approx(1.098e4)
+    assert contact.particle_pair(one).gamma_n == pytest.approx(3.66e3) and contact.wall_pair(one).gamma_s == pytest.approx(1.098e4)
     assert RunConfig(confinement="3d", frequency_hz=160.0, accel_g=3.0).damping == 1.0
 
 
@@ -134,10 +136,10 @@ def test_a_config_is_frozen_and_replace_validates():
 def test_a_time_step_as_a_fraction_of_the_contact_time():
     base = dict(confinement="q1d", frequency_hz=160.0, accel_g=3.4)
     auto = RunConfig(**base)
-    assert RunConfig(**base, dt="contact/20").dt_s == auto.dt_s  # auto's fraction (docs/timestep.md)
+    assert timestep.time_grid(RunConfig(**base, dt="contact/20")).dt_s == timestep.time_grid(auto).dt_s  # auto's fraction
     fiftieth = RunConfig(**base, dt="contact/50")
-    assert fiftieth.requested_dt_s == pytest.approx(auto.contact_time_s / 50)
-    assert fiftieth.dt_s <= fiftieth.requested_dt_s  # rounded down to whole steps per sample
+    assert timestep.requested_dt_s(fiftieth) == pytest.approx(timestep.contact_time_s(auto) / 50)
+    assert timestep.time_grid(fiftieth).dt_s <= timestep.requested_dt_s(fiftieth)  # rounded down to whole steps per sample
     for bad in ("contact/0", "contact/x", "contact/inf", "contacts/20"):
         with pytest.raises(ConfigError, match="contact/N"):
             RunConfig(**base, dt=bad)

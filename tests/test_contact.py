@@ -5,7 +5,7 @@ import math
 import pytest
 
 from pdsim.model import contact
-from pdsim.model.config import Material
+from pdsim.model.material import Material
 
 STEEL = Material()
 

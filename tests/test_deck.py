@@ -15,6 +15,7 @@ from pdsim.engines.liggghts import deck
 from pdsim.model import geometry
 from pdsim import model
 from pdsim.model.config import RunConfig
+from pdsim.model import contact
 
 GOLDEN = Path(__file__).parent / "golden"
 CASES = {
@@ -39,11 +40,11 @@ def test_rendered_files_match_golden(name):
 def test_deck_uses_the_contact_conversion_and_no_stray_dollar_names():
     c = CASES["q1d_coupled"]
     text = deck.render(model.setup(c))[deck.DECK_NAME]
-    table = c.pair_wall.liggghts_table()
+    table = contact.wall_pair(c).liggghts_table()
     line = next(l for l in text.splitlines() if "property/global gamman" in l)
     values = [float(v) for v in line.split()[7:]]
     assert values[1] == pytest.approx(table["gamman"]) and values[2] == pytest.approx(table["gamman"])
-    assert values[0] == pytest.approx(c.pair_particle.liggghts_table()["gamman"])
+    assert values[0] == pytest.approx(contact.particle_pair(c).liggghts_table()["gamman"])
     # every ${name} LIGGGHTS will substitute is a variable the deck defines
     defined = set(re.findall(r"^variable\s+(\w+)", text, flags=re.M))
     assert set(re.findall(r"\$\{(\w+)\}", text)) <= defined

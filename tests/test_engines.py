@@ -7,6 +7,7 @@ import stat
 import pytest
 
 from pdsim import engines, model
+from pdsim.model import timestep
 from pdsim.engines.liggghts import engine as liggghts
 from pdsim.campaign import spec
 from pdsim.campaign.errors import CampaignError
@@ -89,5 +90,5 @@ def test_a_campaign_file_carries_an_engine_profile(tmp_path):
 def test_the_model_is_engine_neutral():
     setup = model.setup(small_config(confinement="3d", particles=40))
     assert setup.positions_m.shape == (40, 3)
-    assert setup.time.total_steps == small_config(confinement="3d", particles=40).total_steps
+    assert setup.time.total_steps == timestep.time_grid(small_config(confinement="3d", particles=40)).total_steps
     assert setup.domain.zlo < setup.drive.z0_m < setup.domain.zhi

@@ -76,7 +76,7 @@ def test_single_bounce_restitution_is_kuwabara_kono(tmp_path, confinement, dt):
     (a1, b1, _, end1), (a2, b2, start2, _) = fits[:2]
     v_in = crossing_speed(a1, b1, g, height, end1)
     v_out = crossing_speed(a2, b2, g, height, start2)
-    expected = contact.restitution_coefficient(config.pair_wall, v_in)
+    expected = contact.restitution_coefficient(contact.wall_pair(config), v_in)
     assert v_in == pytest.approx(np.sqrt(2 * g * (z[0] - height)), rel=2e-3)
     # the damping force sees the half-step velocity: e converges as O(dt), 0.5 % at dt auto for the x10 column
     tolerance = 2e-3 if dt == 1e-7 else 1e-2

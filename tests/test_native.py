@@ -13,11 +13,13 @@ import pytest
 
 from pdsim.model import contact, primary
 from pdsim.analysis import ibbm
-from pdsim.model.config import Material, RunConfig
+from pdsim.model.config import RunConfig
+from pdsim.model.material import Material
 from pdsim.errors import ConfigError
 from pdsim.rundir.layout import RunDir
 from pdsim.run import simulate
 from pdsim.rundir.timeseries import COLUMNS, TimeSeries
+from pdsim.model import timestep
 from tests.conftest import needs_liggghts, small_config
 
 COLUMN = {name: k for k, name in enumerate(COLUMNS)}
@@ -35,7 +37,7 @@ def _raw(config: RunConfig, path) -> np.ndarray:
     result = simulate(config, path)
     assert result.valid
     series = TimeSeries.load(RunDir(path).timeseries)
-    assert len(series) == config.drive_steps // config.steps_per_sample
+    assert len(series) == timestep.time_grid(config).drive_steps // timestep.time_grid(config).steps_per_sample
     return np.column_stack([series.column(name) for name in COLUMNS])
 
 
@@ -87,7 +89,7 @@ def _rebound_ratio(config: RunConfig, path) -> tuple[float, float]:
     first = int(np.flatnonzero(series.column("fp_floor_N") < 0.0)[0])
     drop = z[0] - touch + 0.5 * g * series.column("t_s")[0] ** 2  # the sample is one interval into the fall
     rise = z[first:].max() - touch
-    return math.sqrt(rise / drop), contact.restitution_coefficient(config.pair_wall, math.sqrt(2 * g * drop))
+    return math.sqrt(rise / drop), contact.restitution_coefficient(contact.wall_pair(config), math.sqrt(2 * g * drop))
 
 
 @pytest.mark.parametrize("confinement", ["1d", "3d"])
@@ -139,7 +141,7 @@ def _inelastic_ball(accel_g: float) -> RunConfig:
 
 
 def test_inelastic_ball_has_zero_restitution():
-    pair = _inelastic_ball(3.0).pair_wall
+    pair = contact.wall_pair(_inelastic_ball(3.0))
     assert all(contact.restitution_coefficient(pair, v) < 0.01 for v in (0.05, 0.3, 1.0))
 
 
@@ -167,7 +169,7 @@ def test_native_run_directory_has_the_common_layout_and_no_liggghts_text(tmp_pat
     assert sorted(p.name for p in tmp_path.iterdir()) == [".pdsim-run", "config.json", "native.log", "periods.npz",
                                                           "result.json", "timeseries.npz"]
     series = TimeSeries.load(run_dir.timeseries)
-    assert len(series) == config.drive_steps // config.steps_per_sample
+    assert len(series) == timestep.time_grid(config).drive_steps // timestep.time_grid(config).steps_per_sample
     assert series.meta["engine"] == result.engine == "native"
     assert series.meta["loop_s"][0] > 0 and series.meta["settle_ke_J"] >= 0
     assert "neighbour-list builds" in run_dir.native_log.read_text()

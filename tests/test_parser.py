@@ -14,6 +14,7 @@ from pdsim.model.config import RunConfig
 from pdsim.errors import ReadError
 from pdsim.rundir.layout import RunDir
 from pdsim.rundir.timeseries import TimeSeries
+from pdsim.model import timestep
 
 FIXTURE = Path(__file__).parent / "fixtures" / "q1d_160hz_short"
 
@@ -36,13 +37,13 @@ def test_parses_the_real_run(run_dir, config):
     s = config.samples_per_period
     assert len(series) == (config.transient + config.periods) * s
     t = series.column("t_s")
-    assert np.allclose(np.diff(t), config.sample_interval_s)
-    assert t[0] == pytest.approx(config.sample_interval_s)
+    assert np.allclose(np.diff(t), timestep.time_grid(config).sample_interval_s)
+    assert t[0] == pytest.approx(timestep.time_grid(config).sample_interval_s)
     assert (series.column("n_grains") == config.n_particles).all()
     # the window mean of gamma is the change of z' over the window
     zdot = series.column("zdot_m_s")
     gamma = series.column("gamma_m_s2")
-    assert np.allclose(gamma[1:], np.diff(zdot) / config.sample_interval_s)
+    assert np.allclose(gamma[1:], np.diff(zdot) / timestep.time_grid(config).sample_interval_s)
     result = analysis.analyse(series, config)
     assert result.valid and 2.5 < result.measured_accel_g < 3.5
 
@@ -90,5 +91,5 @@ def test_a_missing_file_is_an_error(tmp_path, config):
 
 def test_loop_times_are_settling_then_drive(run_dir, config):
     (settle_s, settle_steps), (drive_s, drive_steps) = liggghts.loop_times(run_dir)
-    assert settle_steps == config.settle_steps and drive_steps == config.drive_steps
+    assert settle_steps == timestep.time_grid(config).settle_steps and drive_steps == timestep.time_grid(config).drive_steps
     assert 0 < settle_s < drive_s

@@ -22,6 +22,7 @@ from pdsim.model import primary
 from pdsim.model.config import RunConfig
 from pdsim.errors import InvalidRun
 from pdsim.rundir.timeseries import TimeSeries
+from pdsim.model import drive, timestep
 
 
 @dataclass(frozen=True)
@@ -144,15 +145,15 @@ def analyse(
         drive=config.drive,
         engine=series.meta.get("engine", config.engine),
         frequency_hz=float(config.frequency_hz),
-        amplitude_m=config.drive_amplitude_m,
-        target_accel_g=config.target_accel_g,
+        amplitude_m=drive.amplitude_m(config),
+        target_accel_g=drive.target_accel_g(config),
         particles=config.n_particles,
         mp_kg=mp,
         n_periods=config.periods,
         transient_periods=config.transient,
         blocks=config.n_blocks,
-        steps=int(config.total_steps_for(config.periods) if steps is None else steps),
-        dt_s=config.dt_s,
+        steps=int(timestep.total_steps_for(config, config.periods) if steps is None else steps),
+        dt_s=timestep.time_grid(config).dt_s,
         wall_s=float(wall_s),
         workdir=str(workdir),
         static_z_m=primary.static_position_m(config.primary, mp),

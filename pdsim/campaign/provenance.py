@@ -19,7 +19,7 @@ from datetime import datetime, timezone
 from functools import lru_cache
 from pathlib import Path
 
-from pdsim import __version__
+from pdsim.version import __version__
 
 CODE_PATHS = ("pdsim", "templates", "pyproject.toml")
 """What 'dirty' looks at: the code and templates that make the numbers, not notes or outputs."""

@@ -35,6 +35,7 @@ from pdsim.errors import ConfigError
 from pdsim.rundir.layout import RunDir, write_json
 from pdsim.campaign.errors import RecordMismatch
 from pdsim.campaign.keys import normalise, run_key
+from pdsim.model import timestep
 
 COMPLETE, FAILED, PENDING, RUNNING, DAMAGED = "complete", "failed", "pending", "running", "damaged"
 STATUSES = (COMPLETE, FAILED, RUNNING, PENDING, DAMAGED)
@@ -155,13 +156,13 @@ def check_result(record: RunRecord, state: dict, config: RunConfig) -> Result:
         raise RecordMismatch(record.path, f"result.json is not a pdsim result ({err})") from err
     periods = result.n_periods if config.adaptive and config.periods <= result.n_periods <= config.planned_periods \
         else config.periods
-    expected = (config.confinement, config.total_steps_for(periods), periods, config.transient)
+    expected = (config.confinement, timestep.total_steps_for(config, periods), periods, config.transient)
     found = (result.confinement, result.steps, result.n_periods, result.transient_periods)
-    if found != expected or not math.isclose(result.dt_s, config.dt_s, rel_tol=1e-9):
+    if found != expected or not math.isclose(result.dt_s, timestep.time_grid(config).dt_s, rel_tol=1e-9):
         raise RecordMismatch(
             record.path,
             f"result.json was made with (confinement, steps, periods, transient, dt) = {found + (result.dt_s,)}, "
-            f"but this code derives {expected + (config.dt_s,)} from the same parameters",
+            f"but this code derives {expected + (timestep.time_grid(config).dt_s,)} from the same parameters",
         )
     if not run_dir.timeseries.exists():
         raise RecordMismatch(record.path, "result.json exists but timeseries.npz is missing")

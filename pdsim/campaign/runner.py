@@ -67,9 +67,12 @@ def survey(planned: list[Planned]) -> dict[str, Inspection]:
 
 
 def check_engines(campaign: Campaign, planned: list[Planned]) -> None:
-    """Fail before anything starts if an engine the campaign needs is missing here."""
+    """Fail before anything starts if an engine the campaign needs is missing here; then let each
+    prepare once (the native kernels compile here, and the workers load them from numba's cache)."""
     for name in sorted({p.point.config.engine for p in planned}):
-        engine_for(campaign, name).check()
+        engine = engine_for(campaign, name)
+        engine.check()
+        engine.warm_up(lambda text: print(f"pdsim: {text}", file=sys.stderr, flush=True))
 
 
 @dataclass

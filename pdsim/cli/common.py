@@ -40,6 +40,11 @@ def human(as_json: bool):
     return sys.stderr if as_json else sys.stdout
 
 
+def say(text: str) -> None:
+    """A note for people while something takes time (stderr, so that it never mixes with results)."""
+    print(f"pdsim: {text}", file=sys.stderr, flush=True)
+
+
 def emit_json(record) -> None:
     """The machine-readable record: one JSON document, the only thing on stdout."""
     print(json.dumps(record, sort_keys=True), flush=True)

@@ -10,7 +10,7 @@ import sys
 import time
 from pathlib import Path
 
-from pdsim.cli.common import emit_json, human, whole
+from pdsim.cli.common import emit_json, human, say, whole
 
 EXIT_DISAGREE = 6
 DEFAULTS = {"confinement": "1d", "frequency_hz": 160.0, "accel_g": 3.4}
@@ -53,6 +53,9 @@ def command(args: argparse.Namespace) -> int:
         print("warning: one seed per engine: the errors are a run's own, which in q1d, q2d and 3d can be 2-3x "
               "too small (the bed keeps a state longer than a run); compare several seeds (--seeds), see "
               "docs/statistics.md", file=sys.stderr)
+    if not args.quiet:
+        for name in names:
+            engines.get(name).warm_up(say)
     workdir = Path(args.workdir) if args.workdir else Path("runs") / time.strftime(
         f"crossval-{config.confinement}-{config.frequency_hz:g}hz-%Y%m%d-%H%M%S"
     )

@@ -20,7 +20,7 @@ import os
 import sys
 import warnings
 
-from pdsim import __version__
+from pdsim.version import __version__
 from pdsim.cli.common import EXIT_BAD_INPUT, EXIT_FAILED, EXIT_INVALID, EXIT_IO, EXIT_NO_ENGINE  # noqa: F401
 from pdsim.errors import ConfigError, EngineNotFound, PdsimError, ReadError, RunFailed
 from pdsim.signals import Terminated, sigterm_raises

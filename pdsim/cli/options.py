@@ -159,15 +159,10 @@ def _explain(err: ConfigError) -> str:
 
 
 def _read_config(path: Path) -> dict:
-    """The table of ``path``; of a campaign file (it has ``[base]`` and ``[sweep]``), its ``[base]``,
-    so that one point of a campaign is a ``pdsim run --config CAMPAIGN --accel ...``."""
+    """The table of ``path`` (:func:`~pdsim.model.config.read_toml_table`), errors named as ``--config``."""
+    from pdsim.model.config import read_toml_table
+
     try:
-        with open(path, "rb") as handle:
-            table = tomllib.load(handle)
-        if isinstance(table.get("base"), dict) and "sweep" in table:
-            return table["base"]
-        return table
-    except OSError as err:
-        raise ConfigError("--config", f"cannot read {path} ({err.strerror or err})") from None
-    except tomllib.TOMLDecodeError as err:
-        raise ConfigError("--config", f"{path} is not valid TOML ({err})") from None
+        return read_toml_table(path)
+    except ConfigError as err:
+        raise ConfigError("--config", f"{path}: {err.reason}") from None

@@ -7,7 +7,7 @@ import logging
 import time
 from pathlib import Path
 
-from pdsim.cli.common import EXIT_INVALID, emit_json, human, whole, writable_file
+from pdsim.cli.common import EXIT_INVALID, emit_json, human, say, whole, writable_file
 
 log = logging.getLogger("pdsim")
 
@@ -57,6 +57,7 @@ def command(args: argparse.Namespace) -> int:
     runs = replicas(config, workdir, args.seeds)
     for _, directory in runs:
         RunDir(directory).claim(args.overwrite)  # refuse before launching, not after
+    engine.warm_up(None if args.quiet else say)
     results = [_one_run(c, d, engine, args) for c, d in runs]
     out = human(args.json)
     for result in results:
@@ -78,11 +79,12 @@ def command(args: argparse.Namespace) -> int:
 
 
 def _one_run(config, workdir: Path, engine, args):
+    from pdsim.model import timestep
     from pdsim.progress import Progress
     from pdsim.run import simulate
 
     label = f"{config.confinement} {config.frequency_hz:g} Hz" + (f" seed {config.seed}" if args.seeds > 1 else "")
-    progress = None if args.quiet else Progress(label, config.dt_s)
+    progress = None if args.quiet else Progress(label, timestep.time_grid(config).dt_s)
     try:
         return simulate(config, workdir, progress=progress, engine=engine, overwrite=args.overwrite,
                         dump_every=args.dump_every)

@@ -50,6 +50,10 @@ class Engine(Protocol):
     def stop_all(self) -> None:
         """Stop every run of this engine that this process has going (from any thread): they fail as stopped."""
 
+    def warm_up(self, say=None) -> None:
+        """Prepare what the first run would otherwise wait for (compiling); ``say(text)`` is told first
+        when that takes long, so that nothing waits silently."""
+
     def check(self) -> None:
         """Raise :class:`~pdsim.errors.EngineNotFound` with an install hint if the engine cannot run here."""
 
@@ -86,8 +90,12 @@ def validate_name(name: str) -> str:
 
 
 def check_supported(config) -> None:
-    """Refuse, as bad input naming the field, what ``config`` asks of its engine that the engine cannot do."""
+    """Refuse, as bad input naming the field, what ``config`` asks of its engine that the engine cannot do,
+    or of this machine that it does not have (memory)."""
+    from pdsim.model import resources
+
     validate_name(config.engine)
+    resources.check_memory(config.n_particles)
     if config.adaptive and not engine_class(config.engine).stops_early:
         able = [n for n in names() if engine_class(n).stops_early]
         raise ConfigError("target_error", f"the {config.engine} engine runs to its end and cannot stop at a "

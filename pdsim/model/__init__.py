@@ -10,7 +10,7 @@ Nothing here imports from a layer above (engines, analysis, run directories, stu
 """
 
 _EXPORTS = {
-    "RunConfig": "config", "Material": "config", "CONFINEMENTS": "config",
+    "RunConfig": "config", "Material": "material", "CONFINEMENTS": "confinements",
     "setup": "build", "Setup": "build", "PROXY_GAP_DIAMETERS": "build", "initial_state": "build",
 }
 

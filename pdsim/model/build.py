@@ -15,7 +15,7 @@ from dataclasses import dataclass
 
 import numpy as np
 
-from pdsim.model import geometry, primary
+from pdsim.model import contact, drive, geometry, primary, timestep
 from pdsim.model.config import RunConfig
 from pdsim.model.contact import PairCoefficients
 from pdsim.model.geometry import Box
@@ -118,8 +118,8 @@ def initial_state(config: RunConfig) -> tuple[float, float]:
     """
     load = config.particles_mass_kg
     if config.drive == "coupled":
-        return primary.steady_state(config.primary, load, config.omega_rad_s, config.drive_amplitude_m, 0.0)
-    return primary.static_position_m(config.primary, load), config.drive_amplitude_m * config.omega_rad_s
+        return primary.steady_state(config.primary, load, config.omega_rad_s, drive.amplitude_m(config), 0.0)
+    return primary.static_position_m(config.primary, load), drive.amplitude_m(config) * config.omega_rad_s
 
 
 def setup(config: RunConfig) -> Setup:
@@ -130,7 +130,7 @@ def setup(config: RunConfig) -> Setup:
     box = geometry.box_for(config, positions_box)
     z0, v0 = initial_state(config)
     # the box's excursion from z0 is at most A_gamma/w^2; three times that leaves room for the transient
-    excursion = 3.0 * config.target_accel_g * config.primary.gravity_m_s2 / config.omega_rad_s**2
+    excursion = 3.0 * drive.target_accel_g(config) * config.primary.gravity_m_s2 / config.omega_rad_s**2
     proxy_x = box.width_x_m + PROXY_GAP_DIAMETERS * d
     domain = Domain(
         xlo=-2.0 * d,
@@ -146,12 +146,12 @@ def setup(config: RunConfig) -> Setup:
                         config.strict_1d),
         positions_m=positions_box + np.array([0.0, 0.0, z0]),
         box=box,
-        pair=config.pair_particle,
-        wall=config.pair_wall,
+        pair=contact.particle_pair(config),
+        wall=contact.wall_pair(config),
         limit_force=config.limit_force,
         primary=config.primary,
-        drive=Drive(config.drive, config.drive_amplitude_m, config.omega_rad_s, config.period_s, z0, v0),
-        time=config.time_grid,
+        drive=Drive(config.drive, drive.amplitude_m(config), config.omega_rad_s, config.period_s, z0, v0),
+        time=timestep.time_grid(config),
         settle_drag_N_s_m=material.particle_mass_kg / config.settle_drag_s if config.settle_drag_s > 0 else 0.0,
         domain=domain,
         skin_m=SKIN_DIAMETERS * d,

@@ -1,60 +1,42 @@
-"""Every parameter of one run, validated once, with the values derived from them.
+"""Every parameter of one run, validated once: :class:`RunConfig`, its fields and their validators.
 
 A :class:`RunConfig` is frozen: once built it is known to be consistent, so
 the renderers, engines and analysis downstream never re-check it. Units are in
-the names (``_m``, ``_s``, ``_hz``, ``_kg``) or stated in the docstrings.
+the names (``_m``, ``_s``, ``_hz``, ``_kg``) or stated in the docstrings. The
+values derived from it live with what they describe: the time step and grid in
+:mod:`~pdsim.model.timestep`, the drive amplitude in :mod:`~pdsim.model.drive`,
+the contact coefficients in :mod:`~pdsim.model.contact`, all of them gathered
+in the engine-neutral :func:`~pdsim.model.build.setup`; here only views of
+the fields themselves (the box, the number and mass of the spheres, the period).
 """
 
 from __future__ import annotations
 
 import math
+import re
 import warnings
-from dataclasses import dataclass
-from functools import cached_property
 
 from pydantic import Field, field_validator, model_validator
 
-from pdsim.model import contact, primary
 from pdsim.errors import ConfigError
+from pdsim.model import drive, timestep
+from pdsim.model.confinements import CONFINEMENTS, Confinement
+from pdsim.model.material import Material
 from pdsim.model.primary import PrimarySystem
 from pdsim.model.schema import Count, CountOrZero, Pair, Schema, finite, flag
-from pdsim.model.timegrid import TimeGrid
-
-PAPER_DT_S = 8.75e-8
-"""Table 1's time step."""
-
-AUTO_DT_CONTACT_FRACTION = 1.0 / 20.0
-"""``dt auto``: this fraction of the shortest Hertz contact time at the largest expected impact speed."""
-
-MAX_DT_CONTACT_FRACTION = 1.0 / 10.0
-"""A time step above this fraction of that contact time is refused: the explicit integration of a
-Hertz contact resolved by fewer than ten steps loses energy conservation and can blow up."""
-
-MAX_STEPS = 10**11
-"""Most time steps one run may take: 1e11 steps are days of computing even for the 15-sphere column,
-and beyond them the step counts of absurd frequencies or time steps overflow what the engines count."""
 
 PAPER_DURATION_S = 13.12
 """Simulated time of every run of the paper (section 4): the default cap of an adaptive run."""
 
 
+
+
 def paper_periods(frequency_hz: float, transient: int) -> int:
     """Analysed periods of a run of the paper's length at ``frequency_hz`` after ``transient``."""
     return math.floor(PAPER_DURATION_S * frequency_hz + 1e-9) - transient
+
 DEFAULT_BLOCKS = 10
-
-BYTES_PER_SPHERE = 2000
-"""What a sphere costs in memory, roughly: LIGGGHTS's atom arrays, neighbour lists and mesh
-contact records (the native engine needs a few hundred bytes); the deck adds a line per sphere."""
-
-
-def _memory_bytes() -> int:
-    import os
-
-    try:
-        return os.sysconf("SC_PAGE_SIZE") * os.sysconf("SC_PHYS_PAGES")
-    except (ValueError, OSError, AttributeError):
-        return 2**34
+"""Groups of periods of the block errors unless ``blocks`` says otherwise."""
 
 DRIVES = ("coupled", "kinematic")
 
@@ -63,60 +45,6 @@ DEFAULT_ENGINE = "liggghts"
 knows (:mod:`pdsim.engines.registry`); it refuses an unknown name or an unsupported request
 (:func:`~pdsim.engines.registry.check_supported`) before anything runs."""
 ENGINE_NAME = r"^[a-z][a-z0-9_]*$"
-
-
-class Material(Schema):
-    """The spheres and walls of Table 1 (the walls are of the same steel)."""
-
-    youngs_modulus_pa: float = Field(2.03e11, gt=0, description="Young's modulus E, Pa")
-    poisson_ratio: float = Field(0.28, gt=-1.0, lt=0.5, description="Poisson ratio nu, in (-1, 0.5)")
-    density_kg_m3: float = Field(8030.0, gt=0, description="density, kg/m^3")
-    friction: float = Field(0.3, ge=0, description="dynamic friction coefficient mu of Eq. (7)")
-    gamma_n: float = Field(3.660e3, ge=0, description="normal damping coefficient of Eq. (6), kg s^-1 m^-1/2")
-    gamma_s: float = Field(1.098e4, ge=0, description="shear damping coefficient of Eq. (7), kg s^-1 m^-1/2")
-    radius_m: float = Field(0.003, gt=0, description="sphere radius, m")
-
-    @property
-    def diameter_m(self) -> float:
-        return 2.0 * self.radius_m
-
-    @property
-    def particle_mass_kg(self) -> float:
-        return self.density_kg_m3 * 4.0 / 3.0 * math.pi * self.radius_m**3
-
-
-@dataclass(frozen=True)
-class Confinement:
-    """One of the paper's four enclosures (section 2)."""
-
-    name: str
-    box_diameters: tuple[float, float]
-    """Lateral inner dimensions of the box in particle diameters."""
-    particles: int
-    damping_factor: float
-    """Multiplies gamma_n and gamma_s (x10 for the columns, section 3)."""
-    strict_1d: bool = False
-    """Motion only along z, no rotation, no contact with the lateral walls."""
-
-
-CONFINEMENTS: dict[str, Confinement] = {
-    "1d": Confinement("1d", (1.1, 1.1), 15, 10.0, strict_1d=True),
-    "q1d": Confinement("q1d", (1.1, 1.1), 15, 10.0),
-    "q2d": Confinement("q2d", (1.1, 16.1), 250, 1.0),
-    "3d": Confinement("3d", (6.1, 6.1), 250, 1.0),
-}
-
-
-def _contact_divisor(text: str) -> float | None:
-    """N of a time step 'contact/N' (positive and finite), else None."""
-    head, _, tail = text.partition("/")
-    if head.strip() != "contact":
-        return None
-    try:
-        n = float(tail)
-    except ValueError:
-        return None
-    return n if math.isfinite(n) and n > 0 else None
 
 
 class RunConfig(Schema):
@@ -176,6 +104,16 @@ class RunConfig(Schema):
     material: Material = Field(default_factory=Material, description="the spheres and walls (Table 1)")
     primary: PrimarySystem = Field(default_factory=PrimarySystem, description="the primary system M, K, C, g")
 
+    @classmethod
+    def from_toml(cls, path) -> "RunConfig":
+        """A configuration from a TOML file: a table of fields (nested ones as sub-tables, as in
+        ``--config``), or a campaign file, whose ``[base]`` is read. Errors name the file and the field."""
+        table = read_toml_table(path)
+        try:
+            return cls(**table)
+        except ConfigError as err:
+            raise ConfigError(f"{path}: {err.parameter}", err.reason) from None
+
     @field_validator("confinement", "drive")
     @classmethod
     def _one_of(cls, value: str, info) -> str:
@@ -187,8 +125,6 @@ class RunConfig(Schema):
     @field_validator("engine")
     @classmethod
     def _engine_name(cls, value: str) -> str:
-        import re
-
         if not re.match(ENGINE_NAME, value):
             raise ConfigError("engine", f"{value!r} is not an engine's name; choose liggghts or native")
         return value
@@ -197,7 +133,7 @@ class RunConfig(Schema):
     @classmethod
     def _dt_kind(cls, value):
         if isinstance(value, str):
-            if value not in ("paper", "auto") and _contact_divisor(value) is None:
+            if value not in ("paper", "auto") and timestep.contact_divisor(value) is None:
                 raise ConfigError("dt", f"must be 'paper', 'auto', 'contact/N' (the Hertz contact time over N) or a "
                                   f"time in seconds, got {value!r}")
         elif not value > 0:
@@ -210,11 +146,6 @@ class RunConfig(Schema):
             raise ConfigError("accel_g/amplitude_m", "give exactly one of accel_g (in g) and amplitude_m (in m)")
         if self.samples_per_period < 8:
             raise ConfigError("samples_per_period", f"must be at least 8, got {self.samples_per_period}")
-        need = self.n_particles * BYTES_PER_SPHERE
-        if need > _memory_bytes() // 2:
-            raise ConfigError("particles", f"{self.n_particles} spheres need about {need / 2**30:.1f} GiB "
-                              f"(~{BYTES_PER_SPHERE} bytes each), more than half of this machine's "
-                              f"{_memory_bytes() / 2**30:.0f} GiB")
         if self.blocks is not None and self.blocks > self.periods:
             raise ConfigError("blocks", f"{self.blocks} blocks need at least as many periods, got {self.periods}")
         if self.max_periods is not None and self.target_error is None:
@@ -231,35 +162,19 @@ class RunConfig(Schema):
         try:
             finite("frequency_hz", self.omega_rad_s)
             finite("frequency_hz", self.period_s)
-            finite("accel_g/amplitude_m", self.drive_amplitude_m)
-            contact_time = finite("material", self.contact_time_s)
-            requested = finite("dt", self.requested_dt_s)
+            finite("accel_g/amplitude_m", drive.amplitude_m(self))
         except (OverflowError, ZeroDivisionError) as err:
             raise ConfigError("frequency_hz", f"derived values overflow ({err})") from None
-        limit = MAX_DT_CONTACT_FRACTION * contact_time
-        if requested > limit:
-            raise ConfigError(
-                "dt",
-                f"{requested:.3g} s exceeds 1/10 of the Hertz contact time ({contact_time:.3g} s at "
-                f"{self.impact_speed_m_s:.3g} m/s): the explicit integration would be inaccurate or unstable",
-            )
-        try:
-            steps = self.settle_s / requested + (self.transient + self.planned_periods) * self.period_s / requested
-        except OverflowError:
-            steps = math.inf
-        if not steps <= MAX_STEPS:
-            raise ConfigError(
-                "dt", f"the run would take {steps:.3g} time steps of {requested:.3g} s (settling plus "
-                f"{self.transient + self.planned_periods} periods of {self.period_s:.3g} s), more than {MAX_STEPS:.0e}"
-            )
+        timestep.check(self)
         return self
 
     def warnings(self) -> list[str]:
         """Things that are allowed but worth saying before the run."""
         out = []
-        if self.target_accel_g < 1.0:
+        accel_g = drive.target_accel_g(self)
+        if accel_g < 1.0:
             out.append(
-                f"A_gamma/g = {self.target_accel_g:.3g} < 1: the model has no static friction (section 5.1), "
+                f"A_gamma/g = {accel_g:.3g} < 1: the model has no static friction (section 5.1), "
                 "so m and eta here are not the rigid-body values (m = m_p, eta = 0)"
             )
         return out
@@ -317,89 +232,6 @@ class RunConfig(Schema):
         """Blocks of periods for the uncertainties: ``blocks``, or min(10, periods)."""
         return min(DEFAULT_BLOCKS, self.periods) if self.blocks is None else self.blocks
 
-    @cached_property
-    def pair_particle(self) -> contact.PairCoefficients:
-        return contact.pair_coefficients(self.material, self.damping, wall=False)
-
-    @cached_property
-    def pair_wall(self) -> contact.PairCoefficients:
-        return contact.pair_coefficients(self.material, self.damping, wall=True)
-
-    @property
-    def target_accel_g(self) -> float:
-        """A_gamma/g aimed at: given, or that of the rigidly loaded primary system for U."""
-        if self.accel_g is not None:
-            return float(self.accel_g)
-        g = self.primary.gravity_m_s2
-        if self.drive == "kinematic":
-            return self.amplitude_m * self.omega_rad_s**2 / g
-        return primary.accel_for_base_amplitude(
-            self.primary, self.particles_mass_kg, self.omega_rad_s, self.amplitude_m
-        ) / g
-
-    @property
-    def drive_amplitude_m(self) -> float:
-        """U of Eq. (4) (coupled) or the box amplitude (kinematic)."""
-        if self.amplitude_m is not None:
-            return float(self.amplitude_m)
-        accel = self.accel_g * self.primary.gravity_m_s2
-        if self.drive == "kinematic":
-            return accel / self.omega_rad_s**2
-        return primary.base_amplitude_for_accel(self.primary, self.particles_mass_kg, self.omega_rad_s, accel)
-
-    @property
-    def impact_speed_m_s(self) -> float:
-        """Largest impact speed the time step is sized for: 4 A_gamma / omega, at least 0.1 m/s.
-
-        A sphere thrown by the floor leaves at most at the floor's peak speed
-        A_gamma/omega and lands at about twice the floor speed difference; the
-        factor 4 leaves room for multi-period flights.
-        """
-        accel = self.target_accel_g * self.primary.gravity_m_s2
-        return max(0.1, 4.0 * accel / self.omega_rad_s)
-
-    @property
-    def contact_time_s(self) -> float:
-        """Shortest Hertz contact time (particle-particle or particle-wall) at :attr:`impact_speed_m_s`."""
-        v = self.impact_speed_m_s
-        return min(
-            contact.hertz_contact_time_s(self.pair_particle, v),
-            contact.hertz_contact_time_s(self.pair_wall, v),
-        )
-
-    @property
-    def requested_dt_s(self) -> float:
-        if self.dt == "paper":
-            return PAPER_DT_S
-        if self.dt == "auto":
-            return AUTO_DT_CONTACT_FRACTION * self.contact_time_s
-        if isinstance(self.dt, str):
-            return self.contact_time_s / _contact_divisor(self.dt)
-        return float(self.dt)
-
-    @property
-    def steps_per_sample(self) -> int:
-        return max(1, math.ceil(self.period_s / (self.samples_per_period * self.requested_dt_s) - 1e-9))
-
-    @property
-    def steps_per_period(self) -> int:
-        return self.steps_per_sample * self.samples_per_period
-
-    @property
-    def dt_s(self) -> float:
-        """Effective time step: the requested one rounded down to fit a whole number of steps in a sample."""
-        return self.period_s / self.steps_per_period
-
-    @property
-    def sample_interval_s(self) -> float:
-        return self.dt_s * self.steps_per_sample
-
-    @property
-    def settle_steps(self) -> int:
-        """Steps of the settling phase, a whole number of samples."""
-        k = self.steps_per_sample
-        return k * math.ceil(self.settle_s / (self.dt_s * k) - 1e-9)
-
     @property
     def adaptive(self) -> bool:
         """Whether the run stops at ``target_error`` (:mod:`pdsim.analysis.adaptive`) rather than after ``periods``."""
@@ -419,19 +251,23 @@ class RunConfig(Schema):
         """Drive periods the run is set up for (an adaptive run may stop sooner)."""
         return self.transient + self.planned_periods
 
-    def total_steps_for(self, periods: int) -> int:
-        """Steps of a run that analysed ``periods`` periods (an adaptive run's actual length)."""
-        return self.settle_steps + (self.transient + periods) * self.steps_per_period
 
-    @property
-    def time_grid(self) -> TimeGrid:
-        return TimeGrid(self.dt_s, self.settle_steps, self.steps_per_sample, self.samples_per_period,
-                        self.drive_periods)
+def read_toml_table(path) -> dict:
+    """The table of a TOML file; of a campaign file (it has ``[base]`` and ``[sweep]``), its ``[base]``,
+    so that one point of a campaign is ``RunConfig.from_toml(CAMPAIGN).replace(accel_g=...)``.
+    Errors (unreadable, not TOML) are bad input naming the file."""
+    import tomllib
 
-    @property
-    def drive_steps(self) -> int:
-        return self.time_grid.drive_steps
+    try:
+        with open(path, "rb") as handle:
+            table = tomllib.load(handle)
+    except OSError as err:
+        raise ConfigError(str(path), f"cannot read it ({err.strerror or err})") from None
+    except tomllib.TOMLDecodeError as err:
+        raise ConfigError(str(path), f"is not valid TOML ({err})") from None
+    except RecursionError:
+        raise ConfigError(str(path), "is nested too deeply to be a configuration") from None
+    if isinstance(table.get("base"), dict) and "sweep" in table:
+        return table["base"]
+    return table
 
-    @property
-    def total_steps(self) -> int:
-        return self.time_grid.total_steps

@@ -59,7 +59,7 @@ def hertz_stiffness(youngs_modulus_pa: float, poisson_ratio: float, r_eff_m: flo
 def pair_coefficients(material, damping_factor: float, wall: bool) -> PairCoefficients:
     """Eq. (6)-(7) coefficients for particle-particle (``wall=False``) or particle-wall.
 
-    ``material`` is a :class:`pdsim.model.config.Material`; ``damping_factor``
+    ``material`` is a :class:`pdsim.model.material.Material`; ``damping_factor``
     multiplies gamma_n and gamma_s (the paper uses 10 for its quasi-1D column).
     """
     radius = material.radius_m
@@ -74,6 +74,16 @@ def pair_coefficients(material, damping_factor: float, wall: bool) -> PairCoeffi
         r_eff_m=r_eff,
         m_eff_kg=m_eff,
     )
+
+
+def particle_pair(config) -> PairCoefficients:
+    """The particle-particle coefficients of a run (its material and damping factor)."""
+    return pair_coefficients(config.material, config.damping, wall=False)
+
+
+def wall_pair(config) -> PairCoefficients:
+    """The particle-wall coefficients of a run (the walls share the spheres' material)."""
+    return pair_coefficients(config.material, config.damping, wall=True)
 
 
 def hertz_contact_time_s(pair: PairCoefficients, impact_speed_m_s: float) -> float:

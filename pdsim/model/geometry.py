@@ -14,6 +14,7 @@ from dataclasses import dataclass
 import numpy as np
 
 from pdsim.model.config import RunConfig
+from pdsim.model import drive
 
 LATTICE_GAP = 1.05
 """Nearest-neighbour distance of the initial BCC lattice, in diameters: small, so the spheres
@@ -107,7 +108,7 @@ def wall_height_m(config: RunConfig, positions: np.ndarray) -> float:
     invalid by the analysis.
     """
     g = config.primary.gravity_m_s2
-    accel = config.target_accel_g * g
+    accel = drive.target_accel_g(config) * g
     w = config.omega_rad_s
     bed_top = (positions[:, 2].max() + config.material.radius_m) if len(positions) else 0.0
     rise = (accel / w) ** 2 / (2.0 * g)

@@ -42,9 +42,7 @@ def load(run_dir: RunDir):
         raise ConfigError("RUNDIR", f"{run_dir.path} has no particle output: run it with --dump-every N "
                           "(e.g. --dump-every 10 for 20 frames a period at 200 samples a period)")
     config, series, _ = run.load(run_dir.path)
-    setup = model.setup(config)
-    shots = dump.read(run_dir, setup.time.dt_s, setup.time.settle_steps)
-    return config, setup, series, shots
+    return config, model.setup(config), series, run.load_frames(run_dir.path)
 
 
 def last_frames(shots: list, series: TimeSeries, periods: float) -> list:

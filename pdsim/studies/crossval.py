@@ -30,6 +30,7 @@ from pdsim.model.config import RunConfig
 from pdsim.errors import ConfigError
 from pdsim.run import replicas
 from pdsim.rundir.layout import RunDir, claim_directory, write_json
+from pdsim.model import drive, timestep
 
 SIGMAS = 3.0
 """Agreement within this many combined block standard errors."""
@@ -203,8 +204,8 @@ def table(config: RunConfig, results: dict, rows: list[Row]) -> str:
     seeds = len(results[names[1]])
     lines = [
         f"crossval {config.confinement} {config.drive}, f = {config.frequency_hz:g} Hz, target A_gamma/g = "
-        f"{config.target_accel_g:.3g}, {config.n_particles} spheres, {config.periods} periods after "
-        f"{config.transient}, dt = {config.dt_s:.4g} s" + (f", {seeds} seeds from {config.seed}" if seeds > 1 else ""),
+        f"{drive.target_accel_g(config):.3g}, {config.n_particles} spheres, {config.periods} periods after "
+        f"{config.transient}, dt = {timestep.time_grid(config).dt_s:.4g} s" + (f", {seeds} seeds from {config.seed}" if seeds > 1 else ""),
         f"  {'quantity':<12} {names[0]:>20} {names[1]:>20} {names[1] + '-' + names[0]:>16} {'tolerance':>10}  agree",
     ]
     for row in rows:

@@ -15,7 +15,7 @@ from functools import lru_cache
 import jinja2
 import numpy as np
 
-from pdsim import __version__
+from pdsim.version import __version__
 from pdsim.rundir import layout
 from pdsim.model import geometry
 from pdsim.model.build import PROXY_GAP_DIAMETERS, Setup

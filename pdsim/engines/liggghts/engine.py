@@ -135,6 +135,9 @@ class LiggghtsEngine:
     def stop_all(self) -> None:
         stop_all()
 
+    def warm_up(self, say=None) -> None:
+        pass  # a binary: nothing to prepare
+
     def __init__(self, binary: str | None = None, launcher: str | None = None):
         self.profile = Profile(binary, launcher)
 

@@ -19,7 +19,8 @@ from pathlib import Path
 import numba
 import numpy as np
 
-from pdsim import __version__, model
+from pdsim.model import build
+from pdsim.version import __version__
 from pdsim.model.config import RunConfig
 from pdsim.engines.registry import EngineOutput, ProgressFn, code_digest
 from pdsim.errors import RunFailed
@@ -101,6 +102,27 @@ class State:
         return bool(np.isfinite(self.x[self.active]).all() and np.isfinite(self.box).all())
 
 
+COMPILE_NOTE = "compiling the native kernels (first run only, about 15-30 s; later runs load them from numba's cache)"
+
+
+def kernels_cached() -> bool | None:
+    """Whether numba's on-disk cache holds the kernels for this code and this numba (None: cannot tell).
+
+    Reads numba's own index of each entry kernel, which it empties when the source file changed."""
+    try:
+        return all(bool(fn._cache._cache_file._load_index())
+                   for fn in (kernels.advance, kernels.build_pairs, kernels.compute_forces, kernels.start_drive))
+    except Exception:  # numba's internals moved: say nothing rather than something wrong
+        return None
+
+
+def warm_up(say=None) -> float:
+    """Compile the kernels (or load them) now; ``say`` is told first when they must be compiled."""
+    if _compile_s is None and say is not None and kernels_cached() is False:
+        say(COMPILE_NOTE)
+    return compile_seconds()
+
+
 def compile_seconds() -> float:
     """Time to compile the kernels (or load them from numba's on-disk cache), once per process."""
     global _compile_s
@@ -108,7 +130,7 @@ def compile_seconds() -> float:
         start = time.monotonic()
         tiny = RunConfig(confinement="q1d", frequency_hz=160.0, accel_g=2.0, particles=2, periods=1,
                          samples_per_period=8, settle_s=0.0)
-        problem = params.build(model.setup(tiny))
+        problem = params.build(build.setup(tiny))
         state = State.at_rest(problem)
         samples = np.zeros((2, len(SAMPLE_FIELDS)))
         state.advance(problem, 0, 2, False, samples, 0)
@@ -168,6 +190,9 @@ class NativeEngine:
     def stop_all(self) -> None:
         pass  # a native run in another thread stops at its next chunk, when its progress callback raises
 
+    def warm_up(self, say=None) -> None:
+        warm_up(say)
+
     def check(self) -> None:
         pass  # numba is a dependency of pdsim: if pdsim imports, the engine runs
 
@@ -178,15 +203,15 @@ class NativeEngine:
     def provenance(self) -> dict:
         return {"numba_version": numba.__version__}
 
-    def inputs_digest(self, setup: model.Setup) -> str:
+    def inputs_digest(self, setup: build.Setup) -> str:
         return params.digest(params.build(setup), setup.time.total_steps)
 
-    def run(self, setup: model.Setup, run_dir: RunDir, progress: ProgressFn | None = None,
+    def run(self, setup: build.Setup, run_dir: RunDir, progress: ProgressFn | None = None,
             stop=None, frames=None) -> EngineOutput:
         return run(setup, run_dir, progress, stop, frames)
 
 
-def run(setup: model.Setup, run_dir: RunDir, progress: ProgressFn | None = None, stop=None,
+def run(setup: build.Setup, run_dir: RunDir, progress: ProgressFn | None = None, stop=None,
         frames=None) -> EngineOutput:
     """Settle, drive, and build the series from the kernel's samples; ``native.log`` says how it went.
 

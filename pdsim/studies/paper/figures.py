@@ -22,7 +22,8 @@ import pandas as pd  # noqa: E402
 
 from pdsim import analysis  # noqa: E402
 from pdsim.analysis import ibbm  # noqa: E402
-from pdsim.model.config import CONFINEMENTS, RunConfig  # noqa: E402
+from pdsim.model.config import RunConfig  # noqa: E402
+from pdsim.model.confinements import CONFINEMENTS  # noqa: E402
 from pdsim.rundir.layout import RunDir  # noqa: E402
 from pdsim.run import load_config  # noqa: E402
 from pdsim.rundir.timeseries import TimeSeries  # noqa: E402

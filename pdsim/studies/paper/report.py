@@ -20,9 +20,9 @@ from pathlib import Path
 import numpy as np
 import pandas as pd
 
-from pdsim import __version__
+from pdsim.version import __version__
 from pdsim.analysis import ibbm
-from pdsim.model.config import CONFINEMENTS
+from pdsim.model.confinements import CONFINEMENTS
 from pdsim.rundir.layout import atomic_write_text
 from pdsim.studies.paper import claims, figures
 from pdsim.studies.paper.study import Study

@@ -18,10 +18,13 @@ import numpy as np
 import pandas as pd
 
 from pdsim.analysis import statistics
-from pdsim.model.config import CONFINEMENTS, Material, RunConfig
+from pdsim.model.config import RunConfig
+from pdsim.model.confinements import CONFINEMENTS
+from pdsim.model.material import Material
 from pdsim.errors import ReadError
 from pdsim.model.primary import PrimarySystem
 from pdsim.run import load_config
+from pdsim.model import drive
 
 QUANTITIES = ("measured_accel_g", "m_over_mp", "eta_over_mass_ratio", "impulse_fraction_12")
 """Pooled over the seeds of a state point; the first three carry a run's own error (``*_err``)."""
@@ -111,7 +114,7 @@ def _complete_runs(frame: pd.DataFrame, source: Source) -> pd.DataFrame:
     rows["run_dir"] = [str(d) for d in run_dirs]
     rows["seed"] = [c.seed for c in configs]
     rows["drive"] = [c.drive for c in configs]
-    rows["target_accel_g"] = [c.target_accel_g for c in configs]
+    rows["target_accel_g"] = [drive.target_accel_g(c) for c in configs]
     rows["mass_kg"] = [c.primary.mass_kg for c in configs]
     rows["mass_ratio"] = rows["mp_kg"].to_numpy(float) / rows["mass_kg"].to_numpy(float)
     rows["damping"] = [c.damping for c in configs]
