@@ -54,10 +54,10 @@ def test_per_period_fundamentals_average_to_the_whole():
     spp, periods, w = 40, 7, 2 * math.pi * 160
     t = (np.arange(spp * periods) + 1) / (spp * 160)
     x = 3.0 * np.cos(w * t + 0.4) + 0.3 * np.random.default_rng(1).normal(size=t.size)
-    per = statistics.per_period(x, t, w, spp)
+    per = fourier.per_period(x, t, w, spp)
     assert per.mean() == pytest.approx(fourier.fundamental(x, t, w), rel=1e-12)
     window = 1 / (spp * 160)
-    per_w = statistics.per_period(x, t, w, spp, window)
+    per_w = fourier.per_period(x, t, w, spp, window)
     assert per_w.mean() == pytest.approx(fourier.fundamental(x, t, w, window), rel=1e-12)
 
 

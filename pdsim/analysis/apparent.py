@@ -65,12 +65,19 @@ def analysed_indices(series: TimeSeries, transient: int, periods: int) -> np.nda
     return idx
 
 
+def signal(series: TimeSeries, rows: np.ndarray, name: str) -> tuple[np.ndarray, np.ndarray, float | None]:
+    """(values, times, window) of column ``name`` over ``rows``: the analysis window of a column is its
+    sample interval where the engine recorded window means (F, gamma), else None (point samples)."""
+    window = series.sample_interval_s if name in series.window_columns else None
+    return series.column(name)[rows], series.column("t_s")[rows], window
+
+
 def fundamentals(series: TimeSeries, rows: np.ndarray, omega_rad_s: float) -> Fundamentals:
-    t = series.column("t_s")[rows]
+    """The Eq. (9)-(10) fundamentals of F and gamma over ``rows`` (whole periods)."""
 
     def comp(name: str) -> complex:
-        window = series.sample_interval_s if name in series.window_columns else None
-        return fourier.fundamental(series.column(name)[rows], t, omega_rad_s, window)
+        values, t, window = signal(series, rows, name)
+        return fourier.fundamental(values, t, omega_rad_s, window)
 
     return Fundamentals(force=comp("F_N"), accel=comp("gamma_m_s2"))
 
@@ -236,11 +243,9 @@ def period_fundamentals(series: TimeSeries, config: RunConfig) -> tuple[np.ndarr
     """(F_k, G_k): the Eq. (9)-(10) fundamentals of F and gamma in every period of the drive."""
     config = stopping.analysed(config, series)
     rows = analysed_indices(series, 0, config.transient + config.periods)
-    t = series.column("t_s")[rows]
 
     def each(name: str) -> np.ndarray:
-        window = series.sample_interval_s if name in series.window_columns else None
-        return statistics.per_period(series.column(name)[rows], t, config.omega_rad_s, series.samples_per_period,
-                                     window)
+        values, t, window = signal(series, rows, name)
+        return fourier.per_period(values, t, config.omega_rad_s, series.samples_per_period, window)
 
     return each("F_N"), each("gamma_m_s2")

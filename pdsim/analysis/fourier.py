@@ -18,21 +18,34 @@ from __future__ import annotations
 import numpy as np
 
 
-def fundamental(values: np.ndarray, t_s: np.ndarray, omega_rad_s: float, window_s: float | None = None) -> complex:
-    """Complex fundamental of ``values`` sampled at ``t_s`` (whole periods, even spacing).
+def _weighted(values: np.ndarray, t_s: np.ndarray, omega_rad_s: float, window_s: float | None):
+    """values * e^{-i w t} and the factor a window mean divides by (Eqs. 9-10).
 
-    ``window_s``: None for point samples; the window length for window means
-    over (t - window_s, t].
+    ``window_s``: None for point samples; the window length for window means over
+    (t - window_s, t], whose fundamental is that of the window's centre, damped by sinc(w window / 2).
     """
+    if window_s is None:
+        return values * np.exp(-1j * omega_rad_s * t_s), 1.0
+    centre = t_s - 0.5 * window_s
+    return values * np.exp(-1j * omega_rad_s * centre), np.sinc(0.5 * omega_rad_s * window_s / np.pi)
+
+
+def fundamental(values: np.ndarray, t_s: np.ndarray, omega_rad_s: float, window_s: float | None = None) -> complex:
+    """Complex fundamental of ``values`` sampled at ``t_s`` (whole periods, even spacing)."""
     values = np.asarray(values, dtype=float)
     t = np.asarray(t_s, dtype=float)
     if values.shape != t.shape or values.size == 0:
         raise ValueError("fundamental needs equal, non-empty arrays of values and times")
-    if window_s is None:
-        return complex(np.mean(values * np.exp(-1j * omega_rad_s * t)))
-    half = 0.5 * omega_rad_s * window_s
-    centre = t - 0.5 * window_s
-    return complex(np.mean(values * np.exp(-1j * omega_rad_s * centre)) / np.sinc(half / np.pi))
+    weighted, damping = _weighted(values, t, omega_rad_s, window_s)
+    return complex(np.mean(weighted) / damping)
+
+
+def per_period(values: np.ndarray, t_s: np.ndarray, omega_rad_s: float, samples_per_period: int,
+               window_s: float | None = None) -> np.ndarray:
+    """The fundamental of each whole period of ``values`` (``samples_per_period`` samples each)."""
+    weighted, damping = _weighted(np.asarray(values, dtype=float), np.asarray(t_s, dtype=float), omega_rad_s,
+                                  window_s)
+    return np.mean(weighted.reshape(-1, samples_per_period), axis=1) / damping
 
 
 def amplitude(component: complex) -> float:

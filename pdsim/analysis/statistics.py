@@ -63,17 +63,6 @@ def equilibration_start(values: np.ndarray) -> int:
     return int(t0)
 
 
-def per_period(values: np.ndarray, t_s: np.ndarray, omega_rad_s: float, samples_per_period: int,
-               window_s: float | None = None) -> np.ndarray:
-    """The Eq. (9)-(10) fundamental of each whole period (the same arithmetic as :mod:`pdsim.analysis.fourier`)."""
-    values = np.asarray(values, dtype=float).reshape(-1, samples_per_period)
-    t = np.asarray(t_s, dtype=float).reshape(-1, samples_per_period)
-    if window_s is None:
-        return np.mean(values * np.exp(-1j * omega_rad_s * t), axis=1)
-    centre = t - 0.5 * window_s
-    return np.mean(values * np.exp(-1j * omega_rad_s * centre), axis=1) / np.sinc(0.5 * omega_rad_s * window_s / np.pi)
-
-
 @dataclass(frozen=True)
 class Estimate:
     """A quantity with its correlation-aware standard error."""

@@ -59,3 +59,16 @@ def state_point(config: RunConfig, engine: engines.Engine | None = None) -> dict
 
 def run_key(state: dict) -> str:
     return hashlib.sha256(canonical_json(normalise(state)).encode()).hexdigest()[:KEY_LENGTH]
+
+
+SEED_FIELDS = ("seed",)
+"""What tells independent replicas of one state point apart."""
+
+
+def point_key(config: RunConfig, across: tuple[str, ...] = ()) -> str:
+    """The one definition of a state point: the key of a run's normalised configuration without its
+    seed (runs that differ in seed alone are replicas, pooled), and without the fields ``across``
+    (``("engine",)``: the point two engines are compared at)."""
+    data = {k: v for k, v in config.to_dict().items() if k not in (*SEED_FIELDS, *across)}
+    return run_key(data)
+

@@ -17,6 +17,7 @@ from pathlib import Path
 import pandas as pd
 
 from pdsim.rundir.layout import atomic_write_bytes, atomic_write_text
+from pdsim.campaign.keys import point_key
 from pdsim.campaign.record import Inspection
 from pdsim.campaign.runner import Planned
 
@@ -46,6 +47,8 @@ def table(planned: list[Planned], inspections: dict[str, Inspection]) -> pd.Data
             row.setdefault(name, getattr(config, name))
         row["status"] = inspection.status
         row["key"] = p.key
+        row["point"] = point_key(config)
+        row["engine_point"] = point_key(config, across=("engine",))
         result = inspection.result.to_dict() if inspection.result else {}
         for name in RESULT_COLUMNS:
             row[_result_column(name, p.point.params)] = result.get(name)
@@ -56,23 +59,24 @@ def table(planned: list[Planned], inspections: dict[str, Inspection]) -> pd.Data
         row["start_utc"] = prov.get("start_utc")
         row["error"] = inspection.reason or None
         rows.append(row)
-    rows += pooled_rows(rows, [p.point.params for p in planned])
+    rows += pooled_rows(rows)
     frame = pd.DataFrame(rows)
     for column in frame.columns:
         frame[column] = _uniform(frame[column])
     return frame
 
 
-def pooled_rows(rows: list[dict], params: list[dict]) -> list[dict]:
-    """One ``pooled`` row per state point swept over seeds: the seeds' mean, the standard error of
-    their spread, the pooled correlation-aware error and the larger of the two (``*_err``)."""
+def pooled_rows(rows: list[dict]) -> list[dict]:
+    """One ``pooled`` row per state point (:func:`~pdsim.campaign.keys.point_key`) with several seeds:
+    the seeds' mean, the standard error of their spread, the pooled correlation-aware error and the
+    larger of the two (``*_err``)."""
     from pdsim.analysis import statistics
 
-    if not params or "seed" not in params[0] or len({p["seed"] for p in params}) < 2:
+    groups: dict[str, list[dict]] = {}
+    for row in rows:
+        groups.setdefault(row["point"], []).append(row)
+    if all(len(members) < 2 for members in groups.values()):
         return []
-    groups: dict[tuple, list[dict]] = {}
-    for row, point in zip(rows, params):
-        groups.setdefault(tuple((k, repr(v)) for k, v in point.items() if k != "seed"), []).append(row)
     out = []
     for members in groups.values():
         done = [r for r in members if r["status"] == "complete" and r.get("valid")]

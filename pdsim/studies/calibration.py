@@ -120,7 +120,7 @@ def figure(table: pd.DataFrame, path: Path) -> Path:
 
 
 def main(argv: list[str] | None = None) -> int:
-    parser = argparse.ArgumentParser(prog="python -m pdsim.calibration", description=__doc__.splitlines()[0])
+    parser = argparse.ArgumentParser(prog="python -m pdsim.studies.calibration", description=__doc__.splitlines()[0])
     parser.add_argument("campaigns", nargs="+", type=Path)
     parser.add_argument("--out", type=Path, default=Path("docs/results"), help="directory for table and figure")
     args = parser.parse_args(argv)

@@ -21,6 +21,9 @@ from pdsim.studies.crossval import DEFAULT_PAIR, Row
 
 QUANTITIES = (("m/m_p", "m_over_mp"), ("eta/(m_p/M)", "eta_over_mass_ratio"), ("A_gamma/g", "measured_accel_g"))
 POINT = ("confinement", "frequency_hz", "accel_g")
+"""The columns a comparison row names its point by. Points are told apart by the table's
+``engine_point`` (:func:`pdsim.campaign.keys.point_key` across engines); tables collected before it
+existed (2026-12-17) are grouped by these columns instead, which the crossval campaigns sweep."""
 
 
 def compare(frame: pd.DataFrame, names: tuple[str, str] = DEFAULT_PAIR) -> pd.DataFrame:
@@ -29,7 +32,9 @@ def compare(frame: pd.DataFrame, names: tuple[str, str] = DEFAULT_PAIR) -> pd.Da
     if "status" in pooled.columns:
         pooled = pooled[pooled["status"] == "complete"]  # a point is compared once all its seeds are in
     out = []
-    for point, group in pooled.groupby(list(POINT), sort=False):
+    by = ["engine_point"] if "engine_point" in pooled.columns else list(POINT)
+    for _, group in pooled.groupby(by, sort=False):
+        point = tuple(group.iloc[0][c] for c in POINT)
         by_engine = {row["engine"]: row for _, row in group.iterrows()}
         if not all(n in by_engine for n in names):
             continue
@@ -61,7 +66,7 @@ def markdown(table: pd.DataFrame, names: tuple[str, str] = DEFAULT_PAIR) -> str:
 
 
 def main(argv: list[str] | None = None) -> int:
-    parser = argparse.ArgumentParser(prog="python -m pdsim.compare", description=__doc__.splitlines()[0])
+    parser = argparse.ArgumentParser(prog="python -m pdsim.studies.compare", description=__doc__.splitlines()[0])
     parser.add_argument("table", type=Path, help="CSV or Parquet from pdsim campaign collect (with seeds)")
     parser.add_argument("--out", type=Path, help="markdown file (default: <table>.compare.md)")
     args = parser.parse_args(argv)

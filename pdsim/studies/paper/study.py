@@ -18,6 +18,7 @@ import numpy as np
 import pandas as pd
 
 from pdsim.analysis import statistics
+from pdsim.campaign.table import IDENTITY
 from pdsim.model.config import RunConfig
 from pdsim.model.confinements import CONFINEMENTS
 from pdsim.model.material import Material
@@ -29,8 +30,11 @@ from pdsim.model import drive
 QUANTITIES = ("measured_accel_g", "m_over_mp", "eta_over_mass_ratio", "impulse_fraction_12")
 """Pooled over the seeds of a state point; the first three carry a run's own error (``*_err``)."""
 
-POINT_KEYS = ("confinement", "frequency_hz", "engine", "drive", "target_accel_g", "variant")
-"""What makes a state point: runs that share these are seeds of one point."""
+POINT_KEYS = (*IDENTITY, "target_accel_g", "variant")
+"""What makes a state point of the report: runs that share these are seeds of one point. Coarser than
+a campaign's own point (:func:`pdsim.campaign.keys.point_key`) on purpose: the report pools the
+seeds of one damper and acceleration from several campaigns, whose run lengths differ (adaptive
+runs, Fig. 4's second seed), and tells the model's variants apart by ``variant``."""
 
 _DEFAULT_PRIMARY = PrimarySystem()
 _DEFAULT_MATERIAL = Material()
