@@ -16,7 +16,7 @@ time step, seeds and run length, from per-step costs measured here and now.
    per-run overhead (``--overhead-s``), packed onto ``--workers`` cores longest first.
 
     .venv/bin/python benchmarks/bench_study.py [--target-error 0.01] [--workers 2]
-        [--pilot docs/results/crossval_seeds.csv --pilot runs/.../crossval_8hz_seeds.csv]
+        [--pilot docs/results/tables/crossval_seeds.csv --pilot runs/.../crossval_8hz_seeds.csv]
 
 writes benchmarks/results/study.json and prints the table.
 """

@@ -1,10 +1,10 @@
 """The design guide's figure and table (docs/design.md) from the collected table of
 campaigns/design_glass.toml: m and eta against the fill level, and what they mean for the structure.
 
-    .venv/bin/pdsim campaign collect campaigns/design_glass.toml --out docs/results/design_glass
+    .venv/bin/pdsim campaign collect campaigns/design_glass.toml --out docs/results/tables/design_glass
     .venv/bin/python docs/studies/design_glass.py
 
-writes docs/results/design_glass.png and docs/results/design_glass.md.
+writes docs/results/figures/design_glass.png and docs/results/tables/design_glass.md.
 """
 
 from __future__ import annotations
@@ -21,7 +21,7 @@ import numpy as np  # noqa: E402
 import pandas as pd  # noqa: E402
 
 ROOT = Path(__file__).resolve().parents[2]
-TABLE = ROOT / "docs" / "results" / "design_glass.csv"
+TABLE = ROOT / "docs" / "results" / "tables" / "design_glass.csv"
 CAMPAIGN = ROOT / "campaigns" / "design_glass.toml"
 
 
@@ -66,7 +66,7 @@ def main() -> None:
     fig.suptitle(f"5 mm glass spheres, 40 mm box, M = {M:g} kg, f₀ = {f0:.1f} Hz, driven at "
                  f"{base['frequency_hz']:g} Hz (3 seeds per point)", fontsize=9)
     fig.tight_layout()
-    fig.savefig(TABLE.with_suffix(".png"), dpi=130)
+    fig.savefig(TABLE.parent.parent / "figures" / "design_glass.png", dpi=130)
 
     lines = ["| spheres | m_p (g) | A_γ/g | m/m_p | m (g) | η/(m_p/M) | η (%) | ζ added (%) | mode shift (%) | "
              "rigid m_p shift (%) | errors honest |", "|" + " --- |" * 11]

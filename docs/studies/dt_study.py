@@ -123,9 +123,10 @@ def main(argv=None) -> int:
     if table.empty:
         print("no state point has the paper's dt and others with all seeds in", file=sys.stderr)
         return 1
-    args.out.mkdir(parents=True, exist_ok=True)
-    table.to_csv(args.out / "dt_study.csv", index=False)
-    figure(table, args.out / "dt_study.png")
+    (args.out / "tables").mkdir(parents=True, exist_ok=True)
+    (args.out / "figures").mkdir(parents=True, exist_ok=True)
+    table.to_csv(args.out / "tables" / "dt_study.csv", index=False)
+    figure(table, args.out / "figures" / "dt_study.png")
     n = chosen(table)
     lines = ["| confinement | f (Hz) | A_γ/g | dt | quantity | seeds | value | paper's dt | difference | tolerance "
              "| agree |", "| --- | --- | --- | --- | --- | --- | --- | --- | --- | --- | --- |"]
@@ -142,7 +143,7 @@ def main(argv=None) -> int:
                  + (f" (not: {where})" if where else "") + "; the largest dt at which every point agrees, and "
                  + "every smaller one too: " + (f"contact/{n:g}." if n == n else "none by this rule alone."))
     slopes = trends(table)
-    slopes.to_csv(args.out / "dt_trends.csv", index=False)
+    slopes.to_csv(args.out / "tables" / "dt_trends.csv", index=False)
     lines += ["", "Straight-line fits over all six time steps (value = a + b dt/t_c), and the shift they predict "
               "at t_c/10 against the paper's dt:", "",
               "| confinement | f (Hz) | A_γ/g | quantity | slope b | b / σ_b | shift at t_c/10 |",
@@ -155,7 +156,7 @@ def main(argv=None) -> int:
     worst = float((first["slope"] / first["slope_err"]).abs().max())
     lines.append(f"\nThe largest |b / σ_b| is {worst:.1f}: " + ("no point shows a trend with the time step."
                  if worst < 2 else "at least one point shows a trend with the time step."))
-    (args.out / "dt_study.md").write_text("\n".join(lines) + "\n")
+    (args.out / "tables" / "dt_study.md").write_text("\n".join(lines) + "\n")
     print("\n".join(lines))
     return 0
 

@@ -4,7 +4,7 @@
 
 Reads crossval_seeds.toml and crossval_q2d_6g_more.toml (seeds 1-12, t_c/50), crossval_q2d_6g_24more.toml
 (seeds 13-36, both engines, t_c/20) and crossval_q2d_6g_24more_dt50.toml (seeds 13-36, native, t_c/50);
-writes docs/results/crossval_q2d_6g_36seeds.json and prints the tables of docs/crossval.md.
+writes docs/results/tables/crossval_q2d_6g_36seeds.json and prints the tables of docs/crossval.md.
 """
 
 from __future__ import annotations
@@ -72,7 +72,7 @@ def main() -> int:
         key = f"{lo}-{hi}"
         print(f"| {key} | " + " | ".join(f"{r['windows'][key][0]:.3f} ± {r['windows'][key][1]:.3f}"
                                          for r in record.values() if isinstance(r, dict)) + " |")
-    out = ROOT / "docs" / "results" / "crossval_q2d_6g_36seeds.json"
+    out = ROOT / "docs" / "results" / "tables" / "crossval_q2d_6g_36seeds.json"
     out.write_text(json.dumps(record, indent=1) + "\n")
     print(f"\nrecord: {out}")
     return 0

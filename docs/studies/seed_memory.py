@@ -4,7 +4,7 @@
 
 Prints each seed's m/m_p per window (from the per-period fundamentals of Eqs. 9-10), the correlation
 across seeds between windows, and the spread across seeds against the spread within a seed;
-writes docs/results/<campaign>_memory.json.
+writes docs/results/tables/<campaign>_memory.json.
 """
 
 from __future__ import annotations
@@ -50,7 +50,7 @@ def main() -> int:
     for seed, row in zip(runs["seed"], w):
         print(f"seed {seed:3d}: " + " ".join(f"{v:.3f}" for v in row))
     print(json.dumps({k: v for k, v in record.items() if k != "m_over_mp_by_seed_and_window"}, indent=1))
-    out = ROOT / "docs" / "results" / f"{args.campaign.stem}_memory.json"
+    out = ROOT / "docs" / "results" / "tables" / f"{args.campaign.stem}_memory.json"
     out.write_text(json.dumps(record, indent=1) + "\n")
     print(f"record: {out}")
     return 0

@@ -47,8 +47,8 @@ def cmd_figure(args: argparse.Namespace) -> int:
 
 def configure_report(report: argparse.ArgumentParser) -> None:
     report.add_argument("campaigns", nargs="+", type=Path, help=SOURCES_HELP)
-    report.add_argument("--out", default="docs/results", help="directory of report.html and the figures "
-                        "(default docs/results)")
+    report.add_argument("--out", default="report", help="directory of report.html, claims.md and the figures "
+                        "(default report/ here; the shipped report is docs/results/report)")
     report.set_defaults(func=cmd_report)
 
 

@@ -122,23 +122,25 @@ def figure(table: pd.DataFrame, path: Path) -> Path:
 def main(argv: list[str] | None = None) -> int:
     parser = argparse.ArgumentParser(prog="python -m pdsim.studies.calibration", description=__doc__.splitlines()[0])
     parser.add_argument("campaigns", nargs="+", type=Path)
-    parser.add_argument("--out", type=Path, default=Path("docs/results"), help="directory for table and figure")
+    parser.add_argument("--out", type=Path, default=Path("docs/results"), help="results directory: the tables go "
+                        "into its tables/, the figure into its figures/ (default docs/results)")
     args = parser.parse_args(argv)
     frame = study(args.campaigns)
     if frame.empty:
         print("no finished runs", file=sys.stderr)
         return 1
     table = calibration(frame)
-    args.out.mkdir(parents=True, exist_ok=True)
-    stem = args.out / "calibration"
-    frame.to_csv(stem.with_name("calibration_runs.csv"), index=False)
-    table.to_csv(stem.with_suffix(".csv"), index=False)
-    figure(table, stem.with_suffix(".png"))
+    tables, figures = args.out / "tables", args.out / "figures"
+    tables.mkdir(parents=True, exist_ok=True)
+    figures.mkdir(parents=True, exist_ok=True)
+    frame.to_csv(tables / "calibration_runs.csv", index=False)
+    table.to_csv(tables / "calibration.csv", index=False)
+    figure(table, figures / "calibration.png")
     with pd.option_context("display.width", 200, "display.max_columns", 20):
         print(table[["confinement", "accel_g", "seeds", "estimator", "m_seed_sd", "m_median_err", "m_z_spread",
                      "m_within_1sigma", "eta_seed_sd", "eta_median_err", "eta_z_spread",
                      "eta_within_1sigma"]].round(4).to_string(index=False))
-    print(json.dumps({"written": [str(stem.with_suffix(s)) for s in (".csv", ".png")]}))
+    print(json.dumps({"written": [str(tables / "calibration.csv"), str(figures / "calibration.png")]}))
     return 0
 
 
