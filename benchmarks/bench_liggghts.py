@@ -31,7 +31,7 @@ import tempfile
 import time
 from pathlib import Path
 
-from pdsim.engines.liggghts import deck, engine as liggghts
+from pdsim.engines.liggghts import deck, engine as liggghts, output
 from pdsim import engines, model
 from pdsim.model import timestep
 from pdsim.model.config import RunConfig
@@ -58,7 +58,7 @@ def us_per_step(config: RunConfig, workdir: Path) -> float:
     """Drive-phase microseconds per step of one LIGGGHTS run of ``config``."""
     run_dir = RunDir(workdir)
     engines.get("liggghts").run(model.setup(config), run_dir)
-    seconds, steps = liggghts.loop_times(run_dir)[-1]
+    seconds, steps = output.loop_times(run_dir)[-1]
     return 1e6 * seconds / steps
 
 

@@ -9,7 +9,7 @@ import pandas as pd
 import pytest
 
 from campaign_util import cli, output_dir
-from pdsim.analysis import adaptive, stopping
+from pdsim.analysis import stopping
 from pdsim import engines
 from pdsim.errors import ConfigError
 from pdsim.rundir.layout import RunDir

@@ -11,7 +11,7 @@ import pytest
 
 from pdsim.cli.main import main
 from pdsim.errors import ReadError
-from pdsim.studies.paper import claims, figures, report, study
+from pdsim.studies.paper import claims, figures, report, study, verdicts
 
 DATA = Path(__file__).parent / "data" / "paper"
 TABLES = [DATA / "tiny_160.csv", DATA / "tiny_8.csv"]
@@ -143,7 +143,7 @@ def test_the_report_states_a_verdict_for_every_claim(tmp_path):
     assert skipped == [] and len(files) == 12
     text = page.read_text()
     assert text.count("data:image/png;base64,") == 6
-    found = report.verdicts(loaded)
+    found = verdicts.verdicts(loaded)
     assert all(v.verdict in ("agrees", "partly", "disagrees", "inconclusive", "not tested") for v in found)
     assert all(v.finding for v in found)
     # the kinematic variant is in the runs, so the coupling claim is tested, not skipped

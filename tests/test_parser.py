@@ -9,7 +9,7 @@ import numpy as np
 import pytest
 
 from pdsim import analysis, model
-from pdsim.engines.liggghts import engine as liggghts
+from pdsim.engines.liggghts import output
 from pdsim.model.config import RunConfig
 from pdsim.errors import ReadError
 from pdsim.rundir.layout import RunDir
@@ -33,7 +33,7 @@ def config():
 
 
 def test_parses_the_real_run(run_dir, config):
-    series = liggghts.read_series(run_dir, model.setup(config))
+    series = output.read_series(run_dir, model.setup(config))
     s = config.samples_per_period
     assert len(series) == (config.transient + config.periods) * s
     t = series.column("t_s")
@@ -49,7 +49,7 @@ def test_parses_the_real_run(run_dir, config):
 
 
 def test_round_trip_through_npz(run_dir, config, tmp_path):
-    series = liggghts.read_series(run_dir, model.setup(config))
+    series = output.read_series(run_dir, model.setup(config))
     series.save(tmp_path / "ts.npz")
     back = TimeSeries.load(tmp_path / "ts.npz")
     assert back.frame.equals(series.frame) and back.window_columns == series.window_columns
@@ -59,7 +59,7 @@ def test_a_truncated_last_line_is_an_error_naming_the_file(run_dir, config):
     text = run_dir.samples.read_text()
     run_dir.samples.write_text(text[: len(text) - 40])  # cut the last line in the middle
     with pytest.raises(ReadError, match="samples.txt") as err:
-        liggghts.read_series(run_dir, model.setup(config))
+        output.read_series(run_dir, model.setup(config))
     assert "truncated" in str(err.value)
 
 
@@ -67,7 +67,7 @@ def test_missing_rows_are_an_error(run_dir, config):
     lines = run_dir.samples.read_text().splitlines(keepends=True)
     run_dir.samples.write_text("".join(lines[:-5]))
     with pytest.raises(ReadError, match="expected"):
-        liggghts.read_series(run_dir, model.setup(config))
+        output.read_series(run_dir, model.setup(config))
 
 
 def test_garbage_is_an_error(run_dir, config):
@@ -75,21 +75,21 @@ def test_garbage_is_an_error(run_dir, config):
     lines[10] = " ".join(["x"] * 10) + "\n"
     run_dir.samples.write_text("".join(lines))
     with pytest.raises(ReadError, match="line 11 is not numeric"):
-        liggghts.read_series(run_dir, model.setup(config))
+        output.read_series(run_dir, model.setup(config))
 
 
 def test_a_run_that_never_started_the_drive_is_an_error(run_dir, config):
     run_dir.stdout.write_text("LIGGGHTS (Version ...)\n")
     with pytest.raises(ReadError, match="PDSIM_DRIVE_START"):
-        liggghts.read_series(run_dir, model.setup(config))
+        output.read_series(run_dir, model.setup(config))
 
 
 def test_a_missing_file_is_an_error(tmp_path, config):
     with pytest.raises(ReadError, match="does not exist"):
-        liggghts.read_series(RunDir(tmp_path), model.setup(config))
+        output.read_series(RunDir(tmp_path), model.setup(config))
 
 
 def test_loop_times_are_settling_then_drive(run_dir, config):
-    (settle_s, settle_steps), (drive_s, drive_steps) = liggghts.loop_times(run_dir)
+    (settle_s, settle_steps), (drive_s, drive_steps) = output.loop_times(run_dir)
     assert settle_steps == timestep.time_grid(config).settle_steps and drive_steps == timestep.time_grid(config).drive_steps
     assert 0 < settle_s < drive_s

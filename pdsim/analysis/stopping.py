@@ -15,7 +15,6 @@ analyses); the analysis uses :func:`analysed` to see the periods it actually ran
 
 from __future__ import annotations
 
-import math
 
 from pdsim.analysis import statistics
 from pdsim.model.config import RunConfig

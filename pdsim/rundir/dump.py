@@ -25,7 +25,7 @@ from pdsim.model import geometry
 from pdsim.errors import ReadError
 from pdsim.rundir import frames
 from pdsim.rundir.frames import Frame
-from pdsim.rundir.layout import atomic_write, atomic_write_text
+from pdsim.rundir.layout import atomic_write_text
 
 TEXT_NAME = "particles.dump"
 SERIES_NAME = "bed.pvd"

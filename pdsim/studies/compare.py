@@ -16,7 +16,6 @@ from pathlib import Path
 
 import pandas as pd
 
-from pdsim import engines
 from pdsim.studies.crossval import DEFAULT_PAIR, Row
 
 QUANTITIES = (("m/m_p", "m_over_mp"), ("eta/(m_p/M)", "eta_over_mass_ratio"), ("A_gamma/g", "measured_accel_g"))

@@ -29,7 +29,7 @@ from pdsim.analysis import statistics
 from pdsim.model.config import RunConfig
 from pdsim.errors import ConfigError
 from pdsim.run import replicas
-from pdsim.rundir.layout import RunDir, claim_directory, write_json
+from pdsim.rundir.layout import RunDir, claim_directory
 from pdsim.model import drive, timestep
 
 SIGMAS = 3.0

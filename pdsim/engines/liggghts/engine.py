@@ -3,17 +3,16 @@
 Three separate steps, as in ASE's file-I/O calculators: :func:`pdsim.engines.liggghts.deck.render`
 turns the model into deck text and :meth:`pdsim.rundir.layout.RunDir.prepare`
 writes it, :func:`execute` launches LIGGGHTS in the run directory and watches
-its screen output for progress, :func:`read_series` parses the samples into
-the common :class:`~pdsim.rundir.timeseries.TimeSeries`. A run is complete only
-when LIGGGHTS exits 0 *and* printed the deck's sentinel. Nothing outside this
-module reads LIGGGHTS's formats.
+its screen output for progress, :func:`~.output.read_series` parses the samples
+into the common :class:`~pdsim.rundir.timeseries.TimeSeries`. A run is complete
+only when LIGGGHTS exits 0 *and* printed the deck's sentinel. Nothing outside
+this engine reads LIGGGHTS's formats (:mod:`.output`).
 """
 
 from __future__ import annotations
 
 import hashlib
 import logging
-import math
 import os
 import re
 import shlex
@@ -26,15 +25,13 @@ from dataclasses import dataclass
 from functools import lru_cache
 from pathlib import Path
 
-import numpy as np
-
 from pdsim.engines.liggghts import deck
+from pdsim.engines.liggghts.output import ENGINE_NAME, loop_times, read_frames, read_series
 from pdsim.engines.registry import EngineOutput, ProgressFn
-from pdsim.errors import ConfigError, EngineNotFound, ReadError, RunFailed
+from pdsim.errors import ConfigError, EngineNotFound, RunFailed
 from pdsim.model.build import Setup
 from pdsim.rundir.layout import RunDir
 from pdsim.signals import kill_with_parent
-from pdsim.rundir.timeseries import SAMPLE_FIELDS, TimeSeries, from_samples
 
 log = logging.getLogger(__name__)
 
@@ -129,7 +126,7 @@ class Profile:
 class LiggghtsEngine:
     """The reference engine: Debian's LIGGGHTS 3.8.0 on a Jinja-rendered deck."""
 
-    name = "liggghts"
+    name = ENGINE_NAME
     stops_early = False
 
     def stop_all(self) -> None:
@@ -268,102 +265,3 @@ def _stop(proc: subprocess.Popen) -> None:
         except ProcessLookupError:
             pass
         proc.wait()
-
-
-def _markers(run_dir: RunDir, names: tuple[str, ...]) -> dict[str, list[str]]:
-    """Fields after the first line of each of ``names`` the deck printed, from one read of stdout."""
-    found: dict[str, list[str]] = {}
-    for line in run_dir.stdout.read_text(errors="replace").splitlines():
-        name, _, rest = line.partition(" ")
-        if name in names and name not in found:
-            found[name] = rest.split()
-    for name in names:
-        if name not in found:
-            raise ReadError(run_dir.stdout, f"no {name} line: the run never got there")
-    return found
-
-
-_LOOP = re.compile(r"^Loop time of ([-+0-9.eE]+) on \d+ procs for (\d+) steps")
-
-
-def loop_times(run_dir: RunDir) -> list[tuple[float, int]]:
-    """(seconds, steps) of each ``run`` the engine timed, in order: settling, then the drive.
-
-    The engine's own loop timer excludes start-up and set-up, so seconds/steps is the cost
-    of a time step itself.
-    """
-    found = []
-    for line in run_dir.stdout.read_text(errors="replace").splitlines():
-        match = _LOOP.match(line)
-        if match:
-            found.append((float(match.group(1)), int(match.group(2))))
-    return found
-
-
-def _drive_start(fields: list[str], run_dir: RunDir) -> tuple[int, float, float]:
-    try:
-        return int(fields[0]), float(fields[1]), float(fields[2])
-    except (IndexError, ValueError) as err:
-        raise ReadError(run_dir.stdout, f"malformed drive-start line {fields!r}") from err
-
-
-def read_samples(path: Path, expected_rows: int) -> np.ndarray:
-    """The raw sample table (rows x fields); any malformed or missing row is an error."""
-    path = Path(path)
-    if not path.exists():
-        raise ReadError(path, "file does not exist")
-    rows = []
-    with open(path) as handle:
-        for number, line in enumerate(handle, start=1):
-            if line.startswith("#") or not line.strip():
-                continue
-            fields = line.split()
-            if len(fields) != len(SAMPLE_FIELDS) or not line.endswith("\n"):
-                raise ReadError(
-                    path, f"line {number} has {len(fields)} fields, expected {len(SAMPLE_FIELDS)} (truncated?)"
-                )
-            try:
-                rows.append([float(f) for f in fields])
-            except ValueError as err:
-                raise ReadError(path, f"line {number} is not numeric: {line.strip()!r}") from err
-    if len(rows) != expected_rows:
-        raise ReadError(path, f"{len(rows)} samples, expected {expected_rows} (the run stopped early?)")
-    return np.array(rows, dtype=float)
-
-
-def read_series(run_dir: RunDir, setup: Setup) -> TimeSeries:
-    """Parse the samples of a finished run into the common time series."""
-    k = setup.time.steps_per_sample
-    n = setup.time.drive_samples
-    raw = read_samples(run_dir.samples, n)
-    markers = _markers(run_dir, ("PDSIM_DRIVE_START", "PDSIM_SETTLED"))
-    step0, z0, zdot0 = _drive_start(markers["PDSIM_DRIVE_START"], run_dir)
-    # the deck starts the drive at the model's state; a deck that did not is not this run's
-    drive = setup.drive
-    if step0 != setup.time.settle_steps or not (math.isclose(z0, drive.z0_m, rel_tol=1e-9, abs_tol=1e-12)
-                                                and math.isclose(zdot0, drive.v0_m_s, rel_tol=1e-9, abs_tol=1e-12)):
-        raise ReadError(run_dir.stdout, f"the drive started at step {step0}, z {z0!r}, z' {zdot0!r}; the model "
-                        f"says step {setup.time.settle_steps}, z {drive.z0_m!r}, z' {drive.v0_m_s!r}")
-    steps = raw[:, 0].astype(np.int64)
-    expected = step0 + k * np.arange(1, n + 1)
-    if not np.array_equal(steps, expected):
-        bad = int(np.flatnonzero(steps != expected)[0])
-        raise ReadError(run_dir.samples, f"sample {bad + 1} is at step {steps[bad]}, expected {expected[bad]}")
-    settle_ke = float(markers["PDSIM_SETTLED"][0])
-    return from_samples(setup, dict(zip(SAMPLE_FIELDS, raw.T)), engine=LiggghtsEngine.name,
-                        extra_meta={"settle_ke_J": settle_ke})
-
-
-def read_frames(run_dir: RunDir, recorder) -> None:
-    """Hand the frames LIGGGHTS dumped to ``recorder``, and remove the raw dump (pdsim rewrites it)."""
-    from pdsim.rundir import dump
-
-    raw = run_dir.raw_dump
-    shots = dump.frames_from_text(raw, recorder.dt_s, recorder.schedule.first_step)
-    expected = recorder.schedule.steps
-    got = np.array([f.step for f in shots], dtype=np.int64)
-    if not np.array_equal(got, expected):
-        raise ReadError(raw, f"frames at steps {got[:3].tolist()}..., expected {expected[:3].tolist()}... "
-                        f"({len(got)} of {len(expected)})")
-    recorder.frames.extend(shots)  # read with the recorder's step and time origin: nothing to convert
-    raw.unlink()
