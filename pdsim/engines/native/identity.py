@@ -16,9 +16,10 @@ EQUIVALENT = {
     # particle frames (pdsim run --dump-every): calls into the kernel may also end on frame steps,
     # which are sample steps; the series are identical (test_native_identity)
     "76e0f5e97b576df5": "2e44640612d10c8e",
-    # the package in layers: the engine's modules import from their new places, and the engine class
-    # declares its capabilities (stops_early, stop_all); the kernels are unchanged (test_native_identity)
-    "ab855768d52443b1": "76e0f5e97b576df5",
+    # the package in layers: the engine's modules import from their new places, the engine class
+    # declares its capabilities (stops_early, stop_all, warm_up) and the kernels' compile step can say
+    # it is compiling; the kernels themselves are unchanged but for docstrings (test_native_identity)
+    "906a746f9dd71df7": "76e0f5e97b576df5",
 }
 """digest -> the earlier digest whose numbers it reproduces (the key a run keeps)."""
 
