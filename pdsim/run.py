@@ -23,7 +23,8 @@ from pdsim.rundir import dump, frames
 from pdsim.model.config import RunConfig
 from pdsim.progress import Count
 from pdsim.errors import ConfigError, ReadError
-from pdsim.rundir.layout import RunDir, atomic_write_bytes, write_json
+from pdsim.rundir import layout
+from pdsim.rundir.layout import RunDir, WorkdirRefused, atomic_write_bytes, write_json
 from pdsim.rundir.timeseries import TimeSeries
 
 log = logging.getLogger(__name__)
@@ -61,6 +62,14 @@ def simulate(config: RunConfig, workdir: Path | str | None = None, *, seeds: int
 
 
 def _simulate_one(config: RunConfig, workdir: Path, progress, engine, overwrite: bool, dump_every: int | None):
+    with layout.hold(workdir) as mine:
+        if not mine:
+            raise WorkdirRefused(f"workdir {workdir} is being run by another pdsim process; wait for it to "
+                                 "finish, or use another directory")
+        return _run_held(config, workdir, progress, engine, overwrite, dump_every)
+
+
+def _run_held(config: RunConfig, workdir: Path, progress, engine, overwrite: bool, dump_every: int | None):
     setup = model.setup(config)
     recorder = None if dump_every is None else frames.Recorder(frames.schedule(setup.time, dump_every),
                                                                setup.time.dt_s)

@@ -21,18 +21,15 @@ runner was killed, is *pending*.
 
 from __future__ import annotations
 
-import fcntl
 import json
 import math
-import os
-from contextlib import contextmanager
 from dataclasses import dataclass
 from pathlib import Path
 
 from pdsim.analysis.result import Result
 from pdsim.model.config import RunConfig
 from pdsim.errors import ConfigError
-from pdsim.rundir.layout import RunDir, write_json
+from pdsim.rundir.layout import LOCK, RunDir, hold, is_held, write_json
 from pdsim.campaign.errors import RecordMismatch
 from pdsim.campaign.keys import normalise, run_key
 from pdsim.model import timestep
@@ -82,7 +79,7 @@ class RunRecord:
 
     @property
     def lock_file(self) -> Path:
-        return self.path / ".lock"
+        return self.path / LOCK
 
 
 @dataclass(frozen=True)
@@ -179,34 +176,14 @@ def read_provenance(record: RunRecord) -> dict | None:
     return data if isinstance(data, dict) else None
 
 
-@contextmanager
 def locked(record: RunRecord):
-    """Hold the run's lock for the body; yields False (and holds nothing) if another process has it.
-
-    flock is released by the kernel when its holder dies, even by SIGKILL, so
-    a killed run never stays 'running'.
-    """
-    record.path.mkdir(parents=True, exist_ok=True)
-    fd = os.open(record.lock_file, os.O_RDWR | os.O_CREAT, 0o644)
-    try:
-        try:
-            fcntl.flock(fd, fcntl.LOCK_EX | fcntl.LOCK_NB)
-        except BlockingIOError:
-            yield False
-            return
-        try:
-            yield True
-        finally:
-            fcntl.flock(fd, fcntl.LOCK_UN)
-    finally:
-        os.close(fd)
+    """Hold the run directory's lock for the body (:func:`pdsim.rundir.layout.hold`); yields False
+    (and holds nothing) if another process has it."""
+    return hold(record.path)
 
 
 def is_locked(record: RunRecord) -> bool:
-    if not record.lock_file.exists():
-        return False
-    with locked(record) as mine:
-        return not mine
+    return is_held(record.path)
 
 
 def inspect(record: RunRecord) -> Inspection:

@@ -10,6 +10,7 @@
     <run>/result.json        the analysis, written last: its presence marks a finished run
     <run>/dump/              particle output for ParaView and OVITO (``--dump-every``; :mod:`pdsim.rundir.dump`)
     <run>/.pdsim-run         written first: this directory is pdsim's (see :meth:`RunDir.claim`)
+    <run>/.lock              held (flock) by the process running it: one run per directory at a time
 
 Every file pdsim writes goes through a temporary file and a rename, so a
 killed run never leaves a half-written file under a final name.
@@ -17,10 +18,14 @@ killed run never leaves a half-written file under a final name.
 
 from __future__ import annotations
 
+import errno
+import fcntl
 import json
 import os
 import shutil
 import tempfile
+import threading
+from contextlib import contextmanager
 from dataclasses import dataclass
 from datetime import datetime, timezone
 from pathlib import Path
@@ -102,6 +107,86 @@ class WorkdirRefused(PdsimError):
     """The run directory cannot be used as asked (bad input: nothing was launched)."""
 
 
+LOCK = ".lock"
+"""Held with flock by the process running in the directory. The kernel releases it when its holder
+dies, even by SIGKILL, so a killed run never stays 'running'."""
+
+_held: dict[str, tuple[int, int]] = {}
+"""Locks this process holds: path -> (file descriptor, depth). Re-entrant, so that a campaign worker
+holding its run's directory can call :func:`pdsim.run.simulate`, which takes it too."""
+_held_guard = threading.Lock()
+
+
+def _open_lock(path: Path, flags: int) -> int:
+    try:
+        return os.open(Path(path) / LOCK, flags | os.O_NOFOLLOW, 0o644)
+    except OSError as err:
+        if err.errno == errno.ELOOP:
+            raise WorkdirRefused(f"{Path(path) / LOCK} is a symbolic link; pdsim does not follow it "
+                                 "(remove it)") from None
+        raise
+
+
+@contextmanager
+def hold(path: Path):
+    """Hold the directory's lock for the body; yields False (and holds nothing) if another process
+    holds it. The lock file is opened without following a symbolic link (one could point anywhere)."""
+    key = str(Path(path).resolve())
+    with _held_guard:
+        if key in _held:
+            fd, depth = _held[key]
+            _held[key] = (fd, depth + 1)
+            mine = None
+        else:
+            mine = False
+    if mine is None:
+        try:
+            yield True
+        finally:
+            with _held_guard:
+                fd, depth = _held[key]
+                _held[key] = (fd, depth - 1)
+        return
+    Path(path).mkdir(parents=True, exist_ok=True)
+    fd = _open_lock(path, os.O_RDWR | os.O_CREAT)
+    try:
+        try:
+            fcntl.flock(fd, fcntl.LOCK_EX | fcntl.LOCK_NB)
+        except BlockingIOError:
+            yield False
+            return
+        with _held_guard:
+            _held[key] = (fd, 1)
+        try:
+            yield True
+        finally:
+            with _held_guard:
+                del _held[key]
+            fcntl.flock(fd, fcntl.LOCK_UN)
+    finally:
+        os.close(fd)
+
+
+def is_held(path: Path) -> bool:
+    """Whether some process (this one included) holds the directory's lock. Writes nothing and creates
+    nothing, so it works on read-only storage."""
+    if str(Path(path).resolve()) in _held:
+        return True
+    try:
+        fd = _open_lock(path, os.O_RDONLY)
+    except (FileNotFoundError, NotADirectoryError, WorkdirRefused):
+        return False
+    try:
+        try:
+            fcntl.flock(fd, fcntl.LOCK_SH | fcntl.LOCK_NB)
+        except BlockingIOError:
+            return True
+        fcntl.flock(fd, fcntl.LOCK_UN)
+        return False
+    finally:
+        os.close(fd)
+
+
 def claim_directory(path: Path, finished: str, overwrite: bool, own: tuple[str, ...],
                     flag: str = "--workdir", how_to_overwrite: str = "give --overwrite") -> None:
     """Make ``path`` pdsim's, or refuse, before anything is written or launched.
@@ -114,7 +199,11 @@ def claim_directory(path: Path, finished: str, overwrite: bool, own: tuple[str, 
     path = Path(path)
     if path.exists() and not path.is_dir():
         raise WorkdirRefused(f"{flag} {path} is a file, not a directory")
-    entries = sorted(p.name for p in path.iterdir()) if path.is_dir() else []
+    # the lock is made by whoever holds the directory, before it is claimed
+    entries = sorted(p.name for p in path.iterdir() if p.name != LOCK) if path.is_dir() else []
+    if MARKER in entries and is_held(path) and str(path.resolve()) not in _held:
+        raise WorkdirRefused(f"{flag} {path} is being run by another pdsim process; wait for it to finish, "
+                             "or use another directory")
     if entries and MARKER not in entries:
         shown = ", ".join(entries[:4]) + (", ..." if len(entries) > 4 else "")
         raise WorkdirRefused(f"{flag} {path} is not empty ({shown}) and is not a pdsim directory; give a new "
