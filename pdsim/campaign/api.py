@@ -33,10 +33,11 @@ class Campaign:
     def output_dir(self) -> Path:
         return self.spec.output_dir
 
-    def _planned(self):
+    def _planned(self, run_programs: bool = False):
+        # inspecting (plan, status, table) runs no program the file names; only run() does
         from pdsim.campaign.runner import plan
 
-        return plan(self.spec, self.points)
+        return plan(self.spec, self.points, run_programs=run_programs)
 
     def plan(self):
         """A DataFrame, one row per run in the file's order: swept values, ``label``, ``key``, ``status``
@@ -62,9 +63,10 @@ class Campaign:
             retry_failed: bool = False):
         """Run what is not complete (``workers`` processes here, or a dask ``scheduler``); returns the
         runner's summary. Progress goes to stderr; an interrupt keeps every finished run."""
-        from pdsim.campaign.runner import run
+        from pdsim.campaign.runner import run, say_programs
 
-        return run(self.spec, self._planned(), executor=executor, workers=workers, scheduler=scheduler,
+        say_programs(self.spec, self.points)
+        return run(self.spec, self._planned(run_programs=True), executor=executor, workers=workers, scheduler=scheduler,
                    retry_failed=retry_failed)
 
     def table(self, pooled: bool = False):

@@ -44,14 +44,18 @@ def canonical_json(value) -> str:
     return json.dumps(value, sort_keys=True, separators=(",", ":"), allow_nan=False)
 
 
-def state_point(config: RunConfig, engine: engines.Engine | None = None) -> dict:
-    """Everything that defines a run, normalised: what ``state.json`` holds and the key hashes."""
+def state_point(config: RunConfig, engine: engines.Engine | None = None, run_programs: bool = True) -> dict:
+    """Everything that defines a run, normalised: what ``state.json`` holds and the key hashes.
+
+    ``run_programs=False``: an engine whose version only a program it runs can tell (LIGGGHTS) gets
+    ``engine_version`` None (:func:`pdsim.campaign.runner.plan` then uses the recorded versions)."""
     engine = engine or engines.get(config.engine)
+    version = engine.version() if run_programs else engines.version_without_running(engine)
     return normalise(
         {
             "config": config.to_dict(),
             "engine": engine.name,
-            "engine_version": engine.version(),
+            "engine_version": version,
             "inputs_digest": engine.inputs_digest(model.setup(config)),
         }
     )

@@ -10,6 +10,7 @@ so a rerun after any interruption repeats only what has no valid result.
 
 from __future__ import annotations
 
+import json
 import os
 import sys
 from collections import Counter
@@ -20,7 +21,8 @@ from pdsim.campaign import provenance
 from pdsim.campaign.display import CampaignDisplay
 from pdsim.campaign.execute import BUSY, INTERRUPTED, SKIPPED, Outcome, finish_record
 from pdsim.campaign.keys import run_key, state_point
-from pdsim.campaign.record import COMPLETE, DAMAGED, FAILED, PENDING, RUNNING, Inspection, RunRecord, first_line, inspect, write_state
+from pdsim.campaign.record import (COMPLETE, DAMAGED, FAILED, PENDING, RUNNING, Inspection, RunRecord, first_line,
+                                   inspect, write_state)
 from pdsim.campaign.spec import Campaign, Point
 
 
@@ -42,6 +44,9 @@ class Planned:
     state: dict
     key: str
     record: RunRecord
+    version_checked: bool = True
+    """False when the engine was not asked its version (an inspecting command) and the run was matched
+    to its recorded run directory by everything else (or, with none recorded, is pending)."""
 
     @property
     def label(self) -> str:
@@ -53,13 +58,61 @@ def engine_for(campaign: Campaign, name: str) -> engines.Engine:
     return engines.get(name, **campaign.profiles.get(name, {}))
 
 
-def plan(campaign: Campaign, points: list[Point]) -> list[Planned]:
+def plan(campaign: Campaign, points: list[Point], run_programs: bool = True) -> list[Planned]:
+    """Every point's state point, key and record.
+
+    ``run_programs=False`` (status, collect, reanalyse, the report: commands that inspect a campaign,
+    perhaps one someone sent): no program the campaign names is executed. An engine whose version
+    only its binary can tell is then not asked: the versions recorded in the campaign's run
+    directories stand in for it, and its runs are marked unchecked.
+    """
+    versions = None
     out = []
     for point in points:
-        state = state_point(point.config, engine_for(campaign, point.config.engine))
-        key = run_key(state)
-        out.append(Planned(point, state, key, RunRecord.at(campaign.runs_dir, key)))
+        state = state_point(point.config, engine_for(campaign, point.config.engine), run_programs)
+        if state["engine_version"] is not None:
+            key = run_key(state)
+            out.append(Planned(point, state, key, RunRecord.at(campaign.runs_dir, key)))
+            continue
+        if versions is None:
+            versions = _recorded_versions(campaign)
+        candidates = [{**state, "engine_version": v} for v in versions.get(state["engine"], [])]
+        found = [c for c in candidates if (campaign.runs_dir / run_key(c)).is_dir()]
+        if found:
+            state = max(found, key=lambda c: (campaign.runs_dir / run_key(c) / "result.json").exists())
+            key = run_key(state)
+        elif candidates:
+            state = candidates[0]
+            key = run_key(state)
+        else:
+            key = "unchecked-" + run_key(state)[:8]
+        out.append(Planned(point, state, key, RunRecord.at(campaign.runs_dir, key), version_checked=False))
     return out
+
+
+def _recorded_versions(campaign: Campaign) -> dict[str, list[str]]:
+    """engine -> the engine versions its runs under the campaign's output were recorded with (in their
+    ``state.json``), the most frequent first: an inspecting command's stand-in for asking the engine."""
+    counts: dict[str, Counter] = {}
+    runs = campaign.runs_dir
+    for path in sorted(runs.iterdir()) if runs.is_dir() else []:
+        try:
+            state = json.loads((path / "state.json").read_text())
+            engine, version = state["engine"], state["engine_version"]
+        except (OSError, ValueError, KeyError, TypeError):
+            continue
+        if isinstance(engine, str) and isinstance(version, str):
+            counts.setdefault(engine, Counter())[version] += 1
+    return {engine: [v for v, _ in c.most_common()] for engine, c in counts.items()}
+
+
+def say_programs(campaign: Campaign, points: list[Point], stream=None) -> None:
+    """Before a command that runs the campaign's engines: which programs they will execute."""
+    stream = stream or sys.stderr
+    for name in sorted({p.config.engine for p in points}):
+        program = engines.program(engine_for(campaign, name))
+        if program:
+            print(f"pdsim: the {name} runs of {campaign.path.name} execute {program}", file=stream, flush=True)
 
 
 def survey(planned: list[Planned]) -> dict[str, Inspection]:

@@ -64,12 +64,16 @@ def configure(campaign: argparse.ArgumentParser) -> None:
     p.set_defaults(func=cmd_verify)
 
 
-def _load(path: str):
+def _load(path: str, run_programs: bool = False):
+    """The campaign and its planned runs. Only a command that runs the campaign's engines
+    (``run_programs``) executes a program the file names, after saying which."""
     from pdsim.campaign import spec
-    from pdsim.campaign.runner import plan
+    from pdsim.campaign.runner import plan, say_programs
 
     campaign, points = spec.load(path)
-    return campaign, plan(campaign, points)
+    if run_programs:
+        say_programs(campaign, points)
+    return campaign, plan(campaign, points, run_programs=run_programs)
 
 
 def cmd_run(args: argparse.Namespace) -> int:
@@ -83,7 +87,7 @@ def cmd_run(args: argparse.Namespace) -> int:
         raise ConfigError("--connect-timeout", f"must be a positive number of seconds, got {args.connect_timeout}")
     from pdsim.campaign.runner import describe, run, survey
 
-    campaign, planned = _load(args.file)
+    campaign, planned = _load(args.file, run_programs=True)
     print(f"campaign {campaign.path.name}: {len(planned)} runs in {campaign.output_dir}", file=sys.stderr)
     status = 0
     summary = None
@@ -130,6 +134,11 @@ def _status_text(planned, inspections, listing: bool = False) -> str:
     counts = Counter(i.status for i in inspections.values())
     lines = [f"{len(planned)} runs: " + ", ".join(
         f"{counts[s]} {s}" for s in (COMPLETE, FAILED, RUNNING, PENDING, DAMAGED))]
+    unchecked = sorted({p.point.config.engine for p in planned if not p.version_checked})
+    if unchecked:
+        lines.append(f"  the {', '.join(unchecked)} engine was not asked its version (inspecting a campaign runs "
+                     "no program it names): the version its runs recorded stands in for it; `pdsim campaign run` "
+                     "checks it")
     for p in planned:
         inspection = inspections[p.key]
         if listing or inspection.status in (FAILED, DAMAGED):
@@ -224,7 +233,10 @@ def cmd_verify(args: argparse.Namespace) -> int:
 
     if args.sample is not None and args.sample < 1:
         raise ConfigError("--sample", f"must be at least 1, got {args.sample}")
+    from pdsim.campaign.runner import say_programs
+
     campaign, points = spec.load(args.file)
+    say_programs(campaign, points)
     verdicts = verify(campaign, points, args.sample, args.seed, scratch=campaign.output_dir)
     if not verdicts:
         print(f"campaign {campaign.path.name}: no finished runs to verify")

@@ -9,4 +9,5 @@ An engine consumes a :class:`~pdsim.model.build.Setup` and returns a
 """
 
 from pdsim.engines.registry import (DEFAULT, Engine, EngineOutput, ProgressFn, check_supported,  # noqa: F401
-                                    code_digest, engine_class, get, names, validate_name)
+                                    code_digest, engine_class, get, names, program, validate_name,
+                                    version_without_running)

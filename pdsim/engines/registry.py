@@ -58,7 +58,11 @@ class Engine(Protocol):
         """Raise :class:`~pdsim.errors.EngineNotFound` with an install hint if the engine cannot run here."""
 
     def version(self) -> str:
-        """The engine's version, asked of the binary or library itself (part of a run's identity)."""
+        """The engine's version, asked of the binary or library itself (part of a run's identity).
+
+        An engine whose version is found by running a program says so with a class attribute
+        ``version_runs_a_program = True`` and names it with ``program()``: commands that only inspect
+        (campaign status, collect, the report) then never ask (:func:`version_without_running`)."""
 
     def provenance(self) -> dict:
         """What a run record should say about the engine (command line, library versions)."""
@@ -100,6 +104,19 @@ def check_supported(config) -> None:
         able = [n for n in names() if engine_class(n).stops_early]
         raise ConfigError("target_error", f"the {config.engine} engine runs to its end and cannot stop at a "
                           f"target error; use engine {' or '.join(able)}, or fixed periods")
+
+
+def version_without_running(engine: Engine) -> str | None:
+    """The engine's version if it can be told without running a program, else None."""
+    if getattr(engine, "version_runs_a_program", False):
+        return None
+    return engine.version()
+
+
+def program(engine: Engine) -> str | None:
+    """The program a run of ``engine`` executes, if any."""
+    describe = getattr(engine, "program", None)
+    return describe() if describe is not None else None
 
 
 def engine_class(name: str) -> type:

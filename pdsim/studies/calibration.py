@@ -51,7 +51,7 @@ def study(paths: list[Path]) -> pd.DataFrame:
     rows = []
     for path in paths:
         campaign, points = spec.load(path)
-        planned = plan(campaign, points)
+        planned = plan(campaign, points, run_programs=False)  # inspecting: runs no program the file names
         inspections = survey(planned)
         for p in planned:
             if inspections[p.key].status != COMPLETE or not inspections[p.key].result.valid:

@@ -141,8 +141,15 @@ class LiggghtsEngine:
     def check(self) -> None:
         self.profile.check()
 
+    version_runs_a_program = True
+    """Its version is asked of the binary, by running it: read-only commands do not ask."""
+
     def version(self) -> str:
         return binary_version(str(self.profile.executable()))
+
+    def program(self) -> str:
+        """What a run of this engine executes (said before a campaign runs it)."""
+        return shlex.join([*self.profile.launcher_argv, str(self.profile.executable())])
 
     def provenance(self) -> dict:
         return {"liggghts_version": self.version(), "liggghts_binary": str(self.profile.executable()),

@@ -95,7 +95,7 @@ def _read_source(path: Path) -> tuple[pd.DataFrame, Source]:
         from pdsim.campaign.table import table
 
         campaign, points = spec.load(path)
-        planned = plan(campaign, points)
+        planned = plan(campaign, points, run_programs=False)  # inspecting: runs no program the file names
         return table(planned, survey(planned)), Source(path.stem, campaign.description, campaign.runs_dir)
     try:
         frame = pd.read_parquet(path) if path.suffix == ".parquet" else pd.read_csv(path)
