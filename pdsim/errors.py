@@ -13,13 +13,26 @@ class PdsimError(Exception):
     """Base class of every error pdsim raises on purpose."""
 
 
+MAX_SHOWN = 200
+"""Characters of a value (or of a named parameter) a message quotes: a 10 MB string in a file
+must not come back as 10 MB on the terminal."""
+
+
+def shorten(text: str, limit: int = MAX_SHOWN) -> str:
+    """``text``, or its first ``limit`` characters and how many were left out."""
+    text = str(text)
+    if len(text) <= limit:
+        return text
+    return f"{text[:limit]}… ({len(text) - limit} more characters)"
+
+
 class ConfigError(PdsimError, ValueError):
     """A parameter is invalid; raised before anything is launched."""
 
     def __init__(self, parameter: str, reason: str):
-        self.parameter = parameter
-        self.reason = reason
-        super().__init__(f"invalid {parameter}: {reason}")
+        self.parameter = shorten(parameter)
+        self.reason = shorten(reason, 4 * MAX_SHOWN)
+        super().__init__(f"invalid {self.parameter}: {self.reason}")
 
 
 class EngineNotFound(PdsimError):

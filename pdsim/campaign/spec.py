@@ -123,6 +123,8 @@ def read_toml(path: Path, what: str = "(file)") -> dict:
         raise CampaignError(path, what, f"cannot read it ({err.strerror or err})") from err
     except tomllib.TOMLDecodeError as err:
         raise CampaignError(path, what, f"not valid TOML ({err})") from err
+    except RecursionError:
+        raise CampaignError(path, what, "nested too deeply to be a campaign file") from None
 
 
 def read(path: Path) -> Campaign:

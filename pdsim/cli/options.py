@@ -69,12 +69,14 @@ def add_config_arguments(parser: argparse.ArgumentParser, defaults: dict | None 
     parser.set_defaults(command_defaults=dict(defaults))
 
 
-def literal(text: str):
+def literal(text: str, spelled: str = "a value"):
     """A command-line value: a TOML value if it is one, else the text itself."""
     try:
         return tomllib.loads(f"v = {text}")["v"]
     except tomllib.TOMLDecodeError:
         return text
+    except RecursionError:
+        raise ConfigError(spelled, "is nested too deeply to be a value") from None
 
 
 def config_from_args(args: argparse.Namespace, **fixed) -> RunConfig:
@@ -107,13 +109,14 @@ def config_from_args(args: argparse.Namespace, **fixed) -> RunConfig:
         if name in given_here:
             raise ConfigError(spelled, f"is given twice ({given_here[name]} and {spelled})")
         given_here[name] = spelled
-        put(name, literal(text.strip()), spelled)
+        put(name, literal(text.strip(), spelled), spelled)
     for name in _flag_fields():
         if not hasattr(args, _DEST + name):
             continue
         raw = getattr(args, _DEST + name)
-        value = [literal(v) for v in raw] if isinstance(raw, list) else raw if isinstance(raw, bool) else literal(raw)
         spelled = flag_of(name)
+        value = ([literal(v, spelled) for v in raw] if isinstance(raw, list) else raw if isinstance(raw, bool)
+                 else literal(raw, spelled))
         if name in given_here:
             raise ConfigError(spelled, f"is given twice ({given_here[name]} and {spelled})")
         given_here[name] = spelled

@@ -10,20 +10,30 @@ BYTES_PER_SPHERE = 2000
 contact records (the native engine needs a few hundred bytes); the deck adds a line per sphere."""
 
 
-def memory_bytes() -> int:
-    """This machine's physical memory."""
+def memory_bytes() -> tuple[int, str]:
+    """The memory a run here may have, and what limits it: the machine's physical memory, or this
+    process's address-space limit (``ulimit -v``) where that is lower."""
     import os
+    import resource
 
     try:
-        return os.sysconf("SC_PAGE_SIZE") * os.sysconf("SC_PHYS_PAGES")
+        physical = os.sysconf("SC_PAGE_SIZE") * os.sysconf("SC_PHYS_PAGES")
     except (ValueError, OSError, AttributeError):
-        return 2**34
+        physical = 2**34
+    try:
+        soft, _ = resource.getrlimit(resource.RLIMIT_AS)
+    except (ValueError, OSError):
+        soft = resource.RLIM_INFINITY
+    if soft != resource.RLIM_INFINITY and soft < physical:
+        return soft, "this process's address-space limit (ulimit -v)"
+    return physical, "this machine's memory"
 
 
 def check_memory(n_particles: int) -> None:
     """Refuse, as bad input naming ``particles``, a bed that would need more than half the memory."""
     need = n_particles * BYTES_PER_SPHERE
-    if need > memory_bytes() // 2:
+    available, what = memory_bytes()
+    if need > available // 2:
         raise ConfigError("particles", f"{n_particles} spheres need about {need / 2**30:.1f} GiB "
-                          f"(~{BYTES_PER_SPHERE} bytes each), more than half of this machine's "
-                          f"{memory_bytes() / 2**30:.0f} GiB")
+                          f"(~{BYTES_PER_SPHERE} bytes each), more than half of {what}, "
+                          f"{available / 2**30:.1f} GiB")

@@ -21,7 +21,7 @@ from typing import Annotated, Any
 import pydantic
 from pydantic import BeforeValidator, ConfigDict, Field
 
-from pdsim.errors import ConfigError
+from pdsim.errors import ConfigError, shorten
 
 
 def _whole(value):
@@ -87,7 +87,7 @@ class Schema(pydantic.BaseModel):
 def _describe(error: dict) -> str:
     kind = error["type"]
     value = error.get("input")
-    shown = repr(value) if not isinstance(value, dict) else "a table"
+    shown = shorten(repr(value)) if not isinstance(value, dict) else "a table"
     if kind == "missing":
         return "is required"
     if kind == "extra_forbidden":
