@@ -29,7 +29,7 @@ from pathlib import Path
 from pdsim.analysis.result import Result
 from pdsim.model.config import RunConfig
 from pdsim.errors import ConfigError
-from pdsim.rundir.layout import LOCK, RunDir, hold, is_held, write_json
+from pdsim.rundir.layout import LOCK, RunDir, damaged_archive, hold, is_held, write_json
 from pdsim.campaign.errors import RecordMismatch
 from pdsim.campaign.keys import normalise, run_key
 from pdsim.model import timestep
@@ -161,8 +161,11 @@ def check_result(record: RunRecord, state: dict, config: RunConfig) -> Result:
             f"result.json was made with (confinement, steps, periods, transient, dt) = {found + (result.dt_s,)}, "
             f"but this code derives {expected + (timestep.time_grid(config).dt_s,)} from the same parameters",
         )
-    if not run_dir.timeseries.exists():
-        raise RecordMismatch(record.path, "result.json exists but timeseries.npz is missing")
+    # periods.npz came later than the first finished runs: missing, it is written by a reanalysis
+    for archive in (run_dir.timeseries, *([run_dir.periods] if run_dir.periods.exists() else [])):
+        why = damaged_archive(archive)
+        if why:
+            raise RecordMismatch(record.path, f"result.json exists but {why}")
     return result
 
 
@@ -189,6 +192,9 @@ def is_locked(record: RunRecord) -> bool:
 def inspect(record: RunRecord) -> Inspection:
     """The run's status, from its files alone."""
     if not record.state_file.exists():
+        if record.run_dir.result.exists():
+            return Inspection(DAMAGED, reason="result.json exists but state.json is missing: the run's identity "
+                                              "cannot be checked")
         return Inspection(PENDING)
     try:
         state = read_state(record)

@@ -216,15 +216,27 @@ def cmd_reanalyse(args: argparse.Namespace) -> int:
 
     campaign, planned = _load(args.file)
     inspections = survey(planned)
+    from pdsim.errors import PdsimError
+
     done = [p for p in planned if inspections[p.key].status == COMPLETE]
+    damaged = [p for p in planned if inspections[p.key].status == DAMAGED]
+    for p in damaged:
+        print(f"damaged   {p.label} [{p.key}]: {inspections[p.key].reason}; left alone", file=sys.stderr)
+    redone = 0
     for n, p in enumerate(done, start=1):
         with locked(p.record) as mine:
             if not mine:
                 print(f"[{n}/{len(done)}] {p.label} [{p.key}]: being run elsewhere, left alone", file=sys.stderr)
                 continue
-            reanalyse(p.record.path)
-    print(f"{len(done)} finished runs reanalysed with this pdsim ({len(planned) - len(done)} not finished)")
-    return 0
+            try:
+                reanalyse(p.record.path)
+                redone += 1
+            except PdsimError as err:  # damaged since it was surveyed: say so and go on with the others
+                damaged.append(p)
+                print(f"damaged   {p.label} [{p.key}]: {err}; left alone", file=sys.stderr)
+    unfinished = sum(1 for p in planned if inspections[p.key].status not in (COMPLETE, DAMAGED))
+    print(f"{redone} finished runs reanalysed with this pdsim ({len(damaged)} damaged, {unfinished} not finished)")
+    return EXIT_INCOMPLETE if damaged else 0
 
 
 def cmd_verify(args: argparse.Namespace) -> int:

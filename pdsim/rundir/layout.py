@@ -103,6 +103,27 @@ def recorded_inputs(path: Path) -> tuple[str, ...]:
     return names or EARLIER_INPUTS
 
 
+ARRAYS = {"timeseries.npz": ("header.npy",), "periods.npz": ("force.npy", "accel.npy")}
+"""The archives a finished run holds and the arrays each must contain."""
+
+
+def damaged_archive(path: Path) -> str:
+    """Why the archive at ``path`` is not whole ('' if it is): missing, not a zip archive (truncated or
+    emptied: its directory is at its end), or without its arrays. Reads only the archive's directory."""
+    import zipfile
+
+    path = Path(path)
+    if not path.is_file():
+        return f"{path.name} is missing"
+    try:
+        with zipfile.ZipFile(path) as archive:
+            names = set(archive.namelist())
+    except (zipfile.BadZipFile, OSError, ValueError) as err:
+        return f"{path.name} is damaged ({err})"
+    lacking = [n for n in ARRAYS.get(path.name, ()) if n not in names]
+    return f"{path.name} is damaged (no {', '.join(lacking)})" if lacking else ""
+
+
 class WorkdirRefused(PdsimError):
     """The run directory cannot be used as asked (bad input: nothing was launched)."""
 

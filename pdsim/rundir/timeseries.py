@@ -124,8 +124,8 @@ class TimeSeries:
                 window_columns=frozenset(header["window_columns"]),
                 meta=dict(header["meta"]),
             )
-        except (OSError, KeyError, ValueError, EOFError, TypeError) as err:
-            raise ReadError(path, f"not a pdsim time series ({err})") from err
+        except (OSError, KeyError, ValueError, EOFError, TypeError, zipfile.BadZipFile) as err:
+            raise ReadError(path, f"not a pdsim time series, or damaged ({err})") from err
 
 
 def from_samples(setup, raw_columns: dict, engine: str, extra_meta: dict | None = None) -> TimeSeries:
