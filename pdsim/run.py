@@ -36,7 +36,8 @@ def default_workdir(config: RunConfig) -> Path:
 
 
 def simulate(config: RunConfig, workdir: Path | str | None = None, *, seeds: int = 1, overwrite: bool = False,
-             progress=None, engine: engines.Engine | None = None, dump_every: int | None = None):
+             progress=None, engine: engines.Engine | None = None, dump_every: int | None = None,
+             force_dump: bool = False):
     """Run ``config`` in ``workdir`` and analyse it; keeps every file in ``workdir``.
 
     Returns the run's :class:`~pdsim.analysis.result.Result`; with ``seeds`` > 1, ``seeds``
@@ -47,14 +48,21 @@ def simulate(config: RunConfig, workdir: Path | str | None = None, *, seeds: int
     ``engine``: an engine instance with its profile; default the registry's ``config.engine``.
     ``dump_every``: also write the spheres every this many samples of the drive into
     ``workdir/dump`` (:mod:`pdsim.rundir.dump`). Output only: the run and its key are the same without it.
+    More than 20,000 frames or 2 GB of it is refused unless ``force_dump``.
     ``progress``: called with (steps done, steps in all, wall seconds) as the run goes.
     """
     if not isinstance(seeds, int) or isinstance(seeds, bool) or seeds < 1:
         raise ConfigError("seeds", f"must be a whole number of at least 1, got {seeds!r}")
     engines.check_supported(config)
+    if dump_every is not None:
+        setup = model.setup(config)
+        frames.check_volume(frames.schedule(setup.time, dump_every), setup.spheres.count, force_dump)
     engine = engine or engines.get(config.engine)
     engine.check()
-    runs = replicas(config, Path(workdir) if workdir is not None else default_workdir(config), seeds)
+    workdir = Path(workdir) if workdir is not None else default_workdir(config)
+    if seeds > 1:
+        layout.claim_parent(workdir, "workdir")
+    runs = replicas(config, workdir, seeds)
     for _, directory in runs:  # refuse a finished run before any starts
         RunDir(directory).claim(overwrite, flag="workdir", how_to_overwrite="pass overwrite=True")
     results = [_simulate_one(c, d, progress, engine, overwrite, dump_every) for c, d in runs]

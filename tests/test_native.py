@@ -166,7 +166,7 @@ def test_native_run_directory_has_the_common_layout_and_no_liggghts_text(tmp_pat
     run_dir = RunDir(tmp_path)
     for path in (run_dir.config, run_dir.native_log, run_dir.timeseries, run_dir.result):
         assert path.exists(), path
-    assert sorted(p.name for p in tmp_path.iterdir()) == [".pdsim-run", "config.json", "native.log", "periods.npz",
+    assert sorted(p.name for p in tmp_path.iterdir()) == [".lock", ".pdsim-run", "config.json", "native.log", "periods.npz",
                                                           "result.json", "timeseries.npz"]
     series = TimeSeries.load(run_dir.timeseries)
     assert len(series) == timestep.time_grid(config).drive_steps // timestep.time_grid(config).steps_per_sample
@@ -180,7 +180,7 @@ def test_a_native_run_into_an_old_liggghts_directory_leaves_no_stale_deck(tmp_pa
     for name in (".pdsim-run", "in.pdsim", "floor.stl", "walls.stl", "samples.txt", "stdout.txt", "log.liggghts"):
         (tmp_path / name).write_text("from an earlier LIGGGHTS run\n")
     simulate(small_config(periods=2, transient=0, engine="native"), tmp_path)
-    assert sorted(p.name for p in tmp_path.iterdir()) == [".pdsim-run", "config.json", "native.log", "periods.npz",
+    assert sorted(p.name for p in tmp_path.iterdir()) == [".lock", ".pdsim-run", "config.json", "native.log", "periods.npz",
                                                           "result.json", "timeseries.npz"]
 
 

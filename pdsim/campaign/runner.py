@@ -17,6 +17,7 @@ from collections import Counter
 from dataclasses import dataclass, field
 
 from pdsim import engines
+from pdsim.rundir.layout import claim_parent
 from pdsim.campaign import provenance
 from pdsim.campaign.display import CampaignDisplay
 from pdsim.campaign.execute import BUSY, INTERRUPTED, SKIPPED, Outcome, finish_record
@@ -184,6 +185,7 @@ def run(campaign: Campaign, planned: list[Planned], *, executor: str = "local", 
         if before[p.key].status == COMPLETE and finish_record(p.record, before[p.key].result):
             before[p.key] = inspect(p.record)
     todo = to_do(planned, before, retry_failed)
+    claim_parent(campaign.output_dir, f"{campaign.path.name}: output")
     summary = Summary(total=len(planned), before=before)
     if todo and executor == "local":
         check_engines(campaign, todo)  # dask workers check their own: the runner may be on a login node without engines

@@ -121,6 +121,38 @@ def _uniform(column: pd.Series) -> pd.Series:
     return column.map(lambda v: None if v is None else str(v))
 
 
+OWN_COLUMNS = ("row", "status", "key")
+"""Columns every table ``collect`` writes has: a file at the target without them is not pdsim's."""
+
+
+def check_replaceable(stem: Path) -> None:
+    """Refuse (bad input, nothing written) if ``<stem>.csv`` or ``<stem>.parquet`` exists and is not a
+    table pdsim wrote: pdsim never replaces a file it did not write."""
+    from pdsim.rundir.layout import WorkdirRefused
+
+    for path, columns in ((Path(f"{stem}.csv"), _csv_columns), (Path(f"{stem}.parquet"), _parquet_columns)):
+        if path.exists() and not set(OWN_COLUMNS) <= columns(path):
+            raise WorkdirRefused(f"--out {stem}: {path} exists and is not a table pdsim wrote; give another --out "
+                                 "(pdsim never replaces a file it did not write)")
+
+
+def _csv_columns(path: Path) -> set:
+    try:
+        with open(path, newline="") as handle:
+            return set(next(iter(handle), "").strip().split(","))
+    except (OSError, UnicodeDecodeError):
+        return set()
+
+
+def _parquet_columns(path: Path) -> set:
+    try:
+        import pyarrow.parquet as pq
+
+        return set(pq.read_schema(path).names)
+    except Exception:  # not a Parquet file at all: not ours
+        return set()
+
+
 def keep_older_table(stem: Path, complete_keys: set) -> Path | None:
     """Rename the table at ``stem`` aside if it holds complete runs that ``complete_keys`` lacks.
 

@@ -173,11 +173,12 @@ def cmd_collect(args: argparse.Namespace) -> int:
     from pathlib import Path
 
     from pdsim.campaign.runner import survey
-    from pdsim.campaign.table import keep_older_table, table, write
+    from pdsim.campaign.table import check_replaceable, keep_older_table, table, write
 
     campaign, planned = _load(args.file)
     frame = table(planned, survey(planned))
     stem = Path(args.out) if args.out else campaign.output_dir / campaign.path.stem
+    check_replaceable(stem)
     kept = keep_older_table(stem, set(frame["key"][frame["status"] == COMPLETE]))
     if kept:
         print(f"the table there held complete runs this campaign file no longer has; kept it as {kept}")

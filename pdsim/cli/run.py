@@ -27,6 +27,8 @@ def configure(parser: argparse.ArgumentParser) -> None:
     parser.add_argument("--dump-every", type=whole, metavar="SAMPLES", help="write the spheres and the box every "
                         "SAMPLES samples of the drive (samples_per_period of them per period) into WORKDIR/dump, "
                         "for ParaView (bed.pvd) and OVITO (particles.dump); off by default")
+    parser.add_argument("--force-dump", action="store_true", help="write particle output beyond 20,000 frames "
+                        "or 2 GB (refused without it)")
     parser.set_defaults(func=command)
 
 
@@ -47,13 +49,18 @@ def command(args: argparse.Namespace) -> int:
         from pdsim import model
         from pdsim.rundir import frames
 
-        frames.schedule(model.setup(config).time, args.dump_every)  # refused before anything is launched
+        setup = model.setup(config)  # refused before anything is launched
+        frames.check_volume(frames.schedule(setup.time, args.dump_every), setup.spheres.count, args.force_dump)
     engine = engines.get(config.engine)
     engine.check()  # fail before creating anything if the engine is missing
     plot_path = writable_file(plot.target(args.plot), "--plot") if args.plot else None
     workdir = Path(args.workdir) if args.workdir else Path("runs") / time.strftime(
         f"{config.confinement}-{config.frequency_hz:g}hz-%Y%m%d-%H%M%S"
     )
+    if args.seeds > 1:
+        from pdsim.rundir.layout import claim_parent
+
+        claim_parent(workdir, "--workdir")  # it holds the seeds' directories
     runs = replicas(config, workdir, args.seeds)
     for _, directory in runs:
         RunDir(directory).claim(args.overwrite)  # refuse before launching, not after
@@ -87,7 +94,7 @@ def _one_run(config, workdir: Path, engine, args):
     progress = None if args.quiet else Progress(label, timestep.time_grid(config).dt_s)
     try:
         return simulate(config, workdir, progress=progress, engine=engine, overwrite=args.overwrite,
-                        dump_every=args.dump_every)
+                        dump_every=args.dump_every, force_dump=args.force_dump)
     finally:
         if progress is not None:
             progress.close()

@@ -59,6 +59,17 @@ def write(run_dir, setup, series, shots: list[Frame], progress=None) -> Path:
     final, work = run_dir.dump, run_dir.dump_work
     shutil.rmtree(work, ignore_errors=True)
     work.mkdir(parents=True)
+    try:
+        return _write_into(work, final, setup, series, shots, progress, meshio)
+    except OSError as err:
+        # a full disk: name what could not be written, and leave no partial output filling it
+        shutil.rmtree(work, ignore_errors=True)
+        if err.filename is None:
+            err.filename = str(work)
+        raise
+
+
+def _write_into(work: Path, final: Path, setup, series, shots, progress, meshio) -> Path:
     radius = setup.spheres.radius_m
     tri = box_triangles(setup)
     corners = tri.reshape(-1, 3)

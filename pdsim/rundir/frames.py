@@ -42,6 +42,26 @@ class Schedule:
         return self.first_step + ((step - self.first_step) // self.every_steps + 1) * self.every_steps
 
 
+MAX_FRAMES = 20_000
+"""Most frames particle output writes unless forced: each is three files (VTU, the text dump, the box)."""
+MAX_BYTES = 2 * 10**9
+"""Most bytes of particle output unless forced."""
+BYTES_PER_SPHERE_FRAME = 200
+"""What a sphere costs in one frame, all three files together (docs/particles.md: 0.05 MB for 250)."""
+
+
+def check_volume(plan: Schedule, spheres: int, force: bool = False) -> None:
+    """Refuse particle output beyond :data:`MAX_FRAMES` frames or :data:`MAX_BYTES` bytes (estimated)
+    before anything is launched, unless ``force``: a typo in ``--dump-every`` must not fill a disk."""
+    frames = len(plan.steps)
+    size = frames * spheres * BYTES_PER_SPHERE_FRAME
+    if force or (frames <= MAX_FRAMES and size <= MAX_BYTES):
+        return
+    raise ConfigError("dump_every", f"would write {frames:,} frames of {spheres} spheres, about "
+                      f"{size / 1e9:.1f} GB in {3 * frames:,} files (more than {MAX_FRAMES:,} frames or "
+                      f"{MAX_BYTES / 1e9:g} GB); dump less often, run shorter, or force it (--force-dump)")
+
+
 def schedule(grid: TimeGrid, every_samples: int) -> Schedule:
     """Frames every ``every_samples`` samples of the drive of ``grid`` (``--dump-every``)."""
     if isinstance(every_samples, bool) or not isinstance(every_samples, int) or every_samples < 1:

@@ -84,6 +84,8 @@ OUTPUTS = ("log.liggghts", "stdout.txt", "samples.txt", "native.log", "log.cite"
            "periods.npz", "result.json", "dump", ".dump.tmp")
 """Everything a run writes after its configuration: removed before an engine starts, so that nothing
 of an earlier attempt can be read back as this run's."""
+OUTPUT_PATTERNS = ("restart_forced_liggghts_*.data",)
+"""Outputs named by the engine as it goes: LIGGGHTS writes a restart file when a signal stops it."""
 EARLIER_INPUTS = ("in.pdsim", "floor.stl", "walls.stl")
 """Inputs of run directories made before their marker listed them (the LIGGGHTS deck and meshes)."""
 
@@ -91,7 +93,13 @@ EARLIER_INPUTS = ("in.pdsim", "floor.stl", "walls.stl")
 def own_files(path: Path) -> tuple[str, ...]:
     """The one list of what pdsim wrote in the run directory ``path``: its configuration, the inputs
     its marker lists, and :data:`OUTPUTS`. ``--overwrite`` removes these and nothing else."""
-    return ("config.json", *recorded_inputs(path), *OUTPUTS)
+    return ("config.json", *recorded_inputs(path), *OUTPUTS, *patterned_outputs(path))
+
+
+def patterned_outputs(path: Path) -> tuple[str, ...]:
+    """The files of ``path`` that match :data:`OUTPUT_PATTERNS`."""
+    path = Path(path)
+    return tuple(sorted({p.name for pattern in OUTPUT_PATTERNS for p in path.glob(pattern)})) if path.is_dir() else ()
 
 
 def recorded_inputs(path: Path) -> tuple[str, ...]:
@@ -240,6 +248,26 @@ def claim_directory(path: Path, finished: str, overwrite: bool, own: tuple[str, 
     mark(path)
 
 
+KNOWN_AS_PDSIMS = ("runs", "events.jsonl")
+"""What a campaign's output held before its directory was marked: such a directory is pdsim's."""
+
+
+def claim_parent(path: Path, flag: str) -> None:
+    """Make ``path`` pdsim's to hold run directories (the seeds of ``--seeds``, a campaign's output), or
+    refuse before anything is written: a new or empty directory is taken and marked; one pdsim marked,
+    or a campaign output made before marks, is taken again; a directory of someone else's files is
+    refused (pdsim writes into nothing it did not make)."""
+    path = Path(path)
+    if path.exists() and not path.is_dir():
+        raise WorkdirRefused(f"{flag} {path} is a file, not a directory")
+    entries = sorted(p.name for p in path.iterdir() if p.name != LOCK) if path.is_dir() else []
+    if entries and MARKER not in entries and not any(name in entries for name in KNOWN_AS_PDSIMS):
+        shown = ", ".join(entries[:4]) + (", ..." if len(entries) > 4 else "")
+        raise WorkdirRefused(f"{flag} {path} is not empty ({shown}) and is not a pdsim directory; give a new "
+                             "or empty directory (pdsim never writes among files it did not write)")
+    mark(path)
+
+
 def _remove(path: Path) -> None:
     if path.is_dir() and not path.is_symlink():
         shutil.rmtree(path)
@@ -337,7 +365,7 @@ class RunDir:
         """
         # an earlier attempt's outputs, and its engine's inputs (another engine's, perhaps), would sit
         # beside this run's result
-        for name in (*recorded_inputs(self.path), *OUTPUTS):
+        for name in (*recorded_inputs(self.path), *OUTPUTS, *patterned_outputs(self.path)):
             _remove(self.path / name)
         mark(self.path, tuple(files))
         for name, text in files.items():

@@ -11,6 +11,7 @@ this engine reads LIGGGHTS's formats (:mod:`.output`).
 
 from __future__ import annotations
 
+import errno
 import hashlib
 import logging
 import os
@@ -28,7 +29,7 @@ from pathlib import Path
 from pdsim.engines.liggghts import deck
 from pdsim.engines.liggghts.output import ENGINE_NAME, loop_times, read_frames, read_series
 from pdsim.engines.registry import EngineOutput, ProgressFn
-from pdsim.errors import ConfigError, EngineNotFound, RunFailed
+from pdsim.errors import ConfigError, EngineNotFound, ReadError, RunFailed
 from pdsim.model.build import Setup
 from pdsim.rundir.layout import RunDir
 from pdsim.signals import kill_with_parent
@@ -94,7 +95,8 @@ class Profile:
         try:
             return shlex.split(text)
         except ValueError as err:
-            raise ConfigError("liggghts.launcher", f"cannot be split into words ({err})") from err
+            where = "liggghts.launcher" if self.launcher is not None else LAUNCHER_ENV
+            raise ConfigError(where, f"cannot be split into words ({err})") from err
 
     def executable(self) -> Path:
         return binary(self.binary)
@@ -163,12 +165,36 @@ class LiggghtsEngine:
         """``frames``: a :class:`~pdsim.rundir.frames.Recorder`; LIGGGHTS dumps the spheres on its steps."""
         cmd = self.profile.argv(deck.DECK_NAME, run_dir.log.name)
         run_dir.prepare(deck.render(setup, None if frames is None else frames.schedule))
-        wall = execute(run_dir, setup.time.total_steps, progress, cmd, self.profile.environment())
-        series = read_series(run_dir, setup)
-        if frames is not None:
-            read_frames(run_dir, frames)
+        try:
+            wall = execute(run_dir, setup.time.total_steps, progress, cmd, self.profile.environment())
+            series = read_series(run_dir, setup)
+            if frames is not None:
+                read_frames(run_dir, frames)
+        except (RunFailed, ReadError) as err:
+            if disk_full(run_dir.path):
+                # LIGGGHTS does not say why its output stopped: a full disk is the likeliest, and ours to name
+                raise OSError(errno.ENOSPC, "No space left on device: LIGGGHTS could not write its output "
+                              f"(the run directory is kept; {err})", str(run_dir.path)) from err
+            raise
+        except OSError as err:  # pdsim's own copy of the screen output, on the same disk
+            if err.filename is None:
+                err.filename = str(run_dir.stdout)
+            raise
         loops = loop_times(run_dir)
         return EngineOutput(series, wall, {"loop_s": [s for s, _ in loops]})
+
+
+FULL_BELOW_BYTES = 1 << 20
+"""Free space below which a failed run is taken to have filled its disk."""
+
+
+def disk_full(path: Path) -> bool:
+    """Whether the file system of ``path`` has (almost) no space left for an unprivileged writer."""
+    try:
+        stats = os.statvfs(path)
+    except OSError:
+        return False
+    return stats.f_bavail * stats.f_frsize < FULL_BELOW_BYTES
 
 
 UNDIGESTED = ("processors",)
