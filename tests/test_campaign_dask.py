@@ -78,3 +78,27 @@ def test_an_unreachable_scheduler_is_an_error(tmp_path):
               "--connect-timeout", "2", timeout=120)
     assert out.returncode != 0
     assert "cannot reach the dask scheduler" in out.stderr
+
+
+def test_a_lost_dask_task_of_a_run_that_finished_keeps_its_result(tmp_path):
+    """A worker (or its nanny) killed after its run finished: the run's own record decides (D14)."""
+    from pdsim.campaign import cluster, spec
+    from pdsim.campaign.record import COMPLETE, FAILED, RunRecord, inspect
+    from pdsim.campaign.runner import plan
+    from pdsim.cli import main as cli
+
+    (tmp_path / "c.toml").write_text('description = "d"\noutput = "out"\n[base]\nengine = "native"\n'
+                                     'confinement = "q1d"\nfrequency_hz = 160\nperiods = 2\ntransient = 0\n'
+                                     'samples_per_period = 20\nsettle_s = 0.002\n[sweep]\naccel_g = [3]\n')
+    assert cli.main(["-q", "campaign", "run", str(tmp_path / "c.toml")]) == 0
+    campaign, points = spec.load(tmp_path / "c.toml")
+    (done,) = plan(campaign, points)
+
+    class Lost:
+        status = "lost"
+
+    outcome = cluster._outcome(done.record, Lost())
+    assert outcome.status == COMPLETE and inspect(done.record).status == COMPLETE
+    never = RunRecord.at(campaign.runs_dir, "0" * 16)
+    never.path.mkdir(parents=True)
+    assert cluster._outcome(never, Lost()).status == FAILED

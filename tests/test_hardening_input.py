@@ -57,3 +57,16 @@ def test_a_bed_beyond_the_address_space_limit_is_refused_before_it_starts(tmp_pa
     assert out.returncode == 2, out.stderr
     assert "Traceback" not in out.stderr and "address-space limit" in out.stderr and "--particles" in out.stderr
     assert not (tmp_path / "w").exists()
+
+
+def test_too_little_address_space_to_load_the_libraries_is_a_message(tmp_path):
+    import resource
+
+    def limit():
+        resource.setrlimit(resource.RLIMIT_AS, (300 * 2**20, 300 * 2**20))
+
+    out = _pdsim([*REQUIRED, "--workdir", "w"], tmp_path, preexec_fn=limit)
+    if out.returncode == 0:
+        pytest.skip("300 MiB of address space is enough on this machine")
+    assert out.returncode == 7, out.stderr
+    assert "Traceback" not in out.stderr and "ulimit -v" in out.stderr

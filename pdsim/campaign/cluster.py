@@ -21,7 +21,7 @@ import uuid
 from pdsim.errors import PdsimError
 from pdsim.campaign.execute import Outcome, execute_run
 from pdsim.campaign.local import record_crash
-from pdsim.campaign.record import FAILED, RunRecord
+from pdsim.campaign.record import COMPLETE, FAILED, RunRecord, inspect
 
 POLL_S = 0.5
 CONNECT_TIMEOUT_S = 30
@@ -66,8 +66,13 @@ def run_dask(records: list[RunRecord], command: dict, events, scheduler: str,
 def _outcome(record: RunRecord, future) -> Outcome:
     if future.status == "finished":
         return future.result()
-    # The task itself failed (a worker died, or pdsim is missing on it): execute_run never
-    # raises for a failed run, so this is the infrastructure, recorded as the run's failure.
+    # The task is lost or failed (a worker or its nanny died, or pdsim is missing on it): the run's
+    # own record decides. A run that finished before its worker went keeps its result; otherwise
+    # it is the infrastructure's failure, recorded as the run's (execute_run never raises for one).
+    inspection = inspect(record)
+    if inspection.status == COMPLETE:
+        prov = inspection.provenance or {}
+        return Outcome(record.key, COMPLETE, wall_s=prov.get("wall_s", float("nan")), host=prov.get("host", ""))
     if future.status == "error":
         err = future.exception()
         error = f"dask task failed: {type(err).__name__}: {err}"

@@ -97,6 +97,8 @@ def main(argv: list[str] | None = None) -> int:
     except ConfigError as err:  # a command's options are built from the schema; a broken one is ours
         print(f"pdsim: error: {err}", file=sys.stderr)
         return EXIT_BAD_INPUT
+    except (ImportError, MemoryError) as err:
+        return _cannot_load(err)
     _configure_logging(args)
     warnings.simplefilter("default")
     from pdsim.rundir.layout import WorkdirRefused
@@ -125,6 +127,8 @@ def main(argv: list[str] | None = None) -> int:
         where = f"{err.filename}: " if err.filename else ""
         print(f"pdsim: error: {where}{err.strerror or err}", file=sys.stderr)
         return EXIT_IO
+    except (ImportError, MemoryError) as err:
+        return _cannot_load(err)
     except KeyboardInterrupt:
         print("pdsim: interrupted; what finished is kept, an unfinished run directory has no result",
               file=sys.stderr)
@@ -133,6 +137,17 @@ def main(argv: list[str] | None = None) -> int:
         print(f"pdsim: terminated by signal {stop.signum}; what finished is kept, an unfinished run directory "
               "has no result", file=sys.stderr)
         return stop.exit_status
+
+
+def _cannot_load(err: BaseException) -> int:
+    """A library that will not load, or memory that will not come: most often a low ``ulimit -v``."""
+    import resource
+
+    soft, _ = resource.getrlimit(resource.RLIMIT_AS)
+    limit = "none" if soft == resource.RLIM_INFINITY else f"{soft / 2**20:.0f} MiB"
+    print(f"pdsim: error: cannot load what this command needs ({type(err).__name__}: {str(err)[:300]}); "
+          f"the process may be short of memory (its address-space limit, ulimit -v: {limit})", file=sys.stderr)
+    return EXIT_IO
 
 
 if __name__ == "__main__":
