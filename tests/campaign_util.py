@@ -34,10 +34,35 @@ def write_campaign(directory: Path, accels, periods: int = 4, name: str = "tiny"
     return path
 
 
-def cli(*args: str, env: dict | None = None, timeout: float = 120) -> subprocess.CompletedProcess:
+def cli(*args: str, env: dict | None = None, timeout: float = 120, cwd: Path | None = None,
+        preexec_fn=None) -> subprocess.CompletedProcess:
     """``pdsim ARGS`` in a separate process (the runner must be killable without killing pytest)."""
     return subprocess.run([sys.executable, "-m", "pdsim.cli", *args], capture_output=True, text=True,
-                          timeout=timeout, env={**os.environ, **(env or {})})
+                          timeout=timeout, env={**os.environ, **(env or {})}, cwd=cwd, preexec_fn=preexec_fn)
+
+
+NATIVE_CAMPAIGN = """description = "short native runs"
+output = "{output}"
+
+[base]
+engine = "native"
+confinement = "q1d"
+frequency_hz = 160
+periods = {periods}
+transient = {transient}
+samples_per_period = {samples}
+settle_s = {settle_s}
+
+[sweep]
+accel_g = {accels}
+"""
+"""A few periods of the 15-sphere column with the native engine: a fraction of a second per run."""
+
+
+def native_campaign(accels=(3,), output: str = "out", periods: int = 2, transient: int = 0, samples: int = 20,
+                    settle_s: float = 0.002) -> str:
+    return NATIVE_CAMPAIGN.format(output=output, periods=periods, transient=transient, samples=samples,
+                                  settle_s=settle_s, accels=json.dumps([float(a) for a in accels]))
 
 
 def statuses(path: Path) -> dict[str, str]:

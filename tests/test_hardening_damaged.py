@@ -4,32 +4,17 @@ traceback, and the other runs still processed (D2, D3, D12, D13)."""
 from __future__ import annotations
 
 import shutil
-import subprocess
-import sys
 from pathlib import Path
 
 import pytest
 
-CAMPAIGN = """description = "two short native runs"
-output = "out"
+from campaign_util import cli, native_campaign
 
-[base]
-engine = "native"
-confinement = "q1d"
-frequency_hz = 160
-periods = 4
-transient = 1
-samples_per_period = 40
-settle_s = 0.005
-
-[sweep]
-accel_g = [2, 3]
-"""
+CAMPAIGN = native_campaign(accels=(2, 3), periods=4, transient=1, samples=40, settle_s=0.005)
 
 
 def _pdsim(args, cwd):
-    return subprocess.run([sys.executable, "-m", "pdsim.cli", *args], cwd=cwd, capture_output=True, text=True,
-                          timeout=300)
+    return cli(*args, cwd=cwd, timeout=300)
 
 
 @pytest.fixture(scope="module")

@@ -8,35 +8,21 @@ import errno
 import os
 import subprocess
 import sys
-from pathlib import Path
 
 import pandas as pd
 import pytest
 
+from campaign_util import native_campaign
 from pdsim.cli import main as cli
 from pdsim.rundir import layout
 
 NATIVE = ["run", "--engine", "native", "--confinement", "q1d", "--frequency", "160", "--accel", "3",
           "--periods", "2", "--transient", "0", "--samples-per-period", "20", "--settle", "0.002"]
-CAMPAIGN = """description = "one short native run"
-output = "{output}"
-
-[base]
-engine = "native"
-confinement = "q1d"
-frequency_hz = 160
-periods = 2
-transient = 0
-samples_per_period = 20
-settle_s = 0.002
-
-[sweep]
-accel_g = [3]
-"""
+CAMPAIGN = native_campaign(output="OUTPUT")
 
 
 def test_collect_never_replaces_a_table_pdsim_did_not_write(tmp_path, capsys):
-    (tmp_path / "c.toml").write_text(CAMPAIGN.format(output="out"))
+    (tmp_path / "c.toml").write_text(CAMPAIGN.replace("OUTPUT", "out"))
     assert cli.main(["-q", "campaign", "run", str(tmp_path / "c.toml")]) == 0
     mine = tmp_path / "mytable.parquet"
     pd.DataFrame({"mine": [1, 2]}).to_parquet(mine)
@@ -52,7 +38,7 @@ def test_collect_never_replaces_a_table_pdsim_did_not_write(tmp_path, capsys):
 def test_a_campaign_output_among_someone_elses_files_is_refused(tmp_path, capsys):
     (tmp_path / "theirs").mkdir()
     (tmp_path / "theirs" / "thesis.tex").write_text("mine\n")
-    (tmp_path / "c.toml").write_text(CAMPAIGN.format(output="theirs"))
+    (tmp_path / "c.toml").write_text(CAMPAIGN.replace("OUTPUT", "theirs"))
     assert cli.main(["-q", "campaign", "run", str(tmp_path / "c.toml")]) == 2
     assert "is not a pdsim directory" in capsys.readouterr().err
     assert sorted(p.name for p in (tmp_path / "theirs").iterdir()) == ["thesis.tex"]

@@ -3,11 +3,9 @@
 
 from __future__ import annotations
 
-import subprocess
-import sys
-from pathlib import Path
-
 import pytest
+
+from campaign_util import cli
 
 DEEP = "v = " + "[" * 4000 + "]" * 4000 + "\n"
 REQUIRED = ["run", "--confinement", "q1d", "--frequency", "160", "--accel", "3", "--engine", "native",
@@ -15,8 +13,7 @@ REQUIRED = ["run", "--confinement", "q1d", "--frequency", "160", "--accel", "3",
 
 
 def _pdsim(args, cwd, preexec_fn=None):
-    return subprocess.run([sys.executable, "-m", "pdsim.cli", *args], cwd=cwd, capture_output=True, text=True,
-                          timeout=120, preexec_fn=preexec_fn)
+    return cli(*args, cwd=cwd, preexec_fn=preexec_fn)
 
 
 @pytest.mark.parametrize("where", ["config", "campaign", "set"])

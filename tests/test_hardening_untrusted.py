@@ -6,11 +6,11 @@ from __future__ import annotations
 
 import os
 import shutil
-import subprocess
-import sys
 from pathlib import Path
 
 import pytest
+
+from campaign_util import cli
 
 from tests.conftest import needs_liggghts
 
@@ -43,8 +43,7 @@ def _recorder(tmp_path: Path) -> tuple[Path, Path]:
 
 
 def _pdsim(args, cwd, env=None):
-    return subprocess.run([sys.executable, "-m", "pdsim.cli", *args], cwd=cwd, capture_output=True, text=True,
-                          timeout=300, env={**os.environ, **(env or {})})
+    return cli(*args, cwd=cwd, env=env, timeout=300)
 
 
 @needs_liggghts

@@ -22,7 +22,7 @@ import warnings
 
 from pdsim.version import __version__
 from pdsim.cli.common import EXIT_BAD_INPUT, EXIT_FAILED, EXIT_INVALID, EXIT_IO, EXIT_NO_ENGINE  # noqa: F401
-from pdsim.errors import ConfigError, EngineNotFound, PdsimError, ReadError, RunFailed
+from pdsim.errors import ConfigError, EngineNotFound, PdsimError
 from pdsim.signals import Terminated, sigterm_raises
 
 COMMANDS = (
@@ -106,18 +106,11 @@ def main(argv: list[str] | None = None) -> int:
     try:
         with sigterm_raises():
             return args.func(args)
-    except (ConfigError, WorkdirRefused) as err:
-        print(f"pdsim: error: {err}", file=sys.stderr)
-        return EXIT_BAD_INPUT
-    except EngineNotFound as err:
-        print(f"pdsim: error: {err}", file=sys.stderr)
-        return EXIT_NO_ENGINE
-    except (RunFailed, ReadError) as err:
-        print(f"pdsim: error: {err}", file=sys.stderr)
-        return EXIT_FAILED
     except PdsimError as err:
         print(f"pdsim: error: {err}", file=sys.stderr)
-        return EXIT_FAILED
+        # bad input (nothing launched) 2, a missing engine 3, an engine or a file that failed 4
+        return (EXIT_BAD_INPUT if isinstance(err, (ConfigError, WorkdirRefused)) else
+                EXIT_NO_ENGINE if isinstance(err, EngineNotFound) else EXIT_FAILED)
     except BrokenPipeError:
         # the reader went away (``pdsim ... | head``): not an error of pdsim's; say nothing more
         devnull = os.open(os.devnull, os.O_WRONLY)
