@@ -92,3 +92,24 @@ def test_a_symlinked_lock_is_not_followed(tmp_path):
     assert not target.exists()
     assert not layout.is_held(run_dir)
     assert not target.exists()
+
+
+def test_another_thread_of_the_same_process_is_refused_too(tmp_path):
+    import threading
+
+    seen = {}
+    with layout.hold(tmp_path / "d") as mine:
+        assert mine
+        with layout.hold(tmp_path / "d") as again:  # re-entrant in this thread
+            assert again
+
+        def other():
+            with layout.hold(tmp_path / "d") as theirs:
+                seen["other"] = theirs
+
+        thread = threading.Thread(target=other)
+        thread.start()
+        thread.join()
+    assert seen["other"] is False
+    with layout.hold(tmp_path / "d") as free:
+        assert free

@@ -140,9 +140,10 @@ LOCK = ".lock"
 """Held with flock by the process running in the directory. The kernel releases it when its holder
 dies, even by SIGKILL, so a killed run never stays 'running'."""
 
-_held: dict[str, tuple[int, int]] = {}
-"""Locks this process holds: path -> (file descriptor, depth). Re-entrant, so that a campaign worker
-holding its run's directory can call :func:`pdsim.run.simulate`, which takes it too."""
+_held: dict[str, tuple[int, int, int]] = {}
+"""Locks this process holds: path -> (file descriptor, depth, holding thread). Re-entrant within a
+thread, so that a campaign worker holding its run's directory can call :func:`pdsim.run.simulate`,
+which takes it too; another thread of the process is refused, as another process is."""
 _held_guard = threading.Lock()
 
 
@@ -158,23 +159,25 @@ def _open_lock(path: Path, flags: int) -> int:
 
 @contextmanager
 def hold(path: Path):
-    """Hold the directory's lock for the body; yields False (and holds nothing) if another process
-    holds it. The lock file is opened without following a symbolic link (one could point anywhere)."""
+    """Hold the directory's lock for the body; yields False (and holds nothing) if another process, or
+    another thread of this one, holds it. The lock file is opened without following a symbolic link
+    (one could point anywhere)."""
     key = str(Path(path).resolve())
+    me = threading.get_ident()
     with _held_guard:
-        if key in _held:
-            fd, depth = _held[key]
-            _held[key] = (fd, depth + 1)
-            mine = None
-        else:
-            mine = False
-    if mine is None:
+        entry = _held.get(key)
+        if entry is not None and entry[2] == me:
+            _held[key] = (entry[0], entry[1] + 1, me)
+    if entry is not None:
+        if entry[2] != me:
+            yield False
+            return
         try:
             yield True
         finally:
             with _held_guard:
-                fd, depth = _held[key]
-                _held[key] = (fd, depth - 1)
+                fd, depth, _ = _held[key]
+                _held[key] = (fd, depth - 1, me)
         return
     Path(path).mkdir(parents=True, exist_ok=True)
     fd = _open_lock(path, os.O_RDWR | os.O_CREAT)
@@ -185,7 +188,7 @@ def hold(path: Path):
             yield False
             return
         with _held_guard:
-            _held[key] = (fd, 1)
+            _held[key] = (fd, 1, me)
         try:
             yield True
         finally:
@@ -194,6 +197,12 @@ def hold(path: Path):
             fcntl.flock(fd, fcntl.LOCK_UN)
     finally:
         os.close(fd)
+
+
+def _held_here(path: Path) -> bool:
+    """Whether this thread holds the directory's lock."""
+    entry = _held.get(str(Path(path).resolve()))
+    return entry is not None and entry[2] == threading.get_ident()
 
 
 def is_held(path: Path) -> bool:
@@ -230,7 +239,7 @@ def claim_directory(path: Path, finished: str, overwrite: bool, own: tuple[str, 
         raise WorkdirRefused(f"{flag} {path} is a file, not a directory")
     # the lock is made by whoever holds the directory, before it is claimed
     entries = sorted(p.name for p in path.iterdir() if p.name != LOCK) if path.is_dir() else []
-    if MARKER in entries and is_held(path) and str(path.resolve()) not in _held:
+    if MARKER in entries and is_held(path) and not _held_here(path):
         raise WorkdirRefused(f"{flag} {path} is being run by another pdsim process; wait for it to finish, "
                              "or use another directory")
     if entries and MARKER not in entries:
