@@ -156,8 +156,19 @@ def test_the_report_states_a_verdict_for_every_claim(tmp_path):
 def test_report_command_writes_the_page_and_refuses_a_missing_source(tmp_path, capsys):
     assert main(["report", *map(str, TABLES), "--out", str(tmp_path)]) == 0
     assert (tmp_path / "report.html").exists() and (tmp_path / "fig2.pdf").exists()
-    assert main(["report", str(tmp_path / "nothing.csv"), "--out", str(tmp_path)]) == 4
+    assert main(["report", str(tmp_path / "nothing.csv"), "--out", str(tmp_path / "other")]) == 4
     assert "nothing.csv" in capsys.readouterr().err
+
+
+def test_a_report_or_figure_is_never_replaced_unless_asked(tmp_path, capsys):
+    assert main(["report", *map(str, TABLES), "--out", str(tmp_path)]) == 0
+    page = (tmp_path / "report.html").read_bytes()
+    assert main(["report", *map(str, TABLES), "--out", str(tmp_path)]) == 2
+    assert "--overwrite" in capsys.readouterr().err and (tmp_path / "report.html").read_bytes() == page
+    assert main(["report", *map(str, TABLES), "--out", str(tmp_path), "--overwrite"]) == 0
+    assert main(["figure", "fig2", str(TABLES[0]), "--out", str(tmp_path / "f")]) == 0
+    assert main(["figure", "fig2", str(TABLES[0]), "--out", str(tmp_path / "f")]) == 2
+    assert main(["figure", "fig2", str(TABLES[0]), "--out", str(tmp_path / "f"), "--overwrite"]) == 0
 
 
 def test_figure_command_says_what_is_missing(tmp_path, capsys):
@@ -197,7 +208,7 @@ frequency_hz = [40, 160]
     assert main(["figure", "frequency_response", str(small), "--out", str(tmp_path)]) == 0
     assert (tmp_path / "frequency_response.png").stat().st_size > 10_000
     # one frequency is no response: refused with the reason, exit 4
-    assert main(["figure", "frequency_response", str(TABLES[0]), "--out", str(tmp_path)]) == 4
+    assert main(["figure", "frequency_response", str(TABLES[0]), "--out", str(tmp_path / "one")]) == 4
 
 
 def test_other_grains_and_boxes_are_variants_not_the_papers_model():

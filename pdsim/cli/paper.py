@@ -14,9 +14,26 @@ from pdsim.errors import ReadError
 SOURCES_HELP = "campaign files (.toml) or their collected tables (.csv, .parquet)"
 
 
+def _refuse_replacing(out: Path, names: list[str], overwrite: bool) -> None:
+    """A finished report (or figure) is never replaced unless asked, as a finished run is not."""
+    from datetime import datetime, timezone
+
+    from pdsim.rundir.layout import WorkdirRefused
+
+    if overwrite:
+        return
+    for name in names:
+        path = out / name
+        if path.exists():
+            when = datetime.fromtimestamp(path.stat().st_mtime, timezone.utc).strftime("%Y-%m-%d %H:%M UTC")
+            raise WorkdirRefused(f"--out {out} holds {name} of {when}; give --overwrite to replace it, or "
+                                 "another directory")
+
+
 def cmd_report(args: argparse.Namespace) -> int:
     from pdsim.studies.paper import report, study
 
+    _refuse_replacing(Path(args.out), ["report.html", "claims.md"], args.overwrite)
     loaded = study.load(args.campaigns)
     page, files, skipped, verdicts = report.write(loaded, Path(args.out))
     for line in skipped:
@@ -33,6 +50,7 @@ def cmd_report(args: argparse.Namespace) -> int:
 def cmd_figure(args: argparse.Namespace) -> int:
     from pdsim.studies.paper import figures, study
 
+    _refuse_replacing(Path(args.out), [f"{args.name}.png", f"{args.name}.pdf"], args.overwrite)
     loaded = study.load(args.campaigns)
     try:
         paths = figures.FIGURES[args.name](loaded, Path(args.out))
@@ -49,6 +67,7 @@ def configure_report(report: argparse.ArgumentParser) -> None:
     report.add_argument("campaigns", nargs="+", type=Path, help=SOURCES_HELP)
     report.add_argument("--out", default="report", help="directory of report.html, claims.md and the figures "
                         "(default report/ here; the shipped report is docs/results/report)")
+    report.add_argument("--overwrite", action="store_true", help="replace a report already in --out")
     report.set_defaults(func=cmd_report)
 
 
@@ -57,5 +76,6 @@ def configure_figure(figure: argparse.ArgumentParser) -> None:
 
     figure.add_argument("name", choices=FIGURE_NAMES)
     figure.add_argument("campaigns", nargs="+", type=Path, help=SOURCES_HELP)
-    figure.add_argument("--out", default=".", help="directory of <name>.png and <name>.pdf (default .)")
+    figure.add_argument("--out", default="report", help="directory of <name>.png and <name>.pdf (default report/)")
+    figure.add_argument("--overwrite", action="store_true", help="replace the figure already in --out")
     figure.set_defaults(func=cmd_figure)
