@@ -19,6 +19,7 @@ import numpy as np
 
 from pdsim.analysis import adaptive
 from pdsim import analysis, engines, model
+from pdsim.model import timestep
 from pdsim.rundir import dump, frames
 from pdsim.model.config import RunConfig
 from pdsim.progress import Count
@@ -33,6 +34,15 @@ log = logging.getLogger(__name__)
 def default_workdir(config: RunConfig) -> Path:
     """Where a run goes when no directory is named: ``runs/<confinement>-<f>hz-<local time>``."""
     return Path("runs") / time.strftime(f"{config.confinement}-{config.frequency_hz:g}hz-%Y%m%d-%H%M%S")
+
+
+@dataclass(frozen=True)
+class Words:
+    """How a refusal names the caller's parameters: Python's keywords, or the command line's flags."""
+
+    workdir: str = "workdir"
+    seeds: str = "seeds"
+    overwrite: str = "pass overwrite=True"
 
 
 def simulate(config: RunConfig, workdir: Path | str | None = None, *, seeds: int = 1, overwrite: bool = False,
@@ -51,38 +61,53 @@ def simulate(config: RunConfig, workdir: Path | str | None = None, *, seeds: int
     More than 20,000 frames or 2 GB of it is refused unless ``force_dump``.
     ``progress``: called with (steps done, steps in all, wall seconds) as the run goes.
     """
+    engine, runs = prepare(config, workdir, seeds=seeds, overwrite=overwrite, engine=engine, dump_every=dump_every,
+                           force_dump=force_dump)
+    results = [run_replica(c, d, engine, progress=progress, overwrite=overwrite, dump_every=dump_every)
+               for c, d in runs]
+    return results[0] if seeds == 1 else pooled(results)
+
+
+def prepare(config: RunConfig, workdir: Path | str | None = None, *, seeds: int = 1, overwrite: bool = False,
+            engine: engines.Engine | None = None, dump_every: int | None = None, force_dump: bool = False,
+            words: Words = Words()) -> tuple[engines.Engine, list[tuple[RunConfig, Path]]]:
+    """Everything that can refuse :func:`simulate`'s runs, done before any of them starts: the engine
+    and what it can do, the particle output's volume, the directories (a finished run, someone
+    else's files). Returns the engine and the (configuration, directory) of each replica."""
     if not isinstance(seeds, int) or isinstance(seeds, bool) or seeds < 1:
-        raise ConfigError("seeds", f"must be a whole number of at least 1, got {seeds!r}")
+        raise ConfigError(words.seeds, f"must be a whole number of at least 1, got {seeds!r}")
     engines.check_supported(config)
     if dump_every is not None:
-        setup = model.setup(config)
-        frames.check_volume(frames.schedule(setup.time, dump_every), setup.spheres.count, force_dump)
+        frames.check_volume(frames.schedule(timestep.time_grid(config), dump_every), config.n_particles, force_dump)
     engine = engine or engines.get(config.engine)
     engine.check()
     workdir = Path(workdir) if workdir is not None else default_workdir(config)
     if seeds > 1:
-        layout.claim_parent(workdir, "workdir")
+        layout.claim_parent(workdir, words.workdir)  # it holds the seeds' directories
     runs = replicas(config, workdir, seeds)
     for _, directory in runs:  # refuse a finished run before any starts
-        RunDir(directory).claim(overwrite, flag="workdir", how_to_overwrite="pass overwrite=True")
-    results = [_simulate_one(c, d, progress, engine, overwrite, dump_every) for c, d in runs]
-    return results[0] if seeds == 1 else pooled(results)
+        RunDir(directory).claim(overwrite, flag=words.workdir, how_to_overwrite=words.overwrite)
+    return engine, runs
 
 
-def _simulate_one(config: RunConfig, workdir: Path, progress, engine, overwrite: bool, dump_every: int | None):
+def run_replica(config: RunConfig, workdir: Path, engine: engines.Engine, *, progress=None, overwrite: bool = False,
+                dump_every: int | None = None, words: Words = Words()):
+    """One run of :func:`prepare`'s, in its directory, holding the directory's lock (claimed again under
+    it: another process may have finished a run there since)."""
     with layout.hold(workdir) as mine:
         if not mine:
-            raise WorkdirRefused(f"workdir {workdir} is being run by another pdsim process; wait for it to "
-                                 "finish, or use another directory")
-        return _run_held(config, workdir, progress, engine, overwrite, dump_every)
+            raise WorkdirRefused(f"{words.workdir} {workdir} is being run by another pdsim process; wait for it "
+                                 "to finish, or use another directory")
+        return _run_held(config, workdir, progress, engine, overwrite, dump_every, words)
 
 
-def _run_held(config: RunConfig, workdir: Path, progress, engine, overwrite: bool, dump_every: int | None):
+def _run_held(config: RunConfig, workdir: Path, progress, engine, overwrite: bool, dump_every: int | None,
+              words: Words):
     setup = model.setup(config)
     recorder = None if dump_every is None else frames.Recorder(frames.schedule(setup.time, dump_every),
                                                                setup.time.dt_s)
     run_dir = RunDir(Path(workdir))
-    run_dir.claim(overwrite, flag="workdir", how_to_overwrite="pass overwrite=True")
+    run_dir.claim(overwrite, flag=words.workdir, how_to_overwrite=words.overwrite)
     write_json(run_dir.config, config.to_dict())
     log.info("%s: %d steps of %.4g s in %s", engine.name, setup.time.total_steps, setup.time.dt_s, run_dir.path)
     if config.adaptive:

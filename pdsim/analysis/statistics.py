@@ -185,24 +185,19 @@ SCATTER_CONFIDENCE = 0.95
 dishonest (too small) run errors."""
 
 
-def pool_runs(runs, names, value=getattr) -> dict[str, Pooled]:
+def _field(run, name: str):
+    return run.get(name) if isinstance(run, dict) else getattr(run, name, None)
+
+
+def pool_runs(runs, names) -> dict[str, Pooled]:
     """Seed pooling, the one rule: quantity by quantity, independent runs of one state point combined by
-    :func:`pool`. ``runs``: results, or rows of a table (then ``value=`` a getter such as
-    ``lambda row, name: row.get(name)``); each quantity ``name`` comes with its own error ``name_err``
-    (missing or None: unknown)."""
+    :func:`pool`. ``runs``: results, or rows of a table as dicts; each quantity ``name`` comes with its
+    own error ``name_err`` (None, or missing, when unknown)."""
     out = {}
     for name in names:
-        errors = [value(run, f"{name}_err") if _has(run, f"{name}_err", value) else None for run in runs]
-        out[name] = pool([value(run, name) for run in runs], [math.nan if e is None else e for e in errors])
+        errors = [_field(run, f"{name}_err") for run in runs]
+        out[name] = pool([_field(run, name) for run in runs], [math.nan if e is None else e for e in errors])
     return out
-
-
-def _has(run, name: str, value) -> bool:
-    try:
-        value(run, name)
-    except (AttributeError, KeyError):
-        return False
-    return True
 
 
 def pool(values, errors) -> Pooled:

@@ -13,7 +13,7 @@ from collections import Counter
 from pathlib import Path
 
 from pdsim.campaign import spec
-from pdsim.campaign.record import COMPLETE, DAMAGED, FAILED, PENDING, RUNNING
+from pdsim.campaign.states import STATUSES
 
 
 class Campaign:
@@ -57,7 +57,7 @@ class Campaign:
         from pdsim.campaign.runner import survey
 
         counts = Counter(i.status for i in survey(self._planned()).values())
-        return {state: counts[state] for state in (COMPLETE, FAILED, RUNNING, PENDING, DAMAGED)}
+        return {state: counts[state] for state in STATUSES}
 
     def run(self, workers: int | None = None, executor: str = "local", scheduler: str | None = None,
             retry_failed: bool = False):

@@ -33,9 +33,7 @@ from pdsim.rundir.layout import LOCK, RunDir, damaged_archive, hold, is_held, wr
 from pdsim.campaign.errors import RecordMismatch
 from pdsim.campaign.keys import normalise, run_key
 from pdsim.model import timestep
-
-COMPLETE, FAILED, PENDING, RUNNING, DAMAGED = "complete", "failed", "pending", "running", "damaged"
-STATUSES = (COMPLETE, FAILED, RUNNING, PENDING, DAMAGED)
+from pdsim.campaign.states import COMPLETE, DAMAGED, FAILED, PENDING, RUNNING, STATUSES  # noqa: F401 (the states, here too)
 
 
 @dataclass(frozen=True)

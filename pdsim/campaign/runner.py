@@ -25,6 +25,7 @@ from pdsim.campaign.keys import run_key, state_point
 from pdsim.campaign.record import (COMPLETE, DAMAGED, FAILED, PENDING, RUNNING, Inspection, RunRecord, first_line,
                                    inspect, write_state)
 from pdsim.campaign.spec import Campaign, Point
+from pdsim.campaign.states import EXECUTORS  # noqa: F401 (named with the states, for the command line)
 
 
 def available_cores() -> int:
@@ -36,7 +37,6 @@ def available_cores() -> int:
         return os.cpu_count() or 1
 
 
-EXECUTORS = ("local", "dask")
 
 
 @dataclass(frozen=True)

@@ -94,7 +94,7 @@ def pooled_rows(rows: list[dict]) -> list[dict]:
                 row.update({name: None, f"{name}_err": None, f"{name}_seed_err": None, f"{name}_pooled_err": None,
                             f"{name}_scatter": None})
                 continue
-            pooled = statistics.pool_runs(done, (name,), value=lambda row, field: row.get(field))[name]
+            pooled = statistics.pool_runs(done, (name,))[name]
             row[name] = pooled.mean
             row[f"{name}_err"] = pooled.error
             row[f"{name}_seed_err"] = pooled.seed_error if len(done) > 1 else None

@@ -15,14 +15,9 @@ import math
 import sys
 from collections import Counter
 
+from pdsim.campaign.states import COMPLETE, DAMAGED, EXECUTORS, FAILED, PENDING, RUNNING, STATUSES  # noqa: F401
 from pdsim.errors import ConfigError
 from pdsim.signals import Terminated, sigterm_raises
-
-EXECUTORS = ("local", "dask")
-"""The executors of :func:`pdsim.campaign.runner.run` (checked against it by the tests)."""
-COMPLETE, DAMAGED, FAILED, PENDING, RUNNING = "complete", "damaged", "failed", "pending", "running"
-"""The states of :mod:`pdsim.campaign.record` (checked against it by the tests), named here so that
-the command's help needs none of the campaign machinery."""
 
 EXIT_INCOMPLETE, EXIT_INTERRUPTED, EXIT_TERMINATED = 1, 130, 143
 """Bad input (2) and a missing engine (3) are mapped by :func:`pdsim.cli.main`, as for ``pdsim run``."""
@@ -133,7 +128,7 @@ def _unconverged_text(planned, inspections) -> str:
 def _status_text(planned, inspections, listing: bool = False) -> str:
     counts = Counter(i.status for i in inspections.values())
     lines = [f"{len(planned)} runs: " + ", ".join(
-        f"{counts[s]} {s}" for s in (COMPLETE, FAILED, RUNNING, PENDING, DAMAGED))]
+        f"{counts[s]} {s}" for s in STATUSES)]
     unchecked = sorted({p.point.config.engine for p in planned if not p.version_checked})
     if unchecked:
         lines.append(f"  the {', '.join(unchecked)} engine was not asked its version (inspecting a campaign runs "

@@ -4,7 +4,6 @@ from __future__ import annotations
 
 import argparse
 import logging
-import time
 from pathlib import Path
 
 from pdsim.cli.common import EXIT_INVALID, emit_json, human, say, whole, writable_file
@@ -36,34 +35,17 @@ def command(args: argparse.Namespace) -> int:
     from pdsim import engines
     from pdsim.cli import plot
     from pdsim.cli.options import config_from_args
-    from pdsim.errors import ConfigError
     from pdsim.rundir.layout import RunDir
-    from pdsim.run import replicas
+    from pdsim.run import prepare
 
     config = config_from_args(args)
     for text in config.warnings():
         log.warning("%s", text)
-    if args.seeds < 1:
-        raise ConfigError("--seeds", f"must be at least 1, got {args.seeds}")
-    if args.dump_every is not None:
-        from pdsim import model
-        from pdsim.rundir import frames
-
-        setup = model.setup(config)  # refused before anything is launched
-        frames.check_volume(frames.schedule(setup.time, args.dump_every), setup.spheres.count, args.force_dump)
-    engine = engines.get(config.engine)
-    engine.check()  # fail before creating anything if the engine is missing
     plot_path = writable_file(plot.target(args.plot), "--plot") if args.plot else None
-    workdir = Path(args.workdir) if args.workdir else Path("runs") / time.strftime(
-        f"{config.confinement}-{config.frequency_hz:g}hz-%Y%m%d-%H%M%S"
-    )
-    if args.seeds > 1:
-        from pdsim.rundir.layout import claim_parent
-
-        claim_parent(workdir, "--workdir")  # it holds the seeds' directories
-    runs = replicas(config, workdir, args.seeds)
-    for _, directory in runs:
-        RunDir(directory).claim(args.overwrite)  # refuse before launching, not after
+    # everything that can refuse the runs, before any starts (and before a long compile)
+    engine, runs = prepare(config, args.workdir, seeds=args.seeds, overwrite=args.overwrite,
+                           engine=engines.get(config.engine), dump_every=args.dump_every, force_dump=args.force_dump,
+                           words=_flags())
     engine.warm_up(None if args.quiet else say)
     results = [_one_run(c, d, engine, args) for c, d in runs]
     out = human(args.json)
@@ -85,16 +67,22 @@ def command(args: argparse.Namespace) -> int:
     return 0 if all(r.valid for r in results) else EXIT_INVALID
 
 
+def _flags():
+    from pdsim.run import Words
+
+    return Words(workdir="--workdir", seeds="--seeds", overwrite="give --overwrite")
+
+
 def _one_run(config, workdir: Path, engine, args):
     from pdsim.model import timestep
     from pdsim.progress import Progress
-    from pdsim.run import simulate
+    from pdsim.run import run_replica
 
     label = f"{config.confinement} {config.frequency_hz:g} Hz" + (f" seed {config.seed}" if args.seeds > 1 else "")
     progress = None if args.quiet else Progress(label, timestep.time_grid(config).dt_s)
     try:
-        return simulate(config, workdir, progress=progress, engine=engine, overwrite=args.overwrite,
-                        dump_every=args.dump_every, force_dump=args.force_dump)
+        return run_replica(config, workdir, engine, progress=progress, overwrite=args.overwrite,
+                           dump_every=args.dump_every, words=_flags())
     finally:
         if progress is not None:
             progress.close()

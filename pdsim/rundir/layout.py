@@ -225,27 +225,34 @@ def is_held(path: Path) -> bool:
         os.close(fd)
 
 
+def _entries_if_ours(path: Path, flag: str, known: tuple[str, ...] = ()) -> list[str]:
+    """The names in ``path`` (not its lock, which whoever holds the directory makes before claiming it);
+    refuses a file, and a non-empty directory that is neither marked as pdsim's nor holds one of
+    ``known``: pdsim never writes among, or deletes, files it did not write."""
+    if path.exists() and not path.is_dir():
+        raise WorkdirRefused(f"{flag} {path} is a file, not a directory")
+    entries = sorted(p.name for p in path.iterdir() if p.name != LOCK) if path.is_dir() else []
+    if entries and MARKER not in entries and not any(name in entries for name in known):
+        shown = ", ".join(entries[:4]) + (", ..." if len(entries) > 4 else "")
+        raise WorkdirRefused(f"{flag} {path} is not empty ({shown}) and is not a pdsim directory; give a new "
+                             "or empty directory (pdsim never writes among or deletes files it did not write)")
+    return entries
+
+
 def claim_directory(path: Path, finished: str, overwrite: bool, own: tuple[str, ...],
                     flag: str = "--workdir", how_to_overwrite: str = "give --overwrite") -> None:
     """Make ``path`` pdsim's, or refuse, before anything is written or launched.
 
     A new or empty directory is taken and marked. A directory pdsim marked before is taken
     again if what it holds did not finish; a finished one (its ``finished`` file exists) only
-    with ``overwrite``, which removes ``own_files`` and nothing else. A file, or a directory
-    of someone else's files, is refused. ``own``: the names pdsim wrote there.
+    with ``overwrite``, which removes ``own_files`` and nothing else. A file, a directory another
+    process is running, or a directory of someone else's files is refused. ``own``: the names
+    pdsim wrote there.
     """
     path = Path(path)
-    if path.exists() and not path.is_dir():
-        raise WorkdirRefused(f"{flag} {path} is a file, not a directory")
-    # the lock is made by whoever holds the directory, before it is claimed
-    entries = sorted(p.name for p in path.iterdir() if p.name != LOCK) if path.is_dir() else []
-    if MARKER in entries and is_held(path) and not _held_here(path):
+    if MARKER in _entries_if_ours(path, flag) and is_held(path) and not _held_here(path):
         raise WorkdirRefused(f"{flag} {path} is being run by another pdsim process; wait for it to finish, "
                              "or use another directory")
-    if entries and MARKER not in entries:
-        shown = ", ".join(entries[:4]) + (", ..." if len(entries) > 4 else "")
-        raise WorkdirRefused(f"{flag} {path} is not empty ({shown}) and is not a pdsim directory; give a new "
-                             "or empty directory (pdsim never deletes files it did not write)")
     done = path / finished
     if done.exists():
         if not overwrite:
@@ -265,15 +272,8 @@ def claim_parent(path: Path, flag: str) -> None:
     """Make ``path`` pdsim's to hold run directories (the seeds of ``--seeds``, a campaign's output), or
     refuse before anything is written: a new or empty directory is taken and marked; one pdsim marked,
     or a campaign output made before marks, is taken again; a directory of someone else's files is
-    refused (pdsim writes into nothing it did not make)."""
-    path = Path(path)
-    if path.exists() and not path.is_dir():
-        raise WorkdirRefused(f"{flag} {path} is a file, not a directory")
-    entries = sorted(p.name for p in path.iterdir() if p.name != LOCK) if path.is_dir() else []
-    if entries and MARKER not in entries and not any(name in entries for name in KNOWN_AS_PDSIMS):
-        shown = ", ".join(entries[:4]) + (", ..." if len(entries) > 4 else "")
-        raise WorkdirRefused(f"{flag} {path} is not empty ({shown}) and is not a pdsim directory; give a new "
-                             "or empty directory (pdsim never writes among files it did not write)")
+    refused."""
+    _entries_if_ours(Path(path), flag, KNOWN_AS_PDSIMS)
     mark(path)
 
 

@@ -95,7 +95,7 @@ def estimates(results: list, accel_errors: list) -> dict:
                 "m/m_p": r.m_over_mp, "m/m_p_err": r.m_over_mp_err,
                 "eta/(m_p/M)": r.eta_over_mass_ratio, "eta/(m_p/M)_err": r.eta_over_mass_ratio_err}
                for r, accel_err in zip(results, accel_errors)]
-    pooled = statistics.pool_runs(records, QUANTITIES, value=lambda record, name: record[name])
+    pooled = statistics.pool_runs(records, QUANTITIES)
     return {name: (p.mean, p.error) for name, p in pooled.items()}
 
 

@@ -176,7 +176,7 @@ def pooled(runs: pd.DataFrame) -> pd.DataFrame:
         row["n_periods"] = float(group["n_periods"].mean())
         row["sources"] = ", ".join(sorted(set(group["source"])))
         records = group.to_dict("records")
-        for name, p in statistics.pool_runs(records, QUANTITIES, value=lambda row, field: row[field]).items():
+        for name, p in statistics.pool_runs(records, QUANTITIES).items():
             row[name] = p.mean
             row[f"{name}_err"] = p.error  # the seed spread's alone where the runs carry no errors
         out.append(row)
