@@ -27,3 +27,18 @@ def small_config(**changes) -> RunConfig:
     )
     base.update(changes)
     return RunConfig(**base)
+
+
+@pytest.fixture(scope="session")
+def regenerated_report(tmp_path_factory):
+    """The report regenerated from the shipped results bundle, once per session: (its directory, seconds)."""
+    import time
+    from pathlib import Path
+
+    from pdsim.cli.main import main
+
+    bundle = Path(__file__).resolve().parent.parent / "docs" / "results" / "bundle"
+    out = tmp_path_factory.mktemp("report")
+    start = time.monotonic()
+    assert main(["report", "--from", str(bundle), "--out", str(out), "--overwrite"]) == 0
+    return out, time.monotonic() - start

@@ -32,6 +32,7 @@ COMMANDS = (
     ("campaign", "pdsim.cli.campaign", "configure"),
     ("report", "pdsim.cli.paper", "configure_report"),
     ("figure", "pdsim.cli.paper", "configure_figure"),
+    ("bundle", "pdsim.cli.paper", "configure_bundle"),
     ("animate", "pdsim.cli.animate", "configure"),
 )
 """Every command of ``pdsim``: adding one is a module with ``configure(parser)`` and a line here."""
@@ -40,8 +41,9 @@ HELPS = {
     "run": "one run: apparent mass m and loss factor eta",
     "crossval": "one configuration through two engines, compared",
     "campaign": "many runs from a TOML file: run, status, collect, reanalyse, verify",
-    "report": "the paper's figures and an HTML page of its claims tested on campaigns' runs",
-    "figure": "one of the paper's figures from campaigns' runs",
+    "report": "the paper's figures and an HTML page of its claims tested on campaigns' runs or a bundle",
+    "figure": "one of the paper's figures from campaigns' runs or a results bundle",
+    "bundle": "the runs behind the report in a few megabytes, so a clone can regenerate it (--from)",
     "animate": "an animation of a run with particle output (--dump-every)",
 }
 """The one-line help of each command for ``pdsim --help``, kept here so that listing the commands

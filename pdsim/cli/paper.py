@@ -1,7 +1,8 @@
-"""``pdsim report CAMPAIGN...`` and ``pdsim figure NAME CAMPAIGN...``.
+"""``pdsim report``, ``pdsim figure NAME`` and ``pdsim bundle``.
 
-A CAMPAIGN is a campaign file (its runs are surveyed as ``campaign collect`` does) or a table written
-by ``campaign collect``, beside the campaign's ``runs/``. Nothing is run.
+The report and the figures read campaigns (a campaign file, its runs surveyed as ``campaign collect``
+does, or a table ``campaign collect`` wrote beside the campaign's ``runs/``) or a results bundle
+(``--from``, :mod:`pdsim.studies.paper.bundle`). ``bundle`` writes one from campaigns. Nothing is run.
 """
 
 from __future__ import annotations
@@ -30,11 +31,26 @@ def _refuse_replacing(out: Path, names: list[str], overwrite: bool) -> None:
                                  "another directory")
 
 
+def _load(args: argparse.Namespace):
+    """The study the command was pointed at: its campaigns, or the bundle of ``--from``."""
+    from pdsim.errors import ConfigError
+
+    if bool(args.campaigns) == bool(args.bundle):
+        raise ConfigError("campaigns", "give campaign files or tables, or --from BUNDLE (one of the two)")
+    if args.bundle:
+        from pdsim.studies.paper import bundle
+
+        return bundle.read(args.bundle)
+    from pdsim.studies.paper import study
+
+    return study.load(args.campaigns)
+
+
 def cmd_report(args: argparse.Namespace) -> int:
-    from pdsim.studies.paper import report, study
+    from pdsim.studies.paper import report
 
     _refuse_replacing(Path(args.out), ["report.html", "claims.md"], args.overwrite)
-    loaded = study.load(args.campaigns)
+    loaded = _load(args)
     page, files, skipped, verdicts = report.write(loaded, Path(args.out))
     for line in skipped:
         print(f"not drawn: {line}")
@@ -48,23 +64,59 @@ def cmd_report(args: argparse.Namespace) -> int:
 
 
 def cmd_figure(args: argparse.Namespace) -> int:
-    from pdsim.studies.paper import figures, study
+    from pdsim.studies.paper import figures
 
     _refuse_replacing(Path(args.out), [f"{args.name}.png", f"{args.name}.pdf"], args.overwrite)
-    loaded = study.load(args.campaigns)
+    loaded = _load(args)
     try:
         paths = figures.FIGURES[args.name](loaded, Path(args.out))
     except ValueError as err:
-        raise ReadError(Path(args.campaigns[0]), str(err)) from err
+        raise ReadError(Path(args.bundle or args.campaigns[0]), str(err)) from err
     for path in paths:
         print(f"figure: {path}")
     return 0
 
 
 
+def cmd_bundle(args: argparse.Namespace) -> int:
+    import sys
+    import tempfile
+
+    from pdsim.campaign import spec
+    from pdsim.campaign.runner import say_programs
+    from pdsim.studies.paper import bundle, report, study
+
+    out = Path(args.out)
+    _refuse_replacing(out, list(bundle.FILES), args.overwrite)
+    for path in args.campaigns:
+        if path.suffix == ".toml" and path.exists():
+            say_programs(*spec.load(path))  # the plan asks the engines their versions, as a run does
+    print(f"bundle: reading {len(args.campaigns)} campaign(s)", file=sys.stderr, flush=True)
+    loaded = study.load(args.campaigns, tables=args.tables, run_programs=True)
+    with tempfile.TemporaryDirectory(prefix="pdsim-bundle-") as scratch:
+        # drawing the report records the extracts it reads: the bundle holds those
+        print(f"bundle: drawing the report from {len(loaded.runs)} runs to find the extracts it reads",
+              file=sys.stderr, flush=True)
+        _, _, _, found = report.write(loaded, Path(scratch))
+        summary = bundle.write(loaded, out)
+    again = report.verdicts(bundle.read(out))
+    if again != found:
+        raise ReadError(out, "the bundle read back gives other verdicts than its campaigns: not written faithfully")
+    print(f"{summary['runs']} runs ({summary['from run directories']} from their run directories, "
+          f"{summary['from tables']} from collected tables); extracts: {', '.join(summary['extracts']) or 'none'}; "
+          f"{summary['bytes'] / 1e6:.1f} MB; read back: the same verdicts")
+    print(f"bundle: {out}")
+    return 0
+
+
+def _sources(parser: argparse.ArgumentParser) -> None:
+    parser.add_argument("campaigns", nargs="*", type=Path, help=SOURCES_HELP)
+    parser.add_argument("--from", dest="bundle", type=Path, metavar="BUNDLE",
+                        help="a results bundle instead (e.g. docs/results/bundle, written by pdsim bundle)")
+
 
 def configure_report(report: argparse.ArgumentParser) -> None:
-    report.add_argument("campaigns", nargs="+", type=Path, help=SOURCES_HELP)
+    _sources(report)
     report.add_argument("--out", default="report", help="directory of report.html, claims.md and the figures "
                         "(default report/ here; the shipped report is docs/results/report)")
     report.add_argument("--overwrite", action="store_true", help="replace a report already in --out")
@@ -75,7 +127,17 @@ def configure_figure(figure: argparse.ArgumentParser) -> None:
     from pdsim.studies.paper import FIGURE_NAMES
 
     figure.add_argument("name", choices=FIGURE_NAMES)
-    figure.add_argument("campaigns", nargs="+", type=Path, help=SOURCES_HELP)
+    _sources(figure)
     figure.add_argument("--out", default="report", help="directory of <name>.png and <name>.pdf (default report/)")
     figure.add_argument("--overwrite", action="store_true", help="replace the figure already in --out")
     figure.set_defaults(func=cmd_figure)
+
+
+def configure_bundle(parser: argparse.ArgumentParser) -> None:
+    parser.add_argument("campaigns", nargs="+", type=Path, help=SOURCES_HELP)
+    parser.add_argument("--out", required=True, type=Path, help="the bundle's directory (e.g. docs/results/bundle)")
+    parser.add_argument("--tables", type=Path, default=None,
+                        help="collected tables (<campaign>.csv) standing in for runs whose directories are gone, "
+                             "matched by key (e.g. docs/results/tables)")
+    parser.add_argument("--overwrite", action="store_true", help="replace a bundle already in --out")
+    parser.set_defaults(func=cmd_bundle)

@@ -20,14 +20,10 @@ import matplotlib.ticker  # noqa: E402
 import numpy as np  # noqa: E402
 import pandas as pd  # noqa: E402
 
-from pdsim import analysis  # noqa: E402
 from pdsim.analysis import ibbm  # noqa: E402
-from pdsim.model.config import RunConfig  # noqa: E402
 from pdsim.model.confinements import CONFINEMENTS  # noqa: E402
-from pdsim.rundir.layout import RunDir  # noqa: E402
-from pdsim.run import load_config  # noqa: E402
-from pdsim.rundir.timeseries import TimeSeries  # noqa: E402
-from pdsim.studies.paper import claims  # noqa: E402
+import matplotlib.colors  # noqa: E402
+from pdsim.studies.paper import claims, extracts  # noqa: E402
 from pdsim.studies.paper.study import Study  # noqa: E402
 
 MARKERS = {"1d": "o", "q1d": "s", "q2d": "^", "3d": "D"}
@@ -40,10 +36,11 @@ ETA_LABEL = "$\\eta\\,/\\,(m_p/M)$"
 plt.rcParams.update({"font.size": 8, "axes.labelsize": 8, "legend.fontsize": 7, "savefig.dpi": 150})
 
 
-def _save(fig, out_dir: Path, name: str) -> list[Path]:
+def _save(fig, out_dir: Path, name: str, tight: bool = True) -> list[Path]:
     out_dir.mkdir(parents=True, exist_ok=True)
     paths = [out_dir / f"{name}.png", out_dir / f"{name}.pdf"]
-    fig.tight_layout()
+    if tight:
+        fig.tight_layout()
     for path in paths:
         fig.savefig(path)
     plt.close(fig)
@@ -99,17 +96,24 @@ def accel_panels(points: pd.DataFrame, out_dir: Path, name: str, title: str, low
     for ax in axes[0]:
         _log_axes(ax)
     axes[1, 0].axhline(0.0, color="grey", lw=0.5)
+    series_labels = {LABELS[c] + suffix for c in confinements for suffix in ("", " (LIGGGHTS)")}
     for ax, panel in zip(axes.flat, "abcd"):
         ax.set_xlabel(ACCEL)
         ax.grid(True, which="both", lw=0.2)
         ax.set_title(f"({panel})", loc="left", fontsize=8)
-        ax.legend(ncol=1, frameon=False)
+        # each panel names its theory lines; the confinements share one legend under the panels, so
+        # that no legend sits on the data
+        lines = [(h, lab) for h, lab in zip(*ax.get_legend_handles_labels()) if lab not in series_labels]
+        ax.legend(*zip(*lines), loc="best", frameon=True, framealpha=0.85, edgecolor="none", fontsize=6)
     for ax in axes[:, 0]:
         ax.set_ylabel(M_LABEL)
     for ax in axes[:, 1]:
         ax.set_ylabel(ETA_LABEL)
+    handles = {lab: h for ax in axes.flat for h, lab in zip(*ax.get_legend_handles_labels()) if lab in series_labels}
     fig.suptitle(title, fontsize=9)
-    return _save(fig, out_dir, name)
+    fig.tight_layout(rect=(0, 0.05, 1, 1))
+    fig.legend(list(handles.values()), list(handles), loc="lower center", ncol=min(4, len(handles)), frameon=False)
+    return _save(fig, out_dir, name, tight=False)
 
 
 def fig2(study: Study, out_dir: Path) -> list[Path]:
@@ -122,26 +126,18 @@ def fig4(study: Study, out_dir: Path) -> list[Path]:
     return accel_panels(points, out_dir, "fig4", "Fig. 4: 8 Hz (quasi-static regime)", low_frequency=True)
 
 
-def _load_run(run_dir: str) -> tuple[TimeSeries, RunConfig]:
-    return TimeSeries.load(RunDir(Path(run_dir)).timeseries), load_config(run_dir)
+def landing_periodicity(landing: extracts.Landing) -> claims.Periodicity:
+    """Does the lowest sphere's height above the floor repeat, over the last periods a
+    :class:`~.extracts.Landing` holds?"""
+    return claims.periodicity(landing.height_m, landing.per_period)
 
 
-LANDING_PERIODS = 24
-"""Periods at the end of a run over which Fig. 5's landings are tested for periodicity."""
-
-
-def landing_periodicity(series: TimeSeries) -> claims.Periodicity:
-    """Does the lowest sphere's height above the floor repeat, over the last :data:`LANDING_PERIODS`?"""
-    s = series.samples_per_period
-    height = series.column("z_low_m") - series.column("z_m")
-    return claims.periodicity(height[-min(len(series), LANDING_PERIODS * s):], s)
-
-
-def nearest_run(runs: pd.DataFrame, accel_g: float) -> pd.Series:
-    """The run (native first, lowest seed) whose measured A_gamma/g is closest to ``accel_g``."""
-    order = runs.assign(distance=(runs["measured_accel_g"] - accel_g).abs(),
-                        liggghts=runs["engine"] != "native").sort_values(["distance", "liggghts", "seed"])
-    return order.iloc[0]
+def nearest_run(runs: pd.DataFrame, accel_g: float, by: str = "measured_accel_g") -> pd.Series:
+    """The run (native first, lowest seed, then the longest) whose A_gamma/g ``by`` (measured, or the
+    target: Fig. 5's runs are those made at the paper's accelerations) is closest to ``accel_g``."""
+    order = runs.assign(distance=(runs[by] - accel_g).abs(), measured=(runs["measured_accel_g"] - accel_g).abs(),
+                        liggghts=runs["engine"] != "native", shorter=-runs["n_periods"])
+    return order.sort_values(["distance", "measured", "liggghts", "seed", "shorter", "key"]).iloc[0]
 
 
 def fig3_examples(points: pd.DataFrame) -> tuple[float, float, float]:
@@ -153,8 +149,10 @@ def fig3_examples(points: pd.DataFrame) -> tuple[float, float, float]:
 
 
 def fig3(study: Study, out_dir: Path) -> list[Path]:
-    """(b) impulse fractions of quarters (1)+(2) and (3)+(4); (c) m/m_p of the strict 1D column with the
-    impulse crossover and the zero of m; (d-f) the impulse against the phase at three accelerations."""
+    """As the paper's Fig. 3: (a) the box's motion over one period (its fundamental, scaled) with the quarters
+    (1)-(4); (b) impulse fractions of quarters (1)+(2) and (3)+(4); (c) m/m_p of the strict 1D column with
+    the impulse crossover and the zero of m; (d-f) the push on the floor against the phase at three
+    accelerations, as a histogram over every analysed period with its mean."""
     sub = study.baseline().where(frequency_hz=160.0, confinement="1d", engine="native")
     points = sub.points()
     if points.empty:
@@ -162,7 +160,23 @@ def fig3(study: Study, out_dir: Path) -> list[Path]:
     a = points["measured_accel_g"]
     fig = plt.figure(figsize=(7.0, 6.0))
     grid = fig.add_gridspec(3, 2)
-    ax_b, ax_c = fig.add_subplot(grid[0:2, 0]), fig.add_subplot(grid[2, 0])
+    ax_a, ax_b, ax_c = (fig.add_subplot(grid[i, 0]) for i in range(3))
+    # quarter (1) starts where z = A cos(psi) has psi = pi/2 (analysis.apparent.motion_phase)
+    psi = 2 * np.pi * np.linspace(0, 1, 200) + np.pi / 2
+    phase = np.linspace(0, 1, 200)
+    ax_a.plot(phase, np.cos(psi), color="tab:red", lw=1, label="$z/A$")
+    ax_a.plot(phase, -np.sin(psi), color="tab:blue", lw=1, label="$v/(A\\omega)$")
+    ax_a.plot(phase, -np.cos(psi), color="k", lw=1, ls="--", label="$\\gamma/(A\\omega^2)$")
+    for q in range(1, 4):
+        ax_a.axvline(q / 4, color="grey", lw=0.5)
+    for q in range(4):
+        ax_a.text(q / 4 + 0.125, 1.15, f"({q + 1})", ha="center", fontsize=7)
+    ax_a.set_xlim(0, 1)
+    ax_a.set_ylim(-1.3, 1.35)
+    ax_a.set_xlabel("phase within the period")
+    ax_a.set_ylabel("box motion, scaled")
+    ax_a.set_title("(a) the box's motion (fundamental)", loc="left", fontsize=8)
+    ax_a.legend(frameon=False, ncol=3, loc="lower center", fontsize=6)
     f12, e12 = points["impulse_fraction_12"], points["impulse_fraction_12_err"]
     ax_b.errorbar(a, f12, yerr=e12, marker="o", ms=3, lw=0.8, capsize=1.5, color="tab:blue", label="(1)+(2)")
     ax_b.errorbar(a, 1 - f12, yerr=e12, marker="s", ms=3, lw=0.8, capsize=1.5, color="tab:red", label="(3)+(4)")
@@ -188,21 +202,19 @@ def fig3(study: Study, out_dir: Path) -> list[Path]:
     for row, (target, panel) in enumerate(zip(fig3_examples(points), "def")):
         ax = fig.add_subplot(grid[row, 1])
         run = nearest_run(sub.runs, target)
-        phase, impulse = analysis.impulse_by_phase(*_load_run(run["run_dir"]))
-        impulse_mN_s = -1e3 * impulse  # the spheres push the floor down: draw the push as positive
-        bins = np.linspace(0, 1, 101)
-        which = np.clip(np.digitize(phase, bins) - 1, 0, 99)
-        mean = np.bincount(which, impulse_mN_s, 100) / np.maximum(np.bincount(which, minlength=100), 1)
-        ax.plot(phase, impulse_mN_s, ",", color="0.6", alpha=0.3, rasterized=True)
-        ax.plot(0.5 * (bins[1:] + bins[:-1]), mean, "-", color="tab:red", lw=1.2, label="mean per 1/100 period")
+        hist = study.extract("impulse_histogram", run)
+        phase = 0.5 * (hist.phase_edges[1:] + hist.phase_edges[:-1])
+        shown = np.where(hist.counts > 0, hist.counts, np.nan).T
+        ax.pcolormesh(hist.phase_edges, hist.push_edges_mN_s, shown, cmap="Greys", shading="flat",
+                      norm=matplotlib.colors.LogNorm(vmin=1, vmax=max(2, np.nanmax(hist.counts))), rasterized=True)
+        ax.plot(phase, hist.mean_push_mN_s, "-", color="tab:red", lw=1.2, label="mean per 1/100 period")
         for q in range(1, 4):
             ax.axvline(q / 4, color="grey", lw=0.5)
-        top = np.percentile(impulse_mN_s, 99.5) if impulse_mN_s.size else 1.0
         for q in range(4):
             ax.text(q / 4 + 0.125, 0.92, f"({q + 1})", transform=ax.get_xaxis_transform(), ha="center", fontsize=7)
-        ax.set_ylim(min(0.0, float(mean.min())) * 1.1, top * 1.15 if top > 0 else 1.0)
+        ax.set_ylim(hist.push_edges_mN_s[0], hist.push_edges_mN_s[-1])
         ax.set_xlim(0, 1)
-        ax.set_ylabel("$-I$ per sample (mN s)")
+        ax.set_ylabel("push $-I$ per sample (mN s)")
         ax.set_title(f"({panel}) $A_\\gamma/g$ = {run['measured_accel_g']:.2f}, seed {int(run['seed'])}, "
                      f"{int(run['n_periods'])} periods", loc="left", fontsize=8)
         if row == 0:
@@ -226,18 +238,18 @@ def fig5(study: Study, out_dir: Path, periods: int = 6) -> list[Path]:
     fig, axes = plt.subplots(3, 2, figsize=(7.0, 7.0))
     for ax, target, panel in zip(axes.flat, FIG5_ACCELS, "abcde"):
         run = nearest_run(sub.runs[sub.runs["engine"] == "native"] if (sub.runs["engine"] == "native").any()
-                          else sub.runs, target)
-        series, config = _load_run(run["run_dir"])
-        s = series.samples_per_period
-        last = slice(len(series) - periods * s, len(series))
-        t = series.column("t_s")[last]
-        floor_mm = 1e3 * series.column("z_m")[last]
-        lowest_mm = 1e3 * (series.column("z_low_m")[last] - config.material.radius_m)
-        check = landing_periodicity(series)
+                          else sub.runs, target, by="target_accel_g")
+        land, config = study.extract("landing", run), study.config(run)
+        s = land.per_period
+        last = slice(max(0, len(land.t_s) - periods * s), len(land.t_s))
+        t = land.t_s[last]
+        floor_mm = 1e3 * land.floor_z_m[last]
+        lowest_mm = 1e3 * (land.lowest_centre_z_m[last] - config.material.radius_m)
+        check = landing_periodicity(land)
         ax.plot(t / config.period_s, floor_mm, color="tab:red", lw=0.9, label="floor")
         ax.plot(t / config.period_s, lowest_mm, color="tab:blue", lw=0.9, label="lowest sphere (bottom)")
         force = ax.twinx()
-        force.plot(t / config.period_s, -series.column("fp_floor_N")[last], color="k", lw=0.5)
+        force.plot(t / config.period_s, -land.floor_force_N[last], color="k", lw=0.5)
         force.set_ylabel("force on the floor (N)")
         ax.set_ylabel("height (mm)")
         verdict = f"repeats after {check.periods} T" if check.periodic else "not periodic"
@@ -330,7 +342,7 @@ def frequency_response(study: Study, out_dir: Path, min_frequencies: int = 2) ->
                       & (points["target_accel_g"] == accel) & (points["engine"] == engine)].sort_values("frequency_hz")
         # f_0 of this damper's primary system (a variant may have its own M and K)
         where = runs[(runs["confinement"] == conf) & (runs["variant"] == variant)]
-        f0 = load_config(where["run_dir"].iloc[0]).primary.natural_frequency_hz
+        f0 = study.config(where.iloc[0]).primary.natural_frequency_hz
         resonances.add(round(f0, 6))
         label = (f"{LABELS[conf]}, {accel:g} g" + (f" ({textwrap.shorten(variant, 40)})" if named and variant else "")
                  + ("" if engine == "native" else " (LIGGGHTS)"))

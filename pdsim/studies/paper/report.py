@@ -6,7 +6,6 @@ from __future__ import annotations
 
 import base64
 import html
-import json
 import re
 from datetime import datetime, timezone
 from pathlib import Path
@@ -17,23 +16,25 @@ from pdsim.version import __version__
 from pdsim.rundir.layout import atomic_write_text
 from pdsim.studies.paper import figures
 from pdsim.studies.paper.study import Study
-from pdsim.studies.paper.verdicts import Verdict, pm, sensitivity_table, verdicts
+from pdsim.studies.paper.verdicts import LEGEND, Verdict, pm, sensitivity_table, verdicts
 
 def _provenance(study: Study) -> dict:
-    versions, commits, starts, ends, cost = set(), set(), [], [], 0.0
-    for run_dir in study.runs["run_dir"]:
-        try:
-            prov = json.loads((Path(run_dir) / "provenance.json").read_text())
-        except (OSError, ValueError):
-            continue
-        versions.add(prov.get("engine_version", "?"))
-        commits.add((prov.get("git_commit") or "?")[:10] + (" (dirty)" if prov.get("git_dirty") else ""))
-        starts.append(prov.get("start_utc", ""))
-        ends.append(prov.get("end_utc", ""))
-        cost += float(prov.get("wall_s") or 0.0)
-    return {"pdsim": __version__, "engines": sorted(versions), "commits": sorted(commits),
-            "first run": min(filter(None, starts), default="?"), "last run": max(filter(None, ends), default="?"),
-            "runs": len(study.runs), "run time (h, summed over runs)": round(cost / 3600.0, 2),
+    runs = study.runs
+
+    def values(name: str) -> list:
+        return [v for v in runs[name] if isinstance(v, str) and v] if name in runs.columns else []
+
+    dirty = runs["git_dirty"] if "git_dirty" in runs.columns else pd.Series([None] * len(runs))
+    commits = {c[:10] + (" (dirty)" if d is True or d == "True" else "") for c, d in zip(runs.get("git_commit", []), dirty)
+               if isinstance(c, str) and c}
+    unrecorded = int(sum(1 for c in runs.get("git_commit", [None] * len(runs)) if not isinstance(c, str) or not c))
+    if unrecorded:
+        commits.add(f"not recorded for {unrecorded} runs (taken from campaign tables)")
+    cost = pd.to_numeric(runs["wall_s"], errors="coerce").fillna(0.0).sum() if "wall_s" in runs.columns else 0.0
+    return {"pdsim": __version__, "engines": sorted(set(values("engine_version"))) or ["?"],
+            "commits": sorted(commits), "first run": min(values("start_utc"), default="?"),
+            "last run": max(values("end_utc") or values("start_utc"), default="?"),
+            "runs": len(runs), "run time (h, summed over runs)": round(float(cost) / 3600.0, 2),
             "written": datetime.now(timezone.utc).strftime("%Y-%m-%d %H:%M UTC")}
 
 
@@ -59,7 +60,8 @@ def _points_table(points: pd.DataFrame) -> str:
 STYLE = """body{font-family:sans-serif;max-width:60em;margin:2em auto;line-height:1.4;color:#222}
 table{border-collapse:collapse;font-size:85%}td,th{padding:2px 8px;border-bottom:1px solid #ddd;text-align:left}
 img{max-width:100%}.agrees{color:#176917}.disagrees{color:#a11}.partly{color:#a60}.not{color:#777}
-details{margin:1em 0}"""
+details{margin:.3em 0}dl.legend dt{font-weight:bold;float:left;clear:left;width:8em}dl.legend dd{margin-left:8.5em}
+table.claims td{vertical-align:top}"""
 
 
 def write(study: Study, out_dir: Path) -> tuple[Path, list[Path], list[str], list[Verdict]]:
@@ -76,23 +78,28 @@ def write(study: Study, out_dir: Path) -> tuple[Path, list[Path], list[str], lis
             skipped.append(f"{name}: {err}")
     found = verdicts(study)
     prov = _provenance(study)
-    parts = [f"<!doctype html><meta charset='utf-8'><title>pdsim: the paper reproduced</title><style>{STYLE}</style>",
+    parts = [f"<!doctype html><html lang='en'><meta charset='utf-8'><title>pdsim: the paper reproduced</title>"
+             f"<style>{STYLE}</style>",
              "<h1>Ferreyra et al., <i>Effect of lateral confinement on the apparent mass of particle dampers</i>: "
              "what our runs show</h1>",
              "<p>Each claim of the paper is quoted with its section; the finding is computed from the runs listed "
-             "below (seed means, errors the larger of the seed spread and the runs' correlation-aware errors). "
-             "Verdicts: <span class=agrees>agrees</span>, <span class=partly>partly</span>, "
-             "<span class=disagrees>disagrees</span>, <span class=not>inconclusive</span> (the runs cannot decide), "
-             "<span class=not>not tested</span> (no runs).</p>",
-             "<h2>Claims</h2><table><tr><th>the paper says</th><th>where</th><th>our runs show</th><th>verdict</th></tr>"]
+             "below (seed means, errors the larger of the seed spread and the runs' correlation-aware errors; "
+             "unconverged runs left out). Differences are given with their 95 % confidence intervals.</p>",
+             "<dl class=legend>" + "".join(f"<dt class={_css(k)}>{html.escape(k)}</dt><dd>{html.escape(v)}</dd>"
+                                           for k, v in LEGEND.items()) + "</dl>",
+             "<h2>Claims</h2><table class=claims><tr><th>the paper says</th><th>where</th><th>verdict</th>"
+             "<th>what our runs show</th></tr>"]
     for v in found:
-        css = {"not tested": "not", "inconclusive": "not"}.get(v.verdict, v.verdict)
-        parts.append(f"<tr><td>{v.claim}</td><td>{v.source}</td><td>{v.finding}</td><td class={css}>{v.verdict}</td></tr>")
+        details = (f"<details><summary>numbers</summary><p><b>needs:</b> {markup(v.needs)}</p><p>{markup(v.finding)}</p>"
+                   + (f"<p><b>left out (unconverged):</b> {markup(v.left_out)}</p>" if v.left_out else "")
+                   + "</details>")
+        parts.append(f"<tr><td>{markup(v.claim)}</td><td>{html.escape(v.source)}</td>"
+                     f"<td class={_css(v.verdict)}>{html.escape(v.verdict)}</td><td>{markup(v.summary)}{details}</td></tr>")
     parts.append("</table>")
     table = sensitivity_table(study)
     if not table.empty:
         parts.append("<h2>What moves the zero of m (strict 1D, 160 Hz)</h2>")
-        parts.append(table.drop(columns=["at", "err"]).to_html(index=False, border=0))
+        parts.append(table.drop(columns=["at", "err", "lo", "hi"]).to_html(index=False, border=0))
     captions = {"fig2": "Fig. 2, 160 Hz", "fig3": "Fig. 3, strict 1D at 160 Hz", "fig4": "Fig. 4, 8 Hz",
                 "fig5": "Fig. 5, quasi-1D at 8 Hz", "sensitivity": "Sensitivity of m in strict 1D at 160 Hz",
                 "frequency_response": "Frequency response"}
@@ -112,16 +119,29 @@ def write(study: Study, out_dir: Path) -> tuple[Path, list[Path], list[str], lis
     return page, [p for paths in drawn.values() for p in paths], skipped, found
 
 
-def _plain(text: str) -> str:
-    """The page's markup as Markdown-safe text: A<sub>γ</sub> as A_γ, x<sup>k</sup> as x^k."""
-    text = re.sub(r"<sub>(.*?)</sub>", r"_\1", text)
-    text = re.sub(r"<sup>(.*?)</sup>", r"^(\1)", text)
-    return html.unescape(re.sub(r"<[^>]+>", "", text)).replace("|", "/")
+def _css(verdict: str) -> str:
+    return {"not tested": "not", "inconclusive": "not"}.get(verdict, verdict)
+
+
+def markup(text: str) -> str:
+    """Plain claim text (:mod:`.verdicts`) as HTML: escaped first, then ``_γ``/``_p`` as subscripts and
+    ``^(...)`` as superscripts."""
+    text = html.escape(text, quote=False)
+    text = re.sub(r"_(γ|p)(?![A-Za-z])", r"<sub>\1</sub>", text)
+    return re.sub(r"\^\(([^)]*)\)", r"<sup>\1</sup>", text)
 
 
 def claims_markdown(found: list[Verdict], prov: dict) -> str:
-    """The claims table of the page as Markdown (for docs and notes), with its date and run count."""
+    """The claims as Markdown (for docs and notes): a short table, then each claim's needs and numbers."""
+    cell = lambda text: text.replace("|", "/")  # noqa: E731
     lines = [f"Claims of the paper tested on {prov['runs']} runs (written {prov['written']} by `pdsim report`).", "",
-             "| the paper says | where | our runs show | verdict |", "| --- | --- | --- | --- |"]
-    lines += [f"| {_plain(v.claim)} | {v.source} | {_plain(v.finding)} | **{v.verdict}** |" for v in found]
+             "Verdicts: " + "; ".join(f"*{k}*: {v}" for k, v in LEGEND.items()) + ".", "",
+             "| # | the paper says | where | verdict | what our runs show |", "| --- | --- | --- | --- | --- |"]
+    lines += [f"| {i} | {cell(v.claim)} | {v.source} | **{v.verdict}** | {cell(v.summary)} |"
+              for i, v in enumerate(found, 1)]
+    for i, v in enumerate(found, 1):
+        lines += ["", f"## {i}. {v.claim}", "", f"*{v.source}* — **{v.verdict}**. {v.summary}", "",
+                  f"- needs: {v.needs}", f"- numbers: {v.finding}"]
+        if v.left_out:
+            lines.append(f"- left out (unconverged): {v.left_out}")
     return "\n".join(lines) + "\n"

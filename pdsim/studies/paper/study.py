@@ -10,6 +10,8 @@ of the paper use the empty variant; the sensitivity study compares the others wi
 
 from __future__ import annotations
 
+import functools
+import json
 import math
 from dataclasses import dataclass
 from pathlib import Path
@@ -25,6 +27,7 @@ from pdsim.model.material import Material
 from pdsim.errors import ReadError
 from pdsim.model.primary import PrimarySystem
 from pdsim.run import load_config
+from pdsim.rundir.layout import RunDir
 from pdsim.model import drive
 
 QUANTITIES = ("measured_accel_g", "m_over_mp", "eta_over_mass_ratio", "impulse_fraction_12")
@@ -47,12 +50,53 @@ class Source:
     runs_dir: Path
 
 
+PROVENANCE = ("engine_version", "git_commit", "git_dirty", "end_utc")
+"""Read from each run's ``provenance.json`` beside the table's own ``wall_s``, ``host`` and ``start_utc``."""
+
+DERIVED = ("seed", "drive", "target_accel_g", "mass_kg", "mass_ratio", "damping", "limit_force", "dt_rule", "variant")
+"""Columns :func:`describe` computes from each run's configuration (never stored, always derived)."""
+
+
+class DirectoryStore:
+    """The configurations and extracts of runs read from their run directories."""
+
+    def __init__(self) -> None:
+        self.run_dirs: dict[str, Path] = {}
+        self.configs: dict[str, RunConfig] = {}
+        self.requested: set[tuple[str, str]] = set()
+        """(kind, key) of every extract asked for: what a bundle must hold to draw the same report."""
+
+    def add(self, key: str, run_dir: Path, config: RunConfig) -> None:
+        self.run_dirs[key] = run_dir
+        self.configs[key] = config
+
+    def config(self, key: str) -> RunConfig:
+        return self.configs[key]
+
+    @functools.lru_cache(maxsize=64)
+    def extract(self, kind: str, key: str):
+        from pdsim.rundir.timeseries import TimeSeries
+        from pdsim.studies.paper.extracts import EXTRACTS
+
+        self.requested.add((kind, key))
+        path = RunDir(self.run_dirs[key]).timeseries
+        try:
+            series = TimeSeries.load(path)
+        except (OSError, ValueError, KeyError) as err:
+            raise ReadError(path, f"cannot read the series this figure needs ({err}); its run directory "
+                            "is absent or damaged (a results bundle holds the extracts: --from)") from err
+        return EXTRACTS[kind][0](series, self.configs[key])
+
+
 @dataclass(frozen=True)
 class Study:
     runs: pd.DataFrame
-    """One row per complete, valid run: the campaign table's columns plus ``source``, ``run_dir``,
-    ``variant`` and the knobs of the sensitivity study."""
+    """One row per complete, valid run: the campaign table's columns plus ``source``, ``variant``, the
+    knobs of the sensitivity study (:data:`DERIVED`) and the runs' provenance (:data:`PROVENANCE`)."""
     sources: tuple[Source, ...]
+    store: object = None
+    """Where the runs' configurations and extracts come from: a :class:`DirectoryStore` or a bundle's
+    (:class:`pdsim.studies.paper.bundle.BundleStore`); both have ``config(key)`` and ``extract(kind, key)``."""
 
     def points(self) -> pd.DataFrame:
         """One row per state point (:data:`POINT_KEYS`): seed means with their errors."""
@@ -60,21 +104,35 @@ class Study:
 
     def baseline(self) -> "Study":
         """The runs of the paper's own model (empty variant)."""
-        return Study(self.runs[self.runs["variant"] == ""], self.sources)
+        return Study(self.runs[self.runs["variant"] == ""], self.sources, self.store)
 
     def where(self, **equal) -> "Study":
         rows = self.runs
         for name, value in equal.items():
             rows = rows[np.isclose(rows[name], value)] if isinstance(value, float) else rows[rows[name] == value]
-        return Study(rows, self.sources)
+        return Study(rows, self.sources, self.store)
+
+    def config(self, run) -> RunConfig:
+        """The configuration of ``run`` (a row of :attr:`runs`)."""
+        return self.store.config(run["key"])
+
+    def extract(self, kind: str, run):
+        """An extract (:mod:`.extracts`) of ``run``'s series, e.g. ``'landing'``."""
+        return self.store.extract(kind, run["key"])
 
 
-def load(paths: list[Path]) -> Study:
-    """Read every source; raises :class:`ReadError` naming the source that cannot be read."""
-    frames, sources = [], []
+def load(paths: list[Path], *, tables: Path | None = None, run_programs: bool = False) -> Study:
+    """Read every source; raises :class:`ReadError` naming the source that cannot be read.
+
+    ``tables``: a directory of tables ``campaign collect`` wrote (``<campaign>.csv``), standing in for
+    the runs of a campaign file whose run directories are gone (their configurations come from the
+    campaign's plan, matched by key). ``run_programs``: let the plan ask the engines their versions
+    (a campaign's own author writing a bundle), else recorded versions stand in (:func:`plan`).
+    """
+    frames, sources, store = [], [], DirectoryStore()
     for path in map(Path, paths):
-        frame, source = _read_source(path)
-        frames.append(_complete_runs(frame, source))
+        frame, source, configs = _read_source(path, tables, run_programs)
+        frames.append(_complete_runs(frame, source, configs, store))
         sources.append(source)
     runs = pd.concat(frames, ignore_index=True) if frames else pd.DataFrame()
     if not runs.empty:
@@ -82,11 +140,15 @@ def load(paths: list[Path]) -> Study:
         # not two seeds
         runs = runs.drop_duplicates("key", ignore_index=True)
     if runs.empty:
-        raise ReadError(Path(paths[0]) if paths else Path("."), "no complete, valid run in the given campaigns")
-    return Study(runs, tuple(sources))
+        raise ReadError(Path(paths[0]) if paths else Path("."), "no complete, valid run in the given campaigns (if "
+                        "their run directories are not on this machine, the shipped results bundle holds the "
+                        "report's runs: pdsim report --from docs/results/bundle)")
+    return Study(runs, tuple(sources), store)
 
 
-def _read_source(path: Path) -> tuple[pd.DataFrame, Source]:
+def _read_source(path: Path, tables: Path | None, run_programs: bool):
+    """(rows, source, (configuration, engine version) by key from the campaign's plan; None where they are
+    read from the run directories)."""
     if not path.exists():
         raise ReadError(path, "no such file")
     if path.suffix == ".toml":
@@ -95,27 +157,78 @@ def _read_source(path: Path) -> tuple[pd.DataFrame, Source]:
         from pdsim.campaign.table import table
 
         campaign, points = spec.load(path)
-        planned = plan(campaign, points, run_programs=False)  # inspecting: runs no program the file names
-        return table(planned, survey(planned)), Source(path.stem, campaign.description, campaign.runs_dir)
+        planned = plan(campaign, points, run_programs=run_programs)  # inspecting: by default runs no program
+        frame = table(planned, survey(planned))
+        source = Source(path.stem, campaign.description, campaign.runs_dir)
+        if tables is not None:
+            frame = _fill_from_table(frame, tables / f"{path.stem}.csv")
+        return frame, source, {p.key: (p.point.config, p.state["engine_version"]) for p in planned}
+    return _read_table(path), Source(path.stem, path.stem, path.parent / "runs"), None
+
+
+def _read_table(path: Path) -> pd.DataFrame:
     try:
-        frame = pd.read_parquet(path) if path.suffix == ".parquet" else pd.read_csv(path)
+        frame = (pd.read_parquet(path) if path.suffix == ".parquet"
+                 else pd.read_csv(path, low_memory=False))
     except (OSError, ValueError) as err:
         raise ReadError(path, f"not a campaign table ({err})") from err
     missing = {"key", "status", "valid", "confinement", "frequency_hz"} - set(frame.columns)
     if missing:
         raise ReadError(path, f"not a campaign table, no column(s) {', '.join(sorted(missing))}")
-    return frame, Source(path.stem, path.stem, path.parent / "runs")
+    return frame
 
 
-def _complete_runs(frame: pd.DataFrame, source: Source) -> pd.DataFrame:
+def _fill_from_table(frame: pd.DataFrame, path: Path) -> pd.DataFrame:
+    """The campaign's runs, those without a complete run directory taken from its collected table
+    when the table holds them complete under the same key (same configuration, engine and model)."""
+    if not path.exists():
+        return frame
+    recorded = _read_table(path)
+    if "row" in recorded.columns:
+        recorded = recorded[recorded["row"] == "run"]
+    recorded = recorded[recorded["status"] == "complete"]
+    recorded = recorded.set_index("key")
+    rows = frame.to_dict("records")
+    for i, row in enumerate(rows):
+        if row.get("row", "run") == "run" and row["status"] != "complete" and row["key"] in recorded.index:
+            taken = recorded.loc[row["key"]].to_dict()
+            rows[i] = {**row, **{k: v for k, v in taken.items() if k in row}, "key": row["key"],
+                       "record": f"table {path.name}"}
+    return pd.DataFrame(rows)
+
+
+def _complete_runs(frame: pd.DataFrame, source: Source, configs: dict | None, store: DirectoryStore) -> pd.DataFrame:
     rows = frame[frame["row"] == "run"] if "row" in frame.columns else frame
     rows = rows[(rows["status"] == "complete") & rows["valid"].astype(bool)].copy()
     if rows.empty:
         return rows
     run_dirs = [source.runs_dir / str(key) for key in rows["key"]]
-    configs = [load_config(run_dir) for run_dir in run_dirs]
+    found = [configs[key][0] if configs is not None else load_config(d) for key, d in zip(rows["key"], run_dirs)]
+    for key, run_dir, config in zip(rows["key"], run_dirs, found):
+        store.add(key, run_dir, config)
     rows["source"] = source.name
-    rows["run_dir"] = [str(d) for d in run_dirs]
+    if "record" not in rows.columns:
+        rows["record"] = "run directory"
+    rows["record"] = rows["record"].fillna("run directory")
+    provenance = [_provenance(d) for d in run_dirs]
+    for name in PROVENANCE:
+        rows[name] = [p.get(name) for p in provenance]
+    if configs is not None:
+        # the key holds the engine's version: the plan's is the run's, with or without its directory
+        rows["engine_version"] = [configs[key][1] or v for key, v in zip(rows["key"], rows["engine_version"])]
+    return describe(rows, found)
+
+
+def _provenance(run_dir: Path) -> dict:
+    try:
+        return json.loads((run_dir / "provenance.json").read_text())
+    except (OSError, ValueError):
+        return {}
+
+
+def describe(rows: pd.DataFrame, configs: list[RunConfig]) -> pd.DataFrame:
+    """``rows`` with the columns of :data:`DERIVED`, computed from each run's configuration."""
+    rows = rows.copy()
     rows["seed"] = [c.seed for c in configs]
     rows["drive"] = [c.drive for c in configs]
     rows["target_accel_g"] = [drive.target_accel_g(c) for c in configs]
@@ -167,9 +280,13 @@ def _confinement_box(config: RunConfig) -> tuple[float, float]:
 
 def pooled(runs: pd.DataFrame) -> pd.DataFrame:
     """Seed means of :data:`QUANTITIES` per state point, with ``*_err`` (the larger of the seed spread's
-    standard error and the pooled run errors, :func:`pdsim.analysis.statistics.pool`) and ``seeds``."""
+    standard error and the pooled run errors, :func:`pdsim.analysis.statistics.pool`) and ``seeds`` (distinct
+    seeds: of one seed run in several campaigns, the longest run)."""
     out = []
     for key, group in runs.groupby(list(POINT_KEYS), sort=True, dropna=False):
+        # one seed is one packing: the same seed run again at another length (two campaigns) is not a second
+        # independent sample of the packing; keep its longest run
+        group = group.sort_values(["n_periods", "key"], ascending=[False, True]).drop_duplicates("seed")
         row = dict(zip(POINT_KEYS, key))
         row["seeds"] = len(group)
         row["mass_ratio"] = float(group["mass_ratio"].mean())

@@ -1,0 +1,105 @@
+"""What Figs. 3 and 5 and their verdicts read of a run beyond its result: small extracts of its time
+series, computed here once, from a run directory or read back from a results bundle.
+
+- :class:`ImpulseHistogram` (Fig. 3(d-f)): the impulse of the spheres on the floor against the phase
+  within the period, as counts on a phase x impulse grid and the mean per 1/100 period;
+- :class:`Landing` (Fig. 5(a-e) and the periodicity verdict): the floor, the lowest sphere and the
+  floor force over the last :data:`LANDING_PERIODS` periods.
+
+Both are a few kilobytes, where a run's series are megabytes, so that the report can be
+regenerated from a clone (:mod:`.bundle`).
+"""
+
+from __future__ import annotations
+
+from dataclasses import dataclass, fields
+
+import numpy as np
+
+from pdsim.model.config import RunConfig
+from pdsim.rundir.timeseries import TimeSeries
+
+LANDING_PERIODS = 24
+"""Periods at the end of a run over which Fig. 5's landings are tested for periodicity."""
+
+PHASE_BINS = 100
+"""Fig. 3(d-f)'s mean per 1/100 period, as the paper draws it."""
+PUSH_BINS = 60
+
+
+@dataclass(frozen=True)
+class ImpulseHistogram:
+    """Fig. 3(d-f): where in the period the spheres push the floor, over all analysed periods.
+
+    The push is −I, I = F_p τ the impulse of a sample window (τ the sample interval), in mN s,
+    so that the spheres pushing the floor down count positive."""
+
+    phase_edges: np.ndarray
+    """(PHASE_BINS + 1,) phase within the period as a fraction, from the start of quarter (1)."""
+    push_edges_mN_s: np.ndarray
+    """(PUSH_BINS + 1,) from the lowest to the 99.5th percentile push (and a margin)."""
+    counts: np.ndarray
+    """(PHASE_BINS, PUSH_BINS) sample windows per cell."""
+    mean_push_mN_s: np.ndarray
+    """(PHASE_BINS,) mean push per phase bin."""
+
+
+@dataclass(frozen=True)
+class Landing:
+    """Fig. 5(a-e): the last :data:`LANDING_PERIODS` periods (fewer if the run is shorter)."""
+
+    t_s: np.ndarray
+    floor_z_m: np.ndarray
+    lowest_centre_z_m: np.ndarray
+    """The lowest sphere's centre."""
+    floor_force_N: np.ndarray
+    """The spheres' force on the floor (``fp_floor_N``)."""
+    samples_per_period: np.ndarray
+    """A 0-d array (so that every field stores alike)."""
+
+    @property
+    def per_period(self) -> int:
+        return int(self.samples_per_period)
+
+    @property
+    def height_m(self) -> np.ndarray:
+        """The lowest sphere's centre above the floor."""
+        return self.lowest_centre_z_m - self.floor_z_m
+
+
+def impulse_histogram(series: TimeSeries, config: RunConfig) -> ImpulseHistogram:
+    from pdsim import analysis
+
+    phase, impulse = analysis.impulse_by_phase(series, config)
+    push = -1e3 * impulse
+    phase_edges = np.linspace(0.0, 1.0, PHASE_BINS + 1)
+    which = np.clip(np.digitize(phase, phase_edges) - 1, 0, PHASE_BINS - 1)
+    mean = np.bincount(which, push, PHASE_BINS) / np.maximum(np.bincount(which, minlength=PHASE_BINS), 1)
+    top = float(np.percentile(push, 99.5)) if push.size else 1.0
+    low = min(0.0, float(mean.min()), float(np.percentile(push, 0.5)) if push.size else 0.0)
+    hi = 1.15 * top if top > 0 else 1.0
+    push_edges = np.linspace(1.1 * low, hi, PUSH_BINS + 1)
+    counts, _, _ = np.histogram2d(phase, push, bins=(phase_edges, push_edges))
+    return ImpulseHistogram(phase_edges, push_edges, counts.astype(np.int64), mean)
+
+
+def landing(series: TimeSeries, config: RunConfig) -> Landing:
+    s = series.samples_per_period
+    last = slice(max(0, len(series) - LANDING_PERIODS * s), len(series))
+    return Landing(series.column("t_s")[last].copy(), series.column("z_m")[last].copy(),
+                   series.column("z_low_m")[last].copy(), series.column("fp_floor_N")[last].copy(),
+                   np.array(s))
+
+
+EXTRACTS = {"impulse_histogram": (impulse_histogram, ImpulseHistogram), "landing": (landing, Landing)}
+"""kind -> (computed from a run's series and configuration, its record)."""
+
+
+def to_arrays(kind: str, key: str, extract) -> dict[str, np.ndarray]:
+    """An extract as named arrays, ``<key>/<kind>/<field>``, for one ``.npz`` file of many runs."""
+    return {f"{key}/{kind}/{f.name}": np.asarray(getattr(extract, f.name)) for f in fields(extract)}
+
+
+def from_arrays(kind: str, key: str, arrays) -> object:
+    record = EXTRACTS[kind][1]
+    return record(**{f.name: arrays[f"{key}/{kind}/{f.name}"] for f in fields(record)})
