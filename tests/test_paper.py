@@ -137,20 +137,76 @@ def test_every_figure_is_drawn_from_the_committed_runs(tmp_path):
         assert all(p.stat().st_size > 10_000 for p in paths), name
 
 
+def _as_converged(tmp_path: Path, tables=ALL) -> list[Path]:
+    """The tiny tables with every run marked converged (their runs are 4-10 periods: really they are not),
+    beside a copy of their run directories, so that the verdicts' tested paths run."""
+    shutil.copytree(DATA / "runs", tmp_path / "runs", dirs_exist_ok=True)
+    out = []
+    for table in tables:
+        frame = pd.read_csv(table)
+        frame["converged"] = True
+        frame.to_csv(tmp_path / table.name, index=False)
+        out.append(tmp_path / table.name)
+    return out
+
+
 def test_the_report_states_a_verdict_for_every_claim(tmp_path):
-    loaded = study.load(ALL)
+    loaded = study.load(_as_converged(tmp_path / "data"))
     page, files, skipped, _ = report.write(loaded, tmp_path)
     assert skipped == [] and len(files) == 12
     text = page.read_text()
     assert text.count("data:image/png;base64,") == 6
     found = verdicts.verdicts(loaded)
-    assert all(v.verdict in ("agrees", "partly", "disagrees", "inconclusive", "not tested") for v in found)
-    assert all(v.finding for v in found)
+    assert all(v.verdict in verdicts.LEGEND for v in found)
+    assert all(v.finding and v.summary and v.needs for v in found)
     # the kinematic variant is in the runs, so the coupling claim is tested, not skipped
     coupling = next(v for v in found if "kinematic drive" in v.claim)
     assert coupling.verdict != "not tested" and "kinematic:" in coupling.finding
     assert "git_commit" not in text and "pdsim" in text and "Provenance" in text
     assert (tmp_path / "claims.md").read_text().count("| **") == len(found)
+
+
+def test_claims_fed_only_unconverged_runs_say_so_and_are_not_tested():
+    # the tiny tables' runs are 4-10 periods long, all unconverged
+    found = verdicts.verdicts(study.load(ALL))
+    assert {v.verdict for v in found} == {"not tested"}
+    for v in found:
+        assert v.left_out.split(" ")[0].isdigit() and "runs:" in v.left_out, v.claim
+        assert "unconverged" in v.summary, v.claim
+
+
+def test_a_campaign_that_stops_short_of_a_claims_range_is_not_tested(tmp_path):
+    # strict 1D at 2 and 6 g only: 'm < 0 above 6' needs points beyond 8
+    short = tmp_path / "short.csv"
+    frame = pd.read_csv(_as_converged(tmp_path, [TABLES[0]])[0])
+    frame[frame["accel_g"] < 7].to_csv(short, index=False)
+    found = {v.claim: v for v in verdicts.verdicts(study.load([short]))}
+    negative = found["m < 0 above A_γ/g ≳ 6 at 160 Hz"]
+    assert negative.verdict == "not tested" and "1D's converged points span 2.01-6.03" in negative.finding
+    crossover = next(v for claim, v in found.items() if claim.startswith("in 1D at 160 Hz"))
+    assert crossover.verdict == "not tested" and "reaches" in crossover.finding
+    # with the 12 g runs strict 1D is tested (the other confinements are still missing)
+    full = {v.claim: v for v in verdicts.verdicts(study.load([tmp_path / TABLES[0].name]))}
+    finding = full["m < 0 above A_γ/g ≳ 6 at 160 Hz"].finding
+    assert finding.startswith("1D: m") and "1D's converged points" not in finding and "no converged 3D run" in finding
+
+
+def test_no_claim_shows_a_significance_beyond_what_its_errors_resolve():
+    assert verdicts.sigmas(3206.9) == "> 5σ" and verdicts.sigmas(-188.8) == "< −5σ" and verdicts.sigmas(2.04) == "+2.0σ"
+    assert verdicts.p_text(0.0) == "p < 10^(−6)" and verdicts.p_text(0.0123) == "p = 0.012"
+    assert verdicts.effect(0.082, 0.01) == "+0.082 (95 % CI +0.062 to +0.102)"
+    shipped = (Path(__file__).parents[1] / "docs" / "results" / "report" / "claims.md").read_text()
+    import re
+
+    assert not [z for z in re.findall(r"([0-9.]+)σ", shipped) if float(z) > verdicts.MAX_SIGMA]
+    assert "p = 0" not in shipped and "p = 1e-" not in shipped
+    assert all(f"**{name}**" not in shipped or name in verdicts.LEGEND for name in verdicts.LEGEND)
+
+
+def test_the_page_escapes_its_text():
+    assert report.markup("A_γ/g < 6 & m_p/M, (A_γ/g)^(−1)") == \
+        "A<sub>γ</sub>/g &lt; 6 &amp; m<sub>p</sub>/M, (A<sub>γ</sub>/g)<sup>−1</sup>"
+    assert report.markup("<script>") == "&lt;script&gt;"
 
 
 def test_report_command_writes_the_page_and_refuses_a_missing_source(tmp_path, capsys):

@@ -164,15 +164,22 @@ class Bound:
     worst_z: float
     """The largest (value - bound)/error."""
     worst_at: float
+    largest_excess: float = math.nan
+    """The largest value - bound, its error and where: the effect, where ``worst_z`` is its significance."""
+    largest_excess_err: float = math.nan
+    largest_excess_at: float = math.nan
 
 
 def upper_bound(accel_g, values, errors, bound) -> Bound:
     a, y, e = _finite(accel_g, values, errors)
     if a.size == 0:
         return Bound(0, 0, math.nan, math.nan)
-    z = (y - bound(a)) / np.where(e > 0, e, np.nan)
+    excess = y - bound(a)
+    z = excess / np.where(e > 0, e, np.nan)
     worst = int(np.nanargmax(z)) if np.any(np.isfinite(z)) else 0
-    return Bound(int(a.size), int(np.sum(z > 2.0)), float(z[worst]), float(a[worst]))
+    widest = int(np.argmax(excess))
+    return Bound(int(a.size), int(np.sum(z > 2.0)), float(z[worst]), float(a[worst]), float(excess[widest]),
+                 float(e[widest]), float(a[widest]))
 
 
 @dataclass(frozen=True)
@@ -207,8 +214,9 @@ class PairTest:
     largest_z: float
     largest_at: float
     largest_diff: float = math.nan
-    """The largest |first - second| over the common points, and where."""
+    """The largest |first - second| over the common points, its error and where."""
     largest_diff_at: float = math.nan
+    largest_diff_err: float = math.nan
 
     @property
     def differ(self) -> bool:
@@ -225,15 +233,16 @@ def same_curve(curves: dict[str, tuple], decimals: int = 3) -> list[PairTest]:
         table2 = {round(float(a), decimals): (y, e) for a, y, e in zip(*c2)}
         common = sorted(set(table1) & set(table2))
         diff = np.array([table1[a][0] - table2[a][0] for a in common])
-        z = diff / np.array([math.hypot(table1[a][1], table2[a][1]) for a in common])
+        sigma = np.array([math.hypot(table1[a][1], table2[a][1]) for a in common])
+        z = diff / sigma
         keep = np.isfinite(z)
-        z, at, diff = z[keep], np.array(common)[keep], diff[keep]
+        z, at, diff, sigma = z[keep], np.array(common)[keep], diff[keep], sigma[keep]
         if z.size == 0:
             continue
         chi2 = float(np.sum(z**2))
         worst, widest = int(np.argmax(np.abs(z))), int(np.argmax(np.abs(diff)))
         out.append(PairTest(n1, n2, int(z.size), chi2, float(stats.chi2.sf(chi2, z.size)), float(z[worst]),
-                            float(at[worst]), float(abs(diff[widest])), float(at[widest])))
+                            float(at[worst]), float(abs(diff[widest])), float(at[widest]), float(sigma[widest])))
     return out
 
 
