@@ -17,9 +17,10 @@ from pdsim.studies.paper.browser import BrowserMissing, PageCheck, check_page
 ROOT = Path(__file__).resolve().parent.parent
 
 
-def report_page() -> Path:
-    """The report the test opens: the shipped one. Point it at a freshly regenerated report here."""
-    return ROOT / "docs" / "results" / "report" / "report.html"
+@pytest.fixture
+def report_page(regenerated_report) -> Path:
+    """The report the test opens: regenerated from the shipped bundle by this very code."""
+    return regenerated_report[0] / "report.html"
 
 
 def checked(page: Path, **options) -> PageCheck:
@@ -36,8 +37,8 @@ def png_size(path: Path) -> tuple[int, int]:
     return struct.unpack(">II", head[16:24])
 
 
-def test_the_report_loads_every_image_without_an_error(tmp_path):
-    page = report_page()
+def test_the_report_loads_every_image_without_an_error(tmp_path, report_page):
+    page = report_page
     assert page.is_file(), f"no report at {page}"
     shot = tmp_path / "report.png"
     check = checked(page, screenshot=shot, width=1200)

@@ -68,9 +68,11 @@ _IMAGES = """() => Array.from(document.images, img => ({
 }))"""
 
 
-def check_page(page: Path, screenshot: Path | None = None, width: int = 1200, timeout_s: float = 60.0) -> PageCheck:
+def check_page(page: Path, screenshot: Path | None = None, width: int = 1200, timeout_s: float = 60.0,
+               screenshot_height: int | None = None) -> PageCheck:
     """Open ``page`` (a local HTML file) in headless Chromium ``width`` pixels wide, wait for its load event,
-    and count its images and errors; with ``screenshot``, also save a full-page PNG there.
+    and count its images and errors; with ``screenshot``, also save a full-page PNG there (its top
+    ``screenshot_height`` pixels only, if given).
 
     Raises :class:`BrowserMissing` when Playwright or Chromium is not installed, and FileNotFoundError
     when ``page`` is not a file. A browser that is there and fails is Playwright's own error."""
@@ -102,7 +104,11 @@ def check_page(page: Path, screenshot: Path | None = None, width: int = 1200, ti
             if screenshot is not None:
                 screenshot = Path(screenshot)
                 screenshot.parent.mkdir(parents=True, exist_ok=True)
-                tab.screenshot(path=str(screenshot), full_page=True)
+                if screenshot_height is None:
+                    tab.screenshot(path=str(screenshot), full_page=True)
+                else:  # the top of the page only (what a reader sees first), for the docs
+                    tab.screenshot(path=str(screenshot), full_page=True,
+                                   clip={"x": 0, "y": 0, "width": width, "height": screenshot_height})
         finally:
             browser.close()
     return PageCheck(title=title, images_total=len(images), images_loaded=sum(img["loaded"] for img in images),
