@@ -29,7 +29,7 @@ def _without_date(text: str) -> str:
 def test_the_shipped_bundle_regenerates_the_shipped_report(regenerated_report):
     tmp_path, took = regenerated_report
     assert _without_date((tmp_path / "claims.md").read_text()) == _without_date((REPORT / "claims.md").read_text())
-    shipped = sorted(p.name for p in REPORT.iterdir() if p.suffix in (".png", ".pdf"))
+    shipped = sorted(p.name for p in REPORT.iterdir() if p.suffix in (".png", ".pdf") and p.stem != "screenshot")
     assert sorted(p.name for p in tmp_path.iterdir() if p.suffix in (".png", ".pdf")) == shipped
     meta = json.loads((SHIPPED / bundle.META).read_text())
     assert meta["runs"] == int(_without_date((REPORT / "claims.md").read_text()).split(" runs")[0].split()[-1])

@@ -199,7 +199,7 @@ def test_no_claim_shows_a_significance_beyond_what_its_errors_resolve():
     import re
 
     assert not [z for z in re.findall(r"([0-9.]+)σ", shipped) if float(z) > verdicts.MAX_SIGMA]
-    assert "p = 0" not in shipped and "p = 1e-" not in shipped
+    assert not re.search(r"\bp = 0(?![.\d])", shipped) and "p = 1e-" not in shipped
     assert all(f"**{name}**" not in shipped or name in verdicts.LEGEND for name in verdicts.LEGEND)
 
 

@@ -170,17 +170,18 @@ def fig3(study: Study, out_dir: Path) -> list[Path]:
     for q in range(1, 4):
         ax_a.axvline(q / 4, color="grey", lw=0.5)
     for q in range(4):
-        ax_a.text(q / 4 + 0.125, 1.15, f"({q + 1})", ha="center", fontsize=7)
+        ax_a.text(q / 4 + 0.125, 1.12, f"({q + 1})", ha="center", fontsize=7)
     ax_a.set_xlim(0, 1)
-    ax_a.set_ylim(-1.3, 1.35)
+    ax_a.set_ylim(-1.2, 2.2)  # the legend above the curves
     ax_a.set_xlabel("phase within the period")
     ax_a.set_ylabel("box motion, scaled")
     ax_a.set_title("(a) the box's motion (fundamental)", loc="left", fontsize=8)
-    ax_a.legend(frameon=False, ncol=3, loc="lower center", fontsize=6)
+    ax_a.legend(frameon=False, ncol=3, loc="upper center", fontsize=6)
     f12, e12 = points["impulse_fraction_12"], points["impulse_fraction_12_err"]
     ax_b.errorbar(a, f12, yerr=e12, marker="o", ms=3, lw=0.8, capsize=1.5, color="tab:blue", label="(1)+(2)")
     ax_b.errorbar(a, 1 - f12, yerr=e12, marker="s", ms=3, lw=0.8, capsize=1.5, color="tab:red", label="(3)+(4)")
     ax_b.axhline(0.5, color="grey", lw=0.5)
+    ax_b.set_ylim(0.0, 1.45)  # room above the data for the legend
     ax_b.set_ylabel("fraction of the impulse of $F_p$")
     _series(ax_c, points, "1d", "m_over_mp", "native")
     ax_c.axhline(0.0, color="grey", lw=0.5)
@@ -195,7 +196,9 @@ def fig3(study: Study, out_dir: Path) -> list[Path]:
                        label=f"m = 0 at {zero.at:.2f} ± {zero.err:.2f}" if ax is ax_c else None)
         ax.set_xlabel(ACCEL)
         ax.grid(True, lw=0.2)
-        ax.legend(frameon=False)
+        # above the data in (b), beside it in (c): neither on a curve nor on the marked accelerations
+        ax.legend(frameon=False, ncol=2 if ax is ax_b else 1, loc="upper left" if ax is ax_b else "center",
+                  fontsize=6)
     ax_b.set_title("(b)", loc="left", fontsize=8)
     ax_c.set_title("(c)", loc="left", fontsize=8)
     ax_c.set_ylabel(M_LABEL)
@@ -218,7 +221,7 @@ def fig3(study: Study, out_dir: Path) -> list[Path]:
         ax.set_title(f"({panel}) $A_\\gamma/g$ = {run['measured_accel_g']:.2f}, seed {int(run['seed'])}, "
                      f"{int(run['n_periods'])} periods", loc="left", fontsize=8)
         if row == 0:
-            ax.legend(frameon=False, loc="center right")
+            ax.legend(frameon=False, loc="upper right", bbox_to_anchor=(1.0, 0.88))  # quarter (4): no data
         if row == 2:
             ax.set_xlabel("phase within the period, from the start of quarter (1)")
     fig.suptitle("Fig. 3: strict 1D at 160 Hz", fontsize=9)
@@ -257,7 +260,10 @@ def fig5(study: Study, out_dir: Path, periods: int = 6) -> list[Path]:
                      f"(mismatch {check.mismatch:.2g})", loc="left", fontsize=8)
         ax.set_xlabel("time / T")
         if panel == "a":
-            ax.legend(frameon=False, loc="upper left")
+            # one legend for the five panels, above them, where it covers no trajectory
+            handles = [*ax.get_lines()[:2], *force.get_lines()[:1]]
+            fig.legend(handles, ["floor", "lowest sphere (bottom)", "force of the spheres on the floor"],
+                       loc="upper center", bbox_to_anchor=(0.5, 0.965), ncol=3, frameon=False)
     ax = axes[2, 1]
     wide = study.baseline().where(frequency_hz=8.0, confinement="q1d")
     points = wide.points()
@@ -276,7 +282,8 @@ def fig5(study: Study, out_dir: Path, periods: int = 6) -> list[Path]:
     ax.grid(True, lw=0.2)
     ax.legend(frameon=False, fontsize=6)
     fig.suptitle("Fig. 5: quasi-1D at 8 Hz, the floor and the lowest sphere", fontsize=9)
-    return _save(fig, out_dir, "fig5")
+    fig.tight_layout(rect=(0, 0, 1, 0.95))
+    return _save(fig, out_dir, "fig5", tight=False)
 
 
 def knob(variant: str) -> str:
