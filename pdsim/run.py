@@ -45,14 +45,17 @@ class Words:
     overwrite: str = "pass overwrite=True"
 
 
-def simulate(config: RunConfig, workdir: Path | str | None = None, *, seeds: int = 1, overwrite: bool = False,
+def simulate(config: RunConfig, workdir: Path | str | None = None, *, seeds: int | str = 1, overwrite: bool = False,
              progress=None, engine: engines.Engine | None = None, dump_every: int | None = None,
-             force_dump: bool = False):
+             force_dump: bool = False, max_seeds: int | None = None):
     """Run ``config`` in ``workdir`` and analyse it; keeps every file in ``workdir``.
 
     Returns the run's :class:`~pdsim.analysis.result.Result`; with ``seeds`` > 1, ``seeds``
     independent replicas (seeds ``config.seed``, ``config.seed + 1``, ... in ``workdir/seed<k>``)
-    pooled into an :class:`Ensemble`. ``workdir``: default :func:`default_workdir`.
+    pooled into an :class:`Ensemble`. ``seeds="auto"``: as many seeds as ``config.target_error`` on m/m_p
+    needs, at least 4, at most ``max_seeds`` (default 16), each a run of ``config.periods``
+    (:mod:`pdsim.analysis.ensemble`); the :class:`Ensemble` says how many and why it stopped.
+    ``workdir``: default :func:`default_workdir`.
     A finished run already in ``workdir`` is replaced only with ``overwrite``; a directory of
     files pdsim did not write is refused (:meth:`~pdsim.rundir.layout.RunDir.claim`).
     ``engine``: an engine instance with its profile; default the registry's ``config.engine``.
@@ -61,6 +64,14 @@ def simulate(config: RunConfig, workdir: Path | str | None = None, *, seeds: int
     More than 20,000 frames or 2 GB of it is refused unless ``force_dump``.
     ``progress``: called with (steps done, steps in all, wall seconds) as the run goes.
     """
+    if seeds == AUTO:
+        target = ensemble_target(config, max_seeds)
+        engine, runs = prepare(config, workdir, seeds=target.min_seeds, overwrite=overwrite, engine=engine,
+                               dump_every=dump_every, force_dump=force_dump, ensemble=True)
+        results, decision = run_ensemble(
+            config, Path(runs[0][1]).parent, target,
+            lambda c, d: run_replica(c, d, engine, progress=progress, overwrite=overwrite, dump_every=dump_every))
+        return pooled(results, decision)
     engine, runs = prepare(config, workdir, seeds=seeds, overwrite=overwrite, engine=engine, dump_every=dump_every,
                            force_dump=force_dump)
     results = [run_replica(c, d, engine, progress=progress, overwrite=overwrite, dump_every=dump_every)
@@ -68,9 +79,46 @@ def simulate(config: RunConfig, workdir: Path | str | None = None, *, seeds: int
     return results[0] if seeds == 1 else pooled(results)
 
 
+AUTO = "auto"
+"""``seeds="auto"``: as many seeds as the target error needs (:mod:`pdsim.analysis.ensemble`)."""
+
+
+def ensemble_target(config: RunConfig, max_seeds: int | None = None, words: "Words | None" = None):
+    """The ensemble target of ``seeds="auto"``: ``config.target_error`` on m/m_p, reached by seeds."""
+    from pdsim.analysis import ensemble
+
+    words = words or Words()
+    if config.target_error is None:
+        raise ConfigError(words.seeds, "auto needs a target error (target_error, the error of m/m_p the seeds "
+                                       "must reach)")
+    return ensemble.Target(config.target_error, max_seeds=ensemble.MAX_SEEDS if max_seeds is None else max_seeds)
+
+
+def seed_config(config: RunConfig, k: int) -> RunConfig:
+    """The k-th seed (from 0) of an ensemble: ``config.seed + k``, each a run of fixed length (the target
+    error is the ensemble's, not the run's)."""
+    return config.replace(seed=config.seed + k, target_error=None, max_periods=None)
+
+
+def run_ensemble(config: RunConfig, parent: Path, target, run_seed) -> tuple[list, object]:
+    """Seeds ``config.seed``, ``+1``, ... in ``parent/seed<k>``, added as :func:`pdsim.analysis.ensemble.decide`
+    asks, each run by ``run_seed(config, directory)``; returns (the results, the last decision)."""
+    from pdsim.analysis import ensemble
+
+    results = []
+    decision = ensemble.decide(target, results)
+    while not decision.done:
+        for _ in range(decision.more):
+            c = seed_config(config, len(results))
+            results.append(run_seed(c, Path(parent) / f"seed{c.seed}"))
+        decision = ensemble.decide(target, results)
+        log.info("ensemble: %s", decision.describe())
+    return results, decision
+
+
 def prepare(config: RunConfig, workdir: Path | str | None = None, *, seeds: int = 1, overwrite: bool = False,
             engine: engines.Engine | None = None, dump_every: int | None = None, force_dump: bool = False,
-            words: Words = Words()) -> tuple[engines.Engine, list[tuple[RunConfig, Path]]]:
+            words: Words = Words(), ensemble: bool = False) -> tuple[engines.Engine, list[tuple[RunConfig, Path]]]:
     """Everything that can refuse :func:`simulate`'s runs, done before any of them starts: the engine
     and what it can do, the particle output's volume, the directories (a finished run, someone
     else's files). Returns the engine and the (configuration, directory) of each replica."""
@@ -82,9 +130,10 @@ def prepare(config: RunConfig, workdir: Path | str | None = None, *, seeds: int 
     engine = engine or engines.get(config.engine)
     engine.check()
     workdir = Path(workdir) if workdir is not None else default_workdir(config)
-    if seeds > 1:
+    if seeds > 1 or ensemble:
         layout.claim_parent(workdir, words.workdir)  # it holds the seeds' directories
-    runs = replicas(config, workdir, seeds)
+    runs = ([(seed_config(config, k), workdir / f"seed{config.seed + k}") for k in range(seeds)] if ensemble
+            else replicas(config, workdir, seeds))
     for _, directory in runs:  # refuse a finished run before any starts
         RunDir(directory).claim(overwrite, flag=words.workdir, how_to_overwrite=words.overwrite)
     return engine, runs
@@ -137,7 +186,11 @@ class Ensemble:
     runs: list
     """Every seed's :class:`~pdsim.analysis.result.Result`, in seed order."""
     quantities: dict
-    """name -> :class:`~pdsim.analysis.statistics.Pooled` over the valid runs."""
+    """name -> :class:`~pdsim.analysis.statistics.Pooled` over the valid runs (the converged ones, for an
+    adaptive ensemble)."""
+    decision: object = None
+    """An adaptive ensemble's (``seeds="auto"``) :class:`~pdsim.analysis.ensemble.Decision`: how many seeds,
+    why it stopped."""
 
     @property
     def seeds(self) -> int:
@@ -156,8 +209,15 @@ class Ensemble:
             return quantities[name[:-4]].error
         raise AttributeError(f"{type(self).__name__!r} has no attribute {name!r}")
 
+    @property
+    def stop_reason(self) -> str:
+        return self.decision.reason if self.decision is not None else ""
+
     def to_dict(self) -> dict:
         out = {"seeds": self.seeds, "valid": self.valid}
+        if self.decision is not None:
+            out.update(stop_reason=self.decision.reason, seeds_pooled=self.decision.pooled_seeds,
+                       decision=self.decision.describe())
         for name, p in self.quantities.items():
             out[name] = _finite({"mean": p.mean, "seed_error": p.seed_error, "pooled_error": p.pooled_error,
                                  "error": p.error, "scatter": p.scatter, "scatter_limit": p.scatter_limit,
@@ -169,10 +229,17 @@ def _finite(values: dict) -> dict:
     return {k: (None if isinstance(v, float) and not math.isfinite(v) else v) for k, v in values.items()}
 
 
-def pooled(results: list) -> Ensemble:
-    """The seeds ``results`` of one state point pooled (valid runs only; :func:`statistics.pool_runs`)."""
+def pooled(results: list, decision=None) -> Ensemble:
+    """The seeds ``results`` of one state point pooled (valid runs only; :func:`statistics.pool_runs`); of an
+    adaptive ensemble (``decision``), its converged runs only, as its stop rule pooled them."""
     from pdsim.analysis import statistics
 
+    if decision is not None:
+        from pdsim.analysis import ensemble
+
+        return Ensemble(list(results), {**ensemble.pool(results), **{
+            k: v for k, v in statistics.pool_runs([r for r in results if r.valid and r.converged], POOLED).items()
+            if k not in ensemble.QUANTITIES}}, decision)
     return Ensemble(list(results), statistics.pool_runs([r for r in results if r.valid], POOLED))
 
 

@@ -37,6 +37,10 @@ class Campaign:
         # inspecting (plan, status, table) runs no program the file names; only run() does
         from pdsim.campaign.runner import plan
 
+        if self.spec.ensemble is not None:
+            from pdsim.campaign import ensembles
+
+            return ensembles.grown(self.spec, run_programs=run_programs)
         return plan(self.spec, self.points, run_programs=run_programs)
 
     def plan(self):
@@ -66,8 +70,16 @@ class Campaign:
         from pdsim.campaign.runner import run, say_programs
 
         say_programs(self.spec, self.points)
-        return run(self.spec, self._planned(run_programs=True), executor=executor, workers=workers, scheduler=scheduler,
-                   retry_failed=retry_failed)
+
+        def run_planned(planned):
+            return run(self.spec, planned, executor=executor, workers=workers, scheduler=scheduler,
+                       retry_failed=retry_failed)
+
+        if self.spec.ensemble is not None:
+            from pdsim.campaign import ensembles
+
+            return ensembles.run(self.spec, run_planned)[0]
+        return run_planned(self._planned(run_programs=True))
 
     def table(self, pooled: bool = False):
         """The collected table (what ``pdsim campaign collect`` writes) as a pandas DataFrame: one row per
@@ -78,7 +90,7 @@ class Campaign:
         from pdsim.campaign.table import table
 
         planned = self._planned()
-        frame = table(planned, survey(planned))
+        frame = table(planned, survey(planned), self.spec.ensemble)
         kind = "pooled" if pooled and (frame["row"] == "pooled").any() else "run"
         return frame[frame["row"] == kind].reset_index(drop=True)
 

@@ -78,6 +78,10 @@ class Campaign:
     axes: tuple[Axis, ...]
     profiles: dict = field(default_factory=dict)
     """Engine name -> its profile table (e.g. ``{"liggghts": {"launcher": "mpirun -np 2"}}``)."""
+    ensemble: object = None
+    """``[sweep] seeds = "auto"``: the :class:`~pdsim.analysis.ensemble.Target` every state point's seeds
+    must reach (``base.target_error`` on m/m_p); its runs are of fixed length, and the seed axis holds
+    the first ``min_seeds`` (:mod:`pdsim.campaign.ensembles` adds the others)."""
 
     @property
     def runs_dir(self) -> Path:
@@ -145,8 +149,14 @@ def read(path: Path) -> Campaign:
     base = check_table(path, _table(path, data, "base"), "base.")
     sweep_table = _table(path, data, "sweep")
     axes = []
+    target = _ensemble(path, sweep_table.get(SEEDS), base, sweep_table)
+    if target is not None:
+        # the target is the ensemble's: each seed is a run of fixed length
+        base = {k: v for k, v in base.items() if k not in ("target_error", "max_periods")}
     for key, value in sweep_table.items():
-        if key == SEEDS:
+        if key == SEEDS and target is not None:
+            axes.append(_seeds_axis(path, target.min_seeds, base, sweep_table))
+        elif key == SEEDS:
             axes.append(_seeds_axis(path, value, base, sweep_table))
         elif key in _NESTED:
             if not isinstance(value, dict):
@@ -172,7 +182,35 @@ def read(path: Path) -> Campaign:
         base=base,
         axes=tuple(axes),
         profiles=profiles,
+        ensemble=target,
     )
+
+
+def _ensemble(path: Path, value, base: dict, sweep: dict):
+    """``seeds = "auto"`` or ``seeds = {auto = true, min = 4, max = 16}``: the ensemble target, else None."""
+    where = f"sweep.{SEEDS}"
+    if value == "auto":
+        value = {"auto": True}
+    if not isinstance(value, dict):
+        return None
+    for key in value:
+        if key not in ("auto", "min", "max"):
+            raise CampaignError(path, f"{where}.{key}", "unknown key; an adaptive ensemble takes auto, min, max")
+    if value.get("auto", True) is not True:
+        raise CampaignError(path, f"{where}.auto", "must be true (or give seeds = N)")
+    if "target_error" in sweep:
+        raise CampaignError(path, "sweep.target_error", "seeds = auto needs one target: give it in [base]")
+    if "target_error" not in base:
+        raise CampaignError(path, where, "auto needs base.target_error, the error of m/m_p every state point's "
+                            "seeds must reach")
+    from pdsim.analysis import ensemble
+
+    try:
+        return ensemble.Target(base["target_error"], min_seeds=value.get("min", ensemble.MIN_SEEDS),
+                               max_seeds=value.get("max", ensemble.MAX_SEEDS))
+    except ConfigError as err:
+        name = {"min_seeds": "min", "max_seeds": "max"}.get(err.parameter)
+        raise CampaignError(path, f"{where}.{name}" if name else "base.target_error", err.reason) from None
 
 
 def check_table(path: Path, table: dict, prefix: str) -> dict:
@@ -275,14 +313,30 @@ def _is_number(value) -> bool:
 # -- building the runs ---------------------------------------------------------
 
 
-def expand(campaign: Campaign) -> list[Point]:
-    """Every run of the campaign as a validated RunConfig; nothing runs if any is refused."""
+def state_label(params: dict) -> str:
+    """A run's state point within its campaign: its coordinates but the seed."""
+    return _label({k: v for k, v in params.items() if k != "seed"})
+
+
+def expand(campaign: Campaign, seeds: dict[str, int] | None = None) -> list[Point]:
+    """Every run of the campaign as a validated RunConfig; nothing runs if any is refused.
+
+    ``seeds`` (an adaptive ensemble's): state point (:func:`state_label`) -> how many seeds it has now,
+    beyond the first ``min_seeds``; the added runs come after the others, so no run's index moves."""
     names = campaign.swept
     count = math.prod(len(axis.values) for axis in campaign.axes)
     if count > MAX_RUNS:
         raise CampaignError(campaign.path, "sweep", f"expands to {count:,} runs, more than {MAX_RUNS:,}; "
                             "split the study into several campaign files")
     combos = list(itertools.product(*(axis.values for axis in campaign.axes)))
+    if seeds and campaign.ensemble is not None:
+        seed_axis = names.index("seed")
+        first = campaign.axes[seed_axis].values[0]
+        base_combos = [c for c in combos if c[seed_axis] == first]
+        for combo in base_combos:
+            have = len(campaign.axes[seed_axis].values)
+            wanted = seeds.get(state_label(dict(zip(names, combo))), have)
+            combos += [combo[:seed_axis] + (first + k,) + combo[seed_axis + 1:] for k in range(have, wanted)]
     points, seen = [], {}
     for index, combo in enumerate(combos):
         params = dict(zip(names, combo))

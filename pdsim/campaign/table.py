@@ -37,7 +37,9 @@ HONESTY = ("m_over_mp", "eta_over_mass_ratio")
 """The quantities whose seed scatter decides ``run_errors_honest`` of a pooled row."""
 
 
-def table(planned: list[Planned], inspections: dict[str, Inspection]) -> pd.DataFrame:
+def table(planned: list[Planned], inspections: dict[str, Inspection], ensemble=None) -> pd.DataFrame:
+    """``ensemble``: an adaptive-ensemble campaign's target; its pooled rows then pool the converged seeds
+    as the stop rule does and say how many seeds each point needed and why it stopped."""
     rows = []
     for p in planned:
         inspection = inspections[p.key]
@@ -59,18 +61,19 @@ def table(planned: list[Planned], inspections: dict[str, Inspection]) -> pd.Data
         row["start_utc"] = prov.get("start_utc")
         row["error"] = inspection.reason or None
         rows.append(row)
-    rows += pooled_rows(rows)
+    rows += pooled_rows(rows, ensemble)
     frame = pd.DataFrame(rows)
     for column in frame.columns:
         frame[column] = _uniform(frame[column])
     return frame
 
 
-def pooled_rows(rows: list[dict]) -> list[dict]:
+def pooled_rows(rows: list[dict], target=None) -> list[dict]:
     """One ``pooled`` row per state point (:func:`~pdsim.campaign.keys.point_key`) with several seeds:
     the seeds' mean, the standard error of their spread, the pooled correlation-aware error and the
-    larger of the two (``*_err``)."""
-    from pdsim.analysis import statistics
+    larger of the two (``*_err``); with an ensemble ``target``, of its converged seeds, as
+    :func:`pdsim.analysis.ensemble.pool`, with ``ensemble`` (why it stopped) and ``seeds_pooled``."""
+    from pdsim.analysis import ensemble, statistics
 
     groups: dict[str, list[dict]] = {}
     for row in rows:
@@ -89,12 +92,18 @@ def pooled_rows(rows: list[dict]) -> list[dict]:
                    n_periods=first.get("n_periods"), particles=first.get("particles"),
                    target_accel_g=first.get("target_accel_g"))
         honest: list = []
+        if target is not None:
+            decision = ensemble.decide(target, done)
+            row.update(ensemble=decision.reason, seeds_pooled=decision.pooled_seeds)
+            by_rule = ensemble.pool(done)
+            done = [r for r in done if r.get("converged")]
         for name in POOLED:
             if not done:
                 row.update({name: None, f"{name}_err": None, f"{name}_seed_err": None, f"{name}_pooled_err": None,
                             f"{name}_scatter": None})
                 continue
-            pooled = statistics.pool_runs(done, (name,))[name]
+            pooled = (by_rule[name] if target is not None and name in by_rule
+                      else statistics.pool_runs(done, (name,))[name])
             row[name] = pooled.mean
             row[f"{name}_err"] = pooled.error
             row[f"{name}_seed_err"] = pooled.seed_error if len(done) > 1 else None

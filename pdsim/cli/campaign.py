@@ -68,6 +68,10 @@ def _load(path: str, run_programs: bool = False):
     campaign, points = spec.load(path)
     if run_programs:
         say_programs(campaign, points)
+    if campaign.ensemble is not None:
+        from pdsim.campaign import ensembles
+
+        return campaign, ensembles.grown(campaign, run_programs=run_programs)
     return campaign, plan(campaign, points, run_programs=run_programs)
 
 
@@ -86,11 +90,24 @@ def cmd_run(args: argparse.Namespace) -> int:
     print(f"campaign {campaign.path.name}: {len(planned)} runs in {campaign.output_dir}", file=sys.stderr)
     status = 0
     summary = None
+    found = None
+
+    def run_planned(now):
+        return run(campaign, now, executor=args.executor, workers=args.workers, scheduler=args.scheduler,
+                   connect_timeout_s=args.connect_timeout, retry_failed=args.retry_failed)
+
     try:
         with sigterm_raises():
-            summary = run(campaign, planned, executor=args.executor, workers=args.workers,
-                          scheduler=args.scheduler, connect_timeout_s=args.connect_timeout,
-                          retry_failed=args.retry_failed)
+            if campaign.ensemble is None:
+                summary = run_planned(planned)
+            else:
+                from pdsim.campaign import ensembles
+
+                target = campaign.ensemble
+                print(f"ensembles: every state point until m/m_p is known to ± {target.error:g} from at least "
+                      f"{target.min_seeds} converged seeds, at most {target.max_seeds}", file=sys.stderr)
+                summary, planned, found = ensembles.run(
+                    campaign, run_planned, say=lambda text: print(text, file=sys.stderr, flush=True))
     except KeyboardInterrupt:
         status = EXIT_INTERRUPTED
     except Terminated:
@@ -102,6 +119,10 @@ def cmd_run(args: argparse.Namespace) -> int:
               file=sys.stderr)
         return status
     print(describe(summary, planned))
+    if found is not None:
+        from pdsim.campaign import ensembles
+
+        print("\n".join(ensembles.summary_lines(found)))
     invalid = _invalid_text(planned, survey(planned))
     if invalid:
         print(invalid)
@@ -171,7 +192,7 @@ def cmd_collect(args: argparse.Namespace) -> int:
     from pdsim.campaign.table import check_replaceable, keep_older_table, table, write
 
     campaign, planned = _load(args.file)
-    frame = table(planned, survey(planned))
+    frame = table(planned, survey(planned), campaign.ensemble)
     stem = Path(args.out) if args.out else campaign.output_dir / campaign.path.stem
     check_replaceable(stem)
     kept = keep_older_table(stem, set(frame["key"][frame["status"] == COMPLETE]))

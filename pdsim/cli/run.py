@@ -7,6 +7,7 @@ import logging
 from pathlib import Path
 
 from pdsim.cli.common import EXIT_INVALID, emit_json, human, say, whole, writable_file
+from pdsim.errors import ConfigError
 
 log = logging.getLogger("pdsim")
 
@@ -18,8 +19,13 @@ def configure(parser: argparse.ArgumentParser) -> None:
     add_config_arguments(parser)
     parser.add_argument("--workdir", help="run directory (default runs/<confinement>-<f>hz-<time>)")
     parser.add_argument("--overwrite", action="store_true", help="replace a finished run in --workdir")
-    parser.add_argument("--seeds", type=whole, default=1, help="independent replicas with consecutive seeds, in "
-                        "--workdir/seed<k>; prints each and their combination (default 1)")
+    parser.add_argument("--seeds", type=seeds_count, default=1, help="independent replicas with consecutive seeds "
+                        "(from --seed), in --workdir/seed<k>; prints each and their combination (default 1). 'auto' "
+                        "with --target-error X: add seeds (at least 4, each run of --periods) until the pooled error "
+                        "of m/m_p, the larger of the seed spread's and the runs' own, is at most X. Without 'auto', "
+                        "--target-error stops one run on its own error: honest in strict 1D, too small in q1d, q2d "
+                        "and 3d, where a bed keeps its packing for longer than a run (docs/statistics.md)")
+    parser.add_argument("--max-seeds", type=whole, default=None, help="cap on the seeds of --seeds auto (default 16)")
     parser.add_argument("--json", action="store_true", help="write the result as JSON to stdout, and "
                         "everything else to stderr")
     parser.add_argument("--plot", help="write a PNG of the last periods of z, gamma, F, F_p")
@@ -41,6 +47,14 @@ def command(args: argparse.Namespace) -> int:
     config = config_from_args(args)
     for text in config.warnings():
         log.warning("%s", text)
+    if args.seeds == "auto":
+        return _ensemble(config, args)
+    if args.max_seeds is not None:
+        raise ConfigError("--max-seeds", "caps --seeds auto; give --seeds auto too")
+    if config.adaptive and config.confinement != "1d":
+        log.warning("--target-error stops this run on its own error, which is too small in %s, where the bed "
+                    "keeps its packing for longer than a run; --seeds auto reaches the target with seeds",
+                    config.confinement)
     plot_path = writable_file(plot.target(args.plot), "--plot") if args.plot else None
     # everything that can refuse the runs, before any starts (and before a long compile)
     engine, runs = prepare(config, args.workdir, seeds=args.seeds, overwrite=args.overwrite,
@@ -67,18 +81,51 @@ def command(args: argparse.Namespace) -> int:
     return 0 if all(r.valid for r in results) else EXIT_INVALID
 
 
+def seeds_count(text: str):
+    """An argparse type: a whole number of seeds, or 'auto'."""
+    return "auto" if text == "auto" else whole(text)
+
+
+def _ensemble(config, args) -> int:
+    """``--seeds auto``: seeds added until the target error is met (:func:`pdsim.run.run_ensemble`)."""
+    from pdsim import engines
+    from pdsim.run import ensemble_target, pooled, prepare, run_ensemble
+
+    if args.plot or args.dump_every:
+        raise ConfigError("--plot" if args.plot else "--dump-every", "is for one run; not with --seeds auto")
+    target = ensemble_target(config, args.max_seeds, _flags())
+    engine, runs = prepare(config, args.workdir, seeds=target.min_seeds, overwrite=args.overwrite,
+                           engine=engines.get(config.engine), words=_flags(), ensemble=True)
+    engine.warm_up(None if args.quiet else say)
+    out = human(args.json)
+    say(f"ensemble: seeds from {config.seed} until m/m_p is known to ± {target.error:g} from at least "
+        f"{target.min_seeds} converged seeds, at most {target.max_seeds}, one after another")
+
+    def one(c, d):
+        result = _one_run(c, d, engine, args, label_seed=True)
+        print(summary(result), file=out)
+        return result
+
+    results, decision = run_ensemble(config, runs[0][1].parent, target, one)
+    print(pooled_summary(results, decision), file=out)
+    if args.json:
+        emit_json({"runs": [r.to_dict() for r in results], "pooled": pooled(results, decision).to_dict()})
+    return 0 if decision.reason == "target error reached" else EXIT_INVALID
+
+
 def _flags():
     from pdsim.run import Words
 
     return Words(workdir="--workdir", seeds="--seeds", overwrite="give --overwrite")
 
 
-def _one_run(config, workdir: Path, engine, args):
+def _one_run(config, workdir: Path, engine, args, label_seed: bool = False):
     from pdsim.model import timestep
     from pdsim.progress import Progress
     from pdsim.run import run_replica
 
-    label = f"{config.confinement} {config.frequency_hz:g} Hz" + (f" seed {config.seed}" if args.seeds > 1 else "")
+    label = (f"{config.confinement} {config.frequency_hz:g} Hz"
+             + (f" seed {config.seed}" if label_seed or args.seeds != 1 else ""))
     progress = None if args.quiet else Progress(label, timestep.time_grid(config).dt_s)
     try:
         return run_replica(config, workdir, engine, progress=progress, overwrite=args.overwrite,
@@ -114,12 +161,16 @@ def summary(result) -> str:
     return "\n".join(lines)
 
 
-def pooled_summary(results) -> str:
+def pooled_summary(results, decision=None) -> str:
     from pdsim.run import pooled
 
-    ensemble = pooled(results)
+    ensemble = pooled(results, decision)
     lines = [f"{ensemble.seeds} seeds ({ensemble.valid} valid), mean ± the larger of the seed spread's "
              "standard error and the pooled errors:"]
+    if decision is not None:
+        lines = [f"ensemble: {decision.describe()}",
+                 f"{decision.pooled_seeds} converged seeds of {decision.seeds}, mean ± the larger of the seed "
+                 "spread's standard error and the pooled errors:"]
     for name, label in (("m_over_mp", "m/m_p"), ("eta_over_mass_ratio", "eta/(m_p/M)")):
         p = ensemble.quantities[name]
         lines.append(f"  {label:<20} = {p.mean:.4f} ± {p.error:.4f}   (seed spread ± {p.seed_error:.4f}, "
