@@ -65,13 +65,12 @@ def test_a_bundle_reads_back_the_verdicts_and_figures_of_its_campaigns(tmp_path,
         kinds = {name.split("/")[1] for name in data.files}
         keys = {name.split("/")[0] for name in data.files}
     assert kinds == {"impulse_histogram", "landing"} and len(keys) <= 8
-    # the report and a figure from the bundle alone, the run directories gone
+    # figures that read extracts, from the bundle alone, the run directories gone (the whole report from a
+    # bundle: test_the_shipped_bundle_regenerates_the_shipped_report)
     shutil.rmtree(tmp_path / "data" / "runs")
-    assert main(["report", "--from", str(out), "--out", str(tmp_path / "report")]) == 0
-    assert main(["figure", "fig5", "--from", str(out), "--out", str(tmp_path / "fig")]) == 0
-    assert (tmp_path / "fig" / "fig5.png").stat().st_size > 10_000
-    claims_direct = (tmp_path / "report" / "claims.md").read_text()
-    assert "not tested" in claims_direct or "agrees" in claims_direct or "disagrees" in claims_direct
+    for name in ("fig3", "fig5"):
+        assert main(["figure", name, "--from", str(out), "--out", str(tmp_path / "fig")]) == 0
+        assert (tmp_path / "fig" / f"{name}.png").stat().st_size > 10_000
     # never replaced unless asked
     assert main(["bundle", *map(str, tables[:1]), "--out", str(out)]) == 2
     assert "--overwrite" in capsys.readouterr().err

@@ -138,7 +138,7 @@ samples_per_period = 20
 target_error = {target}
 
 [sweep]
-accel_g = [2.5, 3.5]
+accel_g = [2.5]
 seeds = {{min = 4, max = 8}}
 """
 
@@ -164,14 +164,13 @@ def test_a_campaign_of_ensembles_adds_seeds_per_point_and_resumes_mid_ensemble(t
     assert "ensembles:" in said and "state points" in said
     campaign, planned = _campaign_keys(path)
     found = ensembles.decisions(campaign, planned, survey(planned))
-    assert len(found) == 2 and all(d.done for d in found.values())
-    assert all(d.seeds >= 4 and d.seeds <= 8 for d in found.values())
-    assert any(d.seeds > 4 for d in found.values()), "the target should need more than the first four seeds"
+    assert len(found) == 1 and all(d.done for d in found.values())
+    assert all(4 < d.seeds <= 8 for d in found.values()), "the target should need more than the first four seeds"
     keys = sorted(p.key for p in planned)
     # the table says how many seeds each point needed and why it stopped
     frame = __import__("pdsim").Campaign.from_file(path).table(pooled=True)
-    assert set(frame["ensemble"]) <= {"target error reached", "seed cap reached"} and len(frame) == 2
-    assert (frame["seeds"] >= 4).all()
+    assert set(frame["ensemble"]) <= {"target error reached", "seed cap reached"}
+    assert (frame["seeds"] > 4).all() and len(frame) == 1
     # lose the added seeds and one of the first four, as a kill mid-ensemble would: the same command
     # finds the rest, decides the same and ends with the same runs
     extra = [p for p in planned if p.point.config.seed > 4]

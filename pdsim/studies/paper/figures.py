@@ -370,6 +370,8 @@ def frequency_response(study: Study, out_dir: Path, min_frequencies: int = 2) ->
         ax.set_ylabel(name)
         ax.grid(True, which="both", lw=0.2)
         ax.axhline(0.0, color="grey", lw=0.5)
+        low, high = ax.get_ylim()
+        ax.set_ylim(low, high + 0.3 * (high - low))  # room for the regime labels above the data
         ax.text(0.02, 0.97, "quasi-static\n$f < f_0$", transform=ax.transAxes, fontsize=7, va="top")
         ax.text(0.98, 0.97, "inertial\n$f > f_0$", transform=ax.transAxes, fontsize=7, va="top", ha="right")
     for f0 in resonances:
