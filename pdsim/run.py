@@ -186,8 +186,8 @@ class Ensemble:
     runs: list
     """Every seed's :class:`~pdsim.analysis.result.Result`, in seed order."""
     quantities: dict
-    """name -> :class:`~pdsim.analysis.statistics.Pooled` over the valid runs (the converged ones, for an
-    adaptive ensemble)."""
+    """name -> :class:`~pdsim.analysis.statistics.Pooled` over the valid runs (for an adaptive
+    ensemble, those its stop rule pooled)."""
     decision: object = None
     """An adaptive ensemble's (``seeds="auto"``) :class:`~pdsim.analysis.ensemble.Decision`: how many seeds,
     why it stopped."""
@@ -231,14 +231,14 @@ def _finite(values: dict) -> dict:
 
 def pooled(results: list, decision=None) -> Ensemble:
     """The seeds ``results`` of one state point pooled (valid runs only; :func:`statistics.pool_runs`); of an
-    adaptive ensemble (``decision``), its converged runs only, as its stop rule pooled them."""
+    adaptive ensemble (``decision``), the runs its stop rule pooled (:func:`~pdsim.analysis.ensemble.pooled_runs`)."""
     from pdsim.analysis import statistics
 
     if decision is not None:
         from pdsim.analysis import ensemble
 
         return Ensemble(list(results), {**ensemble.pool(results), **{
-            k: v for k, v in statistics.pool_runs([r for r in results if r.valid and r.converged], POOLED).items()
+            k: v for k, v in statistics.pool_runs(ensemble.pooled_runs(results), POOLED).items()
             if k not in ensemble.QUANTITIES}}, decision)
     return Ensemble(list(results), statistics.pool_runs([r for r in results if r.valid], POOLED))
 

@@ -189,3 +189,23 @@ def test_an_ensemble_campaign_without_a_target_is_refused_naming_the_key(tmp_pat
     path.write_text(ENSEMBLE_CAMPAIGN.format(target=0.02).replace("max = 8", "max = 2"))
     assert main(["campaign", "status", str(path)]) == 2
     assert "sweep.seeds.max" in capsys.readouterr().err
+
+
+def test_one_rule_pools_steady_seeds_and_needs_their_own_errors_only_when_few():
+    from pdsim.analysis.ensemble import pooled_runs
+
+    def run(seed, start, converged):
+        return {"seed": seed, "valid": True, "equilibration_period": start, "transient_periods": 10,
+                "converged": converged}
+
+    rough = [run(1, 0, False), run(2, 3, True), run(3, 10, True)]
+    # three steady seeds: the seed spread is too rough to stand in, so the rough one is left out
+    assert [r["seed"] for r in pooled_runs(rough)] == [2, 3]
+    # a fourth steady seed: all four are pooled (the spread of four sets the error's floor)
+    assert [r["seed"] for r in pooled_runs(rough + [run(4, 0, False)])] == [1, 2, 3, 4]
+    # a seed whose steady state began after the transient is never pooled, nor an invalid one
+    late = run(5, 11, True)
+    invalid = {**run(6, 0, True), "valid": False}
+    assert [r["seed"] for r in pooled_runs(rough + [run(4, 0, False), late, invalid])] == [1, 2, 3, 4]
+    # rows of old tables without equilibration columns fall back on converged
+    assert len(pooled_runs([{"valid": True, "converged": True}, {"valid": True, "converged": False}])) == 1

@@ -5,8 +5,8 @@ run's own error is right only for its own packing, and the honest error of "m of
 spread between seeds. The rule, per state point:
 
 1. run at least :data:`MIN_SEEDS` seeds, each for at least the configured length;
-2. pool the seeds that converged (their steady state began within the discarded transient) and are
-   valid: the error is the larger of the seed spread's standard error (widened for few seeds,
+2. pool the seeds that sample the steady state (:func:`pooled_runs`: valid, their steady state began
+   within the discarded transient; with fewer than :data:`MIN_SEEDS` of them, also n_eff >= 20): the error is the larger of the seed spread's standard error (widened for few seeds,
    :func:`small_sample_factor`) and the pooled run errors (:class:`pdsim.analysis.statistics.Pooled.error`);
 3. stop when that error is at most the target on m/m_p (and on eta/(m_p/M), if given), else add the
    seeds the error's 1/sqrt(n) decay says are missing, up to the cap ``max_seeds`` (seeds that did not
@@ -19,6 +19,7 @@ stopped and started again makes the same decisions, and no run's key depends on 
 from __future__ import annotations
 
 import dataclasses
+import functools
 import math
 from dataclasses import dataclass, field
 
@@ -68,7 +69,7 @@ class Decision:
     seeds: int
     """Seeds run."""
     pooled_seeds: int
-    """Of those, converged and valid (the ones pooled)."""
+    """Of those, the ones pooled (:func:`pooled_runs`)."""
     more: int = 0
     """Seeds to add now (0 when done)."""
     errors: dict = field(default_factory=dict)
@@ -88,11 +89,40 @@ def _get(run, name: str):
     return run.get(name) if isinstance(run, dict) else getattr(run, name, None)
 
 
-def _usable(run) -> bool:
-    converged = _get(run, "converged")
-    return bool(_get(run, "valid")) and (converged is None or bool(converged))
+def steady(run) -> bool:
+    """The run is valid and samples the steady state: it began within the discarded transient (runs from
+    before equilibration periods were recorded count as steady)."""
+    if not _truthy(_get(run, "valid")):
+        return False
+    start, transient = _get(run, "equilibration_period"), _get(run, "transient_periods")
+    if _missing(start) or _missing(transient) or float(start) < 0:
+        converged = _get(run, "converged")
+        return _missing(converged) or _truthy(converged)
+    return float(start) <= float(transient)
 
 
+def pooled_runs(runs: list) -> list:
+    """The one rule for which seeds of a state point are pooled (ensembles, campaign tables, ``pdsim run``,
+    the report's verdicts): the steady ones (:func:`steady`), and, unless at least :data:`MIN_SEEDS` of
+    them are steady, only those whose own error can be trusted (``converged``: n_eff >= 20 besides). With
+    :data:`MIN_SEEDS` or more steady seeds the seed spread sets the error's floor, so a seed whose own
+    error is rough (few independent periods) still counts: its mean is a sample of the steady state."""
+    kept = [r for r in runs if steady(r)]
+    if len(kept) >= MIN_SEEDS:
+        return kept
+    return [r for r in kept if _missing(_get(r, "converged")) or _truthy(_get(r, "converged"))]
+
+
+def _missing(value) -> bool:
+    return value is None or (isinstance(value, float) and math.isnan(value))
+
+
+def _truthy(value) -> bool:
+    return value is True or value == 1 or (isinstance(value, str) and value.lower() == "true") or (
+        not isinstance(value, (str, float, int)) and bool(value))
+
+
+@functools.lru_cache(maxsize=None)
 def small_sample_factor(n: int) -> float:
     """How much wider than its standard error a mean of ``n`` seeds must be quoted for its ±1 to cover
     what a normal ±1 does (68.3 %): Student's t of n - 1 degrees of freedom (1.20 at 4 seeds, 1.03 at 16)."""
@@ -102,14 +132,14 @@ def small_sample_factor(n: int) -> float:
 
 
 def pool(runs: list) -> dict:
-    """The pooled quantities of an ensemble's usable runs (converged and valid), the seed spread's standard
+    """The pooled quantities of an ensemble's runs (:func:`pooled_runs`), the seed spread's standard
     error widened by :func:`small_sample_factor`: the errors the stop rule judges, and the errors quoted.
 
     Measured on synthetic seeds whose own errors are 10x too small (tests/test_ensemble.py): with the
     factor, a rule stopping at 0.01 on seeds of spread 0.03 misses the truth by more than 3 quoted errors
     4-5 % of the time (0.3 % for a fixed number of seeds); without it, 6 %. Stopping when the sampled
     spread happens to be low is what costs the rest."""
-    used = [r for r in runs if _usable(r)]
+    used = pooled_runs(runs)
     pooled = statistics.pool_runs(used, QUANTITIES) if used else {}
     factor = small_sample_factor(len(used))
     return {name: dataclasses.replace(p, seed_error=p.seed_error * factor) for name, p in pooled.items()}
@@ -117,7 +147,7 @@ def pool(runs: list) -> dict:
 
 def decide(target: Target, runs: list) -> Decision:
     """The decision for one state point from its runs so far (results or table rows, any order)."""
-    n, total = sum(1 for r in runs if _usable(r)), len(runs)
+    n, total = len(pooled_runs(runs)), len(runs)
     pooled = pool(runs)
     errors, worst = {}, 0.0
     for name, which in QUANTITIES.items():

@@ -38,7 +38,7 @@ HONESTY = ("m_over_mp", "eta_over_mass_ratio")
 
 
 def table(planned: list[Planned], inspections: dict[str, Inspection], ensemble=None) -> pd.DataFrame:
-    """``ensemble``: an adaptive-ensemble campaign's target; its pooled rows then pool the converged seeds
+    """``ensemble``: an adaptive-ensemble campaign's target; its pooled rows then pool the seeds its rule pools
     as the stop rule does and say how many seeds each point needed and why it stopped."""
     rows = []
     for p in planned:
@@ -71,7 +71,7 @@ def table(planned: list[Planned], inspections: dict[str, Inspection], ensemble=N
 def pooled_rows(rows: list[dict], target=None) -> list[dict]:
     """One ``pooled`` row per state point (:func:`~pdsim.campaign.keys.point_key`) with several seeds:
     the seeds' mean, the standard error of their spread, the pooled correlation-aware error and the
-    larger of the two (``*_err``); with an ensemble ``target``, of its converged seeds, as
+    larger of the two (``*_err``); with an ensemble ``target``, of the seeds its rule pools, as
     :func:`pdsim.analysis.ensemble.pool`, with ``ensemble`` (why it stopped) and ``seeds_pooled``."""
     from pdsim.analysis import ensemble, statistics
 
@@ -96,7 +96,7 @@ def pooled_rows(rows: list[dict], target=None) -> list[dict]:
             decision = ensemble.decide(target, done)
             row.update(ensemble=decision.reason, seeds_pooled=decision.pooled_seeds)
             by_rule = ensemble.pool(done)
-            done = [r for r in done if r.get("converged")]
+            done = ensemble.pooled_runs(done)
         for name in POOLED:
             if not done:
                 row.update({name: None, f"{name}_err": None, f"{name}_seed_err": None, f"{name}_pooled_err": None,

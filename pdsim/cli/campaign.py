@@ -105,7 +105,7 @@ def cmd_run(args: argparse.Namespace) -> int:
 
                 target = campaign.ensemble
                 print(f"ensembles: every state point until m/m_p is known to ± {target.error:g} from at least "
-                      f"{target.min_seeds} converged seeds, at most {target.max_seeds}", file=sys.stderr)
+                      f"{target.min_seeds} steady seeds, at most {target.max_seeds}", file=sys.stderr)
                 summary, planned, found = ensembles.run(
                     campaign, run_planned, say=lambda text: print(text, file=sys.stderr, flush=True))
     except KeyboardInterrupt:

@@ -69,7 +69,7 @@ def cmd_figure(args: argparse.Namespace) -> int:
     _refuse_replacing(Path(args.out), [f"{args.name}.png", f"{args.name}.pdf"], args.overwrite)
     loaded = _load(args)
     try:
-        paths = figures.FIGURES[args.name](loaded, Path(args.out))
+        paths = figures.draw(args.name, loaded, Path(args.out))
     except ValueError as err:
         raise ReadError(Path(args.bundle or args.campaigns[0]), str(err)) from err
     for path in paths:

@@ -99,7 +99,7 @@ def _ensemble(config, args) -> int:
     engine.warm_up(None if args.quiet else say)
     out = human(args.json)
     say(f"ensemble: seeds from {config.seed} until m/m_p is known to ± {target.error:g} from at least "
-        f"{target.min_seeds} converged seeds, at most {target.max_seeds}, one after another")
+        f"{target.min_seeds} steady seeds, at most {target.max_seeds}, one after another")
 
     def one(c, d):
         result = _one_run(c, d, engine, args, label_seed=True)
@@ -169,7 +169,7 @@ def pooled_summary(results, decision=None) -> str:
              "standard error and the pooled errors:"]
     if decision is not None:
         lines = [f"ensemble: {decision.describe()}",
-                 f"{decision.pooled_seeds} converged seeds of {decision.seeds}, mean ± the larger of the seed "
+                 f"{decision.pooled_seeds} seeds pooled of {decision.seeds}, mean ± the larger of the seed "
                  "spread's standard error and the pooled errors:"]
     for name, label in (("m_over_mp", "m/m_p"), ("eta_over_mass_ratio", "eta/(m_p/M)")):
         p = ensemble.quantities[name]

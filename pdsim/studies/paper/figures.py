@@ -389,3 +389,24 @@ def frequency_response(study: Study, out_dir: Path, min_frequencies: int = 2) ->
 
 FIGURES = {"fig2": fig2, "fig3": fig3, "fig4": fig4, "fig5": fig5, "sensitivity": sensitivity,
            "frequency_response": frequency_response}
+
+
+def negative_mass(study: Study, out_dir: Path) -> list[Path]:
+    """m/m_p over the factorial of model choices (:mod:`.negative_mass`), one panel per acceleration."""
+    from pdsim.studies.paper import negative_mass as nm
+
+    table = nm.cells(study)
+    if table.empty:
+        raise ValueError(f"negative_mass: no run of the {nm.FACTORIAL} campaign")
+    return nm.heatmap(table, out_dir)
+
+
+FIGURES["negative_mass"] = negative_mass
+OWN_SECTION_FIGURES = ("negative_mass",)
+"""Figures of the studies reported in their own section (:data:`.study.OWN_SECTION`): drawn from every run."""
+
+
+def draw(name: str, study: Study, out_dir: Path, **options) -> list[Path]:
+    """Figure ``name`` of ``study``: the paper's figures from the runs of its own campaigns only
+    (:meth:`.study.Study.paper_part`), the others from theirs."""
+    return FIGURES[name](study if name in OWN_SECTION_FIGURES else study.paper_part(), out_dir, **options)

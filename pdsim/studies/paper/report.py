@@ -14,7 +14,7 @@ import pandas as pd
 
 from pdsim.version import __version__
 from pdsim.rundir.layout import atomic_write_text
-from pdsim.studies.paper import figures
+from pdsim.studies.paper import figures, honesty, negative_mass
 from pdsim.studies.paper.study import Study
 from pdsim.studies.paper.verdicts import LEGEND, Verdict, pm, sensitivity_table, verdicts
 
@@ -69,15 +69,19 @@ def write(study: Study, out_dir: Path) -> tuple[Path, list[Path], list[str], lis
     the verdicts)."""
     out_dir.mkdir(parents=True, exist_ok=True)
     drawn, skipped = {}, []
-    for name, draw in figures.FIGURES.items():
+    for name in figures.FIGURES:
         try:
             # the paper's studies share a few accelerations across 8 and 160 Hz: a frequency
             # response needs a sweep
-            drawn[name] = draw(study, out_dir, min_frequencies=3) if name == "frequency_response" else draw(study, out_dir)
+            options = {"min_frequencies": 3} if name == "frequency_response" else {}
+            drawn[name] = figures.draw(name, study, out_dir, **options)
         except ValueError as err:
             skipped.append(f"{name}: {err}")
-    found = verdicts(study)
+    paper = study.paper_part()
+    found = verdicts(paper)
     prov = _provenance(study)
+    own = negative_mass.section(study)
+    trust = honesty.by_confinement(honesty.table(study))
     parts = [f"<!doctype html><html lang='en'><meta charset='utf-8'><title>pdsim: the paper reproduced</title>"
              f"<style>{STYLE}</style>",
              "<h1>Ferreyra et al., <i>Effect of lateral confinement on the apparent mass of particle dampers</i>: "
@@ -96,7 +100,7 @@ def write(study: Study, out_dir: Path) -> tuple[Path, list[Path], list[str], lis
         parts.append(f"<tr><td>{markup(v.claim)}</td><td>{html.escape(v.source)}</td>"
                      f"<td class={_css(v.verdict)}>{html.escape(v.verdict)}</td><td>{markup(v.summary)}{details}</td></tr>")
     parts.append("</table>")
-    table = sensitivity_table(study)
+    table = sensitivity_table(paper)
     if not table.empty:
         parts.append("<h2>What moves the zero of m (strict 1D, 160 Hz)</h2>")
         parts.append(table.drop(columns=["at", "err", "lo", "hi"]).to_html(index=False, border=0))
@@ -104,10 +108,18 @@ def write(study: Study, out_dir: Path) -> tuple[Path, list[Path], list[str], lis
                 "fig5": "Fig. 5, quasi-1D at 8 Hz", "sensitivity": "Sensitivity of m in strict 1D at 160 Hz",
                 "frequency_response": "Frequency response"}
     for name, paths in drawn.items():
-        parts.append(f"<h2>{captions[name]}</h2>{_embed(paths[0])}")
+        if name not in figures.OWN_SECTION_FIGURES:
+            parts.append(f"<h2>{captions[name]}</h2>{_embed(paths[0])}")
+    if own is not None:
+        parts.append(_own_section_html(own, drawn.get("negative_mass")))
     if skipped:
         parts.append("<p>Not drawn: " + "; ".join(html.escape(s) for s in skipped) + "</p>")
-    parts.append("<h2>State points</h2>" + _points_table(study.points()))
+    if not trust.empty:
+        parts.append("<h2>Can a single run's error be trusted?</h2><p>The seed-scatter check on every point with "
+                     "two or more pooled seeds, of every campaign: how far the seeds scatter in units of their own "
+                     "errors (1 when those errors are right), summed per confinement and frequency, with the "
+                     "p-value of the sum.</p>" + trust.to_html(index=False, border=0))
+    parts.append("<h2>State points</h2>" + _points_table(paper.points()))
     parts.append("<h2>Provenance</h2><table>" + "".join(
         f"<tr><th>{html.escape(k)}</th><td>{html.escape(', '.join(v) if isinstance(v, list) else str(v))}</td></tr>"
         for k, v in prov.items()) + "</table>")
@@ -115,7 +127,7 @@ def write(study: Study, out_dir: Path) -> tuple[Path, list[Path], list[str], lis
                                               for s in study.sources) + "</p>")
     page = out_dir / "report.html"
     atomic_write_text(page, "\n".join(parts) + "\n")
-    atomic_write_text(out_dir / "claims.md", claims_markdown(found, prov))
+    atomic_write_text(out_dir / "claims.md", claims_markdown(found, prov, own, trust))
     return page, [p for paths in drawn.values() for p in paths], skipped, found
 
 
@@ -131,7 +143,7 @@ def markup(text: str) -> str:
     return re.sub(r"\^\(([^)]*)\)", r"<sup>\1</sup>", text)
 
 
-def claims_markdown(found: list[Verdict], prov: dict) -> str:
+def claims_markdown(found: list[Verdict], prov: dict, own=None, trust=None) -> str:
     """The claims as Markdown (for docs and notes): a short table, then each claim's needs and numbers."""
     cell = lambda text: text.replace("|", "/")  # noqa: E731
     lines = [f"Claims of the paper tested on {prov['runs']} runs (written {prov['written']} by `pdsim report`).", "",
@@ -144,4 +156,40 @@ def claims_markdown(found: list[Verdict], prov: dict) -> str:
                   f"- needs: {v.needs}", f"- numbers: {v.finding}"]
         if v.left_out:
             lines.append(f"- left out (unconverged): {v.left_out}")
+    if own is not None:
+        v = own.verdict
+        lines += ["", f"## Beyond the paper: {v.claim}", "", f"*{v.source}* — **{v.verdict}**. {v.summary}", "",
+                  f"- needs: {v.needs}", f"- numbers: {v.finding}", "",
+                  "Main effects on m/m_p (change from the paper's choice, averaged over the others):", "",
+                  _markdown_table(own.effects) if not own.effects.empty else "(no complete design)", "",
+                  "Strongest two-factor interactions (largest contrast, Wald test of the pair):", "",
+                  _markdown_table(own.interactions) if not own.interactions.empty else "(none)"]
+    if trust is not None and not trust.empty:
+        lines += ["", "## Can a single run's error be trusted?", "",
+                  "Seeds' scatter in units of their own errors, every point of two or more pooled seeds, summed per "
+                  "confinement and frequency (1 when the runs' errors are right):", "", _markdown_table(trust)]
     return "\n".join(lines) + "\n"
+
+
+def _markdown_table(frame: pd.DataFrame) -> str:
+    cell = lambda value: str(value).replace("|", "/")  # noqa: E731
+    lines = ["| " + " | ".join(map(cell, frame.columns)) + " |", "|" + " --- |" * len(frame.columns)]
+    lines += ["| " + " | ".join(cell(v) for v in row) + " |" for row in frame.itertuples(index=False)]
+    return "\n".join(lines)
+
+
+def _own_section_html(own, paths) -> str:
+    v = own.verdict
+    out = ["<h2>Beyond the paper: where could its negative mass come from?</h2>",
+           f"<p><b>Question:</b> {markup(v.claim)}. <b class={_css(v.verdict)}>{html.escape(v.verdict)}</b>: "
+           f"{markup(v.summary)}</p>",
+           f"<details><summary>numbers</summary><p><b>needs:</b> {markup(v.needs)}</p><p>{markup(v.finding)}</p>"
+           "</details>"]
+    if paths:
+        out.append(_embed(paths[0]))
+    if not own.effects.empty:
+        out.append("<h3>Main effects on m/m<sub>p</sub> (from the paper's choice, averaged over the others)</h3>"
+                   + own.effects.to_html(index=False, border=0))
+    if not own.interactions.empty:
+        out.append("<h3>Strongest two-factor interactions</h3>" + own.interactions.to_html(index=False, border=0))
+    return "\n".join(out)

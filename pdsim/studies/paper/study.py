@@ -39,6 +39,11 @@ a campaign's own point (:func:`pdsim.campaign.keys.point_key`) on purpose: the r
 seeds of one damper and acceleration from several campaigns, whose run lengths differ (adaptive
 runs, Fig. 4's second seed), and tells the model's variants apart by ``variant``."""
 
+OWN_SECTION = ("negative_mass_factorial", "negative_mass_corner", "negative_mass_corner_wide")
+"""Campaigns reported in a section of their own (:mod:`.negative_mass`), never pooled into the paper's
+figures and claims: their cells of the paper's own model were run at other accelerations and run
+lengths on purpose, and would otherwise become extra points of Fig. 2."""
+
 _DEFAULT_PRIMARY = PrimarySystem()
 _DEFAULT_MATERIAL = Material()
 
@@ -101,6 +106,10 @@ class Study:
     def points(self) -> pd.DataFrame:
         """One row per state point (:data:`POINT_KEYS`): seed means with their errors."""
         return pooled(self.runs)
+
+    def paper_part(self) -> "Study":
+        """The runs of the paper's figures and claims: every source but those of :data:`OWN_SECTION`."""
+        return Study(self.runs[~self.runs["source"].isin(OWN_SECTION)], self.sources, self.store)
 
     def baseline(self) -> "Study":
         """The runs of the paper's own model (empty variant)."""

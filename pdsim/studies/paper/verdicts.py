@@ -6,8 +6,9 @@ from saying more than its runs show:
 
 - **Each claim states the range it needs** (confinements, accelerations, frequency). Runs that do not
   cover it make the verdict *not tested*, and the finding says what is missing.
-- **Unconverged runs are left out** (the table's ``converged``: the steady state began after the
-  discarded transient, or too few independent samples); each verdict lists those it left out.
+- **Runs that are not pooled are left out** (:func:`pdsim.analysis.ensemble.pooled_runs`: a steady state
+  that began after the discarded transient, or, at a point with fewer than four steady seeds, too few
+  independent samples for the run's own error); each verdict lists those it left out.
 - **Differences are effects with a 95 % interval**, not counts of errors: with two to four seeds an
   error is itself uncertain by tens of per cent, so a significance beyond :data:`MAX_SIGMA` or a
   p-value below :data:`MIN_P` is written as a bound.
@@ -25,10 +26,10 @@ from dataclasses import dataclass
 import numpy as np
 import pandas as pd
 
-from pdsim.analysis import ibbm
+from pdsim.analysis import ensemble, ibbm
 from pdsim.model.confinements import CONFINEMENTS
 from pdsim.studies.paper import claims, extracts, figures
-from pdsim.studies.paper.study import Study
+from pdsim.studies.paper.study import POINT_KEYS, Study
 
 MODERATE = (2.0, 6.0)
 """Sec. 5.1: the power law of m holds 'for moderate driving acceleration only, A_gamma/g < 6'; the
@@ -120,10 +121,20 @@ def _names(confinements) -> str:
     return ", ".join(figures.LABELS[c] for c in confinements)
 
 
-def _converged(runs: pd.DataFrame) -> pd.Series:
-    if "converged" not in runs.columns:
-        return pd.Series(True, index=runs.index)
-    return runs["converged"].map(lambda v: v is True or v == 1 or (isinstance(v, str) and v.lower() == "true"))
+def _pooled(runs: pd.DataFrame) -> pd.Series:
+    """Whether each run is pooled into its state point: the one rule of
+    :func:`pdsim.analysis.ensemble.pooled_runs`, applied per point (:data:`POINT_KEYS`) to its distinct
+    seeds (of one seed run in several campaigns, the longest run, as :func:`.study.pooled` keeps)."""
+    keep = pd.Series(False, index=runs.index)
+    if runs.empty:
+        return keep
+    for _, group in runs.groupby(list(POINT_KEYS), sort=False, dropna=False):
+        group = group.sort_values(["n_periods", "key"], ascending=[False, True]).drop_duplicates("seed")
+        records = group.to_dict("records")
+        for index, record in zip(group.index, records):
+            record["_index"] = index
+        keep[[r["_index"] for r in ensemble.pooled_runs(records)]] = True
+    return keep
 
 
 @dataclass(frozen=True)
@@ -144,7 +155,7 @@ def scope(study: Study, baseline: bool = True, targets: tuple[float, ...] = (), 
     if targets:
         near = np.any([np.abs(sub.runs["target_accel_g"] - t) < 0.005 for t in targets], axis=0)
         sub = Study(sub.runs[near], sub.sources, sub.store)
-    ok = _converged(sub.runs)
+    ok = _pooled(sub.runs)
     left = sub.runs[~ok].sort_values(["confinement", "frequency_hz", "target_accel_g", "seed"])
     groups: dict[str, list[str]] = {}
     for r in left.itertuples():
