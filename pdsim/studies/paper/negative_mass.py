@@ -271,9 +271,10 @@ class Corner:
     """The most negative cell's choices run again in both engines and in the wider boxes."""
 
     matches: bool
-    """The corner campaigns ran the most negative cell's choices (else they test another cell)."""
+    """The corner campaigns ran a cell as negative as the most negative one, within two errors (else
+    they test another cell)."""
     ran: str
-    """The choices the corner campaigns ran (:func:`cell_label` without the motion)."""
+    """The cell the corner campaigns ran (:func:`cell_label`)."""
     engines_agree: bool | None
     engine_lines: list
     ordering: list
@@ -287,16 +288,23 @@ def _choices(cell: dict) -> tuple:
 
 def corner(study: Study, most: Onset, column: pd.DataFrame) -> Corner | None:
     """The corner campaigns read against the most negative cell ``most`` of the factorial (``column``: its
-    :func:`cells`)."""
+    :func:`cells`). The corner's cell counts as the most negative when its lowest m is within two
+    combined errors of ``most``'s (the campaigns were written before the last seeds of the factorial)."""
     engines, wide = cells(study, CORNER), cells(study, CORNER_WIDE)
     if engines.empty and wide.empty:
         return None
-    ran = [dict(r) for _, r in pd.concat([engines, wide]).iterrows()]
-    matches = all(_choices(r) == _choices(most.cell) for r in ran) and all(
-        r["particles"] == most.cell["particles"] and r["confinement"] == most.cell["confinement"]
-        for _, r in engines.iterrows())
-    first = ran[0]
-    label = f"damping ×{first['damping']:g}, {first['drive']}, k_n {first['stiffness']}"
+    first = (engines if not engines.empty else wide).iloc[0]
+    cell = {f.name: first[f.name] for f in FACTORS}
+    if not engines.empty:
+        cell.update(confinement=first["confinement"], particles=first["particles"])
+    else:
+        cell.update(confinement=most.cell["confinement"], particles=most.cell["particles"])
+    same = [o for o in onsets(column) if o.cell == cell]
+    ran_all = pd.concat([engines, wide])
+    consistent = all(_choices(r) == _choices(cell) for _, r in ran_all.iterrows())
+    matches = bool(consistent and same and (
+        same[0].lowest - most.lowest <= 2.0 * math.hypot(same[0].lowest_err, most.lowest_err)))
+    label = cell_label(cell)
     lines, agree = [], []
     natives = engines[engines["engine"] == "native"]
     for _, lig in engines[engines["engine"] == "liggghts"].iterrows():
@@ -309,11 +317,11 @@ def corner(study: Study, most: Onset, column: pd.DataFrame) -> Corner | None:
         agree.append(abs(diff) <= 3.0 * err)
         lines.append(f"{lig['target_accel_g']:g} g: native {pm3(nat['m_over_mp'], nat['m_over_mp_err'])}, LIGGGHTS "
                      f"{pm3(lig['m_over_mp'], lig['m_over_mp_err'])} ({diff / err:+.1f}σ)")
-    column = column[np.all([column[k] == v for k, v in most.cell.items()], axis=0)]
+    own = column[np.all([column[k] == v for k, v in cell.items()], axis=0)]
     ordering = []
-    for accel in sorted(set(column["target_accel_g"]) | set(wide["target_accel_g"])):
+    for accel in sorted(set(own["target_accel_g"]) | set(wide["target_accel_g"])):
         by_conf = {r["confinement"]: (r["m_over_mp"], r["m_over_mp_err"])
-                   for frame in (column, wide) for _, r in frame[np.isclose(frame["target_accel_g"], accel)].iterrows()}
+                   for frame in (own, wide) for _, r in frame[np.isclose(frame["target_accel_g"], accel)].iterrows()}
         ordering.append((float(accel), by_conf))
     return Corner(matches, label, all(agree) if agree else None, lines, ordering)
 
@@ -353,11 +361,11 @@ def verdict(study: Study, table: pd.DataFrame | None = None, found: dict | None 
     if c is None:
         parts.append("the corner was not run again (both engines, quasi-2D and 3D)")
     elif not c.matches:
-        parts.append(f"the corner campaigns ran {c.ran}, not the most negative cell's choices")
+        parts.append(f"the corner campaigns ran {c.ran}, which is not as negative as the most negative cell")
     else:
         ordered_at = []
         for accel, by_conf in c.ordering:
-            low = most.cell["confinement"]
+            low = "1d" if "1d" in by_conf else "q1d"
             if accel < ONSET or low not in by_conf or not {"q2d", "3d"} <= set(by_conf):
                 continue
             m1, e1 = by_conf[low]
@@ -371,7 +379,7 @@ def verdict(study: Study, table: pd.DataFrame | None = None, found: dict | None 
         if c.engine_lines:
             parts.append("the corner in both engines ("
                          + ("agree within 3σ" if c.engines_agree else "they differ") + "): " + "; ".join(c.engine_lines))
-        parts.append(f"the corner's choices ({c.ran}) across confinements, native: " + ("; ".join(
+        parts.append(f"the corner ({c.ran}) with the wider boxes' own 250 spheres, native: " + ("; ".join(
             f"{accel:g} g: " + ", ".join(f"{k} {pm3(*v)}" for k, v in sorted(b.items())) for accel, _, b in ordered_at)
             or "no acceleration ≥ 6 g where the column is negative and quasi-2D and 3D were run"))
     if deep:
