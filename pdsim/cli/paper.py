@@ -84,7 +84,7 @@ def cmd_bundle(args: argparse.Namespace) -> int:
 
     from pdsim.campaign import spec
     from pdsim.campaign.runner import say_programs
-    from pdsim.studies.paper import bundle, report, study
+    from pdsim.studies.paper import bundle, negative_mass, report, study
 
     out = Path(args.out)
     _refuse_replacing(out, list(bundle.FILES), args.overwrite)
@@ -99,8 +99,9 @@ def cmd_bundle(args: argparse.Namespace) -> int:
               file=sys.stderr, flush=True)
         _, _, _, found = report.write(loaded, Path(scratch))
         summary = bundle.write(loaded, out)
-    again = report.verdicts(bundle.read(out))
-    if again != found:
+    packed = bundle.read(out)
+    again = report.verdicts(packed)
+    if again != found or negative_mass.verdict(packed) != negative_mass.verdict(loaded):
         raise ReadError(out, "the bundle read back gives other verdicts than its campaigns: not written faithfully")
     print(f"{summary['runs']} runs ({summary['from run directories']} from their run directories, "
           f"{summary['from tables']} from collected tables); extracts: {', '.join(summary['extracts']) or 'none'}; "

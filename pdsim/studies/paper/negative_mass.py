@@ -46,7 +46,7 @@ FACTORS = (
     factorial.Factor("stiffness", ("Hertz", "literal"), "Hertz"),
 )
 """The design; each reference level is the paper's choice for its quasi-1D column (sec. 4)."""
-LABELS = {"confinement": "motion", "particles": "spheres", "damping": "damping ×", "drive": "drive",
+LABELS = {"confinement": "motion", "particles": "spheres", "damping": "damping factor", "drive": "drive",
           "stiffness": "k_n reading"}
 
 ONSET = 6.0
@@ -209,7 +209,7 @@ def answer(table: pd.DataFrame) -> Answer:
 
 def heatmap(table: pd.DataFrame, out_dir, name: str = "negative_mass"):
     """m/m_p of every cell, one panel per acceleration: rows spheres x damping, columns motion x drive x
-    k_n reading; a dot marks a cell whose m/m_p is within two errors of zero."""
+    k_n reading; a cell whose m/m_p is within two errors of zero is written in grey."""
     import matplotlib.pyplot as plt
     from matplotlib.colors import TwoSlopeNorm
 
@@ -224,7 +224,8 @@ def heatmap(table: pd.DataFrame, out_dir, name: str = "negative_mass"):
     norm = TwoSlopeNorm(vcenter=0.0, vmin=-span, vmax=span)
     cols = 2
     rows_n = math.ceil(len(accels) / cols)
-    fig, axes = plt.subplots(rows_n, cols, figsize=(7.0, 3.1 * rows_n), squeeze=False)
+    fig, axes = plt.subplots(rows_n, cols, figsize=(7.5, 3.4 * rows_n), squeeze=False)
+    fig.subplots_adjust(left=0.1, right=0.86, top=0.9, bottom=0.08, wspace=0.42, hspace=0.5)
     index = table.set_index([f.name for f in FACTORS] + ["target_accel_g"])
     image = None
     for ax, accel in zip(axes.flat, accels):
@@ -237,13 +238,13 @@ def heatmap(table: pd.DataFrame, out_dir, name: str = "negative_mass"):
                     grid[i, j] = index.loc[key, "m_over_mp"]
                     err[i, j] = index.loc[key, "m_over_mp_err"]
         image = ax.imshow(grid, cmap="RdBu", norm=norm, aspect="auto")
-        for i, j in zip(*np.nonzero(np.abs(grid) <= 2.0 * err)):
-            ax.plot(j, i, "k.", ms=2.5)
         for i in range(len(row_keys)):
             for j in range(len(col_keys)):
                 if np.isfinite(grid[i, j]):
-                    ax.text(j, i, f"{grid[i, j]:.2f}", ha="center", va="center", fontsize=4.5,
-                            color="white" if abs(grid[i, j]) > 0.6 * span else "black")
+                    clear = abs(grid[i, j]) > 2.0 * err[i, j]
+                    ax.text(j, i, f"{grid[i, j]:+.2f}", ha="center", va="center", fontsize=4.8,
+                            fontweight="bold" if clear else "normal",
+                            color=("white" if abs(grid[i, j]) > 0.6 * span else "black") if clear else "0.45")
         ax.set_title(f"$A_\\gamma/g$ = {accel:g}", fontsize=8, loc="left")
         ax.set_yticks(range(len(row_keys)), [f"{n} sph, ×{d:g}" for n, d in row_keys], fontsize=5.5)
         ax.set_xticks(range(len(col_keys)), [f"{c}\n{'coup' if dr == 'coupled' else 'kin'}\n{k[:4]}"
@@ -251,8 +252,10 @@ def heatmap(table: pd.DataFrame, out_dir, name: str = "negative_mass"):
     for ax in list(axes.flat)[len(accels):]:
         ax.axis("off")
     if image is not None:
-        fig.colorbar(image, ax=axes.ravel().tolist(), shrink=0.8, label="$m/m_p$ (blue: negative)")
-    fig.suptitle("m/m_p over the model choices at 160 Hz (dot: within 2 errors of zero)", fontsize=9)
+        bar = fig.add_axes([0.89, 0.25, 0.018, 0.5])
+        fig.colorbar(image, cax=bar, label="$m/m_p$ (red: negative)")
+    fig.suptitle("m/m_p over the model choices at 160 Hz (grey: within 2 errors of zero; columns: motion, "
+                 "drive, k_n reading)", fontsize=8)
     return _save(fig, out_dir, name, tight=False)
 
 
@@ -306,7 +309,10 @@ def corner(study: Study, most: Onset, column: pd.DataFrame) -> Corner | None:
         same[0].lowest - most.lowest <= 2.0 * math.hypot(same[0].lowest_err, most.lowest_err)))
     label = cell_label(cell)
     lines, agree = [], []
-    natives = engines[engines["engine"] == "native"]
+    own = column[np.all([column[k] == v for k, v in cell.items()], axis=0)]
+    # the corner's native runs have the keys of the factorial's runs of that cell (the same runs): a study
+    # holds them once, under the factorial, with its further seeds
+    natives = pd.concat([engines[engines["engine"] == "native"], own]).drop_duplicates("target_accel_g")
     for _, lig in engines[engines["engine"] == "liggghts"].iterrows():
         match = natives[np.isclose(natives["target_accel_g"], lig["target_accel_g"])]
         if match.empty:
@@ -317,7 +323,6 @@ def corner(study: Study, most: Onset, column: pd.DataFrame) -> Corner | None:
         agree.append(abs(diff) <= 3.0 * err)
         lines.append(f"{lig['target_accel_g']:g} g: native {pm3(nat['m_over_mp'], nat['m_over_mp_err'])}, LIGGGHTS "
                      f"{pm3(lig['m_over_mp'], lig['m_over_mp_err'])} ({diff / err:+.1f}σ)")
-    own = column[np.all([column[k] == v for k, v in cell.items()], axis=0)]
     ordering = []
     for accel in sorted(set(own["target_accel_g"]) | set(wide["target_accel_g"])):
         by_conf = {r["confinement"]: (r["m_over_mp"], r["m_over_mp_err"])

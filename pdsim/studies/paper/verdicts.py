@@ -199,7 +199,9 @@ def _overall(ok: list[bool]) -> str:
 
 
 def verdicts(study: Study) -> list[Verdict]:
-    """One verdict per claim, in the paper's order, then our own (the engines)."""
+    """One verdict per claim, in the paper's order, then our own (the engines), on the runs of the paper's
+    campaigns (:meth:`.study.Study.paper_part`: the studies with a section of their own are left out)."""
+    study = study.paper_part()
     found = [*_high_frequency(study), _crossover(study), *_low_frequency(study), _periodic(study),
              _coupling(study), *_masmoudi(study), _engines(study)]
     return [_say_left_out(v) for v in found]
