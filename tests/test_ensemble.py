@@ -167,6 +167,10 @@ def test_a_campaign_of_ensembles_adds_seeds_per_point_and_resumes_mid_ensemble(t
     assert len(found) == 1 and all(d.done for d in found.values())
     assert all(4 < d.seeds <= 8 for d in found.values()), "the target should need more than the first four seeds"
     keys = sorted(p.key for p in planned)
+    # the report's study reads every seed the ensemble added, not only the first four
+    from pdsim.studies.paper import study
+
+    assert sorted(study.load([path]).runs["key"]) == keys
     # the table says how many seeds each point needed and why it stopped
     frame = __import__("pdsim").Campaign.from_file(path).table(pooled=True)
     assert set(frame["ensemble"]) <= {"target error reached", "seed cap reached"}

@@ -166,7 +166,13 @@ def _read_source(path: Path, tables: Path | None, run_programs: bool):
         from pdsim.campaign.table import table
 
         campaign, points = spec.load(path)
-        planned = plan(campaign, points, run_programs=run_programs)  # inspecting: by default runs no program
+        if campaign.ensemble is not None:
+            from pdsim.campaign import ensembles
+
+            # every seed the finished runs' decisions asked for, not only the first ones
+            planned = ensembles.grown(campaign, run_programs=run_programs)
+        else:
+            planned = plan(campaign, points, run_programs=run_programs)  # inspecting: by default runs no program
         frame = table(planned, survey(planned))
         source = Source(path.stem, campaign.description, campaign.runs_dir)
         if tables is not None:
