@@ -136,3 +136,10 @@ def test_the_corner_is_checked_in_both_engines_and_against_the_wider_boxes():
         r["drive"] = most.cell["drive"]
     same = Study(pd.concat([study.runs, pd.DataFrame(flat)], ignore_index=True), (), both.store)
     assert nm.verdict(same).verdict == "partly"
+
+
+def test_the_heatmap_is_drawn_from_the_factorial(tmp_path):
+    from pdsim.studies.paper import figures
+
+    paths = figures.draw("negative_mass", _runs(negative_in_one_corner), tmp_path)
+    assert [p.suffix for p in paths] == [".png", ".pdf"] and all(p.stat().st_size > 10_000 for p in paths)

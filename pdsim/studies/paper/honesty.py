@@ -17,6 +17,7 @@ import pandas as pd
 
 from pdsim.analysis import ensemble, statistics
 from pdsim.studies.paper.study import POINT_KEYS, Study
+from pdsim.studies.paper.verdicts import p_text
 
 QUANTITIES = ("m_over_mp", "eta_over_mass_ratio")
 TRUST_P = 0.01
@@ -83,7 +84,7 @@ def by_confinement(frame: pd.DataFrame) -> pd.DataFrame:
             ps.append(p)
             dofs.append(dof)
             row[f"{label}: points passing"] = f"{int(g[f'{short}_pass'].sum())} of {points}"
-            row[f"{label}: scatter / own error"] = f"{ratio:.2f}" + (" (p < 1e-6)" if p < 1e-6 else f" (p = {p:.2g})")
+            row[f"{label}: scatter / own error"] = f"{ratio:.2f} ({p_text(p)})"
         if min(dofs) < MIN_DOF:
             row["single run's error"] = "too few seeds to tell"
         elif all(p >= TRUST_P for p in ps):

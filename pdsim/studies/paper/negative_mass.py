@@ -163,6 +163,8 @@ def effects_table(found: dict[float, factorial.Fit]) -> pd.DataFrame:
 
 def interactions_table(found: dict[float, factorial.Fit], top: int = 6) -> pd.DataFrame:
     """The pairs of factors that interact most (smallest p at the highest acceleration), at each acceleration."""
+    from pdsim.studies.paper.verdicts import p_text
+
     if not found:
         return pd.DataFrame()
     last = max(found)
@@ -174,7 +176,7 @@ def interactions_table(found: dict[float, factorial.Fit], top: int = 6) -> pd.Da
             t = {x.factors: x for x in fit.pair_tests()}[test.factors]
             e = t.largest
             row[f"{accel:g} g"] = (f"{e.value:+.3f} ± {e.error:.3f} ({_level_text(e)}), "
-                                   + ("p < 1e-6" if t.p < 1e-6 else f"p = {t.p:.2g}"))
+                                   + p_text(t.p))
         rows.append(row)
     return pd.DataFrame(rows)
 

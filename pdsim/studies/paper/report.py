@@ -69,7 +69,10 @@ def write(study: Study, out_dir: Path) -> tuple[Path, list[Path], list[str], lis
     the verdicts)."""
     out_dir.mkdir(parents=True, exist_ok=True)
     drawn, skipped = {}, []
+    own = negative_mass.section(study)
     for name in figures.FIGURES:
+        if name in figures.OWN_SECTION_FIGURES and own is None:
+            continue  # a study with a section of its own that was not run: no section, no figure
         try:
             # the paper's studies share a few accelerations across 8 and 160 Hz: a frequency
             # response needs a sweep
@@ -80,7 +83,6 @@ def write(study: Study, out_dir: Path) -> tuple[Path, list[Path], list[str], lis
     paper = study.paper_part()
     found = verdicts(paper)
     prov = _provenance(study)
-    own = negative_mass.section(study)
     trust = honesty.by_confinement(honesty.table(study))
     parts = [f"<!doctype html><html lang='en'><meta charset='utf-8'><title>pdsim: the paper reproduced</title>"
              f"<style>{STYLE}</style>",

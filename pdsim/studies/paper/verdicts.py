@@ -105,7 +105,13 @@ def sigmas(z: float) -> str:
 
 
 def p_text(p: float) -> str:
-    return "p < 10^(−6)" if p < MIN_P else f"p = {p:.2g}"
+    if p < MIN_P:
+        return "p < 10^(−6)"
+    if p < 1e-4:
+        # no e-notation in the text: 1.0·10^(−6), not 1e-06
+        mantissa, exponent = f"{p:.1e}".split("e")
+        return f"p = {mantissa}·10^(−{abs(int(exponent))})"
+    return f"p = {p:.2g}"
 
 
 def _curve(points: pd.DataFrame, conf: str, column: str):
