@@ -1,4 +1,4 @@
-"""Two pdsim processes and one directory: the second is refused while the first holds it (issue D1),
+"""Two pdsim processes and one directory: the second is refused while the first holds it,
 and the lock itself cannot be turned into a write elsewhere (a symlinked .lock)."""
 
 from __future__ import annotations

@@ -1,4 +1,4 @@
-"""Where do the two engines part in the 250-sphere q2d slot? (issue: the engines agreeing everywhere)
+"""Where do the two engines part in the 250-sphere q2d slot?
 
 Runs the same q2d configuration (coupled drive, 160 Hz, 6 g, the full 250 spheres) through both
 engines with dense sampling and reports, per sample, the largest difference of the observables both

@@ -1,6 +1,6 @@
 """One sphere at the walls of the q2d slot, in both engines: where do wall contacts differ?
 
-Issue 9's q2d disagreement (native's m/m_p higher by 0.033 at 6 g, 12 seeds) is not in the bulk
+The q2d disagreement of the cross-validation (native's m/m_p higher by 0.033 at 6 g, 12 seeds) is not in the bulk
 contact law (the full slot agrees to 1e-15 m for two periods). This runs a single sphere, placed
 by hand, through LIGGGHTS and the native engine with the same Setup and compares the lowest and
 highest sphere centre and the floor and wall forces sample by sample. Placements: the floor away
