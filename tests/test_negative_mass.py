@@ -40,7 +40,8 @@ def _runs(truth, seeds=4, error=0.01, scatter=0.01, source=nm.FACTORIAL, rng=Non
                 m = truth(conf, n, damping, drive, k, accel) + rng.normal(0, scatter)
                 rows.append(dict(key=key, source=source, engine="native", confinement=conf, frequency_hz=160.0,
                                  drive=drive, damping=damping, target_accel_g=accel, measured_accel_g=accel,
-                                 variant="", seed=seed, n_periods=150, valid=True, converged=True,
+                                 # as a real study labels them: cells that depart from the paper's model
+                                 variant=f"particles {n}, damping x{damping:g}, {k}", seed=seed, n_periods=150, valid=True, converged=True,
                                  equilibration_period=0, transient_periods=99, m_over_mp=m, m_over_mp_err=error,
                                  eta_over_mass_ratio=1.0 / accel + rng.normal(0, scatter),
                                  eta_over_mass_ratio_err=error))

@@ -16,7 +16,7 @@ import math
 import pandas as pd
 
 from pdsim.analysis import ensemble, statistics
-from pdsim.studies.paper.study import POINT_KEYS, Study
+from pdsim.studies.paper.study import POINT_KEYS, Study, distinct_seeds
 from pdsim.studies.paper.verdicts import p_text
 
 QUANTITIES = ("m_over_mp", "eta_over_mass_ratio")
@@ -31,7 +31,7 @@ def table(study: Study) -> pd.DataFrame:
     runs = study.runs
     groups: dict[tuple, dict] = {}
     for key, group in runs.groupby(["source", *POINT_KEYS], sort=True, dropna=False):
-        group = group.drop_duplicates("seed")
+        group = distinct_seeds(group)
         used = ensemble.pooled_runs(group.to_dict("records"))
         if len(used) < 2:
             continue

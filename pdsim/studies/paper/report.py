@@ -71,8 +71,10 @@ def write(study: Study, out_dir: Path) -> tuple[Path, list[Path], list[str], lis
     drawn, skipped = {}, []
     own = negative_mass.section(study)
     for name in figures.FIGURES:
-        if name in figures.OWN_SECTION_FIGURES and own is None:
-            continue  # a study with a section of its own that was not run: no section, no figure
+        if name in figures.OWN_SECTION_FIGURES:
+            if own is not None:  # drawn from the section's cells, not computed again
+                drawn[name] = negative_mass.heatmap(own.cells, out_dir)
+            continue
         try:
             # the paper's studies share a few accelerations across 8 and 160 Hz: a frequency
             # response needs a sweep

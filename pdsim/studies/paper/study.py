@@ -293,15 +293,19 @@ def _confinement_box(config: RunConfig) -> tuple[float, float]:
     return config.replace(box_m=None).box_size_m
 
 
+def distinct_seeds(group: pd.DataFrame) -> pd.DataFrame:
+    """The runs of one state point, one per seed. One seed is one packing: the same seed run again at
+    another length (two campaigns) is not a second independent sample of it; its longest run is kept."""
+    return group.sort_values(["n_periods", "key"], ascending=[False, True]).drop_duplicates("seed")
+
+
 def pooled(runs: pd.DataFrame) -> pd.DataFrame:
     """Seed means of :data:`QUANTITIES` per state point, with ``*_err`` (the larger of the seed spread's
     standard error and the pooled run errors, :func:`pdsim.analysis.statistics.pool`) and ``seeds`` (distinct
     seeds: of one seed run in several campaigns, the longest run)."""
     out = []
     for key, group in runs.groupby(list(POINT_KEYS), sort=True, dropna=False):
-        # one seed is one packing: the same seed run again at another length (two campaigns) is not a second
-        # independent sample of the packing; keep its longest run
-        group = group.sort_values(["n_periods", "key"], ascending=[False, True]).drop_duplicates("seed")
+        group = distinct_seeds(group)
         row = dict(zip(POINT_KEYS, key))
         row["seeds"] = len(group)
         row["mass_ratio"] = float(group["mass_ratio"].mean())

@@ -29,7 +29,7 @@ import pandas as pd
 from pdsim.analysis import ensemble, ibbm
 from pdsim.model.confinements import CONFINEMENTS
 from pdsim.studies.paper import claims, extracts, figures
-from pdsim.studies.paper.study import POINT_KEYS, Study
+from pdsim.studies.paper.study import POINT_KEYS, Study, distinct_seeds
 
 MODERATE = (2.0, 6.0)
 """Sec. 5.1: the power law of m holds 'for moderate driving acceleration only, A_gamma/g < 6'; the
@@ -130,16 +130,14 @@ def _names(confinements) -> str:
 def _pooled(runs: pd.DataFrame) -> pd.Series:
     """Whether each run is pooled into its state point: the one rule of
     :func:`pdsim.analysis.ensemble.pooled_runs`, applied per point (:data:`POINT_KEYS`) to its distinct
-    seeds (of one seed run in several campaigns, the longest run, as :func:`.study.pooled` keeps)."""
+    seeds (:func:`.study.distinct_seeds`)."""
     keep = pd.Series(False, index=runs.index)
     if runs.empty:
         return keep
     for _, group in runs.groupby(list(POINT_KEYS), sort=False, dropna=False):
-        group = group.sort_values(["n_periods", "key"], ascending=[False, True]).drop_duplicates("seed")
-        records = group.to_dict("records")
-        for index, record in zip(group.index, records):
-            record["_index"] = index
-        keep[[r["_index"] for r in ensemble.pooled_runs(records)]] = True
+        group = distinct_seeds(group)
+        by_record = dict(zip(map(id, records := group.to_dict("records")), group.index))
+        keep[[by_record[id(r)] for r in ensemble.pooled_runs(records)]] = True
     return keep
 
 
