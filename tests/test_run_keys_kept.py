@@ -5,7 +5,6 @@ purpose (a new default, a changed contact law) rewrites that file and says so in
 from __future__ import annotations
 
 import json
-import math
 from pathlib import Path
 
 import pytest
@@ -14,7 +13,6 @@ from pdsim.campaign import spec
 from pdsim.campaign.runner import plan
 
 ROOT = Path(__file__).resolve().parent.parent
-SAMPLE = 300
 PINNED = json.loads((ROOT / "tests" / "data" / "run_keys.json").read_text())
 
 
@@ -23,10 +21,7 @@ PINNED = json.loads((ROOT / "tests" / "data" / "run_keys.json").read_text())
 def test_every_shipped_campaign_keeps_its_run_keys(name):
     campaign, points = spec.load(ROOT / "campaigns" / name)
     assert len(points) == len(PINNED[name])
-    # planning costs ~0.1 s a run: a campaign of more than SAMPLE runs is checked on every k-th one (a
-    # run's key does not depend on the others, and a change that re-keys runs re-keys them all alike)
-    step = math.ceil(len(points) / SAMPLE)
-    assert [p.key for p in plan(campaign, points[::step])] == PINNED[name][::step]
+    assert [p.key for p in plan(campaign, points)] == PINNED[name]
 
 
 def test_every_shipped_campaign_is_pinned():

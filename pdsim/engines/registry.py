@@ -12,6 +12,8 @@ from __future__ import annotations
 
 import ast
 import importlib
+import os
+from functools import lru_cache
 from dataclasses import dataclass, field
 from pathlib import Path
 from typing import Callable, Protocol
@@ -149,10 +151,21 @@ def code_digest(paths: list[Path]) -> str:
 
     h = hashlib.sha256()
     for path in paths:
-        tree = _Unsaid().visit(ast.parse(Path(path).read_text()))
         h.update(Path(path).name.encode())
-        h.update(ast.dump(tree, annotate_fields=False).encode())
+        h.update(_tree_text(str(path), *_stamp(path)).encode())
     return h.hexdigest()[:16]
+
+
+def _stamp(path) -> tuple[int, int]:
+    stat = os.stat(path)
+    return stat.st_mtime_ns, stat.st_size
+
+
+@lru_cache(maxsize=64)
+def _tree_text(path: str, mtime_ns: int, size: int) -> str:
+    """A module's syntax tree as text, once per version of the file: planning asks the native engine's
+    version for every run, and parsing its modules anew cost 0.26 s a run."""
+    return ast.dump(_Unsaid().visit(ast.parse(Path(path).read_text())), annotate_fields=False)
 
 
 class _Unsaid(ast.NodeTransformer):
