@@ -9,7 +9,6 @@ values scaled by the mass ratio m_p/M (loss factor) or by m_p (mass).
 from __future__ import annotations
 
 import numpy as np
-from scipy.optimize import brentq
 
 
 def loss_factor_over_mass_ratio(accel_g):
@@ -44,6 +43,8 @@ def loss_factor_zeros(count: int = 3) -> list[float]:
     The paper quotes 4.6, 7.8 and 10.6; the formula as printed puts the third
     at 10.95.
     """
+    from scipy.optimize import brentq  # scipy.optimize takes a second to import; only this needs it
+
     zeros = []
     k = 1
     while len(zeros) < count:

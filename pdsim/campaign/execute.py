@@ -19,7 +19,6 @@ from pathlib import Path
 
 from pdsim import engines
 from pdsim.rundir.layout import atomic_write_bytes, atomic_write_text, write_json
-from pdsim.run import simulate
 from pdsim.campaign import provenance
 from pdsim.campaign.errors import RecordMismatch
 from pdsim.campaign.keys import run_key, state_point
@@ -92,6 +91,9 @@ def execute_run(path: str | Path, command: dict | None = None) -> Outcome:
         write_json(record.provenance_file, record_start)
         record.progress_file.unlink(missing_ok=True)
         record.run_dir.mark()
+        # here, not at the top: inspecting a campaign (status, plan) imports this module, not the analysis
+        from pdsim.run import simulate
+
         try:
             result = simulate(config, record.path, progress=FileProgress(record.progress_file), engine=engine)
         except Exception as err:

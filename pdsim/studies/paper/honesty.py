@@ -16,7 +16,7 @@ import math
 import pandas as pd
 
 from pdsim.analysis import ensemble, statistics
-from pdsim.studies.paper.study import POINT_KEYS, Study, distinct_seeds
+from pdsim.studies.paper.study import POINT_KEYS, Study, seed_groups
 from pdsim.studies.paper.verdicts import p_text
 
 QUANTITIES = ("m_over_mp", "eta_over_mass_ratio")
@@ -30,9 +30,8 @@ def table(study: Study) -> pd.DataFrame:
     """One row per campaign, confinement, frequency and engine with points of two or more pooled seeds."""
     runs = study.runs
     groups: dict[tuple, dict] = {}
-    for key, group in runs.groupby(["source", *POINT_KEYS], sort=True, dropna=False):
-        group = distinct_seeds(group)
-        used = ensemble.pooled_runs(group.to_dict("records"))
+    for key, _, records in seed_groups(runs, ("source", *POINT_KEYS)):
+        used = ensemble.pooled_runs(records)
         if len(used) < 2:
             continue
         source, conf, freq, engine = key[0], key[1], key[2], key[3]

@@ -299,19 +299,39 @@ def distinct_seeds(group: pd.DataFrame) -> pd.DataFrame:
     return group.sort_values(["n_periods", "key"], ascending=[False, True]).drop_duplicates("seed")
 
 
+RECORD_FIELDS = ("seed", "valid", "converged", "equilibration_period", "transient_periods", "n_periods",
+                 "mass_ratio", "source", *(c for name in QUANTITIES for c in (name, f"{name}_err")))
+"""What the pooling rule (:func:`pdsim.analysis.ensemble.pooled_runs`), the pool and :func:`pooled` read of a run."""
+
+
+def seed_groups(runs: pd.DataFrame, by=POINT_KEYS):
+    """Per state point (``by``), in the order of its key: the key, the row labels of its distinct seeds
+    (:func:`distinct_seeds`) and their :data:`RECORD_FIELDS` as dicts, in the same order. Sorted, grouped
+    and turned into records once for all points: the report pools 3600 points, and frame by frame this
+    cost most of a minute."""
+    if runs.empty:
+        return
+    distinct = runs.sort_values(["n_periods", "key"], ascending=[False, True]).drop_duplicates([*by, "seed"])
+    records = distinct[[c for c in RECORD_FIELDS if c in distinct.columns]].to_dict("records")
+    keys = list(distinct[list(by)].itertuples(index=False, name=None))
+    codes = distinct.groupby(list(by), sort=True, dropna=False).ngroup().to_numpy()
+    order = np.argsort(codes, kind="stable")
+    for positions in np.split(order, np.flatnonzero(np.diff(codes[order])) + 1):
+        yield keys[positions[0]], distinct.index[positions], [records[i] for i in positions]
+
+
 def pooled(runs: pd.DataFrame) -> pd.DataFrame:
     """Seed means of :data:`QUANTITIES` per state point, with ``*_err`` (the larger of the seed spread's
     standard error and the pooled run errors, :func:`pdsim.analysis.statistics.pool`) and ``seeds`` (distinct
     seeds: of one seed run in several campaigns, the longest run)."""
     out = []
-    for key, group in runs.groupby(list(POINT_KEYS), sort=True, dropna=False):
-        group = distinct_seeds(group)
+    for key, _, records in seed_groups(runs):
         row = dict(zip(POINT_KEYS, key))
-        row["seeds"] = len(group)
-        row["mass_ratio"] = float(group["mass_ratio"].mean())
-        row["n_periods"] = float(group["n_periods"].mean())
-        row["sources"] = ", ".join(sorted(set(group["source"])))
-        records = group.to_dict("records")
+        row["seeds"] = len(records)
+        # pandas' mean, as the frames' own: a value missing from one seed does not blank the point
+        row["mass_ratio"] = float(pd.Series([r["mass_ratio"] for r in records], dtype=float).mean())
+        row["n_periods"] = float(pd.Series([r["n_periods"] for r in records], dtype=float).mean())
+        row["sources"] = ", ".join(sorted({r["source"] for r in records}))
         for name, p in statistics.pool_runs(records, QUANTITIES).items():
             row[name] = p.mean
             row[f"{name}_err"] = p.error  # the seed spread's alone where the runs carry no errors

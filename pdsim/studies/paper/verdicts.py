@@ -29,7 +29,7 @@ import pandas as pd
 from pdsim.analysis import ensemble, ibbm
 from pdsim.model.confinements import CONFINEMENTS
 from pdsim.studies.paper import claims, extracts, figures
-from pdsim.studies.paper.study import POINT_KEYS, Study, distinct_seeds
+from pdsim.studies.paper.study import POINT_KEYS, Study, seed_groups
 
 MODERATE = (2.0, 6.0)
 """Sec. 5.1: the power law of m holds 'for moderate driving acceleration only, A_gamma/g < 6'; the
@@ -130,13 +130,12 @@ def _names(confinements) -> str:
 def _pooled(runs: pd.DataFrame) -> pd.Series:
     """Whether each run is pooled into its state point: the one rule of
     :func:`pdsim.analysis.ensemble.pooled_runs`, applied per point (:data:`POINT_KEYS`) to its distinct
-    seeds (:func:`.study.distinct_seeds`)."""
+    seeds (:func:`.study.seed_groups`)."""
     keep = pd.Series(False, index=runs.index)
     if runs.empty:
         return keep
-    for _, group in runs.groupby(list(POINT_KEYS), sort=False, dropna=False):
-        group = distinct_seeds(group)
-        by_record = dict(zip(map(id, records := group.to_dict("records")), group.index))
+    for _, index, records in seed_groups(runs):
+        by_record = dict(zip(map(id, records), index))
         keep[[by_record[id(r)] for r in ensemble.pooled_runs(records)]] = True
     return keep
 
