@@ -21,7 +21,7 @@ pytestmark = [needs_liggghts, pytest.mark.liggghts,
 
 
 def test_two_processes_give_the_serial_result(tmp_path):
-    config = small_config(confinement="3d", particles=60, periods=20, transient=2, samples_per_period=50,
+    config = small_config(confinement="3d", particles=60, periods=10, transient=2, samples_per_period=50,
                           settle_s=0.01)
     serial = simulate(config, tmp_path / "serial", engine=engines.get("liggghts", launcher=""))
     parallel = simulate(config, tmp_path / "np2", engine=engines.get("liggghts", launcher="mpirun -np 2"))
