@@ -223,10 +223,13 @@ def test_a_report_or_figure_is_never_replaced_unless_asked(tmp_path, capsys):
     page = (tmp_path / "report.html").read_bytes()
     assert main(["report", *map(str, TABLES), "--out", str(tmp_path)]) == 2
     assert "--overwrite" in capsys.readouterr().err and (tmp_path / "report.html").read_bytes() == page
-    assert main(["report", *map(str, TABLES), "--out", str(tmp_path), "--overwrite"]) == 0
+    # --overwrite passes the one gate the report and the figures share: tried on the cheaper figure
     assert main(["figure", "fig2", str(TABLES[0]), "--out", str(tmp_path / "f")]) == 0
+    drawn = (tmp_path / "f" / "fig2.png").stat().st_mtime_ns
     assert main(["figure", "fig2", str(TABLES[0]), "--out", str(tmp_path / "f")]) == 2
+    assert (tmp_path / "f" / "fig2.png").stat().st_mtime_ns == drawn
     assert main(["figure", "fig2", str(TABLES[0]), "--out", str(tmp_path / "f"), "--overwrite"]) == 0
+    assert (tmp_path / "f" / "fig2.png").stat().st_mtime_ns != drawn
 
 
 def test_figure_command_says_what_is_missing(tmp_path, capsys):
