@@ -59,7 +59,6 @@ def test_a_run_stopped_early_equals_a_fixed_run_of_that_length(tmp_path):
 
 
 @pytest.mark.parametrize("changes, field", [
-    (dict(target_error=0.01, engine="liggghts"), "target_error"),
     (dict(max_periods=100), "max_periods"),
     (dict(target_error=0.01, max_periods=10), "max_periods"),
     (dict(target_error=-1.0), "target_error"),

@@ -67,8 +67,8 @@ class RunConfig(Schema):
     periods: Count = Field(50, description="periods analysed, after the transient (with target_error: at least "
                            "these)")
     target_error: float | None = Field(None, gt=0, description="run on in chunks until the correlation-aware error "
-                                       "of m/m_p is at most this (absolute), or max_periods are analysed; native "
-                                       "engine", json_schema_extra=flag("target-error"))
+                                       "of m/m_p is at most this (absolute), or max_periods are analysed (both "
+                                       "engines)", json_schema_extra=flag("target-error"))
     max_periods: Count | None = Field(None, description="cap on the analysed periods of a target_error run "
                                       f"(default: the paper's {PAPER_DURATION_S} s minus the transient, at least "
                                       "periods)", json_schema_extra=flag("max-periods"))

@@ -159,15 +159,29 @@ def context(setup: Setup) -> dict:
     }
 
 
-def render(setup: Setup, dump=None) -> dict[str, str]:
+CHUNK_MARKER = "PDSIM_CHUNK_DONE"
+"""Printed with the step after each chunk of an adaptive run's drive: pdsim's cue to read and decide."""
+
+
+def next_chunk(steps: int) -> str:
+    """What pdsim sends an adaptive deck for its next chunk of ``steps`` (whole periods)."""
+    return f'run {steps} pre no post no\nprint "{CHUNK_MARKER} ${{stepnow}}"\n'
+
+
+def render(setup: Setup, dump=None, first_chunk_steps: int | None = None) -> dict[str, str]:
     """The deck and its mesh files, as ``{file name: text}``.
 
     ``dump``: a :class:`~pdsim.rundir.frames.Schedule` of particle frames; output only, so
     the engine's inputs digest (what a run's key holds) is that of the deck without it.
+    ``first_chunk_steps``: an adaptive run's deck, whose drive runs this many steps and then reads
+    its next chunks (:func:`next_chunk`) from the standard input; it computes what the fixed deck
+    computes, so the digest is that of the fixed deck too.
     """
     ctx = context(setup)
     ctx["dump"] = None if dump is None else {"first_step": dump.first_step, "every_steps": dump.every_steps,
                                              "file": layout.RAW_DUMP}
+    ctx["chunk"] = None if first_chunk_steps is None else {"first_steps": first_chunk_steps,
+                                                           "marker": CHUNK_MARKER}
     env = environment()
     files = {DECK_NAME: env.get_template("damper.in.j2").render(ctx)}
     for name, facets in ctx["meshes"].items():

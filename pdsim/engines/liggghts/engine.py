@@ -129,7 +129,8 @@ class LiggghtsEngine:
     """The reference engine: Debian's LIGGGHTS 3.8.0 on a Jinja-rendered deck."""
 
     name = ENGINE_NAME
-    stops_early = False
+    stops_early = True
+    """With a stop rule the drive goes in chunks fed on LIGGGHTS's standard input (:class:`Chunks`)."""
 
     def stop_all(self) -> None:
         stop_all()
@@ -161,13 +162,18 @@ class LiggghtsEngine:
         """Hash of the rendered deck and meshes, comments and blank lines left out."""
         return inputs_digest(deck.render(setup))
 
-    def run(self, setup: Setup, run_dir: RunDir, progress: ProgressFn | None = None, frames=None) -> EngineOutput:
-        """``frames``: a :class:`~pdsim.rundir.frames.Recorder`; LIGGGHTS dumps the spheres on its steps."""
+    def run(self, setup: Setup, run_dir: RunDir, progress: ProgressFn | None = None, stop=None,
+            frames=None) -> EngineOutput:
+        """``stop``: a :class:`~pdsim.analysis.adaptive.StopRule`; the drive then goes in chunks of whole
+        periods and ends where the rule says (:class:`Chunks`). ``frames``: a
+        :class:`~pdsim.rundir.frames.Recorder`; LIGGGHTS dumps the spheres on its steps."""
         cmd = self.profile.argv(deck.DECK_NAME, run_dir.log.name)
-        run_dir.prepare(deck.render(setup, None if frames is None else frames.schedule))
+        chunks = None if stop is None else Chunks(setup, run_dir, stop)
+        run_dir.prepare(deck.render(setup, None if frames is None else frames.schedule,
+                                    None if chunks is None else chunks.first_steps))
         try:
-            wall = execute(run_dir, setup.time.total_steps, progress, cmd, self.profile.environment())
-            series = read_series(run_dir, setup)
+            wall = execute(run_dir, setup.time.total_steps, progress, cmd, self.profile.environment(), chunks)
+            series = read_series(run_dir, setup, None if chunks is None else chunks.samples)
             if frames is not None:
                 read_frames(run_dir, frames)
         except (RunFailed, ReadError) as err:
@@ -180,8 +186,51 @@ class LiggghtsEngine:
             if err.filename is None:
                 err.filename = str(run_dir.stdout)
             raise
-        loops = loop_times(run_dir)
-        return EngineOutput(series, wall, {"loop_s": [s for s, _ in loops]})
+        loops = [s for s, _ in loop_times(run_dir)]
+        # settling, then the drive (an adaptive drive's chunks summed), as the native engine has them
+        return EngineOutput(series, wall, {"loop_s": loops[:1] + ([sum(loops[1:])] if loops[1:] else [])})
+
+
+class Chunks:
+    """An adaptive run's drive in chunks of whole periods: after each, the samples so far go to the stop
+    rule, which says whether to stop or how far to go on, as for the native engine. The deck runs the
+    first chunk and then reads LIGGGHTS commands from its standard input: :meth:`answer` is what to send
+    on each chunk's marker, None to close the input and let the deck finish."""
+
+    def __init__(self, setup: Setup, run_dir: RunDir, stop):
+        self.setup, self.run_dir, self.stop = setup, run_dir, stop
+        self.goal = min(stop.first_periods, setup.time.drive_periods)
+        self.done = 0
+        """Drive periods run so far."""
+
+    @property
+    def first_steps(self) -> int:
+        return self.goal * self.setup.time.steps_per_period
+
+    @property
+    def samples(self) -> int:
+        return self.done * self.setup.time.samples_per_period
+
+    def answer(self, fields: list[str]) -> str | None:
+        grid = self.setup.time
+        try:
+            step = int(fields[0])
+        except (IndexError, ValueError) as err:
+            raise ReadError(self.run_dir.stdout, f"malformed chunk line {fields!r}") from err
+        if step != grid.settle_steps + self.goal * grid.steps_per_period:
+            raise ReadError(self.run_dir.stdout, f"a chunk ended at step {step}, expected "
+                            f"{grid.settle_steps + self.goal * grid.steps_per_period}")
+        self.done = self.goal
+        if self.goal >= grid.drive_periods:
+            return None
+        asked = self.stop(read_series(self.run_dir, self.setup, self.samples))
+        if asked is None:
+            return None
+        self.goal = min(max(asked, self.goal + 1), grid.drive_periods)
+        return deck.next_chunk((self.goal - self.done) * grid.steps_per_period)
+
+    def note(self, answer: str | None) -> str:
+        return f"pdsim: {self.done} drive periods: " + ("stop" if answer is None else f"on to {self.goal}")
 
 
 FULL_BELOW_BYTES = 1 << 20
@@ -219,10 +268,11 @@ def inputs_digest(files: dict[str, str]) -> str:
 
 
 def execute(run_dir: RunDir, total_steps: int, progress: ProgressFn | None, cmd: list[str],
-            env: dict | None = None) -> float:
+            env: dict | None = None, chunks: Chunks | None = None) -> float:
     """Run ``cmd`` (LIGGGHTS on ``run_dir``'s deck) in ``run_dir``; return the wall time in seconds.
 
-    ``env``: the process's environment (None: pdsim's own).
+    ``env``: the process's environment (None: pdsim's own). ``chunks``: an adaptive deck's, fed its
+    next chunks on the standard input as it asks (:class:`Chunks`).
 
     LIGGGHTS runs in its own process group, so an interrupt stops it and any
     MPI helpers it started; the run directory is kept either way.
@@ -235,7 +285,7 @@ def execute(run_dir: RunDir, total_steps: int, progress: ProgressFn | None, cmd:
             cwd=run_dir.path,
             stdout=subprocess.PIPE,
             stderr=subprocess.STDOUT,
-            stdin=subprocess.DEVNULL,
+            stdin=subprocess.DEVNULL if chunks is None else subprocess.PIPE,
             env=env,
             text=True,
             encoding="utf-8",
@@ -249,6 +299,12 @@ def execute(run_dir: RunDir, total_steps: int, progress: ProgressFn | None, cmd:
         try:
             for line in proc.stdout:
                 screen.write(line)
+                if chunks is not None and line.startswith(deck.CHUNK_MARKER + " "):
+                    screen.flush()
+                    answer = chunks.answer(line.split()[1:])
+                    screen.write(chunks.note(answer) + "\n")
+                    _send(proc, answer)
+                    continue
                 match = _THERMO.match(line)
                 if match:
                     screen.flush()  # so that stdout.txt can be followed while the run goes on
@@ -263,6 +319,11 @@ def execute(run_dir: RunDir, total_steps: int, progress: ProgressFn | None, cmd:
             with _live_lock:
                 _live.discard(proc)
             proc.stdout.close()
+            if proc.stdin is not None and not proc.stdin.closed:
+                try:
+                    proc.stdin.close()
+                except BrokenPipeError:
+                    pass
     wall = time.monotonic() - start
     tail = run_dir.tail()
     if proc.returncode != 0:
@@ -273,6 +334,19 @@ def execute(run_dir: RunDir, total_steps: int, progress: ProgressFn | None, cmd:
     if deck.SENTINEL not in run_dir.stdout.read_text(errors="replace"):
         raise RunFailed("LIGGGHTS stopped before the end of the deck (no completion mark)", run_dir.path, tail)
     return wall
+
+
+def _send(proc: subprocess.Popen, answer: str | None) -> None:
+    """The next chunk to an adaptive deck, or the end of its input (it then finishes). A LIGGGHTS that
+    has died cannot read: its exit status and log say why, below."""
+    try:
+        if answer is None:
+            proc.stdin.close()
+        else:
+            proc.stdin.write(answer)
+            proc.stdin.flush()
+    except BrokenPipeError:
+        pass
 
 
 def stop_all() -> None:

@@ -79,10 +79,11 @@ def read_samples(path: Path, expected_rows: int) -> np.ndarray:
     return np.array(rows, dtype=float)
 
 
-def read_series(run_dir: RunDir, setup: Setup) -> TimeSeries:
-    """Parse the samples of a finished run into the common time series."""
+def read_series(run_dir: RunDir, setup: Setup, samples: int | None = None) -> TimeSeries:
+    """Parse the samples of a finished run into the common time series; ``samples``: the drive's first
+    so many (an adaptive run's so far, or where it stopped), else all the time grid plans."""
     k = setup.time.steps_per_sample
-    n = setup.time.drive_samples
+    n = setup.time.drive_samples if samples is None else samples
     raw = read_samples(run_dir.samples, n)
     markers = _markers(run_dir, ("PDSIM_DRIVE_START", "PDSIM_SETTLED"))
     step0, z0, zdot0 = _drive_start(markers["PDSIM_DRIVE_START"], run_dir)
