@@ -12,7 +12,7 @@ start of the drive. Two kinds of column:
   tens of microseconds long; a point sample of them would alias, a window
   mean keeps every impulse whole.
 
-Files are ``.npz`` (compressed, exact doubles) written atomically.
+Files are ``.npz`` (uncompressed, exact doubles) written atomically.
 """
 
 from __future__ import annotations
@@ -99,11 +99,13 @@ class TimeSeries:
         }
         arrays = {"header": np.array(json.dumps(header))}
         arrays.update({name: self.frame[name].to_numpy(dtype=float) for name in COLUMNS})
-        # np.savez_compressed's level 6 takes 2.5x as long as level 1 on these doubles for a file
-        # 0.5 % smaller; at level 1 saving is ~5 % of a short native run instead of ~14 %. The
-        # archive goes straight into the file: a full-length series is tens of MB.
+        # Uncompressed: on a q1d run of 4000 periods deflate took 23x the CPU of a plain write at
+        # level 1 (1.7 s against 72 ms; 49x at level 6) and 4x to read, to save 38 % of the bytes,
+        # most of them on the nearly constant columns; the doubles that carry the physics hardly
+        # compress (benchmarks/bench_series.py, 2026-12-17). np.load reads both, so
+        # the series of older runs, deflated, read as before. The archive goes straight into the file.
         def write(handle) -> None:
-            with zipfile.ZipFile(handle, "w", compression=zipfile.ZIP_DEFLATED, compresslevel=1) as archive:
+            with zipfile.ZipFile(handle, "w", compression=zipfile.ZIP_STORED) as archive:
                 for name, array in arrays.items():
                     with archive.open(f"{name}.npy", "w", force_zip64=True) as member:
                         np.lib.format.write_array(member, array, allow_pickle=False)
