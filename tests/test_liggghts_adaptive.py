@@ -11,6 +11,7 @@ from pdsim.analysis import stopping
 from pdsim.engines.liggghts import engine as liggghts
 from pdsim.model import build
 from pdsim.run import simulate
+from pdsim.rundir import frames
 from pdsim.rundir.layout import RunDir
 from tests.conftest import needs_liggghts, small_config
 
@@ -38,9 +39,14 @@ def test_a_run_to_its_cap_in_chunks_is_the_fixed_run_sample_for_sample(tmp_path)
 def test_a_run_that_reaches_its_target_stops_early_and_is_the_fixed_run_of_its_length(tmp_path):
     engine = engines.get("liggghts")
     config = small_config(confinement="1d", particles=5, periods=40, transient=2, target_error=0.5, max_periods=400)
-    adaptive = simulate(config, tmp_path / "a", engine=engine)
+    adaptive = simulate(config, tmp_path / "a", engine=engine, dump_every=100)
     assert adaptive.stop_reason == stopping.TARGET_REACHED and adaptive.n_periods < 400
     assert adaptive.m_over_mp_err <= 0.5 and adaptive.n_eff_m >= 20
+    # particle frames up to where the drive stopped, none of the planned ones it never reached
+    grid = build.setup(config).time
+    last = grid.settle_steps + (config.transient + adaptive.n_periods) * grid.steps_per_period
+    reached = frames.schedule(grid, 100).steps
+    assert len(list((tmp_path / "a" / "dump").glob("box_*.vtu"))) == (reached <= last).sum() > 0
     fixed = simulate(config.replace(target_error=None, max_periods=None, periods=adaptive.n_periods), tmp_path / "f",
                      engine=engine)
     assert _samples(tmp_path / "a") == _samples(tmp_path / "f")

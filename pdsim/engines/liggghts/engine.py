@@ -175,7 +175,7 @@ class LiggghtsEngine:
             wall = execute(run_dir, setup.time.total_steps, progress, cmd, self.profile.environment(), chunks)
             series = read_series(run_dir, setup, None if chunks is None else chunks.samples)
             if frames is not None:
-                read_frames(run_dir, frames)
+                read_frames(run_dir, frames, None if chunks is None else chunks.last_step)
         except (RunFailed, ReadError) as err:
             if disk_full(run_dir.path):
                 # LIGGGHTS does not say why its output stopped: a full disk is the likeliest, and ours to name
@@ -210,6 +210,11 @@ class Chunks:
     @property
     def samples(self) -> int:
         return self.done * self.setup.time.samples_per_period
+
+    @property
+    def last_step(self) -> int:
+        """The step the drive has reached."""
+        return self.setup.time.settle_steps + self.done * self.setup.time.steps_per_period
 
     def answer(self, fields: list[str]) -> str | None:
         grid = self.setup.time

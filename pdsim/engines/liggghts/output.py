@@ -103,13 +103,17 @@ def read_series(run_dir: RunDir, setup: Setup, samples: int | None = None) -> Ti
                         extra_meta={"settle_ke_J": settle_ke})
 
 
-def read_frames(run_dir: RunDir, recorder) -> None:
-    """Hand the frames LIGGGHTS dumped to ``recorder``, and remove the raw dump (pdsim rewrites it)."""
+def read_frames(run_dir: RunDir, recorder, last_step: int | None = None) -> None:
+    """Hand the frames LIGGGHTS dumped to ``recorder``, and remove the raw dump (pdsim rewrites it).
+    ``last_step``: where an adaptive run's drive stopped (the frames the schedule has after it were never
+    reached); None: the schedule's end."""
     from pdsim.rundir import dump
 
     raw = run_dir.raw_dump
     shots = dump.frames_from_text(raw, recorder.dt_s, recorder.schedule.first_step)
     expected = recorder.schedule.steps
+    if last_step is not None:
+        expected = expected[expected <= last_step]
     got = np.array([f.step for f in shots], dtype=np.int64)
     if not np.array_equal(got, expected):
         raise ReadError(raw, f"frames at steps {got[:3].tolist()}..., expected {expected[:3].tolist()}... "
