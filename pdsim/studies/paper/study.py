@@ -293,10 +293,11 @@ def _confinement_box(config: RunConfig) -> tuple[float, float]:
     return config.replace(box_m=None).box_size_m
 
 
-def distinct_seeds(group: pd.DataFrame) -> pd.DataFrame:
-    """The runs of one state point, one per seed. One seed is one packing: the same seed run again at
-    another length (two campaigns) is not a second independent sample of it; its longest run is kept."""
-    return group.sort_values(["n_periods", "key"], ascending=[False, True]).drop_duplicates("seed")
+def distinct_seeds(runs: pd.DataFrame, by=()) -> pd.DataFrame:
+    """The runs, one per seed of each state point (``by``). One seed is one packing: the same seed run
+    again at another length (two campaigns) is not a second independent sample of it; its longest run
+    is kept. Sorted longest first."""
+    return runs.sort_values(["n_periods", "key"], ascending=[False, True]).drop_duplicates([*by, "seed"])
 
 
 RECORD_FIELDS = ("seed", "valid", "converged", "equilibration_period", "transient_periods", "n_periods",
@@ -311,7 +312,7 @@ def seed_groups(runs: pd.DataFrame, by=POINT_KEYS):
     cost most of a minute."""
     if runs.empty:
         return
-    distinct = runs.sort_values(["n_periods", "key"], ascending=[False, True]).drop_duplicates([*by, "seed"])
+    distinct = distinct_seeds(runs, by)
     records = distinct[[c for c in RECORD_FIELDS if c in distinct.columns]].to_dict("records")
     keys = list(distinct[list(by)].itertuples(index=False, name=None))
     codes = distinct.groupby(list(by), sort=True, dropna=False).ngroup().to_numpy()
