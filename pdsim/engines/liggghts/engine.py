@@ -222,9 +222,9 @@ class Chunks:
             step = int(fields[0])
         except (IndexError, ValueError) as err:
             raise ReadError(self.run_dir.stdout, f"malformed chunk line {fields!r}") from err
-        if step != grid.settle_steps + self.goal * grid.steps_per_period:
-            raise ReadError(self.run_dir.stdout, f"a chunk ended at step {step}, expected "
-                            f"{grid.settle_steps + self.goal * grid.steps_per_period}")
+        expected = grid.settle_steps + self.goal * grid.steps_per_period
+        if step != expected:
+            raise ReadError(self.run_dir.stdout, f"a chunk ended at step {step}, expected {expected}")
         self.done = self.goal
         if self.goal >= grid.drive_periods:
             return None
