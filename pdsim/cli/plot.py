@@ -26,12 +26,12 @@ def last_periods(series: TimeSeries, path: Path, periods: int = 4, title: str = 
     import matplotlib.pyplot as plt
 
     n = min(len(series), periods * series.samples_per_period)
-    f = series.frame.iloc[-n:]
-    t_ms = f["t_s"].to_numpy() * 1e3
+    f = {name: column[-n:] for name, column in series.columns.items()}
+    t_ms = f["t_s"] * 1e3
     fig, axes = plt.subplots(4, 1, figsize=(8, 9), sharex=True)
     panels = [("z_m", 1e3, "z (mm)"), ("gamma_m_s2", 1.0, "γ (m/s²)"), ("F_N", 1.0, "F (N), Eq. 2")]
     for ax, (name, scale, label) in zip(axes, panels):
-        y = f[name].to_numpy() * scale
+        y = f[name] * scale
         if name in series.window_columns:
             ax.step(t_ms, y, where="pre", lw=0.8)
         else:
@@ -39,7 +39,7 @@ def last_periods(series: TimeSeries, path: Path, periods: int = 4, title: str = 
         ax.set_ylabel(label)
     axes[0].lines[0].set_label("floor")
     if np.isfinite(f["z_low_m"]).any():
-        bottom = f["z_low_m"].to_numpy() - series.meta.get("radius_m", 0.0)
+        bottom = f["z_low_m"] - series.meta.get("radius_m", 0.0)
         axes[0].plot(t_ms, bottom * 1e3, lw=0.8, label="bottom of the lowest sphere")
     axes[0].legend(loc="upper right", fontsize=8)
     axes[3].step(t_ms, f["fp_floor_N"], where="pre", lw=0.8, label="floor")

@@ -13,6 +13,10 @@ start of the drive. Two kinds of column:
   mean keeps every impulse whole.
 
 Files are ``.npz`` (uncompressed, exact doubles) written atomically.
+
+The series is a mapping of plain numpy columns, not a pandas frame: a run process
+then never imports pandas (about 75 MB of its peak memory, issue 22); ``frame``
+builds one for those who want it.
 """
 
 from __future__ import annotations
@@ -23,7 +27,6 @@ from dataclasses import dataclass, field
 from pathlib import Path
 
 import numpy as np
-import pandas as pd
 
 from pdsim.errors import ReadError
 from pdsim.rundir.layout import atomic_write
@@ -57,25 +60,47 @@ the floor's displacement since the drive started."""
 class TimeSeries:
     """Sampled signals of one run plus what is needed to read them.
 
-    ``window_columns`` names the columns that are window means;
-    ``sample_interval_s`` is the window length and sample spacing.
+    ``columns`` maps each name of :data:`COLUMNS` to a 1-D array, all of one
+    length (any mapping of columns is accepted, a pandas DataFrame too; the
+    arrays are held read-only). ``window_columns`` names the columns that are
+    window means; ``sample_interval_s`` is the window length and sample spacing.
     """
 
-    frame: pd.DataFrame
+    columns: dict
     sample_interval_s: float
     samples_per_period: int
     window_columns: frozenset = field(default=ALWAYS_WINDOW)
     meta: dict = field(default_factory=dict)
 
     def __post_init__(self):
-        missing = [c for c in COLUMNS if c not in self.frame.columns]
+        names = list(self.columns.keys())
+        missing = [c for c in COLUMNS if c not in names]
         if missing:
             raise ValueError(f"time series lacks columns {missing}")
         if not ALWAYS_WINDOW <= set(self.window_columns):
             raise ValueError("gamma and the particle forces are always window means")
+        held = {}
+        for name in names:
+            array = np.asarray(self.columns[name])
+            if array.ndim != 1:
+                raise ValueError(f"time series column {name} is not one-dimensional")
+            if array.flags.writeable:
+                array = array.view()
+                array.flags.writeable = False
+            held[name] = array
+        if len({a.size for a in held.values()}) > 1:
+            raise ValueError("time series columns differ in length")
+        object.__setattr__(self, "columns", held)
 
     def __len__(self) -> int:
-        return len(self.frame)
+        return self.columns["t_s"].size
+
+    @property
+    def frame(self):
+        """The columns as a pandas DataFrame (a copy; pandas is imported only here)."""
+        import pandas as pd
+
+        return pd.DataFrame({name: array.copy() for name, array in self.columns.items()})
 
     @property
     def period_s(self) -> float:
@@ -84,10 +109,11 @@ class TimeSeries:
     @property
     def fp_N(self) -> np.ndarray:
         """F_p of Eq. (1): the total vertical force of the particles on the box (window means)."""
-        return self.frame["fp_floor_N"].to_numpy() + self.frame["fp_wall_N"].to_numpy()
+        return self.columns["fp_floor_N"] + self.columns["fp_wall_N"]
 
     def column(self, name: str) -> np.ndarray:
-        return self.frame[name].to_numpy()
+        """One column, read-only (copy it to change it)."""
+        return self.columns[name]
 
     def save(self, path: Path) -> None:
         header = {
@@ -98,7 +124,7 @@ class TimeSeries:
             "columns": list(COLUMNS),
         }
         arrays = {"header": np.array(json.dumps(header))}
-        arrays.update({name: self.frame[name].to_numpy(dtype=float) for name in COLUMNS})
+        arrays.update({name: np.asarray(self.columns[name], dtype=float) for name in COLUMNS})
         # Uncompressed: on a q1d run of 4000 periods deflate took 23x the CPU of a plain write at
         # level 1 (1.7 s against 72 ms; 49x at level 6) and 4x to read, to save 38 % of the bytes,
         # most of them on the nearly constant columns; the doubles that carry the physics hardly
@@ -118,9 +144,9 @@ class TimeSeries:
         try:
             with np.load(path, allow_pickle=False) as data:
                 header = json.loads(str(data["header"]))
-                frame = pd.DataFrame({name: data[name] for name in header["columns"]})
+                columns = {name: data[name] for name in header["columns"]}
             return cls(
-                frame=frame,
+                columns=columns,
                 sample_interval_s=float(header["sample_interval_s"]),
                 samples_per_period=int(header["samples_per_period"]),
                 window_columns=frozenset(header["window_columns"]),
@@ -156,22 +182,20 @@ def from_samples(setup, raw_columns: dict, engine: str, extra_meta: dict | None 
         force = M * gamma - fp + M * g
         window = ALWAYS_WINDOW | {"F_N"}
     has_spheres = setup.spheres.count > 0
-    frame = pd.DataFrame(
-        {
-            "t_s": t,
-            "u_m": u,
-            "z_m": z,
-            "zdot_m_s": zdot,
-            "gamma_m_s2": gamma,
-            "F_N": force,
-            "fp_floor_N": raw_columns["fp_floor_N"],
-            "fp_wall_N": raw_columns["fp_wall_N"],
-            "z_low_m": raw_columns["z_low_m"] if has_spheres else np.full(n, np.nan),
-            "z_high_m": raw_columns["z_high_m"] if has_spheres else np.full(n, np.nan),
-            "n_grains": raw_columns["n_grains"],
-            "floor_ref_m": raw_columns["floor_ref_m"],
-        }
-    )
+    columns = {
+        "t_s": t,
+        "u_m": u,
+        "z_m": z,
+        "zdot_m_s": zdot,
+        "gamma_m_s2": gamma,
+        "F_N": force,
+        "fp_floor_N": raw_columns["fp_floor_N"],
+        "fp_wall_N": raw_columns["fp_wall_N"],
+        "z_low_m": raw_columns["z_low_m"] if has_spheres else np.full(n, np.nan),
+        "z_high_m": raw_columns["z_high_m"] if has_spheres else np.full(n, np.nan),
+        "n_grains": raw_columns["n_grains"],
+        "floor_ref_m": raw_columns["floor_ref_m"],
+    }
     meta = {
         "engine": engine,
         "drive": drive.kind,
@@ -181,4 +205,4 @@ def from_samples(setup, raw_columns: dict, engine: str, extra_meta: dict | None 
         "radius_m": setup.spheres.radius_m,
         **(extra_meta or {}),
     }
-    return TimeSeries(frame, dt_sample, setup.time.samples_per_period, frozenset(window), meta)
+    return TimeSeries(columns, dt_sample, setup.time.samples_per_period, frozenset(window), meta)
