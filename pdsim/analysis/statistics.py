@@ -15,19 +15,19 @@ bed switches between long-lived states; the primary's 15.2 Hz mode rings down
 over ~100 periods at 160 Hz), so the standard error is sqrt(g var(h) / n) with
 g the statistical inefficiency (1 + 2 x the integrated autocorrelation time)
 of h, and n_eff = n / g the number of effectively independent periods. g and
-the start of the steady state are estimated with pymbar's ``timeseries``
-(Chodera, J. Chem. Theory Comput. 12, 1799 (2016)): the field's standard, and
-it brings only numexpr with it.
+the start of the steady state are estimated as pymbar's ``timeseries`` does
+(Chodera, J. Chem. Theory Comput. 12, 1799 (2016)), the field's standard, by
+:mod:`pdsim.analysis.autocorrelation`, which is checked against pymbar in the tests.
 """
 
 from __future__ import annotations
 
-import contextlib
-import io
 import math
 from dataclasses import dataclass
 
 import numpy as np
+
+from pdsim.analysis import autocorrelation
 
 N_EFF_MIN = 20.0
 """Fewest effectively independent periods for an error to mean something: the statistical
@@ -38,19 +38,12 @@ EQUILIBRATION_CANDIDATES = 100
 """Start points tried by the equilibration detection (its cost grows with each)."""
 
 
-def _timeseries():
-    # pymbar prints two banners on import (an advice on timescales, a missing optional JAX)
-    with contextlib.redirect_stderr(io.StringIO()), contextlib.redirect_stdout(io.StringIO()):
-        from pymbar import timeseries
-    return timeseries
-
-
 def statistical_inefficiency(values: np.ndarray) -> float:
     """g >= 1 of a series (1 for independent samples); 1 for a constant or very short series."""
     values = np.asarray(values, dtype=float)
     if values.size < 4 or not np.isfinite(values).all() or np.ptp(values) == 0.0:
         return 1.0
-    return max(1.0, float(_timeseries().statistical_inefficiency(values, fast=False)))
+    return autocorrelation.inefficiency(values)
 
 
 def equilibration_start(values: np.ndarray) -> int:
@@ -59,8 +52,8 @@ def equilibration_start(values: np.ndarray) -> int:
     if values.size < 8 or not np.isfinite(values).all() or np.ptp(values) == 0.0:
         return 0
     skip = max(1, values.size // EQUILIBRATION_CANDIDATES)
-    t0, _, _ = _timeseries().detect_equilibration(values, fast=True, nskip=skip)
-    return int(t0)
+    t0, _, _ = autocorrelation.steady_start(values, every=skip)
+    return t0
 
 
 @dataclass(frozen=True)
