@@ -46,33 +46,34 @@ class Fundamentals:
         return float(np.angle(self.accel) + math.pi)
 
 
-def analysed_indices(series: TimeSeries, transient: int, periods: int) -> np.ndarray:
+def analysed_indices(series: TimeSeries, transient: int, periods: int) -> slice:
     """Rows of the ``periods`` whole periods after the first ``transient`` periods.
 
     A window-mean row at t covers (t - dt_sample, t], so period j holds the rows
-    with t in (j T, (j+1) T].
+    with t in (j T, (j+1) T]. Samples are uniform and in time order, so the rows
+    are one slice (indexing with it gives views, not copies).
     """
     s = series.samples_per_period
     t = series.column("t_s")
-    k = np.rint(t / series.sample_interval_s).astype(np.int64)
     first, last = transient * s + 1, (transient + periods) * s
-    idx = np.flatnonzero((k >= first) & (k <= last))
-    if idx.size != periods * s:
+    dt = series.sample_interval_s
+    lo, hi = np.searchsorted(t, [(first - 0.5) * dt, (last + 0.5) * dt])
+    if hi - lo != periods * s:
         raise InvalidRun(
-            f"the time series holds {idx.size} of the {periods * s} samples of periods "
+            f"the time series holds {hi - lo} of the {periods * s} samples of periods "
             f"{transient}..{transient + periods}: too short for the analysis"
         )
-    return idx
+    return slice(int(lo), int(hi))
 
 
-def signal(series: TimeSeries, rows: np.ndarray, name: str) -> tuple[np.ndarray, np.ndarray, float | None]:
+def signal(series: TimeSeries, rows: slice, name: str) -> tuple[np.ndarray, np.ndarray, float | None]:
     """(values, times, window) of column ``name`` over ``rows``: the analysis window of a column is its
     sample interval where the engine recorded window means (F, gamma), else None (point samples)."""
     window = series.sample_interval_s if name in series.window_columns else None
     return series.column(name)[rows], series.column("t_s")[rows], window
 
 
-def fundamentals(series: TimeSeries, rows: np.ndarray, omega_rad_s: float) -> Fundamentals:
+def fundamentals(series: TimeSeries, rows: slice, omega_rad_s: float) -> Fundamentals:
     """The Eq. (9)-(10) fundamentals of F and gamma over ``rows`` (whole periods)."""
 
     def comp(name: str) -> complex:
@@ -97,7 +98,7 @@ def _check_valid(series: TimeSeries, config: RunConfig) -> str:
     return ""
 
 
-def motion_phase(series: TimeSeries, rows: np.ndarray, omega: float, phi_z: float) -> np.ndarray:
+def motion_phase(series: TimeSeries, rows: slice, omega: float, phi_z: float) -> np.ndarray:
     """Phase in [0, 2 pi) of each sample window's middle within the box motion z_1 = A cos(psi), counted
     from the start of quarter (1) of Fig. 3(a), so that quarter q (0-3) is ``phase // (pi/2)``.
 
@@ -109,11 +110,17 @@ def motion_phase(series: TimeSeries, rows: np.ndarray, omega: float, phi_z: floa
     return np.mod(omega * t_mid + phi_z - math.pi / 2.0, 2.0 * math.pi)
 
 
-def _quarter_impulses(series: TimeSeries, rows: np.ndarray, omega: float, phi_z: float, periods: int) -> list:
-    """Impulse of F_p per period in quarters (1)-(4) of the box motion (:func:`motion_phase`)."""
-    quarter = np.minimum((motion_phase(series, rows, omega, phi_z) // (math.pi / 2.0)).astype(int), 3)
-    impulse = series.fp_N[rows] * series.sample_interval_s
-    return [float(impulse[quarter == q].sum() / periods) for q in range(4)]
+def _quarter_impulses(series: TimeSeries, rows: slice, omega: float, phi_z: float, periods: int) -> list:
+    """Impulse of F_p per period in quarters (1)-(4) of the box motion (:func:`motion_phase`).
+
+    w T = 2 pi: a sample's quarter depends only on its place in the period, so the impulses are summed
+    over the periods first, place by place, then by quarter.
+    """
+    s = series.samples_per_period
+    first_period = slice(rows.start, rows.start + s)
+    quarter = np.minimum((motion_phase(series, first_period, omega, phi_z) // (math.pi / 2.0)).astype(int), 3)
+    by_place = (series.fp_N[rows] * series.sample_interval_s).reshape(-1, s).sum(axis=0)
+    return [float(by_place[quarter == q].sum() / periods) for q in range(4)]
 
 
 def impulse_by_phase(series: TimeSeries, config: RunConfig) -> tuple[np.ndarray, np.ndarray]:
@@ -177,18 +184,21 @@ def analyse(
             valid=False, invalid_reason=reason, stop_reason=stopping.INVALID if asked.adaptive else "",
         )
 
-    whole = fundamentals(series, rows, omega)
+    # over whole periods the fundamentals of the run and of its blocks are means of the periods' (Eqs. 9-10)
+    F_all, G_all = period_fundamentals(series, config) if periods is None else periods
+    analysed = slice(config.transient, config.transient + config.periods)
+    whole = Fundamentals(force=complex(F_all[analysed].mean()), accel=complex(G_all[analysed].mean()))
     m = whole.apparent_mass_kg(M)
     eta = whole.loss_factor
-    block_rows = np.array_split(rows.reshape(config.periods, series.samples_per_period), config.n_blocks)
-    per_block = [fundamentals(series, b.ravel(), omega) for b in block_rows]
+    per_block = [Fundamentals(force=complex(F.mean()), accel=complex(G.mean()))
+                 for F, G in zip(np.array_split(F_all[analysed], config.n_blocks),
+                                 np.array_split(G_all[analysed], config.n_blocks))]
     m_blocks = np.array([f.apparent_mass_kg(M) for f in per_block])
     eta_blocks = np.array([f.loss_factor for f in per_block])
 
     def stderr(values: np.ndarray) -> float:
         return float(values.std(ddof=1) / math.sqrt(values.size)) if values.size > 1 else nan
 
-    F_all, G_all = period_fundamentals(series, config) if periods is None else periods
     est_m = statistics.estimate(m, statistics.influence_m(F_all, G_all, whole.force, whole.accel), config.transient)
     est_eta = statistics.estimate(
         eta, statistics.influence_eta(F_all, G_all, whole.force, whole.accel, eta), config.transient)

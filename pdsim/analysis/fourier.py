@@ -42,10 +42,21 @@ def fundamental(values: np.ndarray, t_s: np.ndarray, omega_rad_s: float, window_
 
 def per_period(values: np.ndarray, t_s: np.ndarray, omega_rad_s: float, samples_per_period: int,
                window_s: float | None = None) -> np.ndarray:
-    """The fundamental of each whole period of ``values`` (``samples_per_period`` samples each)."""
-    weighted, damping = _weighted(np.asarray(values, dtype=float), np.asarray(t_s, dtype=float), omega_rad_s,
-                                  window_s)
-    return np.mean(weighted.reshape(-1, samples_per_period), axis=1) / damping
+    """The fundamental of each whole period of ``values`` (``samples_per_period`` samples each).
+
+    w T = 2 pi, so every period shares the phasors of the first: one period's
+    e^{-i w t} instead of one per sample. Also more exact than e^{-i w t} at
+    large t, whose phase carries the rounding of w t (about 1e-12 rad after
+    4000 periods). The sums are numpy's row sums of a contiguous copy, not a
+    BLAS product, whose order of summation may depend on the memory layout: a
+    series read back from its file must give the run's numbers to the last bit.
+    """
+    values = np.ascontiguousarray(values, dtype=float).reshape(-1, samples_per_period)
+    phasor, damping = _weighted(np.ones(samples_per_period), np.asarray(t_s, dtype=float)[:samples_per_period],
+                                omega_rad_s, window_s)
+    real = (values * phasor.real).sum(axis=1)
+    imag = (values * phasor.imag).sum(axis=1)
+    return (real + 1j * imag) / (samples_per_period * damping)
 
 
 def amplitude(component: complex) -> float:
