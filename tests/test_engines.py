@@ -92,3 +92,18 @@ def test_the_model_is_engine_neutral():
     assert setup.positions_m.shape == (40, 3)
     assert setup.time.total_steps == timestep.time_grid(small_config(confinement="3d", particles=40)).total_steps
     assert setup.domain.zlo < setup.drive.z0_m < setup.domain.zhi
+
+
+def test_a_campaign_runner_leaves_compiled_kernels_to_its_workers():
+    """warm_up(load=False) loads nothing when numba's cache holds the kernels (the workers load them)."""
+    import subprocess
+    import sys
+
+    from pdsim.engines.native import engine as native
+
+    native.compile_seconds()  # the cache now holds them
+    probe = ("from pdsim.engines.native import engine as e; e.NativeEngine().warm_up(load={}); "
+             "print(e._compile_s is None)")
+    for load, untouched in ((False, "True"), (True, "False")):
+        out = subprocess.run([sys.executable, "-c", probe.format(load)], capture_output=True, text=True, check=True)
+        assert out.stdout.strip() == untouched

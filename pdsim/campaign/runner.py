@@ -122,11 +122,12 @@ def survey(planned: list[Planned]) -> dict[str, Inspection]:
 
 def check_engines(campaign: Campaign, planned: list[Planned]) -> None:
     """Fail before anything starts if an engine the campaign needs is missing here; then let each
-    prepare once (the native kernels compile here, and the workers load them from numba's cache)."""
+    prepare once (the native kernels compile here if they must, and the workers load them from
+    numba's cache; already compiled, they are not loaded here, which took about a second)."""
     for name in sorted({p.point.config.engine for p in planned}):
         engine = engine_for(campaign, name)
         engine.check()
-        engine.warm_up(lambda text: print(f"pdsim: {text}", file=sys.stderr, flush=True))
+        engine.warm_up(lambda text: print(f"pdsim: {text}", file=sys.stderr, flush=True), load=False)
 
 
 @dataclass

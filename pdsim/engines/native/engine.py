@@ -190,8 +190,9 @@ class NativeEngine:
     def stop_all(self) -> None:
         pass  # a native run in another thread stops at its next chunk, when its progress callback raises
 
-    def warm_up(self, say=None) -> None:
-        warm_up(say)
+    def warm_up(self, say=None, load: bool = True) -> None:
+        if load or not kernels_cached():
+            warm_up(say)
 
     def check(self) -> None:
         pass  # numba is a dependency of pdsim: if pdsim imports, the engine runs

@@ -20,6 +20,9 @@ EQUIVALENT = {
     # declares its capabilities (stops_early, stop_all, warm_up) and the kernels' compile step can say
     # it is compiling; the kernels themselves are unchanged but for docstrings (test_native_identity)
     "906a746f9dd71df7": "76e0f5e97b576df5",
+    # warm_up(load=False): a campaign's runner no longer loads kernels its workers will load; the
+    # kernels and what a run computes are unchanged (test_native_identity)
+    "aeba2694b0106ead": "906a746f9dd71df7",
 }
 """digest -> the earlier digest whose numbers it reproduces (the key a run keeps)."""
 
