@@ -17,6 +17,9 @@ from __future__ import annotations
 
 import numpy as np
 
+PERIODS_PER_PASS = 256
+"""Periods whose fundamentals :func:`per_period` computes in one pass (bounds its temporaries)."""
+
 
 def _weighted(values: np.ndarray, t_s: np.ndarray, omega_rad_s: float, window_s: float | None):
     """values * e^{-i w t} and the factor a window mean divides by (Eqs. 9-10).
@@ -51,12 +54,16 @@ def per_period(values: np.ndarray, t_s: np.ndarray, omega_rad_s: float, samples_
     BLAS product, whose order of summation may depend on the memory layout: a
     series read back from its file must give the run's numbers to the last bit.
     """
-    values = np.ascontiguousarray(values, dtype=float).reshape(-1, samples_per_period)
+    values = np.asarray(values, dtype=float).reshape(-1, samples_per_period)
     phasor, damping = _weighted(np.ones(samples_per_period), np.asarray(t_s, dtype=float)[:samples_per_period],
                                 omega_rad_s, window_s)
-    real = (values * phasor.real).sum(axis=1)
-    imag = (values * phasor.imag).sum(axis=1)
-    return (real + 1j * imag) / (samples_per_period * damping)
+    out = np.empty(values.shape[0], dtype=complex)
+    # a few hundred periods at a time: the products never hold more than that of the series
+    for start in range(0, values.shape[0], PERIODS_PER_PASS):
+        block = np.ascontiguousarray(values[start:start + PERIODS_PER_PASS])
+        out.real[start:start + len(block)] = (block * phasor.real).sum(axis=1)
+        out.imag[start:start + len(block)] = (block * phasor.imag).sum(axis=1)
+    return out / (samples_per_period * damping)
 
 
 def amplitude(component: complex) -> float:

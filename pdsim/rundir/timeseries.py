@@ -169,16 +169,29 @@ def from_samples(setup, raw_columns: dict, engine: str, extra_meta: dict | None 
     n = len(raw_columns["z_m"])
     drive = setup.drive
     dt_sample = setup.time.sample_interval_s
-    t = dt_sample * np.arange(1, n + 1)
+    # each derived column computed in its own array, without temporaries of the series' length: a
+    # full-length run holds 420,000 samples, 3.4 MB a column (the numbers are those of the plain
+    # expressions, dt * arange(1, n + 1), A cos(w t) and diff(concatenate([v0], z')) / dt)
+    t = np.arange(1, n + 1, dtype=float)
+    t *= dt_sample
     M, g = setup.primary.mass_kg, setup.primary.gravity_m_s2
-    fp = raw_columns["fp_floor_N"] + raw_columns["fp_wall_N"]
     z, zdot = raw_columns["z_m"], raw_columns["zdot_m_s"]
-    u = drive.amplitude_m * np.cos(drive.omega_rad_s * t) if drive.coupled else z
-    gamma = np.diff(np.concatenate([[drive.v0_m_s], zdot])) / dt_sample
+    if drive.coupled:
+        u = np.multiply(t, drive.omega_rad_s)
+        np.cos(u, out=u)
+        u *= drive.amplitude_m
+    else:
+        u = z
+    gamma = np.empty(n)
+    if n:
+        gamma[0] = zdot[0] - drive.v0_m_s
+        np.subtract(zdot[1:], zdot[:-1], out=gamma[1:])
+        gamma /= dt_sample
     if drive.coupled:
         force = raw_columns["F_N"]
         window = ALWAYS_WINDOW
     else:
+        fp = raw_columns["fp_floor_N"] + raw_columns["fp_wall_N"]
         force = M * gamma - fp + M * g
         window = ALWAYS_WINDOW | {"F_N"}
     has_spheres = setup.spheres.count > 0
