@@ -1,25 +1,63 @@
-"""Peak resident memory of a native run at the paper's full length (13.12 s), against the same
-process before the run (interpreter, numpy, pandas, numba, scipy, pymbar and the kernels loaded).
+"""Peak resident memory of `pdsim run` (native engine) as a user runs it: a fresh process each time.
 
-    .venv/bin/python benchmarks/bench_memory.py [--confinement 3d] [--frequency 160] [--accel 3.4]
+Two runs of the paper's 3d damper (160 Hz, 3.4 g): one of a single analysed period (what the
+process costs before any run data: the interpreter and the libraries it imports) and one at the
+paper's full length (13.12 s). Each is a child process, its peak read from the kernel
+(``wait4``'s rusage), with the heavy libraries it imported. ``--vs DIR`` runs the same commands
+with the package of another checkout (e.g. ``git worktree add /tmp/old <commit>``), side by side.
 
-writes benchmarks/results/memory_<confinement>.json and prints the figures.
+    .venv/bin/python benchmarks/bench_memory.py [--confinement 3d] [--vs OLD_CHECKOUT]
+
+writes benchmarks/results/memory_<confinement>.json and prints the figures. The goal of issue 22:
+at most 200 MB at full length.
 """
 
 from __future__ import annotations
 
 import argparse
 import json
-import resource
+import os
+import subprocess
+import sys
 import tempfile
 import time
 from pathlib import Path
 
+sys.path.insert(0, str(Path(__file__).resolve().parent))
+from _record import header  # noqa: E402
+
 RESULTS = Path(__file__).resolve().parent / "results"
+ROOT = Path(__file__).resolve().parent.parent
+GOAL_MB = 200.0
+HEAVY = ("numba", "scipy", "pandas", "pyarrow", "pymbar", "matplotlib", "dask", "distributed", "meshio", "jinja2",
+         "pydantic")
+
+# the child: `pdsim run` as the console script calls it, and at exit the heavy libraries it holds
+CHILD = """
+import atexit, json, sys
+atexit.register(lambda: print("MODULES " + json.dumps(sorted({m.split('.')[0] for m in sys.modules}
+                                                            & set(%r))), file=sys.stderr))
+from pdsim.cli.main import main
+sys.exit(main(sys.argv[1:]))
+""" % (HEAVY,)
 
 
-def _peak_mb() -> float:
-    return resource.getrusage(resource.RUSAGE_SELF).ru_maxrss / 1024
+def measure(package: Path, argv: list[str]) -> dict:
+    """Peak RSS (MB) and wall time of one `pdsim run` in a fresh process using ``package``'s pdsim."""
+    env = dict(os.environ, PYTHONPATH=str(package))
+    start = time.monotonic()
+    with tempfile.TemporaryFile("w+") as log:
+        # run from the package's own folder: `python -c` puts the working directory first on the path
+        child = subprocess.Popen([sys.executable, "-c", CHILD, *argv], env=env, cwd=package,
+                                 stdout=subprocess.DEVNULL, stderr=log, text=True)
+        _, status, usage = os.wait4(child.pid, 0)  # reaped here, with its own peak
+        child.returncode = os.waitstatus_to_exitcode(status)
+        log.seek(0)
+        stderr = log.read()
+    if child.returncode != 0:
+        raise SystemExit(f"pdsim run failed ({package}):\n{stderr[-2000:]}")
+    modules = next((json.loads(line[8:]) for line in stderr.splitlines() if line.startswith("MODULES ")), [])
+    return {"peak_mb": usage.ru_maxrss / 1024, "wall_s": time.monotonic() - start, "heavy_modules": modules}
 
 
 def main(argv=None) -> int:
@@ -27,30 +65,32 @@ def main(argv=None) -> int:
     ap.add_argument("--confinement", default="3d")
     ap.add_argument("--frequency", type=float, default=160.0)
     ap.add_argument("--accel", type=float, default=3.4)
+    ap.add_argument("--vs", type=Path, help="another checkout, measured the same way before this one")
     args = ap.parse_args(argv)
-    from pdsim import analysis  # noqa: F401  (everything a run imports, before the baseline)
-    from pdsim.analysis import statistics  # noqa: F401  (everything a run imports, before the baseline)
-    from pdsim.model.config import RunConfig, paper_periods
-    from pdsim.engines.native import engine
-    from pdsim.run import simulate
+    from pdsim.model.config import paper_periods
 
-    engine.compile_seconds()
     transient = 20
-    periods = paper_periods(args.frequency, transient)
-    config = RunConfig(engine="native", confinement=args.confinement, frequency_hz=args.frequency,
-                       accel_g=args.accel, transient=transient, periods=periods)
-    baseline = _peak_mb()
-    start = time.monotonic()
-    with tempfile.TemporaryDirectory(prefix="bench-memory-") as tmp:
-        result = simulate(config, Path(tmp) / "run")
-    peak = _peak_mb()
-    out = {"date_utc": time.strftime("%Y-%m-%d %H:%M:%S", time.gmtime()), "confinement": args.confinement,
-           "frequency_hz": args.frequency, "accel_g": args.accel, "periods": periods, "samples":
-           (transient + periods) * config.samples_per_period, "particles": result.particles,
-           "baseline_mb": baseline, "peak_mb": peak, "run_mb": peak - baseline, "wall_s": time.monotonic() - start}
+    lengths = {"one period (libraries only)": 1, "full length (13.12 s)": paper_periods(args.frequency, transient)}
+    packages = {"this checkout": ROOT} | ({"--vs": args.vs.resolve()} if args.vs else {})
+    out = header("peak RSS of `pdsim run --engine native`, a fresh process per run") | {
+        "confinement": args.confinement, "frequency_hz": args.frequency, "accel_g": args.accel,
+        "goal_mb": GOAL_MB, "packages": {label: str(path) for label, path in packages.items()}, "runs": {}}
+    for label, package in reversed(list(packages.items())):
+        out["runs"][label] = {}
+        for what, periods in lengths.items():
+            with tempfile.TemporaryDirectory(prefix="bench-memory-") as tmp:
+                command = ["run", "--engine", "native", "--confinement", args.confinement, "--frequency",
+                           str(args.frequency), "--accel", str(args.accel), "--transient", str(transient),
+                           "--periods", str(periods), "--workdir", str(Path(tmp) / "run")]
+                figures = measure(package, command)
+            out["runs"][label][what] = figures | {"periods": periods}
+            print(f"{label:<14} {what:<28} {figures['peak_mb']:6.0f} MB  {figures['wall_s']:6.1f} s  "
+                  f"imports {', '.join(figures['heavy_modules'])}", flush=True)
+    full = out["runs"]["this checkout"]["full length (13.12 s)"]["peak_mb"]
+    out["meets_goal"] = full <= GOAL_MB
     RESULTS.mkdir(exist_ok=True)
     (RESULTS / f"memory_{args.confinement}.json").write_text(json.dumps(out, indent=2) + "\n")
-    print(json.dumps(out, indent=2))
+    print(f"full length: {full:.0f} MB against the goal of {GOAL_MB:.0f} MB: {'met' if out['meets_goal'] else 'missed'}")
     return 0
 
 
