@@ -213,3 +213,27 @@ def test_one_rule_pools_steady_seeds_and_needs_their_own_errors_only_when_few():
     assert [r["seed"] for r in pooled_runs(rough + [run(4, 0, False), late, invalid])] == [1, 2, 3, 4]
     # rows of old tables without equilibration columns fall back on converged
     assert len(pooled_runs([{"valid": True, "converged": True}, {"valid": True, "converged": False}])) == 1
+
+
+def test_an_ensemble_campaign_stopped_in_a_later_round_says_where_the_grown_plan_stands(tmp_path, capsys,
+                                                                                       monkeypatch):
+    """Interrupted after it has asked for more seeds, the command counts the plan those seeds make,
+    not the plan it started with."""
+    from pdsim.campaign import runner
+
+    path = tmp_path / "ens.toml"
+    path.write_text(ENSEMBLE_CAMPAIGN.format(target=0.02))
+    real, rounds = runner.run, []
+
+    def first_round_only(*args, **kwargs):
+        rounds.append(len(args[1]))
+        if len(rounds) > 1:
+            raise KeyboardInterrupt
+        return real(*args, **kwargs)
+
+    monkeypatch.setattr(runner, "run", first_round_only)
+    assert main(["-q", "campaign", "run", "--workers", "2", str(path)]) == 130
+    _, planned = _campaign_keys(path)
+    assert rounds[0] == 4 and rounds[1] == len(planned) > 4
+    said = capsys.readouterr().err
+    assert f"{len(planned)} runs: 4 complete" in said, said

@@ -113,7 +113,12 @@ def cmd_run(args: argparse.Namespace) -> int:
     except Terminated:
         status = EXIT_TERMINATED
     if summary is None:
-        # Interrupted: the runs that finished are recorded; say where things stand from the files.
+        # Interrupted: the runs that finished are recorded; say where things stand from the files. An
+        # ensemble campaign may have grown past the plan it started with: its plan is what the files ask.
+        if campaign.ensemble is not None:
+            from pdsim.campaign import ensembles
+
+            planned = ensembles.grown(campaign)
         print(_status_text(planned, survey(planned)), file=sys.stderr)
         print("interrupted: completed runs are kept; run the same command again to finish the rest",
               file=sys.stderr)
