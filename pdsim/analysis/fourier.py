@@ -17,6 +17,9 @@ from __future__ import annotations
 
 import numpy as np
 
+PERIODS_PER_PASS = 256
+"""Periods whose fundamentals :func:`per_period` computes in one pass (bounds its temporaries)."""
+
 
 def _weighted(values: np.ndarray, t_s: np.ndarray, omega_rad_s: float, window_s: float | None):
     """values * e^{-i w t} and the factor a window mean divides by (Eqs. 9-10).
@@ -42,10 +45,25 @@ def fundamental(values: np.ndarray, t_s: np.ndarray, omega_rad_s: float, window_
 
 def per_period(values: np.ndarray, t_s: np.ndarray, omega_rad_s: float, samples_per_period: int,
                window_s: float | None = None) -> np.ndarray:
-    """The fundamental of each whole period of ``values`` (``samples_per_period`` samples each)."""
-    weighted, damping = _weighted(np.asarray(values, dtype=float), np.asarray(t_s, dtype=float), omega_rad_s,
-                                  window_s)
-    return np.mean(weighted.reshape(-1, samples_per_period), axis=1) / damping
+    """The fundamental of each whole period of ``values`` (``samples_per_period`` samples each).
+
+    w T = 2 pi, so every period shares the phasors of the first: one period's
+    e^{-i w t} instead of one per sample. Also more exact than e^{-i w t} at
+    large t, whose phase carries the rounding of w t (about 1e-12 rad after
+    4000 periods). The sums are numpy's row sums of a contiguous copy, not a
+    BLAS product, whose order of summation may depend on the memory layout: a
+    series read back from its file must give the run's numbers to the last bit.
+    """
+    values = np.asarray(values, dtype=float).reshape(-1, samples_per_period)
+    phasor, damping = _weighted(np.ones(samples_per_period), np.asarray(t_s, dtype=float)[:samples_per_period],
+                                omega_rad_s, window_s)
+    out = np.empty(values.shape[0], dtype=complex)
+    # a few hundred periods at a time: the products never hold more than that of the series
+    for start in range(0, values.shape[0], PERIODS_PER_PASS):
+        block = np.ascontiguousarray(values[start:start + PERIODS_PER_PASS])
+        out.real[start:start + len(block)] = (block * phasor.real).sum(axis=1)
+        out.imag[start:start + len(block)] = (block * phasor.imag).sum(axis=1)
+    return out / (samples_per_period * damping)
 
 
 def amplitude(component: complex) -> float:
