@@ -144,3 +144,17 @@ def test_the_heatmap_is_drawn_from_the_factorial(tmp_path):
 
     paths = figures.draw("negative_mass", _runs(negative_in_one_corner), tmp_path)
     assert [p.suffix for p in paths] == [".png", ".pdf"] and all(p.stat().st_size > 10_000 for p in paths)
+
+
+def test_a_run_two_campaigns_share_belongs_to_both_in_either_order():
+    """The corner reran some of the factorial's own runs (same keys): whichever campaign is read first,
+    the factorial's cell keeps them and the corner finds them."""
+    from pdsim.studies.paper.study import one_row_per_run
+
+    factorial = pd.DataFrame({"key": ["a", "b", "c"], "source": nm.FACTORIAL, "seed": [1, 2, 3]})
+    corner = pd.DataFrame({"key": ["c", "d"], "source": nm.CORNER, "seed": [3, 4]})
+    for frames in ([factorial, corner], [corner, factorial]):
+        study = Study(one_row_per_run(pd.concat(frames, ignore_index=True)), ())
+        assert len(study.runs) == 4  # c is one run, not two seeds
+        assert sorted(study.of_campaign(nm.FACTORIAL)["key"]) == ["a", "b", "c"]
+        assert sorted(study.of_campaign(nm.CORNER)["key"]) == ["c", "d"]

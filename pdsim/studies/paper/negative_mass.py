@@ -63,7 +63,7 @@ def stiffness_of(youngs_modulus_pa: float) -> str:
 
 
 def _runs(study: Study, source: str) -> list[dict]:
-    frame = study.runs[study.runs["source"] == source]
+    frame = study.of_campaign(source)
     records = frame.to_dict("records")
     for record in records:
         config = study.store.config(record["key"])
@@ -312,9 +312,9 @@ def corner(study: Study, most: Onset, column: pd.DataFrame) -> Corner | None:
     label = cell_label(cell)
     lines, agree = [], []
     own = column[np.all([column[k] == v for k, v in cell.items()], axis=0)]
-    # the corner's native runs have the keys of the factorial's runs of that cell (the same runs): a study
-    # holds them once, under the factorial, with its further seeds
-    natives = pd.concat([engines[engines["engine"] == "native"], own]).drop_duplicates("target_accel_g")
+    # the corner's native runs have the keys of the factorial's runs of that cell (the same runs): the
+    # factorial's own cell holds them too, with its further seeds, and is read first
+    natives = pd.concat([own, engines[engines["engine"] == "native"]]).drop_duplicates("target_accel_g")
     for _, lig in engines[engines["engine"] == "liggghts"].iterrows():
         match = natives[np.isclose(natives["target_accel_g"], lig["target_accel_g"])]
         if match.empty:

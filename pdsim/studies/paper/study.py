@@ -39,6 +39,9 @@ a campaign's own point (:func:`pdsim.campaign.keys.point_key`) on purpose: the r
 seeds of one damper and acceleration from several campaigns, whose run lengths differ (adaptive
 runs, Fig. 4's second seed), and tells the model's variants apart by ``variant``."""
 
+ALSO_IN = "also_in"
+"""Column of :attr:`Study.runs`: the other campaigns that hold the same run (same key), comma-separated."""
+
 OWN_SECTION = ("negative_mass_factorial", "negative_mass_corner", "negative_mass_corner_wide")
 """Campaigns reported in a section of their own (:mod:`.negative_mass`), never pooled into the paper's
 figures and claims: their cells of the paper's own model were run at other accelerations and run
@@ -115,6 +118,15 @@ class Study:
         """The runs of the paper's own model (empty variant)."""
         return Study(self.runs[self.runs["variant"] == ""], self.sources, self.store)
 
+    def of_campaign(self, name: str) -> pd.DataFrame:
+        """The runs campaign ``name`` holds: those under its name and those it shares with a campaign read
+        before it (one run, one row, under the first; :data:`ALSO_IN` names the others)."""
+        runs = self.runs
+        mine = runs["source"] == name
+        if ALSO_IN in runs:
+            mine |= runs[ALSO_IN].fillna("").map(lambda also: name in also.split(", "))
+        return runs[mine]
+
     def where(self, **equal) -> "Study":
         rows = self.runs
         for name, value in equal.items():
@@ -145,14 +157,24 @@ def load(paths: list[Path], *, tables: Path | None = None, run_programs: bool = 
         sources.append(source)
     runs = pd.concat(frames, ignore_index=True) if frames else pd.DataFrame()
     if not runs.empty:
-        # the same run (same key: same configuration, engine and model) in two campaigns is one run,
-        # not two seeds
-        runs = runs.drop_duplicates("key", ignore_index=True)
+        runs = one_row_per_run(runs)
     if runs.empty:
         raise ReadError(Path(paths[0]) if paths else Path("."), "no complete, valid run in the given campaigns (if "
                         "their run directories are not on this machine, the shipped results bundle holds the "
                         "report's runs: pdsim report --from docs/results/bundle)")
     return Study(runs, tuple(sources), store)
+
+
+def one_row_per_run(runs: pd.DataFrame) -> pd.DataFrame:
+    """The same run (same key: same configuration, engine and model) in two campaigns is one run, not
+    two seeds: one row, under the first campaign; it stays a run of both (:data:`ALSO_IN`,
+    :meth:`Study.of_campaign`: the factorial's cell and the corner that reran it), in whatever order
+    the campaigns are given."""
+    holders = runs.groupby("key", sort=False)["source"].agg(list)
+    runs = runs.drop_duplicates("key", ignore_index=True)
+    runs[ALSO_IN] = [", ".join(s for s in holders[key] if s != source)
+                     for key, source in zip(runs["key"], runs["source"])]
+    return runs
 
 
 def _read_source(path: Path, tables: Path | None, run_programs: bool):
