@@ -17,6 +17,7 @@ A bundle is a directory of three files:
 
 from __future__ import annotations
 
+import dataclasses
 import json
 import math
 from datetime import datetime, timezone
@@ -25,6 +26,7 @@ from pathlib import Path
 import numpy as np
 import pandas as pd
 
+from pdsim.analysis import ensemble
 from pdsim.errors import ReadError
 from pdsim.model.config import RunConfig
 from pdsim.rundir.layout import atomic_write, atomic_write_text
@@ -80,7 +82,9 @@ def write(study: Study, out: Path) -> dict:
                "from tables": int((rows["record"] != "run directory").sum()),
                "extracts": sorted({f"{kind}: {sum(1 for k, _ in study.store.requested if k == kind)} runs"
                                    for kind, _ in study.store.requested}),
-               "campaigns": [{"name": s.name, "description": s.description} for s in study.sources]}
+               "campaigns": [{"name": s.name, "description": s.description}
+                             | ({"ensemble": dataclasses.asdict(s.ensemble)} if s.ensemble is not None else {})
+                             for s in study.sources]}
     atomic_write_text(out / META, json.dumps(summary, indent=1) + "\n")
     summary["bytes"] = sum((out / name).stat().st_size for name in FILES)
     return summary
@@ -111,7 +115,12 @@ def read(path: Path) -> Study:
     for name in ("valid", "converged"):
         if name in rows.columns:
             rows[name] = rows[name].map(_boolean)
-    sources = tuple(Source(c["name"], c["description"], path) for c in meta.get("campaigns", []))
+    try:
+        sources = tuple(Source(c["name"], c["description"], path,
+                               ensemble.Target(**c["ensemble"]) if c.get("ensemble") else None)
+                        for c in meta.get("campaigns", []))
+    except (TypeError, ValueError) as err:  # ConfigError is a ValueError
+        raise ReadError(path / META, f"a campaign's ensemble target is unreadable ({err})") from err
     return Study(rows, sources, BundleStore(path, configs))
 
 

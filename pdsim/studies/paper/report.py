@@ -14,7 +14,7 @@ import pandas as pd
 
 from pdsim.version import __version__
 from pdsim.rundir.layout import atomic_write_text
-from pdsim.studies.paper import figures, honesty, negative_mass
+from pdsim.studies.paper import figures, honesty, negative_mass, seed_caps
 from pdsim.studies.paper.study import Study
 from pdsim.studies.paper.verdicts import LEGEND, Verdict, pm, sensitivity_table, verdicts
 
@@ -86,6 +86,7 @@ def write(study: Study, out_dir: Path) -> tuple[Path, list[Path], list[str], lis
     found = verdicts(paper)
     prov = _provenance(study)
     trust = honesty.by_confinement(honesty.table(study))
+    caps = seed_caps.lines(study)
     parts = [f"<!doctype html><html lang='en'><meta charset='utf-8'><title>pdsim: the paper reproduced</title>"
              f"<style>{STYLE}</style>",
              "<h1>Ferreyra et al., <i>Effect of lateral confinement on the apparent mass of particle dampers</i>: "
@@ -118,6 +119,11 @@ def write(study: Study, out_dir: Path) -> tuple[Path, list[Path], list[str], lis
         parts.append(_own_section_html(own, drawn.get("negative_mass")))
     if skipped:
         parts.append("<p>Not drawn: " + "; ".join(html.escape(s) for s in skipped) + "</p>")
+    if caps:
+        parts.append("<h2>Where the seeds' cap bound</h2><p>The ensemble campaigns add seeds at each point until "
+                     "m/m<sub>p</sub> is known to their target from the seeds' spread, or the cap is reached; the "
+                     "points at the cap are quoted with the larger error they stopped at.</p><ul>"
+                     + "".join(f"<li>{markup(line)}</li>" for line in caps) + "</ul>")
     if not trust.empty:
         parts.append("<h2>Can a single run's error be trusted?</h2><p>The seed-scatter check on every point with "
                      "two or more pooled seeds, of every campaign: how far the seeds scatter in units of their own "
@@ -131,7 +137,7 @@ def write(study: Study, out_dir: Path) -> tuple[Path, list[Path], list[str], lis
                                               for s in study.sources) + "</p>")
     page = out_dir / "report.html"
     atomic_write_text(page, "\n".join(parts) + "\n")
-    atomic_write_text(out_dir / "claims.md", claims_markdown(found, prov, own, trust))
+    atomic_write_text(out_dir / "claims.md", claims_markdown(found, prov, own, trust, caps))
     return page, [p for paths in drawn.values() for p in paths], skipped, found
 
 
@@ -147,7 +153,7 @@ def markup(text: str) -> str:
     return re.sub(r"\^\(([^)]*)\)", r"<sup>\1</sup>", text)
 
 
-def claims_markdown(found: list[Verdict], prov: dict, own=None, trust=None) -> str:
+def claims_markdown(found: list[Verdict], prov: dict, own=None, trust=None, caps=None) -> str:
     """The claims as Markdown (for docs and notes): a short table, then each claim's needs and numbers."""
     cell = lambda text: text.replace("|", "/")  # noqa: E731
     lines = [f"Claims of the paper tested on {prov['runs']} runs (written {prov['written']} by `pdsim report`).", "",
@@ -168,6 +174,11 @@ def claims_markdown(found: list[Verdict], prov: dict, own=None, trust=None) -> s
                   _markdown_table(own.effects) if not own.effects.empty else "(no complete design)", "",
                   "Strongest two-factor interactions (largest contrast, Wald test of the pair):", "",
                   _markdown_table(own.interactions) if not own.interactions.empty else "(none)"]
+    if caps:
+        lines += ["", "## Where the seeds' cap bound", "",
+                  "The ensemble campaigns add seeds at each point until m/m_p is known to their target from the "
+                  "seeds' spread, or the cap is reached; the points at the cap are quoted with the larger error "
+                  "they stopped at.", ""] + [f"- {line}" for line in caps]
     if trust is not None and not trust.empty:
         lines += ["", "## Can a single run's error be trusted?", "",
                   "Seeds' scatter in units of their own errors, every point of two or more pooled seeds, summed per "

@@ -56,6 +56,8 @@ class Source:
     name: str
     description: str
     runs_dir: Path
+    ensemble: object = None
+    """An ensemble campaign's target (:class:`pdsim.analysis.ensemble.Target`), else None."""
 
 
 PROVENANCE = ("engine_version", "git_commit", "git_dirty", "end_utc")
@@ -196,7 +198,7 @@ def _read_source(path: Path, tables: Path | None, run_programs: bool):
         else:
             planned = plan(campaign, points, run_programs=run_programs)  # inspecting: by default runs no program
         frame = table(planned, survey(planned))
-        source = Source(path.stem, campaign.description, campaign.runs_dir)
+        source = Source(path.stem, campaign.description, campaign.runs_dir, campaign.ensemble)
         if tables is not None:
             frame = _fill_from_table(frame, tables / f"{path.stem}.csv")
         return frame, source, {p.key: (p.point.config, p.state["engine_version"]) for p in planned}
