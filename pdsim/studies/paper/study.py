@@ -126,7 +126,7 @@ class Study:
         runs = self.runs
         mine = runs["source"] == name
         if ALSO_IN in runs:
-            mine |= runs[ALSO_IN].fillna("").map(lambda also: name in also.split(", "))
+            mine |= runs[ALSO_IN].map(lambda also: isinstance(also, str) and name in also.split(", "))
         return runs[mine]
 
     def where(self, **equal) -> "Study":
