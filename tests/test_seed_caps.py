@@ -25,6 +25,10 @@ def test_points_at_the_cap_are_named_with_the_error_they_stopped_at():
     [line] = seed_caps.lines(study)
     assert line.startswith("fig (m/m_p to ±0.01 from 4–12 seeds): 1 of 2 points reached it; 1 stopped at the cap: 3D 6 g (±0.0")
     assert "12 of 12 seeds pooled" in line
+    # four loose seeds of a campaign not yet done: short of the target, not at the cap
+    study = Study(pd.DataFrame(loose[:4]), study.sources)
+    [line] = seed_caps.lines(study)
+    assert "0 of 1 points reached it; 1 short of it, with more seeds to run: 3D 6 g" in line and "cap" not in line
 
 
 def test_a_campaign_without_a_target_says_nothing():

@@ -26,7 +26,7 @@ def lines(study: Study) -> list[str]:
         runs = study.of_campaign(source.name)
         if target is None or runs.empty or "point" not in runs:
             continue
-        capped, reached = [], 0
+        capped, short, reached = [], [], 0
         for _, group in runs.groupby("point", sort=False):
             decision = ensemble.decide(target, group.to_dict("records"))
             if decision.reason == ensemble.TARGET_REACHED:
@@ -34,16 +34,22 @@ def lines(study: Study) -> list[str]:
                 continue
             first = group.iloc[0]
             err = decision.errors.get("m_over_mp", math.inf)
-            capped.append((first["confinement"], float(first["target_accel_g"]), decision.pooled_seeds,
-                           len(group), err))
-        capped.sort()
-        total = reached + len(capped)
+            # a campaign still running (or read without its invalid runs) may ask for more seeds yet
+            (capped if decision.reason == ensemble.CAP_REACHED else short).append(
+                (first["confinement"], float(first["target_accel_g"]), decision.pooled_seeds, len(group), err))
+        total = reached + len(capped) + len(short)
         text = (f"{source.name} (m/m_p to ±{target.error:g} from {target.min_seeds}–{target.max_seeds} seeds): "
                 f"{reached} of {total} points reached it")
         if capped:
-            text += (f"; {len(capped)} stopped at the cap: " + ", ".join(
-                f"{LABELS.get(conf, conf)} {accel:.3g} g (±{err:.3f}, {used} of {n} seeds pooled)" if math.isfinite(err)
-                else f"{LABELS.get(conf, conf)} {accel:.3g} g (no error: {used} of {n} seeds steady)"
-                for conf, accel, used, n, err in capped))
+            text += f"; {len(capped)} stopped at the cap: " + _points(capped)
+        if short:
+            text += f"; {len(short)} short of it, with more seeds to run: " + _points(short)
         out.append(text + ".")
     return out
+
+
+def _points(points: list) -> str:
+    return ", ".join(
+        f"{LABELS.get(conf, conf)} {accel:.3g} g (±{err:.3f}, {used} of {n} seeds pooled)" if math.isfinite(err)
+        else f"{LABELS.get(conf, conf)} {accel:.3g} g (no error: {used} of {n} seeds steady)"
+        for conf, accel, used, n, err in sorted(points))
