@@ -50,7 +50,7 @@ CASES = {"1d": 1.0, "q1d": 1.0, "3d": 0.5}
 """Confinement -> share of ``--periods`` it runs (250 spheres cost ~20x more per step in LIGGGHTS)."""
 TARGETS = {"1d": 20.0, "q1d": 20.0, "3d": 3.0}
 """Speed-ups the issue asks for: 20x with 15 spheres, 3x with 250."""
-ENGINES = engines.CROSSVAL
+ENGINES = engines.names()  # the reference (LIGGGHTS) first
 
 
 def config_for(confinement: str, periods: int, engine: str) -> RunConfig:

@@ -10,6 +10,7 @@ writes benchmarks/results/series.json and prints the figures.
 
 from __future__ import annotations
 
+import argparse
 import json
 import statistics
 import sys
@@ -30,12 +31,13 @@ CONTAINERS = {"stored": (zipfile.ZIP_STORED, None), "deflate-1": (zipfile.ZIP_DE
 
 def _write(series, path: Path, compression, level) -> None:
     with zipfile.ZipFile(path, "w", compression=compression, compresslevel=level) as archive:
-        for name in series.frame.columns:
+        for name, column in series.columns.items():
             with archive.open(f"{name}.npy", "w", force_zip64=True) as member:
-                np.lib.format.write_array(member, series.frame[name].to_numpy(dtype=float), allow_pickle=False)
+                np.lib.format.write_array(member, np.asarray(column, dtype=float), allow_pickle=False)
 
 
-def main() -> int:
+def main(argv=None) -> int:
+    argparse.ArgumentParser(description=__doc__.splitlines()[0]).parse_args(argv)
     from pdsim.model.config import RunConfig
     from pdsim.run import simulate
     from pdsim.rundir.layout import RunDir
@@ -63,8 +65,7 @@ def main() -> int:
                 with np.load(path) as data:
                     back = {k: data[k] for k in data.files}
                 reads.append(time.process_time() - start)
-            assert all(np.array_equal(back[f"{c}"], series.frame[c].to_numpy(), equal_nan=True)
-                       for c in series.frame.columns)
+            assert all(np.array_equal(back[c], column, equal_nan=True) for c, column in series.columns.items())
             out["containers"][name] = {"write_cpu_s": statistics.median(writes), "read_cpu_s": statistics.median(reads),
                                        "bytes": path.stat().st_size}
         saved = scratch / "saved.npz"

@@ -126,7 +126,7 @@ def main(argv=None) -> int:
     ap.add_argument("--min-periods", type=int, nargs=2, default=[100, 20], metavar=("AT_160HZ", "AT_8HZ"),
                     help="periods an adaptive run analyses at least (its first check), at 160 and 8 Hz")
     ap.add_argument("--pilot", type=Path, action="append", help="CSV of correlation-aware errors")
-    ap.add_argument("--engines", nargs="+", default=list(engines.CROSSVAL))
+    ap.add_argument("--engines", nargs="+", default=list(engines.names()))
     ap.add_argument("--check", type=Path, help="a campaign file that has been run: its estimate against the "
                     "wall time its runs took, from the per-step costs of the last study.json")
     args = ap.parse_args(argv)
