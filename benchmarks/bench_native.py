@@ -83,9 +83,15 @@ def costs(confinement: str, periods: int, engine: str, workdir: Path) -> dict:
     short, long = (config_for(confinement, p, engine) for p in (periods, 3 * periods))
     cpu_short, _, _ = run_once(short, workdir / "short")
     cpu_long, wall_s, kernel_s = run_once(long, workdir / "long")
-    run_cpu = 1e6 * (cpu_long - cpu_short) / (long.drive_steps - short.drive_steps)
-    loop_cpu = 1e6 * kernel_s / long.drive_steps if engine == "native" else run_cpu
-    return {"loop_cpu": loop_cpu, "run_cpu": run_cpu, "wall": 1e6 * wall_s / long.drive_steps}
+    short_steps, long_steps = _grid(short).drive_steps, _grid(long).drive_steps
+    run_cpu = 1e6 * (cpu_long - cpu_short) / (long_steps - short_steps)
+    loop_cpu = 1e6 * kernel_s / long_steps if engine == "native" else run_cpu
+    return {"loop_cpu": loop_cpu, "run_cpu": run_cpu, "wall": 1e6 * wall_s / long_steps}
+
+
+def _grid(config: RunConfig):
+    """The run's time grid (dt, steps), as the engines get it."""
+    return model.setup(config).time
 
 
 def compile_seconds(cache_dir: Path) -> float:
@@ -115,7 +121,7 @@ def main(argv=None) -> int:
         for confinement, share in CASES.items():
             periods = max(1, round(share * args.periods))
             configs = {engine: config_for(confinement, periods, engine) for engine in ENGINES}
-            assert configs["liggghts"].dt_s == configs["native"].dt_s
+            assert _grid(configs["liggghts"]).dt_s == _grid(configs["native"]).dt_s
             kinds = ("loop_cpu", "run_cpu", "wall")
             found = {kind: {engine: [] for engine in ENGINES} for kind in kinds}
             for rep in range(args.repeats):
@@ -131,8 +137,8 @@ def main(argv=None) -> int:
             speedup = {kind: statistics.median(r) for kind, r in ratios.items()}
             figures[confinement] = {
                 "particles": configs["native"].n_particles,
-                "dt_s": configs["native"].dt_s,
-                "drive_steps": [configs["native"].drive_steps, 3 * configs["native"].drive_steps],
+                "dt_s": _grid(configs["native"]).dt_s,
+                "drive_steps": [_grid(configs["native"]).drive_steps, 3 * _grid(configs["native"]).drive_steps],
                 "us_per_step": found,
                 "median_us_per_step": medians,
                 "speedup": speedup,
