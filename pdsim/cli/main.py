@@ -119,9 +119,6 @@ def main(argv: list[str] | None = None) -> int:
         os.dup2(devnull, sys.stdout.fileno())
         return 141
     except OSError as err:
-        if err.errno is None and "shared object" in str(err):
-            # a library that will not load (numba's LLVM, say, under a low ulimit -v), not a file of the user's
-            return _cannot_load(err)
         where = f"{err.filename}: " if err.filename else ""
         print(f"pdsim: error: {where}{err.strerror or err}", file=sys.stderr)
         return EXIT_IO

@@ -124,7 +124,12 @@ def program(engine: Engine) -> str | None:
 
 def engine_class(name: str) -> type:
     module, _, cls = _REGISTRY[validate_name(name)].partition(":")
-    return getattr(importlib.import_module(module), cls)
+    try:
+        return getattr(importlib.import_module(module), cls)
+    except OSError as err:
+        # a shared library the engine needs would not load (numba's LLVM under a low ulimit -v, most often):
+        # a library that cannot be imported, not a file of the user's
+        raise ImportError(f"the {name} engine cannot load: {err}") from err
 
 
 _instances: dict[tuple, Engine] = {}
