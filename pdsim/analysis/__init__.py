@@ -9,7 +9,7 @@
 """
 
 _EXPORTS = {name: "apparent" for name in (
-    "Result", "analyse", "period_fundamentals", "impulse_by_phase", "analysed_indices", "fundamentals",
+    "Result", "analyse", "period_fundamentals", "impulse_by_phase", "analysed_indices", "whole",
     "motion_phase", "Fundamentals")}
 _EXPORTS["Result"] = "result"
 

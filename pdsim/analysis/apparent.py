@@ -73,14 +73,11 @@ def signal(series: TimeSeries, rows: slice, name: str) -> tuple[np.ndarray, np.n
     return series.column(name)[rows], series.column("t_s")[rows], window
 
 
-def fundamentals(series: TimeSeries, rows: slice, omega_rad_s: float) -> Fundamentals:
-    """The Eq. (9)-(10) fundamentals of F and gamma over ``rows`` (whole periods)."""
-
-    def comp(name: str) -> complex:
-        values, t, window = signal(series, rows, name)
-        return fourier.fundamental(values, t, omega_rad_s, window)
-
-    return Fundamentals(force=comp("F_N"), accel=comp("gamma_m_s2"))
+def whole(F_all: np.ndarray, G_all: np.ndarray, config: RunConfig) -> Fundamentals:
+    """The Eq. (9)-(10) fundamentals of F and gamma over the analysed periods: over whole periods, the
+    means of the periods' own (:func:`period_fundamentals`, transient included in ``F_all``, ``G_all``)."""
+    analysed = slice(config.transient, config.transient + config.periods)
+    return Fundamentals(force=complex(F_all[analysed].mean()), accel=complex(G_all[analysed].mean()))
 
 
 def _check_valid(series: TimeSeries, config: RunConfig) -> str:
@@ -130,7 +127,7 @@ def impulse_by_phase(series: TimeSeries, config: RunConfig) -> tuple[np.ndarray,
     config = stopping.analysed(config, series)
     rows = analysed_indices(series, config.transient, config.periods)
     omega = config.omega_rad_s
-    phi_z = fundamentals(series, rows, omega).displacement_phase
+    phi_z = whole(*period_fundamentals(series, config), config).displacement_phase
     phase = motion_phase(series, rows, omega, phi_z) / (2.0 * math.pi)
     return phase, series.fp_N[rows] * series.sample_interval_s
 
@@ -186,10 +183,10 @@ def analyse(
 
     # over whole periods the fundamentals of the run and of its blocks are means of the periods' (Eqs. 9-10)
     F_all, G_all = period_fundamentals(series, config) if periods is None else periods
+    fund = whole(F_all, G_all, config)
+    m = fund.apparent_mass_kg(M)
+    eta = fund.loss_factor
     analysed = slice(config.transient, config.transient + config.periods)
-    whole = Fundamentals(force=complex(F_all[analysed].mean()), accel=complex(G_all[analysed].mean()))
-    m = whole.apparent_mass_kg(M)
-    eta = whole.loss_factor
     per_block = [Fundamentals(force=complex(F.mean()), accel=complex(G.mean()))
                  for F, G in zip(np.array_split(F_all[analysed], config.n_blocks),
                                  np.array_split(G_all[analysed], config.n_blocks))]
@@ -199,11 +196,11 @@ def analyse(
     def stderr(values: np.ndarray) -> float:
         return float(values.std(ddof=1) / math.sqrt(values.size)) if values.size > 1 else nan
 
-    est_m = statistics.estimate(m, statistics.influence_m(F_all, G_all, whole.force, whole.accel), config.transient)
+    est_m = statistics.estimate(m, statistics.influence_m(F_all, G_all, fund.force, fund.accel), config.transient)
     est_eta = statistics.estimate(
-        eta, statistics.influence_eta(F_all, G_all, whole.force, whole.accel, eta), config.transient)
+        eta, statistics.influence_eta(F_all, G_all, fund.force, fund.accel, eta), config.transient)
     m_err, eta_err = est_m.error, est_eta.error
-    Gm = whole.accel
+    Gm = fund.accel
     # A_gamma/g = 2 |G| / g: its per-period influence is 2 Re(conj(G) dG_k) / (|G| g)
     est_accel = statistics.estimate(2 * abs(Gm) / g, 2 * np.real(np.conj(Gm) * (G_all - Gm)) / (abs(Gm) * g),
                                     config.transient)
@@ -215,8 +212,8 @@ def analyse(
         if not est.n_eff >= statistics.N_EFF_MIN:
             notes.append(f"n_eff of {name} is {est.n_eff:.1f} < {statistics.N_EFF_MIN:g}")
     ratio = config.mass_ratio
-    accel_g = fourier.amplitude(whole.accel) / g
-    quarters = _quarter_impulses(series, rows, omega, whole.displacement_phase, config.periods)
+    accel_g = fourier.amplitude(fund.accel) / g
+    quarters = _quarter_impulses(series, rows, omega, fund.displacement_phase, config.periods)
     total = sum(quarters)
 
     result = Result(

@@ -21,16 +21,16 @@ PERIODS_PER_PASS = 256
 """Periods whose fundamentals :func:`per_period` computes in one pass (bounds its temporaries)."""
 
 
-def _weighted(values: np.ndarray, t_s: np.ndarray, omega_rad_s: float, window_s: float | None):
-    """values * e^{-i w t} and the factor a window mean divides by (Eqs. 9-10).
+def _phasors(t_s: np.ndarray, omega_rad_s: float, window_s: float | None):
+    """e^{-i w t} at ``t_s`` and the factor a window mean divides by (Eqs. 9-10).
 
     ``window_s``: None for point samples; the window length for window means over
     (t - window_s, t], whose fundamental is that of the window's centre, damped by sinc(w window / 2).
     """
     if window_s is None:
-        return values * np.exp(-1j * omega_rad_s * t_s), 1.0
+        return np.exp(-1j * omega_rad_s * t_s), 1.0
     centre = t_s - 0.5 * window_s
-    return values * np.exp(-1j * omega_rad_s * centre), np.sinc(0.5 * omega_rad_s * window_s / np.pi)
+    return np.exp(-1j * omega_rad_s * centre), np.sinc(0.5 * omega_rad_s * window_s / np.pi)
 
 
 def fundamental(values: np.ndarray, t_s: np.ndarray, omega_rad_s: float, window_s: float | None = None) -> complex:
@@ -39,8 +39,8 @@ def fundamental(values: np.ndarray, t_s: np.ndarray, omega_rad_s: float, window_
     t = np.asarray(t_s, dtype=float)
     if values.shape != t.shape or values.size == 0:
         raise ValueError("fundamental needs equal, non-empty arrays of values and times")
-    weighted, damping = _weighted(values, t, omega_rad_s, window_s)
-    return complex(np.mean(weighted) / damping)
+    phasor, damping = _phasors(t, omega_rad_s, window_s)
+    return complex(np.mean(values * phasor) / damping)
 
 
 def per_period(values: np.ndarray, t_s: np.ndarray, omega_rad_s: float, samples_per_period: int,
@@ -55,8 +55,7 @@ def per_period(values: np.ndarray, t_s: np.ndarray, omega_rad_s: float, samples_
     series read back from its file must give the run's numbers to the last bit.
     """
     values = np.asarray(values, dtype=float).reshape(-1, samples_per_period)
-    phasor, damping = _weighted(np.ones(samples_per_period), np.asarray(t_s, dtype=float)[:samples_per_period],
-                                omega_rad_s, window_s)
+    phasor, damping = _phasors(np.asarray(t_s, dtype=float)[:samples_per_period], omega_rad_s, window_s)
     out = np.empty(values.shape[0], dtype=complex)
     # a few hundred periods at a time: the products never hold more than that of the series
     for start in range(0, values.shape[0], PERIODS_PER_PASS):
