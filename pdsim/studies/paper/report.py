@@ -120,9 +120,7 @@ def write(study: Study, out_dir: Path) -> tuple[Path, list[Path], list[str], lis
     if skipped:
         parts.append("<p>Not drawn: " + "; ".join(html.escape(s) for s in skipped) + "</p>")
     if caps:
-        parts.append("<h2>Where the seeds' cap bound</h2><p>The ensemble campaigns add seeds at each point until "
-                     "m/m<sub>p</sub> is known to their target from the seeds' spread, or the cap is reached; the "
-                     "points at the cap are quoted with the larger error they stopped at.</p><ul>"
+        parts.append(f"<h2>Where the seeds' cap bound</h2><p>{markup(seed_caps.INTRO)}</p><ul>"
                      + "".join(f"<li>{markup(line)}</li>" for line in caps) + "</ul>")
     if not trust.empty:
         parts.append("<h2>Can a single run's error be trusted?</h2><p>The seed-scatter check on every point with "
@@ -175,10 +173,7 @@ def claims_markdown(found: list[Verdict], prov: dict, own=None, trust=None, caps
                   "Strongest two-factor interactions (largest contrast, Wald test of the pair):", "",
                   _markdown_table(own.interactions) if not own.interactions.empty else "(none)"]
     if caps:
-        lines += ["", "## Where the seeds' cap bound", "",
-                  "The ensemble campaigns add seeds at each point until m/m_p is known to their target from the "
-                  "seeds' spread, or the cap is reached; the points at the cap are quoted with the larger error "
-                  "they stopped at.", ""] + [f"- {line}" for line in caps]
+        lines += ["", "## Where the seeds' cap bound", "", seed_caps.INTRO, ""] + [f"- {line}" for line in caps]
     if trust is not None and not trust.empty:
         lines += ["", "## Can a single run's error be trusted?", "",
                   "Seeds' scatter in units of their own errors, every point of two or more pooled seeds, summed per "

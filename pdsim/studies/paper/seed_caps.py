@@ -15,6 +15,11 @@ from pdsim.studies.paper.figures import LABELS
 from pdsim.studies.paper.study import OWN_SECTION, Study
 
 
+INTRO = ("The ensemble campaigns add seeds at each point until m/m_p is known to their target from the seeds' "
+         "spread, or the cap is reached; the points at the cap are quoted with the larger error they stopped at.")
+"""What the report's section says before its lines."""
+
+
 def lines(study: Study) -> list[str]:
     """One sentence per ensemble campaign of the paper's figures in ``study`` (the factorial's cells
     have their own section, :mod:`.negative_mass`)."""
