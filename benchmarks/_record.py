@@ -13,3 +13,18 @@ def header(benchmark: str) -> dict:
     return {"benchmark": benchmark, "date": datetime.now(timezone.utc).strftime("%Y-%m-%d %H:%M UTC"),
             "machine": {"cpus": os.cpu_count(), "platform": platform.platform(), "python": sys.version.split()[0],
                         "load_before": os.getloadavg()[0]}}
+
+
+def run_child(argv: list[str], env: dict | None = None, cwd=None) -> tuple[int, str, str, float]:
+    """Run a child process to its end: its exit code, stdout, stderr and peak resident memory (MB),
+    read from the kernel as it is reaped (``wait4``), so the figure is the child's own."""
+    import subprocess
+    import tempfile
+
+    with tempfile.TemporaryFile("w+") as out, tempfile.TemporaryFile("w+") as err:
+        child = subprocess.Popen(argv, env=env, cwd=cwd, stdout=out, stderr=err, text=True)
+        _, status, usage = os.wait4(child.pid, 0)
+        child.returncode = os.waitstatus_to_exitcode(status)
+        out.seek(0)
+        err.seek(0)
+        return child.returncode, out.read(), err.read(), usage.ru_maxrss / 1024

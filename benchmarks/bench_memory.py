@@ -17,14 +17,13 @@ from __future__ import annotations
 import argparse
 import json
 import os
-import subprocess
 import sys
 import tempfile
 import time
 from pathlib import Path
 
 sys.path.insert(0, str(Path(__file__).resolve().parent))
-from _record import header  # noqa: E402
+from _record import header, run_child  # noqa: E402
 
 RESULTS = Path(__file__).resolve().parent / "results"
 ROOT = Path(__file__).resolve().parent.parent
@@ -46,18 +45,12 @@ def measure(package: Path, argv: list[str]) -> dict:
     """Peak RSS (MB) and wall time of one `pdsim run` in a fresh process using ``package``'s pdsim."""
     env = dict(os.environ, PYTHONPATH=str(package))
     start = time.monotonic()
-    with tempfile.TemporaryFile("w+") as log:
-        # run from the package's own folder: `python -c` puts the working directory first on the path
-        child = subprocess.Popen([sys.executable, "-c", CHILD, *argv], env=env, cwd=package,
-                                 stdout=subprocess.DEVNULL, stderr=log, text=True)
-        _, status, usage = os.wait4(child.pid, 0)  # reaped here, with its own peak
-        child.returncode = os.waitstatus_to_exitcode(status)
-        log.seek(0)
-        stderr = log.read()
-    if child.returncode != 0:
+    # run from the package's own folder: `python -c` puts the working directory first on the path
+    code, _, stderr, peak_mb = run_child([sys.executable, "-c", CHILD, *argv], env=env, cwd=package)
+    if code != 0:
         raise SystemExit(f"pdsim run failed ({package}):\n{stderr[-2000:]}")
     modules = next((json.loads(line[8:]) for line in stderr.splitlines() if line.startswith("MODULES ")), [])
-    return {"peak_mb": usage.ru_maxrss / 1024, "wall_s": time.monotonic() - start, "heavy_modules": modules}
+    return {"peak_mb": peak_mb, "wall_s": time.monotonic() - start, "heavy_modules": modules}
 
 
 def main(argv=None) -> int:

@@ -60,7 +60,8 @@ def run_local(records: list[RunRecord], command: dict, events, workers: int) -> 
                 if worker.record is None and waiting:
                     _assign(worker, waiting.pop(0), events)
             while waiting and len(pool) < workers:
-                worker = _start(command, answers, waiting[0].path.parent.parent / WORKERS_LOG)
+                worker = _start(command, answers, waiting[0].path.parent.parent / WORKERS_LOG,
+                                min(workers, len(records)))
                 pool.append(worker)
                 _assign(worker, waiting.pop(0), events)
             try:
@@ -81,12 +82,23 @@ def run_local(records: list[RunRecord], command: dict, events, workers: int) -> 
         raise
 
 
-def _start(command: dict, answers: queues.Queue, log_path: Path) -> _Worker:
+def worker_environment(workers: int) -> dict[str, str]:
+    """A worker's environment: the machine's cores shared among the workers, for the native engine's
+    parallel loops of big beds (numba's ``NUMBA_NUM_THREADS``, unless the user set it)."""
+    env = dict(os.environ)
+    if "NUMBA_NUM_THREADS" not in env:
+        cores = len(os.sched_getaffinity(0)) if hasattr(os, "sched_getaffinity") else (os.cpu_count() or 1)
+        env["NUMBA_NUM_THREADS"] = str(max(1, cores // max(1, workers)))
+    return env
+
+
+def _start(command: dict, answers: queues.Queue, log_path: Path, workers: int) -> _Worker:
     argv = [sys.executable, "-m", "pdsim.campaign.worker", "--serve",
             "--parent", str(os.getpid()), "--command", json.dumps(command)]
     with open(log_path, "ab") as log:
         proc = subprocess.Popen(argv, stdin=subprocess.PIPE, stdout=subprocess.PIPE, stderr=log,
-                                start_new_session=True, cwd=os.getcwd(), text=True, bufsize=1)
+                                start_new_session=True, cwd=os.getcwd(), text=True, bufsize=1,
+                                env=worker_environment(workers))
     worker = _Worker(proc)
     worker.reader = threading.Thread(target=_read_answers, args=(worker, answers), daemon=True)
     worker.reader.start()

@@ -127,7 +127,8 @@ def check_engines(campaign: Campaign, planned: list[Planned]) -> None:
     for name in sorted({p.point.config.engine for p in planned}):
         engine = engine_for(campaign, name)
         engine.check()
-        engine.warm_up(lambda text: print(f"pdsim: {text}", file=sys.stderr, flush=True), load=False)
+        engine.warm_up(lambda text: print(f"pdsim: {text}", file=sys.stderr, flush=True), load=False,
+                       configs=[p.point.config for p in planned if p.point.config.engine == name])
 
 
 @dataclass

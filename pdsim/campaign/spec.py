@@ -242,6 +242,8 @@ def _profile(path: Path, name: str, table) -> dict:
         engines.get(name, **table)
     except TypeError as err:
         raise CampaignError(path, name, f"not a profile of the {name} engine ({err})") from None
+    except ConfigError as err:
+        raise CampaignError(path, f"{name}.{err.parameter}", err.reason) from None
     return dict(table)
 
 

@@ -55,7 +55,7 @@ def command(args: argparse.Namespace) -> int:
               "docs/statistics.md", file=sys.stderr)
     if not args.quiet:
         for name in names:
-            engines.get(name).warm_up(say)
+            engines.get(name).warm_up(say, configs=[config])
     workdir = Path(args.workdir) if args.workdir else Path("runs") / time.strftime(
         f"crossval-{config.confinement}-{config.frequency_hz:g}hz-%Y%m%d-%H%M%S"
     )

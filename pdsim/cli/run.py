@@ -34,11 +34,21 @@ def configure(parser: argparse.ArgumentParser) -> None:
                         "for ParaView (bed.pvd) and OVITO (particles.dump); off by default")
     parser.add_argument("--force-dump", action="store_true", help="write particle output beyond 20,000 frames "
                         "or 2 GB (refused without it)")
+    parser.add_argument("--threads", type=whole, default=None, help="native engine: cores a bed of 20,000 spheres "
+                        "or more may use (default all; the numbers are the same on any count)")
     parser.set_defaults(func=command)
 
 
-def command(args: argparse.Namespace) -> int:
+def engine_of(config, args):
+    """The run's engine, given the options that are the engine's (``--threads``: the native engine's)."""
     from pdsim import engines
+
+    if args.threads is not None and config.engine != "native":
+        raise ConfigError("--threads", f"is for the native engine, not {config.engine}")
+    return engines.get(config.engine, threads=args.threads) if args.threads else engines.get(config.engine)
+
+
+def command(args: argparse.Namespace) -> int:
     from pdsim.cli import plot
     from pdsim.cli.options import config_from_args
     from pdsim.rundir.layout import RunDir
@@ -58,9 +68,9 @@ def command(args: argparse.Namespace) -> int:
     plot_path = writable_file(plot.target(args.plot), "--plot") if args.plot else None
     # everything that can refuse the runs, before any starts (and before a long compile)
     engine, runs = prepare(config, args.workdir, seeds=args.seeds, overwrite=args.overwrite,
-                           engine=engines.get(config.engine), dump_every=args.dump_every, force_dump=args.force_dump,
+                           engine=engine_of(config, args), dump_every=args.dump_every, force_dump=args.force_dump,
                            words=_flags())
-    engine.warm_up(None if args.quiet else say)
+    engine.warm_up(None if args.quiet else say, configs=[c for c, _ in runs])
     results = [_one_run(c, d, engine, args) for c, d in runs]
     out = human(args.json)
     for result in results:
@@ -88,15 +98,14 @@ def seeds_count(text: str):
 
 def _ensemble(config, args) -> int:
     """``--seeds auto``: seeds added until the target error is met (:func:`pdsim.run.run_ensemble`)."""
-    from pdsim import engines
     from pdsim.run import ensemble_target, pooled, prepare, run_ensemble
 
     if args.plot or args.dump_every:
         raise ConfigError("--plot" if args.plot else "--dump-every", "is for one run; not with --seeds auto")
     target = ensemble_target(config, args.max_seeds, _flags())
     engine, runs = prepare(config, args.workdir, seeds=target.min_seeds, overwrite=args.overwrite,
-                           engine=engines.get(config.engine), words=_flags(), ensemble=True)
-    engine.warm_up(None if args.quiet else say)
+                           engine=engine_of(config, args), words=_flags(), ensemble=True)
+    engine.warm_up(None if args.quiet else say, configs=[config])
     out = human(args.json)
     say(f"ensemble: seeds from {config.seed} until m/m_p is known to ± {target.error:g} from at least "
         f"{target.min_seeds} steady seeds, at most {target.max_seeds}, one after another")

@@ -52,10 +52,11 @@ class Engine(Protocol):
     def stop_all(self) -> None:
         """Stop every run of this engine that this process has going (from any thread): they fail as stopped."""
 
-    def warm_up(self, say=None, load: bool = True) -> None:
+    def warm_up(self, say=None, load: bool = True, configs=()) -> None:
         """Prepare what the first run would otherwise wait for (compiling); ``say(text)`` is told first
         when that takes long, so that nothing waits silently. ``load=False``: the runs go to other
-        processes, so only make sure the compiled code exists, without loading it here."""
+        processes, so only make sure the compiled code exists, without loading it here. ``configs``:
+        the runs to come, when what they need depends on them."""
 
     def check(self) -> None:
         """Raise :class:`~pdsim.errors.EngineNotFound` with an install hint if the engine cannot run here."""

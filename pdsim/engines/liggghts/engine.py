@@ -135,7 +135,7 @@ class LiggghtsEngine:
     def stop_all(self) -> None:
         stop_all()
 
-    def warm_up(self, say=None, load: bool = True) -> None:
+    def warm_up(self, say=None, load: bool = True, configs=()) -> None:
         pass  # a binary: nothing to prepare
 
     def __init__(self, binary: str | None = None, launcher: str | None = None):

@@ -12,6 +12,8 @@ part of ``wall_s``.
 from __future__ import annotations
 
 import logging
+import os
+import threading
 import time
 from dataclasses import dataclass
 from pathlib import Path
@@ -35,10 +37,17 @@ PROGRESS_UPDATES = 200
 MIN_CHUNK_STEPS = 20_000
 """Fewest steps per call into the kernel: each call unpacks its arguments (tens of microseconds),
 which would be a tenth of the cost of a short run of a 15-sphere column in 200 chunks."""
+BLOCKED_MIN_SPHERES = 20_000
+"""From this many spheres (not in the strict 1D column) a run given more than one thread takes the
+blocked path (:func:`pdsim.engines.native.kernels.advance_blocked`): the same numbers on several cores.
+The smallest bed measured where two threads pay: 1.14x in flight and 1.23x at rest at 20,000 spheres,
+1.3x at 100,000; at 2,000 and 5,000 spheres they cost 15-60 % more than one, the parallel loops'
+starts and the cut's bookkeeping outweighing the split work (benchmarks/bench_size.py, 2026-12-17)."""
 CODE = ("kernels.py", "engine.py", "params.py")
 """The modules whose code decides what the native engine computes (their digest ignores comments)."""
 
 _compile_s: float | None = None
+_blocked_s: float | None = None
 
 
 @dataclass
@@ -57,6 +66,9 @@ class State:
     after: np.ndarray
     cell_of: np.ndarray
     box: np.ndarray
+    blocked: tuple = ()
+    """The blocked path's workspaces (pair slots and flags, the pairs' index, the blocks' extents, the
+    faces touched and their forces); empty for the serial path."""
 
     @classmethod
     def at_rest(cls, problem: params.Problem) -> "State":
@@ -82,12 +94,22 @@ class State:
                                drive.z0, 0.0, 0.0, problem.spheres, problem.pair, problem.wall, problem.walls)
         return state
 
+    def block(self, parts: int) -> None:
+        """Give the state the blocked path's workspaces, for ``parts`` parts (one per thread)."""
+        n, capacity = len(self.x), len(self.pairs)
+        index = lambda size: np.zeros(size, dtype=np.int64)  # noqa: E731
+        self.blocked = (index(parts + 1), index(parts + 1), index(capacity), index(parts + 1), index(n),
+                        np.zeros((parts, kernels.EXTENT_SIZE)), index(n), np.zeros((n, 5)),
+                        np.zeros(parts, dtype=np.bool_))
+
     def advance(self, problem, first_step, n_steps, driving, samples, row) -> int:
         """Run the kernel; returns the next sample row (-1: the pair list overflowed)."""
-        return kernels.advance(
-            first_step, n_steps, driving, self.x, self.v, self.w, self.f, self.tq, self.active, self.x_ref,
-            self.pairs, self.head, self.after, self.cell_of, self.box, samples, row, *problem.arguments,
-        )
+        arrays = (self.x, self.v, self.w, self.f, self.tq, self.active, self.x_ref, self.pairs, self.head,
+                  self.after, self.cell_of, self.box, samples, row)
+        if not self.blocked:
+            return kernels.advance(first_step, n_steps, driving, *arrays, *problem.arguments)
+        with _PARALLEL:
+            return kernels.advance_blocked(first_step, n_steps, driving, *arrays, *self.blocked, *problem.arguments)
 
     def start_drive(self, problem) -> None:
         kernels.start_drive(self.x, self.v, self.w, self.f, self.tq, self.active, self.pairs, self.box,
@@ -102,25 +124,65 @@ class State:
         return bool(np.isfinite(self.x[self.active]).all() and np.isfinite(self.box).all())
 
 
+if not os.environ.get("NUMBA_THREADING_LAYER") and not os.environ.get("NUMBA_THREADING_LAYER_PRIORITY"):
+    # before any parallel loop starts: GNU OpenMP starts one in ~5 us here, Debian's TBB 2021.8 took ~300 us
+    # (2026-12-17, /tmp timing of a 20,000-element loop on 2 threads)
+    numba.config.THREADING_LAYER_PRIORITY = ["omp", "tbb", "workqueue"]
+
+_PARALLEL = threading.Lock()
+"""One blocked run at a time in a process: numba's fallback threading layer (workqueue) cannot run two
+parallel loops at once, and two runs sharing the cores gain nothing."""
+
+
+def _thread_count(value) -> int:
+    text = str(value).strip()
+    if isinstance(value, bool) or not text.isdigit() or int(text) < 1:
+        from pdsim.errors import ConfigError
+
+        raise ConfigError("threads", f"must be a whole number of at least 1, not {value!r}")
+    return int(text)
+
+
+def use_threads(threads: int | None) -> int:
+    """Sets numba's thread count for this thread's parallel loops; returns it. None: every core numba
+    may use (``NUMBA_NUM_THREADS``, by default the machine's cores); more is capped there."""
+    most = numba.config.NUMBA_NUM_THREADS
+    count = most if threads is None else max(1, min(int(threads), most))
+    numba.set_num_threads(count)
+    return count
+
+
 COMPILE_NOTE = "compiling the native kernels (first run only, about 15-30 s; later runs load them from numba's cache)"
 
 
-def kernels_cached() -> bool | None:
-    """Whether numba's on-disk cache holds the kernels for this code and this numba (None: cannot tell).
+SERIAL_KERNELS = ("advance", "build_pairs", "compute_forces", "start_drive")
+BLOCKED_KERNELS = ("advance_blocked", "split_pairs", "_blocked_kick_drift", "_blocked_forces")
+
+
+def kernels_cached(names=SERIAL_KERNELS) -> bool | None:
+    """Whether numba's on-disk cache holds these kernels for this code and this numba (None: cannot tell).
 
     Reads numba's own index of each entry kernel, which it empties when the source file changed."""
     try:
-        return all(bool(fn._cache._cache_file._load_index())
-                   for fn in (kernels.advance, kernels.build_pairs, kernels.compute_forces, kernels.start_drive))
+        return all(bool(getattr(kernels, name)._cache._cache_file._load_index()) for name in names)
     except Exception:  # numba's internals moved: say nothing rather than something wrong
         return None
 
 
-def warm_up(say=None) -> float:
-    """Compile the kernels (or load them) now; ``say`` is told first when they must be compiled."""
-    if _compile_s is None and say is not None and kernels_cached() is False:
+def warm_up(say=None, blocked: bool = False) -> float:
+    """Compile the kernels (or load them) now; ``say`` is told first when they must be compiled.
+    ``blocked``: the blocked path's kernels too (a big bed on several threads)."""
+    names = SERIAL_KERNELS + (BLOCKED_KERNELS if blocked else ())
+    if say is not None and kernels_cached(names) is False and (_compile_s is None or blocked and _blocked_s is None):
         say(COMPILE_NOTE)
-    return compile_seconds()
+    seconds = compile_seconds()
+    return seconds + (blocked_compile_seconds() if blocked else 0.0)
+
+
+def _tiny(confinement: str) -> params.Problem:
+    config = RunConfig(confinement=confinement, frequency_hz=160.0, accel_g=2.0, particles=2, periods=1,
+                       samples_per_period=8, settle_s=0.0)
+    return params.build(build.setup(config))
 
 
 def compile_seconds() -> float:
@@ -128,9 +190,7 @@ def compile_seconds() -> float:
     global _compile_s
     if _compile_s is None:
         start = time.monotonic()
-        tiny = RunConfig(confinement="q1d", frequency_hz=160.0, accel_g=2.0, particles=2, periods=1,
-                         samples_per_period=8, settle_s=0.0)
-        problem = params.build(build.setup(tiny))
+        problem = _tiny("q1d")
         state = State.at_rest(problem)
         samples = np.zeros((2, len(SAMPLE_FIELDS)))
         state.advance(problem, 0, 2, False, samples, 0)
@@ -139,6 +199,20 @@ def compile_seconds() -> float:
         _compile_s = time.monotonic() - start
         log.info("native kernels ready in %.2f s (compiled or loaded from numba's cache)", _compile_s)
     return _compile_s
+
+
+def blocked_compile_seconds() -> float:
+    """:func:`compile_seconds` for the blocked path's kernels."""
+    global _blocked_s
+    if _blocked_s is None:
+        start = time.monotonic()
+        problem = _tiny("3d")
+        state = State.at_rest(problem)
+        state.block(2)
+        state.advance(problem, 0, 2, False, np.zeros((2, len(SAMPLE_FIELDS))), 0)
+        _blocked_s = time.monotonic() - start
+        log.info("native blocked kernels ready in %.2f s", _blocked_s)
+    return _blocked_s
 
 
 def _phase(state, problem, first_step, n_steps, driving, samples, progress, total, clock, chunk, run_dir, row=0,
@@ -187,12 +261,23 @@ class NativeEngine:
     name = "native"
     stops_early = True
 
+    def __init__(self, threads: int | str | None = None):
+        """``threads``: cores a big bed's run may use (see :func:`use_threads`; a campaign profile gives
+        it as a string); the numbers do not depend on it."""
+        self.threads = None if threads is None else _thread_count(threads)
+
     def stop_all(self) -> None:
         pass  # a native run in another thread stops at its next chunk, when its progress callback raises
 
-    def warm_up(self, say=None, load: bool = True) -> None:
-        if load or not kernels_cached():
-            warm_up(say)
+    def warm_up(self, say=None, load: bool = True, configs=()) -> None:
+        blocked = any(self.blocked_for(c) for c in configs)
+        if load or not kernels_cached(SERIAL_KERNELS + (BLOCKED_KERNELS if blocked else ())):
+            warm_up(say, blocked)
+
+    def blocked_for(self, config: RunConfig) -> bool:
+        """Whether a run of ``config`` takes the blocked path here."""
+        threads = numba.config.NUMBA_NUM_THREADS if self.threads is None else self.threads
+        return threads > 1 and not config.strict_1d and config.n_particles >= BLOCKED_MIN_SPHERES
 
     def check(self) -> None:
         pass  # numba is a dependency of pdsim: if pdsim imports, the engine runs
@@ -209,16 +294,17 @@ class NativeEngine:
 
     def run(self, setup: build.Setup, run_dir: RunDir, progress: ProgressFn | None = None,
             stop=None, frames=None) -> EngineOutput:
-        return run(setup, run_dir, progress, stop, frames)
+        return run(setup, run_dir, progress, stop, frames, self.threads)
 
 
 def run(setup: build.Setup, run_dir: RunDir, progress: ProgressFn | None = None, stop=None,
-        frames=None) -> EngineOutput:
+        frames=None, threads: int | None = None) -> EngineOutput:
     """Settle, drive, and build the series from the kernel's samples; ``native.log`` says how it went.
 
     With a ``stop`` rule (:class:`pdsim.analysis.adaptive.StopRule`) the drive goes in pieces of whole
     periods, and ends where the rule says, at most at the time grid's last period. ``frames``
     (a :class:`~pdsim.rundir.frames.Recorder`) collects the spheres on its steps of the drive.
+    ``threads``: see :func:`use_threads`; a big bed on several threads takes the blocked path.
     """
     run_dir.prepare({})
     compile_s = compile_seconds()
@@ -241,8 +327,13 @@ def run(setup: build.Setup, run_dir: RunDir, progress: ProgressFn | None = None,
         atomic_write_text(run_dir.native_log, "\n".join(lines) + "\n")
 
     clock = time.monotonic()
-    note(f"settling: {grid.settle_steps} steps")
     state = State.at_rest(problem)
+    threads = use_threads(threads)
+    if threads > 1 and not problem.spheres.strict_1d and len(problem.positions) >= BLOCKED_MIN_SPHERES:
+        blocked_compile_seconds()
+        state.block(threads)
+        note(f"blocked path: the spheres' work in parallel loops on {threads} threads")
+    note(f"settling: {grid.settle_steps} steps")
     _, settle_s, _ = _phase(state, problem, 0, grid.settle_steps, False, samples, progress, total, clock, chunk,
                             run_dir)
     settle_ke = state.kinetic_energy_J(problem.spheres.mass)
@@ -273,7 +364,8 @@ def run(setup: build.Setup, run_dir: RunDir, progress: ProgressFn | None = None,
     samples = samples[:rows]
     wall = time.monotonic() - clock
     note(f"drive done in {drive_s:.3g} s ({drive_cpu_s:.3g} s CPU in the kernel), "
-         f"{int(state.box[kernels.REBUILDS])} neighbour-list builds")
+         f"{int(state.box[kernels.REBUILDS])} neighbour-list builds"
+         + (f"; numba's {numba.threading_layer()} threading layer" if state.blocked else ""))
     columns = dict(zip(SAMPLE_FIELDS, samples.T))  # views: the series' frame copies them once
     timings = {"compile_s": compile_s, "loop_s": [settle_s, drive_s], "drive_cpu_s": drive_cpu_s}
     meta = {"settle_ke_J": settle_ke, **timings}

@@ -23,6 +23,11 @@ EQUIVALENT = {
     # warm_up(load=False): a campaign's runner no longer loads kernels its workers will load; the
     # kernels and what a run computes are unchanged (test_native_identity)
     "aeba2694b0106ead": "906a746f9dd71df7",
+    # the blocked path for big beds on several threads, which computes the serial path's numbers bit for
+    # bit (test_native_blocked); the serial path's step in helpers both paths share, and numpy's error
+    # model (a division by zero gives inf, which the engine's finiteness check reports, where it raised),
+    # with the same numbers (test_native_identity)
+    "af05607164653e98": "aeba2694b0106ead",
 }
 """digest -> the earlier digest whose numbers it reproduces (the key a run keeps)."""
 

@@ -35,7 +35,7 @@ from __future__ import annotations
 import math
 
 import numpy as np
-from numba import njit
+from numba import njit, prange
 
 # indices into the ``box`` state array (layout only)
 Z_BOX, V_BOX, Z_MASS, V_MASS, F_MASS, FP_PREV, WIN_FLOOR, WIN_WALL, REBUILDS, N_PAIRS = range(10)
@@ -65,7 +65,7 @@ def pair_capacity(n: int) -> int:
 # force loop ten times slower than the arithmetic in it.
 
 
-@njit(cache=True, _nrt=False)
+@njit(cache=True, error_model="numpy", _nrt=False)
 def _normal_force(contact, overlap, vn):
     """Eq. (6) as LIGGGHTS's hertz/stiffness computes it: F_n = k_n a^3/2 - gamma_n sqrt(a) v_n.
 
@@ -80,7 +80,7 @@ def _normal_force(contact, overlap, vn):
     return fn, root
 
 
-@njit(cache=True, _nrt=False)
+@njit(cache=True, error_model="numpy", _nrt=False)
 def _contact(ex, ey, ez, overlap, vrx, vry, vrz, sx, sy, sz, contact):
     """Eqs. (6)-(7) for one contact, as LIGGGHTS's hertz/stiffness + tangential no_history compute it.
 
@@ -115,48 +115,58 @@ def _contact(ex, ey, ez, overlap, vrx, vry, vrz, sx, sy, sz, contact):
     return (fn * ex + ftx, fn * ey + fty, fn * ez + ftz, ey * ftz - ez * fty, ez * ftx - ex * ftz, ex * fty - ey * ftx)
 
 
-@njit(cache=True, _nrt=False)
+@njit(cache=True, error_model="numpy", _nrt=False, inline="always")
+def _pair(i, j, x, v, w, radius, contact):
+    """Eqs. (6)-(7) between spheres i and j: whether they touch, the force on i (on j the opposite) and
+    the torque each takes from it (the same for two equal spheres); normal from j to i."""
+    radsum = 2.0 * radius
+    dx = x[i, 0] - x[j, 0]
+    dy = x[i, 1] - x[j, 1]
+    dz = x[i, 2] - x[j, 2]
+    rsq = dx * dx + dy * dy + dz * dz
+    if rsq >= radsum * radsum:
+        return False, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0
+    r = math.sqrt(rsq)
+    rinv = 1.0 / r  # as LIGGGHTS: the normal is delta * (1/r)
+    overlap = radsum - r
+    arm = radius - 0.5 * overlap
+    fx, fy, fz, cx, cy, cz = _contact(
+        dx * rinv, dy * rinv, dz * rinv, overlap,
+        v[i, 0] - v[j, 0], v[i, 1] - v[j, 1], v[i, 2] - v[j, 2],
+        arm * (w[i, 0] + w[j, 0]), arm * (w[i, 1] + w[j, 1]), arm * (w[i, 2] + w[j, 2]),
+        contact,
+    )
+    # i's contact point is at -arm e with F_t, j's at +arm e with -F_t: the same torque
+    return True, fx, fy, fz, -arm * cx, -arm * cy, -arm * cz
+
+
+@njit(cache=True, error_model="numpy", _nrt=False)
 def _pair_forces(x, v, w, f, tq, active, pairs, n_pairs, radius, contact):
-    """Eqs. (6)-(7) for every listed pair in contact; normal from j to i, torque at the contact point.
+    """Eqs. (6)-(7) for every listed pair in contact, summed onto both spheres in list order.
 
     The list holds active spheres only: it is rebuilt in the step a sphere is deleted, before the forces.
     """
-    radsum = 2.0 * radius
     for p in range(n_pairs):
         i = pairs[p, 0]
         j = pairs[p, 1]
-        dx = x[i, 0] - x[j, 0]
-        dy = x[i, 1] - x[j, 1]
-        dz = x[i, 2] - x[j, 2]
-        rsq = dx * dx + dy * dy + dz * dz
-        if rsq >= radsum * radsum:
+        touch, fx, fy, fz, tx, ty, tz = _pair(i, j, x, v, w, radius, contact)
+        if not touch:
             continue
-        r = math.sqrt(rsq)
-        rinv = 1.0 / r  # as LIGGGHTS: the normal is delta * (1/r)
-        overlap = radsum - r
-        arm = radius - 0.5 * overlap
-        fx, fy, fz, cx, cy, cz = _contact(
-            dx * rinv, dy * rinv, dz * rinv, overlap,
-            v[i, 0] - v[j, 0], v[i, 1] - v[j, 1], v[i, 2] - v[j, 2],
-            arm * (w[i, 0] + w[j, 0]), arm * (w[i, 1] + w[j, 1]), arm * (w[i, 2] + w[j, 2]),
-            contact,
-        )
         f[i, 0] += fx
         f[i, 1] += fy
         f[i, 2] += fz
         f[j, 0] -= fx
         f[j, 1] -= fy
         f[j, 2] -= fz
-        # i's contact point is at -arm e with F_t, j's at +arm e with -F_t: the same torque
-        tq[i, 0] -= arm * cx
-        tq[i, 1] -= arm * cy
-        tq[i, 2] -= arm * cz
-        tq[j, 0] -= arm * cx
-        tq[j, 1] -= arm * cy
-        tq[j, 2] -= arm * cz
+        tq[i, 0] += tx
+        tq[i, 1] += ty
+        tq[i, 2] += tz
+        tq[j, 0] += tx
+        tq[j, 1] += ty
+        tq[j, 2] += tz
 
 
-@njit(cache=True, _nrt=False)
+@njit(cache=True, error_model="numpy", _nrt=False)
 def _wall(axis, distance, radius, vx, vy, vz, wx, wy, wz, contact):
     """Eqs. (6)-(7) between a sphere and a planar wall normal to ``axis`` at signed ``distance``.
 
@@ -176,7 +186,7 @@ def _wall(axis, distance, radius, vx, vy, vz, wx, wy, wz, contact):
     return fx, fy, fz, -arm * cx, -arm * cy, -arm * cz
 
 
-@njit(cache=True, _nrt=False)
+@njit(cache=True, error_model="numpy", _nrt=False)
 def _forces_1d(x, v, f, active, pairs, n_pairs, z_box, v_box, drag, spheres, pp, pw):
     """:func:`compute_forces` for the strict 1D column: the same numbers, fewer operations.
 
@@ -222,7 +232,88 @@ def _forces_1d(x, v, f, active, pairs, n_pairs, z_box, v_box, drag, spheres, pp,
     return fp_floor, 0.0
 
 
-@njit(cache=True, _nrt=False, inline="always")
+@njit(cache=True, error_model="numpy", _nrt=False, inline="always")
+def _sphere_walls(i, x, v, w, f, tq, z_box, v_box, drag, spheres, pw, walls):
+    """Adds the walls, gravity and the settling drag to sphere i's pair forces in f[i], tq[i].
+
+    Returns which faces it touches (bit k: face k; 0 the floor, 1-4 the lateral walls in LIGGGHTS's
+    mesh order) and each face's vertical force on the sphere, which the box feels with the other sign.
+    """
+    r = spheres.radius
+    width_x, width_y, height = walls.width_x, walls.width_y, walls.height
+    mask = 0
+    a0 = a1 = a2 = a3 = a4 = 0.0
+    px, py, pz = x[i, 0], x[i, 1], x[i, 2] - z_box
+    # a sphere reaches a lateral wall only within r of it: one test skips all four for most
+    lateral = (walls.lateral and 0.0 <= pz <= height
+               and min(px, width_x - px, py, width_y - py) < r)
+    if lateral or abs(pz) < r:
+        vx, vy, vz = v[i, 0], v[i, 1], v[i, 2] - v_box
+        wx, wy, wz = w[i, 0], w[i, 1], w[i, 2]
+        inside_x = 0.0 <= px <= width_x
+        inside_y = 0.0 <= py <= width_y
+        # sums in LIGGGHTS's order: pair forces, then floor and walls (fix wall/gran), then gravity
+        fx, fy, fz, cx, cy, cz = f[i, 0], f[i, 1], f[i, 2], tq[i, 0], tq[i, 1], tq[i, 2]
+        for face in range(5 if lateral else 1):
+            if face == 0:
+                axis, dist, reach = 2, pz, inside_x and inside_y
+            elif face < 3:
+                axis, dist, reach = 0, (px if face == 1 else px - width_x), inside_y
+            else:
+                axis, dist, reach = 1, (py if face == 3 else py - width_y), inside_x
+            if not (reach and abs(dist) < r):
+                continue
+            ax, ay, az, bx, by, bz = _wall(axis, dist, r, vx, vy, vz, wx, wy, wz, pw)
+            fx += ax
+            fy += ay
+            fz += az
+            cx += bx
+            cy += by
+            cz += bz
+            mask |= 1 << face
+            if face == 0:
+                a0 = az
+            elif face == 1:
+                a1 = az
+            elif face == 2:
+                a2 = az
+            elif face == 3:
+                a3 = az
+            else:
+                a4 = az
+        f[i, 0] = fx
+        f[i, 1] = fy
+        f[i, 2] = fz
+        tq[i, 0] = cx
+        tq[i, 1] = cy
+        tq[i, 2] = cz
+    f[i, 2] -= spheres.mass * spheres.gravity
+    if drag != 0.0:
+        # the settling drag comes last in the deck, on the lab velocity
+        f[i, 0] -= drag * v[i, 0]
+        f[i, 1] -= drag * v[i, 1]
+        f[i, 2] -= drag * v[i, 2]
+    return mask, a0, a1, a2, a3, a4
+
+
+@njit(cache=True, error_model="numpy", _nrt=False, inline="always")
+def _box_share(fp_floor, fp_wall, mask, a0, a1, a2, a3, a4):
+    """Adds one sphere's face forces (see :func:`_sphere_walls`) to the box's: face by face, so that
+    both paths sum them in the same order (sphere by sphere, floor apart from the walls)."""
+    if mask & 1:
+        fp_floor -= a0
+    if mask & 2:
+        fp_wall -= a1
+    if mask & 4:
+        fp_wall -= a2
+    if mask & 8:
+        fp_wall -= a3
+    if mask & 16:
+        fp_wall -= a4
+    return fp_floor, fp_wall
+
+
+@njit(cache=True, error_model="numpy", _nrt=False, inline="always")
 def compute_forces(x, v, w, f, tq, active, pairs, n_pairs, z_box, v_box, drag, spheres, pp, pw, walls):
     """All forces and torques on the spheres; returns (F_p floor, F_p walls), the vertical
     forces *on the box by the spheres* (negative when the spheres push down).
@@ -245,62 +336,18 @@ def compute_forces(x, v, w, f, tq, active, pairs, n_pairs, z_box, v_box, drag, s
     _pair_forces(x, v, w, f, tq, active, pairs, n_pairs, r, pp)
     fp_floor = 0.0
     fp_wall = 0.0
-    width_x, width_y, height = walls.width_x, walls.width_y, walls.height
-    weight = spheres.mass * spheres.gravity
     for i in range(n):
         if not active[i]:
             continue
-        px, py, pz = x[i, 0], x[i, 1], x[i, 2] - z_box
-        # a sphere reaches a lateral wall only within r of it: one test skips all four for most
-        lateral = (walls.lateral and 0.0 <= pz <= height
-                   and min(px, width_x - px, py, width_y - py) < r)
-        if lateral or abs(pz) < r:
-            vx, vy, vz = v[i, 0], v[i, 1], v[i, 2] - v_box
-            wx, wy, wz = w[i, 0], w[i, 1], w[i, 2]
-            inside_x = 0.0 <= px <= width_x
-            inside_y = 0.0 <= py <= width_y
-            # sums in LIGGGHTS's order: pair forces, then floor and walls (fix wall/gran), then gravity
-            fx, fy, fz, cx, cy, cz = f[i, 0], f[i, 1], f[i, 2], tq[i, 0], tq[i, 1], tq[i, 2]
-            # face 0 the floor, then the four lateral walls (LIGGGHTS's mesh order)
-            for face in range(5 if lateral else 1):
-                if face == 0:
-                    axis, dist, reach = 2, pz, inside_x and inside_y
-                elif face < 3:
-                    axis, dist, reach = 0, (px if face == 1 else px - width_x), inside_y
-                else:
-                    axis, dist, reach = 1, (py if face == 3 else py - width_y), inside_x
-                if not (reach and abs(dist) < r):
-                    continue
-                ax, ay, az, bx, by, bz = _wall(axis, dist, r, vx, vy, vz, wx, wy, wz, pw)
-                fx += ax
-                fy += ay
-                fz += az
-                cx += bx
-                cy += by
-                cz += bz
-                if face == 0:
-                    fp_floor -= az
-                else:
-                    fp_wall -= az
-            f[i, 0] = fx
-            f[i, 1] = fy
-            f[i, 2] = fz
-            tq[i, 0] = cx
-            tq[i, 1] = cy
-            tq[i, 2] = cz
-        f[i, 2] -= weight
-        if drag != 0.0:
-            # the settling drag comes last in the deck, on the lab velocity
-            f[i, 0] -= drag * v[i, 0]
-            f[i, 1] -= drag * v[i, 1]
-            f[i, 2] -= drag * v[i, 2]
+        mask, a0, a1, a2, a3, a4 = _sphere_walls(i, x, v, w, f, tq, z_box, v_box, drag, spheres, pw, walls)
+        fp_floor, fp_wall = _box_share(fp_floor, fp_wall, mask, a0, a1, a2, a3, a4)
     return fp_floor, fp_wall
 
 
 # -- neighbour list ---------------------------------------------------------------
 
 
-@njit(cache=True, _nrt=False)
+@njit(cache=True, error_model="numpy", _nrt=False)
 def build_pairs(x, active, cutoff, pairs, head, after, cell_of):
     """Verlet list: every pair (i < j) of active spheres closer than ``cutoff``, found with a cell list.
 
@@ -372,13 +419,13 @@ def build_pairs(x, active, cutoff, pairs, head, after, cell_of):
 # -- time stepping ----------------------------------------------------------------
 
 
-@njit(cache=True, _nrt=False)
+@njit(cache=True, error_model="numpy", _nrt=False)
 def _drive_phase(k, drive):
     """w t at the k-th step of a period: t is reduced to one period before the trigonometry."""
     return 2.0 * math.pi * k / drive.steps_per_period
 
 
-@njit(cache=True, _nrt=False)
+@njit(cache=True, error_model="numpy", _nrt=False)
 def spring_force(cos_wt, sin_wt, z, zdot, drive):
     """Eq. (2): F = K (u - z) + C (u' - z'), u = U cos(w t), given cos(w t) and sin(w t)."""
     u = drive.amplitude * cos_wt
@@ -386,7 +433,7 @@ def spring_force(cos_wt, sin_wt, z, zdot, drive):
     return drive.stiffness * (u - z) + drive.damping * (udot - zdot)
 
 
-@njit(cache=True, _nrt=False)
+@njit(cache=True, error_model="numpy", _nrt=False)
 def start_drive(x, v, w, f, tq, active, pairs, box, spheres, pp, pw, walls, drive):
     """t = 0: every sphere and the box take v0, the mass is released at (z0, v0).
 
@@ -412,7 +459,7 @@ def start_drive(x, v, w, f, tq, active, pairs, box, spheres, pp, pw, walls, driv
     box[WIN_WALL] = 0.0
 
 
-@njit(cache=True, _nrt=False)
+@njit(cache=True, error_model="numpy", _nrt=False)
 def _record(row, step, cos_wt, sin_wt, x, active, box, drive, samples):
     """One row of :data:`pdsim.rundir.timeseries.SAMPLE_FIELDS` at the end of ``step`` (drive phase w t)."""
     k = drive.steps_per_sample
@@ -442,14 +489,34 @@ def _record(row, step, cos_wt, sin_wt, x, active, box, drive, samples):
     box[WIN_WALL] = 0.0
 
 
-@njit(cache=True, _nrt=False, inline="always")
+@njit(cache=True, error_model="numpy", _nrt=False, inline="always")
+def _leave_domain(x, v, w, active, x_ref, lo0, lo1, lo2, hi0, hi1, hi2, domain):
+    """Deletes the spheres outside the domain, as LIGGGHTS deletes atoms outside a fixed boundary,
+    parked at rest where the last build saw them; the bed's extent ``lo``, ``hi`` spares the per-sphere
+    test while it is inside. Returns whether one was deleted (the neighbour list is then rebuilt)."""
+    if (domain.xlo <= lo0 and hi0 <= domain.xhi and domain.ylo <= lo1 and hi1 <= domain.yhi
+            and domain.zlo <= lo2 and hi2 <= domain.zhi):
+        return False
+    deleted = False
+    for i in range(x.shape[0]):
+        if active[i] and not (domain.xlo <= x[i, 0] <= domain.xhi and domain.ylo <= x[i, 1] <= domain.yhi
+                              and domain.zlo <= x[i, 2] <= domain.zhi):
+            active[i] = False
+            deleted = True
+            for k in range(3):
+                x[i, k] = x_ref[i, k]
+                v[i, k] = 0.0
+                w[i, k] = 0.0
+    return deleted
+
+
+@njit(cache=True, error_model="numpy", _nrt=False, inline="always")
 def _kick_drift(x, v, w, f, tq, active, x_ref, kick, spin, dt, half_skin2, vertical, domain):
     """First half of a velocity-Verlet step of the spheres (``fix nve/sphere``'s initial_integrate).
 
     Returns whether the neighbour list must be rebuilt: a sphere moved more
     than half the skin since the last build (LIGGGHTS's ``check yes``), or
-    left the domain (it is then deleted, as LIGGGHTS deletes atoms outside a
-    fixed boundary, and parked at rest where the last build saw it).
+    left the domain (:func:`_leave_domain`).
     """
     # a deleted sphere feels no force (compute_forces leaves its f and tq at zero) and is parked at
     # rest inside the domain: the updates need no test, and over the flat arrays they vectorise
@@ -465,8 +532,7 @@ def _kick_drift(x, v, w, f, tq, active, x_ref, kick, spin, dt, half_skin2, verti
             vs[k] += kick * fs[k]
             xs[k] += dt * vs[k]
             ws[k] += spin * ts[k]
-    # one pass for the largest displacement and the bed's extent; the per-sphere domain test only
-    # when the extent leaves the domain
+    # one pass for the largest displacement and the bed's extent
     moved2 = 0.0
     lo0 = lo1 = lo2 = np.inf
     hi0 = hi1 = hi2 = -np.inf
@@ -479,22 +545,11 @@ def _kick_drift(x, v, w, f, tq, active, x_ref, kick, spin, dt, half_skin2, verti
         lo0, hi0 = min(lo0, a), max(hi0, a)
         lo1, hi1 = min(lo1, b), max(hi1, b)
         lo2, hi2 = min(lo2, c), max(hi2, c)
-    rebuild = moved2 > half_skin2
-    if not (domain.xlo <= lo0 and hi0 <= domain.xhi and domain.ylo <= lo1 and hi1 <= domain.yhi
-            and domain.zlo <= lo2 and hi2 <= domain.zhi):
-        for i in range(n):
-            if active[i] and not (domain.xlo <= x[i, 0] <= domain.xhi and domain.ylo <= x[i, 1] <= domain.yhi
-                                  and domain.zlo <= x[i, 2] <= domain.zhi):
-                active[i] = False
-                rebuild = True
-                for k in range(3):
-                    x[i, k] = x_ref[i, k]
-                    v[i, k] = 0.0
-                    w[i, k] = 0.0
-    return rebuild
+    deleted = _leave_domain(x, v, w, active, x_ref, lo0, lo1, lo2, hi0, hi1, hi2, domain)
+    return moved2 > half_skin2 or deleted
 
 
-@njit(cache=True, _nrt=False, inline="always")
+@njit(cache=True, error_model="numpy", _nrt=False, inline="always")
 def _kick(v, w, f, tq, active, kick, spin, vertical):
     """Second half kick of the spheres (``fix nve/sphere``'s final_integrate); see :func:`_kick_drift`."""
     if vertical:
@@ -507,7 +562,85 @@ def _kick(v, w, f, tq, active, kick, spin, vertical):
         ws[k] += spin * ts[k]
 
 
-@njit(cache=True, nogil=True, _nrt=False)
+# The step's bookkeeping outside the spheres, shared by the serial and the blocked path so that both
+# integrate the primary and sample the same way.
+
+
+@njit(cache=True, error_model="numpy", _nrt=False, inline="always")
+def _clock(in_period, in_sample, cos_wt, sin_wt, rot_cos, rot_sin, driving, drive):
+    """Advances the step counters of the period and the sample interval and cos, sin of w t by a step.
+
+    cos and sin advance by a rotation each step and are recomputed exactly at every sample: the drift
+    in between (~1e-16 per step) is below the rounding of LIGGGHTS's own cos(w dt step - phase0) at
+    large step numbers.
+    """
+    in_period += 1
+    if in_period == drive.steps_per_period:
+        in_period = 0
+    in_sample += 1
+    if in_sample == drive.steps_per_sample:
+        in_sample = 0
+    if driving:
+        if in_sample == 0:
+            phase = _drive_phase(in_period, drive)
+            cos_wt, sin_wt = math.cos(phase), math.sin(phase)
+        else:
+            cos_wt, sin_wt = cos_wt * rot_cos - sin_wt * rot_sin, sin_wt * rot_cos + cos_wt * rot_sin
+    return in_period, in_sample, cos_wt, sin_wt
+
+
+@njit(cache=True, error_model="numpy", _nrt=False, inline="always")
+def _move_box(box, coupled, driving, cos_wt, dt, kick_mass, drive):
+    """The box's step: the primary's half kick and drift (coupled), or the kinematic drive's."""
+    if coupled:
+        box[V_MASS] += kick_mass * box[F_MASS]
+        box[Z_MASS] += dt * box[V_MASS]
+        box[V_BOX] = box[V_MASS]
+        box[Z_BOX] = box[Z_MASS]
+    elif driving:
+        box[V_BOX] = drive.amplitude * drive.omega * cos_wt
+        box[Z_BOX] += dt * box[V_BOX]
+
+
+@njit(cache=True, error_model="numpy", _nrt=False, inline="always")
+def _push_box(box, fp_floor, fp_wall, coupled, cos_wt, sin_wt, kick_mass, drive):
+    """Eq. (1)'s force on the primary with the previous step's F_p, then its second half kick."""
+    if coupled:
+        box[F_MASS] = (spring_force(cos_wt, sin_wt, box[Z_MASS], box[V_MASS], drive) + box[FP_PREV]
+                       - drive.mass * drive.gravity)
+        box[FP_PREV] = fp_floor + fp_wall
+
+
+@njit(cache=True, error_model="numpy", _nrt=False, inline="always")
+def _end_step(box, fp_floor, fp_wall, coupled, driving, in_sample, row, step, cos_wt, sin_wt, kick_mass, x,
+              active, drive, samples):
+    """The primary's second half kick, the window sums of F_p and the sample at its steps; returns the row."""
+    if coupled:
+        box[V_MASS] += kick_mass * box[F_MASS]
+    if driving:
+        box[WIN_FLOOR] += fp_floor
+        box[WIN_WALL] += fp_wall
+        if in_sample == 0:
+            _record(row, step, cos_wt, sin_wt, x, active, box, drive, samples)
+            row += 1
+    return row
+
+
+@njit(cache=True, error_model="numpy", _nrt=False, inline="always")
+def _rebuild(x, active, x_ref, cutoff, pairs, head, after, cell_of, box):
+    """A new neighbour list from the current positions; returns the pair count (-1: the list overflowed)."""
+    n_pairs = build_pairs(x, active, cutoff, pairs, head, after, cell_of)
+    if n_pairs < 0:
+        return -1
+    box[N_PAIRS] = n_pairs
+    for i in range(x.shape[0]):
+        for k in range(3):
+            x_ref[i, k] = x[i, k]
+    box[REBUILDS] += 1.0
+    return n_pairs
+
+
+@njit(cache=True, error_model="numpy", nogil=True, _nrt=False)
 def advance(first_step, n_steps, driving, x, v, w, f, tq, active, x_ref, pairs, head, after, cell_of, box,
             samples, row, spheres, pp, pw, walls, domain, drive):
     """Velocity-Verlet steps first_step+1 .. first_step+n_steps (see the module docstring).
@@ -523,10 +656,9 @@ def advance(first_step, n_steps, driving, x, v, w, f, tq, active, x_ref, pairs, 
     releases the GIL, so a run can go on beside another in a thread.
     """
     dt = drive.dt
-    half = 0.5 * dt
-    kick = half / spheres.mass
-    spin = half / spheres.inertia
-    kick_mass = half / drive.mass  # LIGGGHTS's fix nve: dtf / m, then times f
+    kick = 0.5 * dt / spheres.mass
+    spin = 0.5 * dt / spheres.inertia
+    kick_mass = 0.5 * dt / drive.mass  # LIGGGHTS's fix nve: dtf / m, then times f
     vertical = spheres.strict_1d
     half_skin2 = (0.5 * drive.skin) ** 2
     cutoff = 2.0 * spheres.radius + drive.skin
@@ -536,57 +668,281 @@ def advance(first_step, n_steps, driving, x, v, w, f, tq, active, x_ref, pairs, 
     # step counters within the period and the sample interval (no integer division per step)
     in_period = (first_step - drive.settle_steps) % drive.steps_per_period
     in_sample = (first_step - drive.settle_steps) % drive.steps_per_sample
-    # cos and sin of w t advance by a rotation each step, and are recomputed exactly at every
-    # sample: the drift in between (~1e-16 per step) is below the rounding of LIGGGHTS's own
-    # cos(w dt step - phase0) at large step numbers
     rot_cos = math.cos(2.0 * math.pi / drive.steps_per_period)
     rot_sin = math.sin(2.0 * math.pi / drive.steps_per_period)
     phase = _drive_phase(in_period, drive)
     cos_wt, sin_wt = math.cos(phase), math.sin(phase)
     for step in range(first_step + 1, first_step + n_steps + 1):
         rebuild = _kick_drift(x, v, w, f, tq, active, x_ref, kick, spin, dt, half_skin2, vertical, domain)
-        in_period += 1
-        if in_period == drive.steps_per_period:
-            in_period = 0
-        in_sample += 1
-        if in_sample == drive.steps_per_sample:
-            in_sample = 0
-        if driving:
-            if in_sample == 0:
-                phase = _drive_phase(in_period, drive)
-                cos_wt, sin_wt = math.cos(phase), math.sin(phase)
-            else:
-                cos_wt, sin_wt = cos_wt * rot_cos - sin_wt * rot_sin, sin_wt * rot_cos + cos_wt * rot_sin
-        if coupled:
-            box[V_MASS] += kick_mass * box[F_MASS]
-            box[Z_MASS] += dt * box[V_MASS]
-            box[V_BOX] = box[V_MASS]
-            box[Z_BOX] = box[Z_MASS]
-        elif driving:
-            box[V_BOX] = drive.amplitude * drive.omega * cos_wt
-            box[Z_BOX] += dt * box[V_BOX]
+        in_period, in_sample, cos_wt, sin_wt = _clock(in_period, in_sample, cos_wt, sin_wt, rot_cos, rot_sin,
+                                                      driving, drive)
+        _move_box(box, coupled, driving, cos_wt, dt, kick_mass, drive)
         if rebuild:
-            n_pairs = build_pairs(x, active, cutoff, pairs, head, after, cell_of)
+            n_pairs = _rebuild(x, active, x_ref, cutoff, pairs, head, after, cell_of, box)
             if n_pairs < 0:
                 return -1
-            box[N_PAIRS] = n_pairs
-            for i in range(x.shape[0]):
-                for k in range(3):
-                    x_ref[i, k] = x[i, k]
-            box[REBUILDS] += 1.0
         fp_floor, fp_wall = compute_forces(x, v, w, f, tq, active, pairs, n_pairs, box[Z_BOX], box[V_BOX], drag,
                                            spheres, pp, pw, walls)
-        if coupled:
-            box[F_MASS] = (spring_force(cos_wt, sin_wt, box[Z_MASS], box[V_MASS], drive) + box[FP_PREV]
-                           - drive.mass * drive.gravity)
-            box[FP_PREV] = fp_floor + fp_wall
+        _push_box(box, fp_floor, fp_wall, coupled, cos_wt, sin_wt, kick_mass, drive)
         _kick(v, w, f, tq, active, kick, spin, vertical)
-        if coupled:
-            box[V_MASS] += kick_mass * box[F_MASS]
-        if driving:
-            box[WIN_FLOOR] += fp_floor
-            box[WIN_WALL] += fp_wall
-            if in_sample == 0:
-                _record(row, step, cos_wt, sin_wt, x, active, box, drive, samples)
-                row += 1
+        row = _end_step(box, fp_floor, fp_wall, coupled, driving, in_sample, row, step, cos_wt, sin_wt, kick_mass,
+                        x, active, drive, samples)
+    return row
+
+
+# -- the blocked path: the same step on several cores, for big beds ---------------------------------------
+#
+# The spheres are cut into as many parts of consecutive indices as there are threads, each part owning
+# its spheres' forces: its thread computes the pairs whose first sphere is its own, and again those whose
+# second sphere only is its own (pairs across a cut, computed by both parts). A sphere's forces are then
+# summed in list order, as the serial loop sums them: its pairs as the second sphere whose first sphere
+# lies in an earlier part come first in the list, then the pairs of its own part in list order. The
+# box's share is summed serially sphere by sphere. So the blocked path computes the serial path's
+# numbers bit for bit, whatever the number of threads, and a run keeps its key whichever path ran it.
+
+EXTENT_SIZE = 7
+"""Per part: the largest squared displacement since the last build and the bed's extent (lo, hi)."""
+
+
+@njit(cache=True, error_model="numpy", _nrt=False, inline="always")
+def _cut(weight, total, edges, part_of):
+    """Consecutive spheres into parts of about equal summed ``weight`` (``total`` in all)."""
+    n = part_of.shape[0]
+    parts = edges.shape[0] - 1
+    edges[0] = 0
+    b = 1
+    running = 0
+    for i in range(n):
+        while b < parts and running >= total * b // parts:
+            edges[b] = i
+            b += 1
+        running += weight[i]
+    while b <= parts:
+        edges[b] = n
+        b += 1
+    for b in range(parts):
+        for i in range(edges[b], edges[b + 1]):
+            part_of[i] = b
+
+
+@njit(cache=True, error_model="numpy", _nrt=False)
+def split_pairs(pairs, n_pairs, n, edges, own, cross, cross_start, part_of):
+    """Cuts the spheres into ``len(edges) - 1`` parts of consecutive indices and about equal work: part
+    b owns spheres ``edges[b]:edges[b+1]`` and the listed pairs ``own[b]:own[b+1]`` (those whose first
+    sphere it owns: the list is ordered by first sphere, :func:`build_pairs`), and computes again the
+    pairs ``cross[cross_start[b]:cross_start[b+1]]`` whose second sphere only is its own, in list order.
+
+    The work of a sphere is its pairs as first sphere, and the pairs across a cut it is the second
+    sphere of: cut once by the first, then again with the pairs that cut puts across it.
+    """
+    parts = edges.shape[0] - 1
+    weight = cross  # room for a weight per sphere until the cross pairs are listed (capacity >= n)
+    for i in range(n):
+        weight[i] = 0
+    for p in range(n_pairs):
+        weight[pairs[p, 0]] += 1
+    _cut(weight, n_pairs, edges, part_of)
+    across = 0
+    for p in range(n_pairs):
+        j = pairs[p, 1]
+        if part_of[j] != part_of[pairs[p, 0]]:
+            weight[j] += 1
+            across += 1
+    _cut(weight, n_pairs + across, edges, part_of)
+    b = 0
+    for p in range(n_pairs):
+        while b < parts and pairs[p, 0] >= edges[b]:
+            own[b] = p
+            b += 1
+    while b <= parts:
+        own[b] = n_pairs
+        b += 1
+    for b in range(parts + 1):
+        cross_start[b] = 0
+    for p in range(n_pairs):
+        b = part_of[pairs[p, 1]]
+        if b != part_of[pairs[p, 0]]:
+            cross_start[b + 1] += 1
+    for b in range(parts):
+        cross_start[b + 1] += cross_start[b]
+    # in list order, part by part: a pass per part (parts are the threads, a few)
+    count = 0
+    for b in range(parts):
+        for p in range(n_pairs):
+            if part_of[pairs[p, 1]] == b and part_of[pairs[p, 0]] != b:
+                cross[count] = p
+                count += 1
+
+
+@njit(cache=True, error_model="numpy", parallel=True, _nrt=False)
+def _blocked_kick_drift(x, v, w, f, tq, x_ref, kick, spin, dt, edges, extent, pending, drift):
+    """With ``pending`` the last step's second half kick (:func:`_kick`), then with ``drift`` this step's
+    first and the drift (:func:`_kick_drift`), part by part; each part's displacement and extent in ``extent``.
+
+    A step's second half kick waits for this loop because another part may still read a sphere's
+    velocity for a pair across the cut while the forces are computed.
+    """
+    for b in prange(edges.shape[0] - 1):
+        moved2 = 0.0
+        lo0 = lo1 = lo2 = np.inf
+        hi0 = hi1 = hi2 = -np.inf
+        for i in range(edges[b], edges[b + 1]):
+            for k in range(3):
+                if pending:
+                    v[i, k] += kick * f[i, k]
+                    w[i, k] += spin * tq[i, k]
+                if drift:
+                    v[i, k] += kick * f[i, k]
+                    x[i, k] += dt * v[i, k]
+                    w[i, k] += spin * tq[i, k]
+            a, c0, c1 = x[i, 0], x[i, 1], x[i, 2]
+            d0 = a - x_ref[i, 0]
+            d1 = c0 - x_ref[i, 1]
+            d2 = c1 - x_ref[i, 2]
+            moved2 = max(moved2, d0 * d0 + d1 * d1 + d2 * d2)
+            lo0, hi0 = min(lo0, a), max(hi0, a)
+            lo1, hi1 = min(lo1, c0), max(hi1, c0)
+            lo2, hi2 = min(lo2, c1), max(hi2, c1)
+        extent[b, 0] = moved2
+        extent[b, 1] = lo0
+        extent[b, 2] = lo1
+        extent[b, 3] = lo2
+        extent[b, 4] = hi0
+        extent[b, 5] = hi1
+        extent[b, 6] = hi2
+
+
+@njit(cache=True, error_model="numpy", _nrt=False)
+def _part_forces(b, x, v, w, f, tq, active, pairs, edges, own, cross, cross_start, z_box, v_box, drag, spheres,
+                 pp, pw, walls, faces, share, part_touches):
+    """Part b's spheres: their pair forces (see the section's comment), walls (:func:`_sphere_walls`, the
+    faces each touches in ``faces``, their forces in ``share``).
+
+    A function of its own, called from the parallel loop: compiled apart, it runs as fast as the serial
+    loops (inlined into the parallel loop's body it ran 1.4x slower, 2026-12-17)."""
+    radius = spheres.radius
+    if True:
+        lo, hi = edges[b], edges[b + 1]
+        for i in range(lo, hi):
+            for k in range(3):
+                f[i, k] = 0.0
+                tq[i, k] = 0.0
+        for c in range(cross_start[b], cross_start[b + 1]):
+            p = cross[c]
+            j = pairs[p, 1]
+            touch, fx, fy, fz, tx, ty, tz = _pair(pairs[p, 0], j, x, v, w, radius, pp)
+            if touch:
+                f[j, 0] -= fx
+                f[j, 1] -= fy
+                f[j, 2] -= fz
+                tq[j, 0] += tx
+                tq[j, 1] += ty
+                tq[j, 2] += tz
+        for p in range(own[b], own[b + 1]):
+            i = pairs[p, 0]
+            j = pairs[p, 1]
+            touch, fx, fy, fz, tx, ty, tz = _pair(i, j, x, v, w, radius, pp)
+            if touch:
+                f[i, 0] += fx
+                f[i, 1] += fy
+                f[i, 2] += fz
+                tq[i, 0] += tx
+                tq[i, 1] += ty
+                tq[i, 2] += tz
+                if j < hi:
+                    f[j, 0] -= fx
+                    f[j, 1] -= fy
+                    f[j, 2] -= fz
+                    tq[j, 0] += tx
+                    tq[j, 1] += ty
+                    tq[j, 2] += tz
+        touches = False
+        for i in range(lo, hi):
+            mask = 0
+            if active[i]:
+                mask, a0, a1, a2, a3, a4 = _sphere_walls(i, x, v, w, f, tq, z_box, v_box, drag, spheres, pw, walls)
+                share[i, 0] = a0
+                share[i, 1] = a1
+                share[i, 2] = a2
+                share[i, 3] = a3
+                share[i, 4] = a4
+            faces[i] = mask
+            touches = touches or mask != 0
+        part_touches[b] = touches
+
+
+@njit(cache=True, error_model="numpy", parallel=True, _nrt=False)
+def _blocked_forces(x, v, w, f, tq, active, pairs, edges, own, cross, cross_start, z_box, v_box, drag, spheres,
+                    pp, pw, walls, faces, share, part_touches):
+    """:func:`_part_forces` of every part, in parallel."""
+    for b in prange(edges.shape[0] - 1):
+        _part_forces(b, x, v, w, f, tq, active, pairs, edges, own, cross, cross_start, z_box, v_box, drag, spheres,
+                     pp, pw, walls, faces, share, part_touches)
+
+
+@njit(cache=True, error_model="numpy", _nrt=False, inline="always")
+def _blocked_share(edges, faces, share, part_touches):
+    """The box's share of the walls' forces, summed sphere by sphere as the serial path sums it."""
+    fp_floor = 0.0
+    fp_wall = 0.0
+    for b in range(edges.shape[0] - 1):
+        if part_touches[b]:
+            for i in range(edges[b], edges[b + 1]):
+                if faces[i]:
+                    fp_floor, fp_wall = _box_share(fp_floor, fp_wall, faces[i], share[i, 0], share[i, 1],
+                                                   share[i, 2], share[i, 3], share[i, 4])
+    return fp_floor, fp_wall
+
+
+@njit(cache=True, error_model="numpy", nogil=True, _nrt=False)
+def advance_blocked(first_step, n_steps, driving, x, v, w, f, tq, active, x_ref, pairs, head, after, cell_of, box,
+                    samples, row, edges, own, cross, cross_start, part_of, extent, faces, share, part_touches,
+                    spheres, pp, pw, walls, domain, drive):
+    """:func:`advance` with the spheres' work in ``len(edges) - 1`` parts, on as many threads as numba
+    is given (see the section's comment): the same numbers. Not for the strict 1D column."""
+    n = x.shape[0]
+    parts = edges.shape[0] - 1
+    dt = drive.dt
+    kick = 0.5 * dt / spheres.mass
+    spin = 0.5 * dt / spheres.inertia
+    kick_mass = 0.5 * dt / drive.mass
+    half_skin2 = (0.5 * drive.skin) ** 2
+    cutoff = 2.0 * spheres.radius + drive.skin
+    coupled = driving and drive.coupled
+    drag = 0.0 if driving else drive.settle_drag
+    n_pairs = int(box[N_PAIRS])
+    split_pairs(pairs, n_pairs, n, edges, own, cross, cross_start, part_of)
+    in_period = (first_step - drive.settle_steps) % drive.steps_per_period
+    in_sample = (first_step - drive.settle_steps) % drive.steps_per_sample
+    rot_cos = math.cos(2.0 * math.pi / drive.steps_per_period)
+    rot_sin = math.sin(2.0 * math.pi / drive.steps_per_period)
+    phase = _drive_phase(in_period, drive)
+    cos_wt, sin_wt = math.cos(phase), math.sin(phase)
+    for step in range(first_step + 1, first_step + n_steps + 1):
+        # the last step's second kick (the last call ended with its own) with this step's first and drift
+        _blocked_kick_drift(x, v, w, f, tq, x_ref, kick, spin, dt, edges, extent, step > first_step + 1, True)
+        moved2 = 0.0
+        lo0 = lo1 = lo2 = np.inf
+        hi0 = hi1 = hi2 = -np.inf
+        for b in range(parts):
+            moved2 = max(moved2, extent[b, 0])
+            lo0, lo1, lo2 = min(lo0, extent[b, 1]), min(lo1, extent[b, 2]), min(lo2, extent[b, 3])
+            hi0, hi1, hi2 = max(hi0, extent[b, 4]), max(hi1, extent[b, 5]), max(hi2, extent[b, 6])
+        deleted = _leave_domain(x, v, w, active, x_ref, lo0, lo1, lo2, hi0, hi1, hi2, domain)
+        in_period, in_sample, cos_wt, sin_wt = _clock(in_period, in_sample, cos_wt, sin_wt, rot_cos, rot_sin,
+                                                      driving, drive)
+        _move_box(box, coupled, driving, cos_wt, dt, kick_mass, drive)
+        if moved2 > half_skin2 or deleted:
+            n_pairs = _rebuild(x, active, x_ref, cutoff, pairs, head, after, cell_of, box)
+            if n_pairs < 0:
+                return -1
+            split_pairs(pairs, n_pairs, n, edges, own, cross, cross_start, part_of)
+        _blocked_forces(x, v, w, f, tq, active, pairs, edges, own, cross, cross_start, box[Z_BOX], box[V_BOX], drag,
+                        spheres, pp, pw, walls, faces, share, part_touches)
+        fp_floor, fp_wall = _blocked_share(edges, faces, share, part_touches)
+        _push_box(box, fp_floor, fp_wall, coupled, cos_wt, sin_wt, kick_mass, drive)
+        row = _end_step(box, fp_floor, fp_wall, coupled, driving, in_sample, row, step, cos_wt, sin_wt, kick_mass,
+                        x, active, drive, samples)
+    if n_steps > 0:
+        _blocked_kick_drift(x, v, w, f, tq, x_ref, kick, spin, dt, edges, extent, True, False)
     return row
