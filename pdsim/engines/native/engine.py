@@ -46,8 +46,8 @@ starts and the cut's bookkeeping outweighing the split work (benchmarks/bench_si
 CODE = ("kernels.py", "engine.py", "params.py")
 """The modules whose code decides what the native engine computes (their digest ignores comments)."""
 
-_compile_s: float | None = None
-_blocked_s: float | None = None
+_ready_s: dict[bool, float] = {}
+"""Seconds to ready the serial (False) and the blocked (True) kernels, once each per process."""
 
 
 @dataclass
@@ -173,7 +173,8 @@ def warm_up(say=None, blocked: bool = False) -> float:
     """Compile the kernels (or load them) now; ``say`` is told first when they must be compiled.
     ``blocked``: the blocked path's kernels too (a big bed on several threads)."""
     names = SERIAL_KERNELS + (BLOCKED_KERNELS if blocked else ())
-    if say is not None and kernels_cached(names) is False and (_compile_s is None or blocked and _blocked_s is None):
+    loaded = False in _ready_s and (True in _ready_s or not blocked)
+    if say is not None and not loaded and kernels_cached(names) is False:
         say(COMPILE_NOTE)
     seconds = compile_seconds()
     return seconds + (blocked_compile_seconds() if blocked else 0.0)
@@ -187,32 +188,30 @@ def _tiny(confinement: str) -> params.Problem:
 
 def compile_seconds() -> float:
     """Time to compile the kernels (or load them from numba's on-disk cache), once per process."""
-    global _compile_s
-    if _compile_s is None:
-        start = time.monotonic()
-        problem = _tiny("q1d")
-        state = State.at_rest(problem)
-        samples = np.zeros((2, len(SAMPLE_FIELDS)))
-        state.advance(problem, 0, 2, False, samples, 0)
-        state.start_drive(problem)
-        state.advance(problem, 2, 2, True, samples, 0)
-        _compile_s = time.monotonic() - start
-        log.info("native kernels ready in %.2f s (compiled or loaded from numba's cache)", _compile_s)
-    return _compile_s
+    return _ready(False)
 
 
 def blocked_compile_seconds() -> float:
     """:func:`compile_seconds` for the blocked path's kernels."""
-    global _blocked_s
-    if _blocked_s is None:
+    return _ready(True)
+
+
+def _ready(blocked: bool) -> float:
+    """Steps a two-sphere problem through the serial or the blocked kernels, once per process; the seconds."""
+    if blocked not in _ready_s:
         start = time.monotonic()
-        problem = _tiny("3d")
+        problem = _tiny("3d" if blocked else "q1d")
         state = State.at_rest(problem)
-        state.block(2)
-        state.advance(problem, 0, 2, False, np.zeros((2, len(SAMPLE_FIELDS))), 0)
-        _blocked_s = time.monotonic() - start
-        log.info("native blocked kernels ready in %.2f s", _blocked_s)
-    return _blocked_s
+        if blocked:
+            state.block(2)
+        samples = np.zeros((2, len(SAMPLE_FIELDS)))
+        state.advance(problem, 0, 2, False, samples, 0)
+        state.start_drive(problem)
+        state.advance(problem, 2, 2, True, samples, 0)
+        _ready_s[blocked] = time.monotonic() - start
+        log.info("native %skernels ready in %.2f s (compiled or loaded from numba's cache)",
+                 "blocked " if blocked else "", _ready_s[blocked])
+    return _ready_s[blocked]
 
 
 def _phase(state, problem, first_step, n_steps, driving, samples, progress, total, clock, chunk, run_dir, row=0,

@@ -140,6 +140,28 @@ def _pair(i, j, x, v, w, radius, contact):
     return True, fx, fy, fz, -arm * cx, -arm * cy, -arm * cz
 
 
+@njit(cache=True, error_model="numpy", _nrt=False, inline="always")
+def _onto_first(f, tq, i, fx, fy, fz, tx, ty, tz):
+    """A pair's force and torque (:func:`_pair`) added onto its first sphere."""
+    f[i, 0] += fx
+    f[i, 1] += fy
+    f[i, 2] += fz
+    tq[i, 0] += tx
+    tq[i, 1] += ty
+    tq[i, 2] += tz
+
+
+@njit(cache=True, error_model="numpy", _nrt=False, inline="always")
+def _onto_second(f, tq, j, fx, fy, fz, tx, ty, tz):
+    """The same pair onto its second sphere: the opposite force, the same torque."""
+    f[j, 0] -= fx
+    f[j, 1] -= fy
+    f[j, 2] -= fz
+    tq[j, 0] += tx
+    tq[j, 1] += ty
+    tq[j, 2] += tz
+
+
 @njit(cache=True, error_model="numpy", _nrt=False)
 def _pair_forces(x, v, w, f, tq, active, pairs, n_pairs, radius, contact):
     """Eqs. (6)-(7) for every listed pair in contact, summed onto both spheres in list order.
@@ -152,18 +174,8 @@ def _pair_forces(x, v, w, f, tq, active, pairs, n_pairs, radius, contact):
         touch, fx, fy, fz, tx, ty, tz = _pair(i, j, x, v, w, radius, contact)
         if not touch:
             continue
-        f[i, 0] += fx
-        f[i, 1] += fy
-        f[i, 2] += fz
-        f[j, 0] -= fx
-        f[j, 1] -= fy
-        f[j, 2] -= fz
-        tq[i, 0] += tx
-        tq[i, 1] += ty
-        tq[i, 2] += tz
-        tq[j, 0] += tx
-        tq[j, 1] += ty
-        tq[j, 2] += tz
+        _onto_first(f, tq, i, fx, fy, fz, tx, ty, tz)
+        _onto_second(f, tq, j, fx, fy, fz, tx, ty, tz)
 
 
 @njit(cache=True, error_model="numpy", _nrt=False)
@@ -511,6 +523,25 @@ def _leave_domain(x, v, w, active, x_ref, lo0, lo1, lo2, hi0, hi1, hi2, domain):
 
 
 @njit(cache=True, error_model="numpy", _nrt=False, inline="always")
+def _extent(x, x_ref, lo, hi):
+    """Spheres lo..hi-1 in one pass: the largest squared displacement since the last build, and the
+    lowest and highest centre along each axis."""
+    moved2 = 0.0
+    lo0 = lo1 = lo2 = np.inf
+    hi0 = hi1 = hi2 = -np.inf
+    for i in range(lo, hi):
+        a, b, c = x[i, 0], x[i, 1], x[i, 2]
+        d0 = a - x_ref[i, 0]
+        d1 = b - x_ref[i, 1]
+        d2 = c - x_ref[i, 2]
+        moved2 = max(moved2, d0 * d0 + d1 * d1 + d2 * d2)
+        lo0, hi0 = min(lo0, a), max(hi0, a)
+        lo1, hi1 = min(lo1, b), max(hi1, b)
+        lo2, hi2 = min(lo2, c), max(hi2, c)
+    return moved2, lo0, lo1, lo2, hi0, hi1, hi2
+
+
+@njit(cache=True, error_model="numpy", _nrt=False, inline="always")
 def _kick_drift(x, v, w, f, tq, active, x_ref, kick, spin, dt, half_skin2, vertical, domain):
     """First half of a velocity-Verlet step of the spheres (``fix nve/sphere``'s initial_integrate).
 
@@ -532,19 +563,7 @@ def _kick_drift(x, v, w, f, tq, active, x_ref, kick, spin, dt, half_skin2, verti
             vs[k] += kick * fs[k]
             xs[k] += dt * vs[k]
             ws[k] += spin * ts[k]
-    # one pass for the largest displacement and the bed's extent
-    moved2 = 0.0
-    lo0 = lo1 = lo2 = np.inf
-    hi0 = hi1 = hi2 = -np.inf
-    for i in range(n):
-        a, b, c = x[i, 0], x[i, 1], x[i, 2]
-        d0 = a - x_ref[i, 0]
-        d1 = b - x_ref[i, 1]
-        d2 = c - x_ref[i, 2]
-        moved2 = max(moved2, d0 * d0 + d1 * d1 + d2 * d2)
-        lo0, hi0 = min(lo0, a), max(hi0, a)
-        lo1, hi1 = min(lo1, b), max(hi1, b)
-        lo2, hi2 = min(lo2, c), max(hi2, c)
+    moved2, lo0, lo1, lo2, hi0, hi1, hi2 = _extent(x, x_ref, 0, n)
     deleted = _leave_domain(x, v, w, active, x_ref, lo0, lo1, lo2, hi0, hi1, hi2, domain)
     return moved2 > half_skin2 or deleted
 
@@ -564,6 +583,18 @@ def _kick(v, w, f, tq, active, kick, spin, vertical):
 
 # The step's bookkeeping outside the spheres, shared by the serial and the blocked path so that both
 # integrate the primary and sample the same way.
+
+
+@njit(cache=True, error_model="numpy", _nrt=False, inline="always")
+def _clock_at(step, drive):
+    """The clock of :func:`_clock` after ``step``: the step counters within the period and the sample
+    interval (kept as counters: no integer division per step), a step's rotation, cos and sin of w t."""
+    in_period = (step - drive.settle_steps) % drive.steps_per_period
+    in_sample = (step - drive.settle_steps) % drive.steps_per_sample
+    rot_cos = math.cos(2.0 * math.pi / drive.steps_per_period)
+    rot_sin = math.sin(2.0 * math.pi / drive.steps_per_period)
+    phase = _drive_phase(in_period, drive)
+    return in_period, in_sample, rot_cos, rot_sin, math.cos(phase), math.sin(phase)
 
 
 @njit(cache=True, error_model="numpy", _nrt=False, inline="always")
@@ -665,13 +696,7 @@ def advance(first_step, n_steps, driving, x, v, w, f, tq, active, x_ref, pairs, 
     coupled = driving and drive.coupled
     drag = 0.0 if driving else drive.settle_drag
     n_pairs = int(box[N_PAIRS])
-    # step counters within the period and the sample interval (no integer division per step)
-    in_period = (first_step - drive.settle_steps) % drive.steps_per_period
-    in_sample = (first_step - drive.settle_steps) % drive.steps_per_sample
-    rot_cos = math.cos(2.0 * math.pi / drive.steps_per_period)
-    rot_sin = math.sin(2.0 * math.pi / drive.steps_per_period)
-    phase = _drive_phase(in_period, drive)
-    cos_wt, sin_wt = math.cos(phase), math.sin(phase)
+    in_period, in_sample, rot_cos, rot_sin, cos_wt, sin_wt = _clock_at(first_step, drive)
     for step in range(first_step + 1, first_step + n_steps + 1):
         rebuild = _kick_drift(x, v, w, f, tq, active, x_ref, kick, spin, dt, half_skin2, vertical, domain)
         in_period, in_sample, cos_wt, sin_wt = _clock(in_period, in_sample, cos_wt, sin_wt, rot_cos, rot_sin,
@@ -783,9 +808,6 @@ def _blocked_kick_drift(x, v, w, f, tq, x_ref, kick, spin, dt, edges, extent, pe
     velocity for a pair across the cut while the forces are computed.
     """
     for b in prange(edges.shape[0] - 1):
-        moved2 = 0.0
-        lo0 = lo1 = lo2 = np.inf
-        hi0 = hi1 = hi2 = -np.inf
         for i in range(edges[b], edges[b + 1]):
             for k in range(3):
                 if pending:
@@ -795,14 +817,7 @@ def _blocked_kick_drift(x, v, w, f, tq, x_ref, kick, spin, dt, edges, extent, pe
                     v[i, k] += kick * f[i, k]
                     x[i, k] += dt * v[i, k]
                     w[i, k] += spin * tq[i, k]
-            a, c0, c1 = x[i, 0], x[i, 1], x[i, 2]
-            d0 = a - x_ref[i, 0]
-            d1 = c0 - x_ref[i, 1]
-            d2 = c1 - x_ref[i, 2]
-            moved2 = max(moved2, d0 * d0 + d1 * d1 + d2 * d2)
-            lo0, hi0 = min(lo0, a), max(hi0, a)
-            lo1, hi1 = min(lo1, c0), max(hi1, c0)
-            lo2, hi2 = min(lo2, c1), max(hi2, c1)
+        moved2, lo0, lo1, lo2, hi0, hi1, hi2 = _extent(x, x_ref, edges[b], edges[b + 1])
         extent[b, 0] = moved2
         extent[b, 1] = lo0
         extent[b, 2] = lo1
@@ -816,59 +831,40 @@ def _blocked_kick_drift(x, v, w, f, tq, x_ref, kick, spin, dt, edges, extent, pe
 def _part_forces(b, x, v, w, f, tq, active, pairs, edges, own, cross, cross_start, z_box, v_box, drag, spheres,
                  pp, pw, walls, faces, share, part_touches):
     """Part b's spheres: their pair forces (see the section's comment), walls (:func:`_sphere_walls`, the
-    faces each touches in ``faces``, their forces in ``share``).
-
-    A function of its own, called from the parallel loop: compiled apart, it runs as fast as the serial
-    loops (inlined into the parallel loop's body it ran 1.4x slower, 2026-12-17)."""
+    faces each touches in ``faces``, their forces in ``share``)."""
     radius = spheres.radius
-    if True:
-        lo, hi = edges[b], edges[b + 1]
-        for i in range(lo, hi):
-            for k in range(3):
-                f[i, k] = 0.0
-                tq[i, k] = 0.0
-        for c in range(cross_start[b], cross_start[b + 1]):
-            p = cross[c]
-            j = pairs[p, 1]
-            touch, fx, fy, fz, tx, ty, tz = _pair(pairs[p, 0], j, x, v, w, radius, pp)
-            if touch:
-                f[j, 0] -= fx
-                f[j, 1] -= fy
-                f[j, 2] -= fz
-                tq[j, 0] += tx
-                tq[j, 1] += ty
-                tq[j, 2] += tz
-        for p in range(own[b], own[b + 1]):
-            i = pairs[p, 0]
-            j = pairs[p, 1]
-            touch, fx, fy, fz, tx, ty, tz = _pair(i, j, x, v, w, radius, pp)
-            if touch:
-                f[i, 0] += fx
-                f[i, 1] += fy
-                f[i, 2] += fz
-                tq[i, 0] += tx
-                tq[i, 1] += ty
-                tq[i, 2] += tz
-                if j < hi:
-                    f[j, 0] -= fx
-                    f[j, 1] -= fy
-                    f[j, 2] -= fz
-                    tq[j, 0] += tx
-                    tq[j, 1] += ty
-                    tq[j, 2] += tz
-        touches = False
-        for i in range(lo, hi):
-            mask = 0
-            if active[i]:
-                mask, a0, a1, a2, a3, a4 = _sphere_walls(i, x, v, w, f, tq, z_box, v_box, drag, spheres, pw, walls)
-                share[i, 0] = a0
-                share[i, 1] = a1
-                share[i, 2] = a2
-                share[i, 3] = a3
-                share[i, 4] = a4
-            faces[i] = mask
-            touches = touches or mask != 0
-        part_touches[b] = touches
+    lo, hi = edges[b], edges[b + 1]
+    for i in range(lo, hi):
+        for k in range(3):
+            f[i, k] = 0.0
+            tq[i, k] = 0.0
+    for c in range(cross_start[b], cross_start[b + 1]):
+        p = cross[c]
+        j = pairs[p, 1]
+        touch, fx, fy, fz, tx, ty, tz = _pair(pairs[p, 0], j, x, v, w, radius, pp)
+        if touch:
+            _onto_second(f, tq, j, fx, fy, fz, tx, ty, tz)
+    for p in range(own[b], own[b + 1]):
+        i = pairs[p, 0]
+        j = pairs[p, 1]
+        touch, fx, fy, fz, tx, ty, tz = _pair(i, j, x, v, w, radius, pp)
+        if touch:
+            _onto_first(f, tq, i, fx, fy, fz, tx, ty, tz)
+            if j < hi:
+                _onto_second(f, tq, j, fx, fy, fz, tx, ty, tz)
+    touches = False
+    for i in range(lo, hi):
+        mask = 0
+        if active[i]:
+            mask, a0, a1, a2, a3, a4 = _sphere_walls(i, x, v, w, f, tq, z_box, v_box, drag, spheres, pw, walls)
+            share[i, 0] = a0
+            share[i, 1] = a1
+            share[i, 2] = a2
+            share[i, 3] = a3
+            share[i, 4] = a4
+        faces[i] = mask
+        touches = touches or mask != 0
+    part_touches[b] = touches
 
 
 @njit(cache=True, error_model="numpy", parallel=True, _nrt=False)
@@ -912,12 +908,7 @@ def advance_blocked(first_step, n_steps, driving, x, v, w, f, tq, active, x_ref,
     drag = 0.0 if driving else drive.settle_drag
     n_pairs = int(box[N_PAIRS])
     split_pairs(pairs, n_pairs, n, edges, own, cross, cross_start, part_of)
-    in_period = (first_step - drive.settle_steps) % drive.steps_per_period
-    in_sample = (first_step - drive.settle_steps) % drive.steps_per_sample
-    rot_cos = math.cos(2.0 * math.pi / drive.steps_per_period)
-    rot_sin = math.sin(2.0 * math.pi / drive.steps_per_period)
-    phase = _drive_phase(in_period, drive)
-    cos_wt, sin_wt = math.cos(phase), math.sin(phase)
+    in_period, in_sample, rot_cos, rot_sin, cos_wt, sin_wt = _clock_at(first_step, drive)
     for step in range(first_step + 1, first_step + n_steps + 1):
         # the last step's second kick (the last call ended with its own) with this step's first and drift
         _blocked_kick_drift(x, v, w, f, tq, x_ref, kick, spin, dt, edges, extent, step > first_step + 1, True)
