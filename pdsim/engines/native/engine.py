@@ -125,8 +125,8 @@ class State:
 
 
 if not os.environ.get("NUMBA_THREADING_LAYER") and not os.environ.get("NUMBA_THREADING_LAYER_PRIORITY"):
-    # before any parallel loop starts: GNU OpenMP starts one in ~5 us here, Debian's TBB 2021.8 took ~300 us
-    # (2026-12-17, /tmp timing of a 20,000-element loop on 2 threads)
+    # before any parallel loop starts: a 20,000-element loop on 2 threads took ~9 us with GNU OpenMP
+    # here, ~330 us with Debian's TBB 2021.8, numba's first choice (2026-12-17)
     numba.config.THREADING_LAYER_PRIORITY = ["omp", "tbb", "workqueue"]
 
 _PARALLEL = threading.Lock()
