@@ -237,3 +237,37 @@ def test_an_ensemble_campaign_stopped_in_a_later_round_says_where_the_grown_plan
     assert rounds[0] == 4 and rounds[1] == len(planned) > 4
     said = capsys.readouterr().err
     assert f"{len(planned)} runs: 4 complete" in said, said
+
+
+def test_a_grown_plan_is_its_final_rounds_point_for_point(tmp_path, monkeypatch):
+    """Seeds added to the first state point move the later points' indices: the grown plan reuses an
+    earlier round's planning of a run but gives it this round's point."""
+    from types import SimpleNamespace
+
+    from pdsim.campaign import ensembles, spec
+    from pdsim.campaign.record import COMPLETE
+
+    path = tmp_path / "ens.toml"
+    path.write_text(ENSEMBLE_CAMPAIGN.format(target=0.02).replace("accel_g = [2.5]", "accel_g = [2.5, 3.5]"))
+    campaign, _ = spec.load(path)
+    monkeypatch.setattr(ensembles, "survey",
+                        lambda planned: {p.key: SimpleNamespace(status=COMPLETE, result=None) for p in planned})
+    labels = list(dict.fromkeys(spec.state_label(p.params) for p in spec.expand(campaign, {})))
+    wants = dict(zip(labels, (8, 6)))  # seeds each point ends with, added two a round: the second point's
+    # added seeds move when the first point asks for more in the third round
+
+    def decide(campaign, planned, inspections):
+        out = {}
+        for label, want in wants.items():
+            count = sum(spec.state_label(p.point.params) == label for p in planned)
+            more = 2 if count < want else 0
+            out[label] = ensemble.Decision(done=not more, reason=ensemble.MORE if more else ensemble.TARGET_REACHED,
+                                           seeds=count, pooled_seeds=count, more=more)
+        return out
+
+    monkeypatch.setattr(ensembles, "decisions", decide)
+    planned = ensembles.grown(campaign)
+    final = spec.expand(campaign, wants)
+    assert len(planned) == 14
+    assert [p.point for p in planned] == final
+    assert [p.key for p in planned] == [p.key for p in ensembles.plan(campaign, final)]

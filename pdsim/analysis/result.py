@@ -6,6 +6,7 @@ tables, the report) needs neither numpy's numerics nor scipy.
 
 from __future__ import annotations
 
+import functools
 import math
 import typing
 from dataclasses import MISSING, asdict, dataclass, field
@@ -90,7 +91,7 @@ class Result:
         """
         if not isinstance(data, dict):
             raise ValueError(f"a result must be a JSON object, got {type(data).__name__}")
-        hints = typing.get_type_hints(cls)
+        hints = _field_types(cls)
         values = {}
         for name, f in cls.__dataclass_fields__.items():
             if name not in data:
@@ -99,6 +100,13 @@ class Result:
                 raise ValueError(f"the result has no {name!r}")
             values[name] = _checked(name, hints[name], data[name])
         return cls(**values)
+
+
+@functools.lru_cache(maxsize=None)
+def _field_types(cls) -> dict:
+    """The fields' types, once per class: resolving them took 1.7 ms a result, most of reading back
+    the 3,205 runs of the paper's bundle."""
+    return typing.get_type_hints(cls)
 
 
 def _checked(name: str, hint, value):

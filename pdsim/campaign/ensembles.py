@@ -11,8 +11,10 @@ inspect (``status``, ``collect``) grow the plan the same way, as far as finished
 
 from __future__ import annotations
 
+import dataclasses
+
 from pdsim.analysis import ensemble
-from pdsim.campaign import spec
+from pdsim.campaign import keys, spec
 from pdsim.campaign.record import COMPLETE
 from pdsim.campaign.runner import Planned, plan, survey
 
@@ -39,9 +41,18 @@ def _wanted(planned: list[Planned], found: dict[str, ensemble.Decision]) -> dict
 def grown(campaign: spec.Campaign, run_programs: bool = False) -> list[Planned]:
     """The plan with every seed the finished runs' decisions have asked for (what is on disk decides)."""
     seeds: dict[str, int] = {}
+    # nothing runs here: a run planned and inspected in one round is the same in the next
+    known_plans: dict[str, Planned] = {}
+    known: dict = {}
     while True:
-        planned = plan(campaign, spec.expand(campaign, seeds), run_programs=run_programs)
-        inspections = survey(planned)
+        points = spec.expand(campaign, seeds)
+        ids = [keys.canonical_json(keys.normalise(pt.config.to_dict())) for pt in points]
+        fresh = {i: pt for pt, i in zip(points, ids) if i not in known_plans}
+        known_plans.update(zip(fresh, plan(campaign, list(fresh.values()), run_programs=run_programs)))
+        # the point of this round (its index among the runs moves as seeds are added)
+        planned = [dataclasses.replace(known_plans[i], point=pt) for pt, i in zip(points, ids)]
+        known.update(survey([p for p in planned if p.key not in known]))
+        inspections = {p.key: known[p.key] for p in planned}
         pending = [p for p in planned if inspections[p.key].status != COMPLETE]
         wanted = _wanted(planned, decisions(campaign, planned, inspections))
         if pending or not wanted:
