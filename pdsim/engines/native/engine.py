@@ -25,7 +25,7 @@ from pdsim.model import build
 from pdsim.version import __version__
 from pdsim.model.config import RunConfig
 from pdsim.engines.registry import EngineOutput, ProgressFn, code_digest
-from pdsim.errors import RunFailed
+from pdsim.errors import ConfigError, RunFailed
 from pdsim.rundir.layout import RunDir, atomic_write_text
 from pdsim.rundir.timeseries import SAMPLE_FIELDS, from_samples
 from pdsim.engines.native import identity, kernels, params
@@ -67,8 +67,9 @@ class State:
     cell_of: np.ndarray
     box: np.ndarray
     blocked: tuple = ()
-    """The blocked path's workspaces (pair slots and flags, the pairs' index, the blocks' extents, the
-    faces touched and their forces); empty for the serial path."""
+    """The blocked path's workspaces (:func:`pdsim.engines.native.kernels.advance_blocked`'s parts, their
+    pairs, the pairs across their cuts, their extents, the faces each sphere touches and their forces);
+    empty for the serial path."""
 
     @classmethod
     def at_rest(cls, problem: params.Problem) -> "State":
@@ -137,10 +138,13 @@ parallel loops at once, and two runs sharing the cores gain nothing."""
 def _thread_count(value) -> int:
     text = str(value).strip()
     if isinstance(value, bool) or not text.isdigit() or int(text) < 1:
-        from pdsim.errors import ConfigError
-
         raise ConfigError("threads", f"must be a whole number of at least 1, not {value!r}")
     return int(text)
+
+
+def takes_blocked_path(threads: int, strict_1d: bool, spheres: int) -> bool:
+    """Whether a run on ``threads`` threads takes the blocked path (see :data:`BLOCKED_MIN_SPHERES`)."""
+    return threads > 1 and not strict_1d and spheres >= BLOCKED_MIN_SPHERES
 
 
 def use_threads(threads: int | None) -> int:
@@ -159,11 +163,13 @@ SERIAL_KERNELS = ("advance", "build_pairs", "compute_forces", "start_drive")
 BLOCKED_KERNELS = ("advance_blocked", "split_pairs", "_blocked_kick_drift", "_blocked_forces")
 
 
-def kernels_cached(names=SERIAL_KERNELS) -> bool | None:
-    """Whether numba's on-disk cache holds these kernels for this code and this numba (None: cannot tell).
+def kernels_cached(blocked: bool = False) -> bool | None:
+    """Whether numba's on-disk cache holds the kernels (``blocked``: the blocked path's too) for this code
+    and this numba (None: cannot tell).
 
     Reads numba's own index of each entry kernel, which it empties when the source file changed."""
     try:
+        names = SERIAL_KERNELS + (BLOCKED_KERNELS if blocked else ())
         return all(bool(getattr(kernels, name)._cache._cache_file._load_index()) for name in names)
     except Exception:  # numba's internals moved: say nothing rather than something wrong
         return None
@@ -172,9 +178,8 @@ def kernels_cached(names=SERIAL_KERNELS) -> bool | None:
 def warm_up(say=None, blocked: bool = False) -> float:
     """Compile the kernels (or load them) now; ``say`` is told first when they must be compiled.
     ``blocked``: the blocked path's kernels too (a big bed on several threads)."""
-    names = SERIAL_KERNELS + (BLOCKED_KERNELS if blocked else ())
-    loaded = False in _ready_s and (True in _ready_s or not blocked)
-    if say is not None and not loaded and kernels_cached(names) is False:
+    pending = [b for b in (False, True)[:1 + blocked] if b not in _ready_s]
+    if say is not None and pending and kernels_cached(blocked) is False:
         say(COMPILE_NOTE)
     seconds = compile_seconds()
     return seconds + (blocked_compile_seconds() if blocked else 0.0)
@@ -270,13 +275,13 @@ class NativeEngine:
 
     def warm_up(self, say=None, load: bool = True, configs=()) -> None:
         blocked = any(self.blocked_for(c) for c in configs)
-        if load or not kernels_cached(SERIAL_KERNELS + (BLOCKED_KERNELS if blocked else ())):
+        if load or not kernels_cached(blocked):
             warm_up(say, blocked)
 
     def blocked_for(self, config: RunConfig) -> bool:
         """Whether a run of ``config`` takes the blocked path here."""
         threads = numba.config.NUMBA_NUM_THREADS if self.threads is None else self.threads
-        return threads > 1 and not config.strict_1d and config.n_particles >= BLOCKED_MIN_SPHERES
+        return takes_blocked_path(threads, config.strict_1d, config.n_particles)
 
     def check(self) -> None:
         pass  # numba is a dependency of pdsim: if pdsim imports, the engine runs
@@ -328,7 +333,7 @@ def run(setup: build.Setup, run_dir: RunDir, progress: ProgressFn | None = None,
     clock = time.monotonic()
     state = State.at_rest(problem)
     threads = use_threads(threads)
-    if threads > 1 and not problem.spheres.strict_1d and len(problem.positions) >= BLOCKED_MIN_SPHERES:
+    if takes_blocked_path(threads, problem.spheres.strict_1d, len(problem.positions)):
         blocked_compile_seconds()
         state.block(threads)
         note(f"blocked path: the spheres' work in parallel loops on {threads} threads")

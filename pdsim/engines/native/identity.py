@@ -27,7 +27,7 @@ EQUIVALENT = {
     # bit (test_native_blocked); the serial path's step in helpers both paths share, and numpy's error
     # model (a division by zero gives inf, which the engine's finiteness check reports, where it raised),
     # with the same numbers (test_native_identity)
-    "99977b60951fa4b8": "aeba2694b0106ead",
+    "810e1009d36ca4bf": "aeba2694b0106ead",
 }
 """digest -> the earlier digest whose numbers it reproduces (the key a run keeps)."""
 

@@ -782,6 +782,8 @@ def split_pairs(pairs, n_pairs, n, edges, own, cross, cross_start, part_of):
     while b <= parts:
         own[b] = n_pairs
         b += 1
+    # a counting sort by the second sphere's part, in list order: count, start, fill (each part's start
+    # is its cursor, which then ends at the next part's start), shift the starts back
     for b in range(parts + 1):
         cross_start[b] = 0
     for p in range(n_pairs):
@@ -790,13 +792,14 @@ def split_pairs(pairs, n_pairs, n, edges, own, cross, cross_start, part_of):
             cross_start[b + 1] += 1
     for b in range(parts):
         cross_start[b + 1] += cross_start[b]
-    # in list order, part by part: a pass per part (parts are the threads, a few)
-    count = 0
-    for b in range(parts):
-        for p in range(n_pairs):
-            if part_of[pairs[p, 1]] == b and part_of[pairs[p, 0]] != b:
-                cross[count] = p
-                count += 1
+    for p in range(n_pairs):
+        b = part_of[pairs[p, 1]]
+        if b != part_of[pairs[p, 0]]:
+            cross[cross_start[b]] = p
+            cross_start[b] += 1
+    for b in range(parts, 0, -1):
+        cross_start[b] = cross_start[b - 1]
+    cross_start[0] = 0
 
 
 @njit(cache=True, error_model="numpy", parallel=True, _nrt=False)
