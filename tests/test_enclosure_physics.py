@@ -11,6 +11,7 @@ Each run is seconds long.
 from __future__ import annotations
 
 import math
+from pathlib import Path
 
 import numpy as np
 import pytest
@@ -137,7 +138,7 @@ def test_the_native_walls_push_a_resting_overlap_back_with_the_hertz_force(wall)
     f, tq, v, w = np.zeros((1, 3)), np.zeros((1, 3)), np.zeros((1, 3)), np.zeros((1, 3))
     fp_floor, fp_wall = kernels.compute_forces(x, v, w, f, tq, np.ones(1, dtype=np.bool_), np.zeros((1, 2), np.int64),
                                                0, z_box, 0.0, 0.0, problem.spheres, problem.pair, problem.wall,
-                                               problem.walls)
+                                               problem.walls, problem.mesh)
     push = contact.wall_pair(config).k_n_N_m32 * overlap**1.5
     weight = config.material.particle_mass_kg * config.primary.gravity_m_s2
     if wall == "cylinder":
@@ -177,3 +178,57 @@ def test_a_bed_in_a_cylinder_rests_on_the_structure_inside_it(tmp_path, engine):
     x = _dumped_positions(tmp_path)
     rho = np.hypot(x[:, 0] - R, x[:, 1] - R)
     assert len(x) >= 40 * 12 and rho.max() <= R - config.material.radius_m + 1e-6
+
+
+HEX = Path(__file__).resolve().parent.parent / "campaigns" / "cavities" / "hexagonal_prism_mm.stl"
+
+
+@pytest.mark.parametrize("engine", ENGINES)
+def test_a_bed_in_a_mesh_cavity_rests_on_the_structure_inside_it(tmp_path, engine):
+    # a hexagonal pocket from an STL file in millimetres; like the cylinder's, its lattice cut to the
+    # cavity leaves holes, so the bed is given 0.4 s to settle
+    from pdsim.model import cavity
+
+    enclosure = {"shape": "mesh", "mesh_file": str(HEX), "mesh_scale": 0.001}
+    config = small_config(confinement="3d", particles=40, accel_g=0.3, periods=12, transient=2, blocks=4,
+                          settle_s=0.4, engine=engine, enclosure=enclosure)
+    result = simulate(config, tmp_path, dump_every=25)
+    assert result.valid
+    assert result.mean_fp_N == pytest.approx(result.weight_N, rel=0.02)
+    assert result.mean_z_m == pytest.approx(result.static_z_m, rel=0.01)
+    series = TimeSeries.load(RunDir(tmp_path).timeseries)
+    x = _dumped_positions(tmp_path)
+    # in the box frame (the structure is at rest within microns at 0.3 g), every centre inside the cavity
+    # and at most a micron closer to its surface than a radius (a contact's overlap)
+    x[:, 2] -= series.meta["z0_m"]
+    clear = cavity.clearance_m(config.enclosure.cavity(), x)
+    assert len(x) >= 40 * 12 and clear.min() >= config.material.radius_m - 2e-6
+
+
+def test_the_open_box_as_triangles_moves_the_spheres_as_its_analytic_walls_to_rounding():
+    # the settled 3d bed, then one period of the drive with the analytic floor and walls, and with the
+    # same faces as the triangles LIGGGHTS meets (native_mesh_walls): the same trajectories to rounding
+    # (the bed's chaos makes 1e-16 grow a thousandfold a period, so later periods part, and m and eta
+    # are compared with seeds in docs/crossval.md)
+    import copy
+
+    from pdsim import model
+    from pdsim.engines.native import engine as native, params
+
+    analytic = small_config(confinement="3d", accel_g=4.0, settle_s=0.05)
+    meshed = small_config(confinement="3d", accel_g=4.0, settle_s=0.05, enclosure={"native_mesh_walls": True})
+    pa, pb = params.build(model.setup(analytic)), params.build(model.setup(meshed))
+    assert len(pb.mesh.triangles) == 10 and not len(pa.mesh.triangles)
+    grid = model.setup(analytic).time
+    a = native.State.at_rest(pa)
+    a.advance(pa, 0, grid.settle_steps, False, np.zeros((1, 10)), 0)
+    b = copy.deepcopy(a)
+    a.start_drive(pa)
+    b.start_drive(pb)
+    steps = grid.steps_per_period
+    sa, sb = (np.zeros((steps // grid.steps_per_sample + 1, 10)) for _ in range(2))
+    a.advance(pa, grid.settle_steps, steps, True, sa, 0)
+    b.advance(pb, grid.settle_steps, steps, True, sb, 0)
+    assert np.abs(sa[:, 5]).max() > 0.01, "the bed should press on the lateral walls"
+    assert np.abs(a.x - b.x).max() < 1e-11 and np.abs(a.v - b.v).max() < 1e-8
+    np.testing.assert_allclose(sa[:, 4] + sa[:, 5], sb[:, 4] + sb[:, 5], rtol=1e-9, atol=1e-9)

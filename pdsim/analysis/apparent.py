@@ -93,7 +93,8 @@ def _check_valid(series: TimeSeries, config: RunConfig) -> str:
         if series.meta.get("lid"):
             # a sphere pressed against the lid overlaps it; its centre above the lid has gone through
             if top.max() - config.material.radius_m > wall:
-                return f"a sphere went through the lid at {wall:.4g} m above the floor"
+                top_name = "the cavity's top" if series.meta.get("cavity") else "the lid"
+                return f"a sphere went through {top_name} at {wall:.4g} m above the floor"
         elif top.max() > wall:
             return f"a sphere rose to {top.max():.4g} m above the floor, over the {wall:.4g} m walls"
     return ""

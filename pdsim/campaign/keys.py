@@ -62,7 +62,25 @@ def state_point(config: RunConfig, engine: engines.Engine | None = None, run_pro
 
 
 def run_key(state: dict) -> str:
+    state = dict(state)
+    if isinstance(state.get("config"), dict):
+        state["config"] = _by_content(state["config"])
     return hashlib.sha256(canonical_json(normalise(state)).encode()).hexdigest()[:KEY_LENGTH]
+
+
+def _by_content(config: dict) -> dict:
+    """``config`` with a mesh cavity's file named by its content's hash instead of its path, so that a
+    run's key is the same wherever the repository (or the user's file) lies, and changes with the file."""
+    enclosure = config.get("enclosure")
+    if not isinstance(enclosure, dict) or not isinstance(enclosure.get("mesh_file"), str):
+        return config
+    from pathlib import Path
+
+    try:
+        content = "sha256:" + hashlib.sha256(Path(enclosure["mesh_file"]).expanduser().read_bytes()).hexdigest()
+    except OSError:
+        content = "unreadable"  # a key that matches no run made with the file
+    return {**config, "enclosure": {**enclosure, "mesh_file": content}}
 
 
 SEED_FIELDS = ("seed",)
@@ -73,6 +91,6 @@ def point_key(config: RunConfig, across: tuple[str, ...] = ()) -> str:
     """The one definition of a state point: the key of a run's normalised configuration without its
     seed (runs that differ in seed alone are replicas, pooled), and without the fields ``across``
     (``("engine",)``: the point two engines are compared at)."""
-    data = {k: v for k, v in config.to_dict().items() if k not in (*SEED_FIELDS, *across)}
+    data = {k: v for k, v in _by_content(config.to_dict()).items() if k not in (*SEED_FIELDS, *across)}
     return run_key(data)
 

@@ -41,7 +41,7 @@ import numpy as np
 
 from pdsim import engines
 from pdsim.model import schema
-from pdsim.model.config import RunConfig
+from pdsim.model.config import RunConfig, anchor_files
 from pdsim.errors import ConfigError
 from pdsim.campaign.errors import CampaignError
 from pdsim.campaign.keys import canonical_json, normalise
@@ -365,6 +365,7 @@ def _build(campaign: Campaign, params: dict, where: str) -> RunConfig:
     data = {k: (dict(v) if isinstance(v, dict) else v) for k, v in campaign.base.items()}
     for name, value in params.items():
         schema.set_dotted(data, name, list(value) if isinstance(value, tuple) else value)
+    anchor_files(data, campaign.path.parent)  # a file a campaign names is relative to it
     try:
         config = RunConfig(**data)
         engines.check_supported(config)

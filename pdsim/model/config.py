@@ -166,6 +166,16 @@ class RunConfig(Schema):
             if not self.enclosure.radius_m > d / 2 * 1.02:
                 raise ConfigError("enclosure.radius_m", f"{self.enclosure.radius_m:.4g} m is not wider than a "
                                   f"sphere (radius {d / 2:.4g} m)")
+        if self.enclosure.shape == "mesh":
+            if self.box_m is not None:
+                raise ConfigError("box_m", "is the rectangular box's; a mesh cavity's size is its STL file's")
+            if self.strict_1d:
+                raise ConfigError("enclosure.shape", "a strict 1D column touches no lateral wall; a mesh cavity "
+                                  "needs another confinement (q1d, q2d or 3d: their spheres and damping)")
+            self.enclosure.cavity()  # refuses a file that is not a closed surface
+        if self.enclosure.native_mesh_walls and self.strict_1d:
+            raise ConfigError("enclosure.native_mesh_walls", "the strict 1D column touches only the floor (and a "
+                              "lid), as planes: there are no walls to meet as triangles")
         for axis, width in zip("xy", self.box_size_m):
             if not width > d:
                 raise ConfigError(
@@ -180,6 +190,10 @@ class RunConfig(Schema):
         timestep.check(self)
         if self.enclosure.closed:
             self._check_lid()
+        if self.enclosure.shape == "mesh":
+            from pdsim.model import geometry
+
+            geometry.initial_positions(self)  # refuses a cavity that cannot hold the spheres
         return self
 
     def _check_lid(self) -> None:
@@ -228,9 +242,13 @@ class RunConfig(Schema):
 
     @property
     def box_size_m(self) -> tuple[float, float]:
-        """Lateral inner size of the box (x, y), m; of a cylinder, its bounding square."""
+        """Lateral inner size of the box (x, y), m; of a cylinder, its bounding square; of a mesh cavity, its
+        bounding box's."""
         if self.enclosure.shape == "cylinder":
             return (2.0 * self.enclosure.radius_m, 2.0 * self.enclosure.radius_m)
+        if self.enclosure.shape == "mesh":
+            x, y, _ = self.enclosure.cavity().extents_m
+            return (x, y)
         if self.box_m is not None:
             return self.box_m
         d = self.material.diameter_m
@@ -286,8 +304,9 @@ class RunConfig(Schema):
 
 def read_toml_table(path) -> dict:
     """The table of a TOML file; of a campaign file (it has ``[base]`` and ``[sweep]``), its ``[base]``,
-    so that one point of a campaign is ``RunConfig.from_toml(CAMPAIGN).replace(accel_g=...)``.
-    Errors (unreadable, not TOML) are bad input naming the file."""
+    so that one point of a campaign is ``RunConfig.from_toml(CAMPAIGN).replace(accel_g=...)``; a file it
+    names (:data:`FILE_FIELDS`) is relative to it. Errors (unreadable, not TOML) are bad input naming the
+    file."""
     import tomllib
 
     try:
@@ -300,6 +319,25 @@ def read_toml_table(path) -> dict:
     except RecursionError:
         raise ConfigError(str(path), "is nested too deeply to be a configuration") from None
     if isinstance(table.get("base"), dict) and "sweep" in table:
-        return table["base"]
+        table = table["base"]
+    from pathlib import Path
+
+    anchor_files(table, Path(path).parent)  # a file it names is relative to it
     return table
 
+
+FILE_FIELDS = (("enclosure", "mesh_file"),)
+"""Fields naming a file: in a configuration or campaign file, relative to that file (a run's key holds the
+file's content, not its path: :func:`pdsim.campaign.keys.run_key`)."""
+
+
+def anchor_files(data: dict, folder) -> None:
+    """Makes the relative paths of :data:`FILE_FIELDS` in the table ``data`` absolute, from ``folder``."""
+    from pathlib import Path
+
+    for table, field in FILE_FIELDS:
+        inner = data.get(table)
+        if isinstance(inner, dict) and isinstance(inner.get(field), str):
+            path = Path(inner[field]).expanduser()
+            if not path.is_absolute():
+                inner[field] = str((Path(folder) / path).resolve())

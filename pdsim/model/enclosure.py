@@ -1,7 +1,8 @@
 """The cavity the spheres move in, a section of the configuration: ``--set enclosure.lid_gap_m=...``.
 
 The paper's damper is an open box (section 2), the default. A hole drilled into a structure is a
-vertical cylinder (``shape = "cylinder"``, ``radius_m``). Most dampers in use are closed: a lid
+vertical cylinder (``shape = "cylinder"``, ``radius_m``); a cavity cast or machined into it any closed
+triangle mesh (``shape = "mesh"``, ``mesh_file``: :mod:`pdsim.model.cavity`). Most dampers in use are closed: a lid
 at a gap above the bed, the gap being the design parameter of the particle-damper literature
 (docs/design.md, "The gap"). The lid is a plane across the box, moving with it, of the walls'
 material: at a height given from the start (a lid that clamps the bed, too), or lowered at the end
@@ -16,7 +17,7 @@ from pdsim.errors import ConfigError
 from pdsim.model.schema import Count, Schema, added_later
 
 
-SHAPES = ("box", "cylinder")
+SHAPES = ("box", "cylinder", "mesh")
 
 
 class Enclosure(Schema):
@@ -33,6 +34,18 @@ class Enclosure(Schema):
                                    "384 sides and R = 20.5 mm, below a wall contact's overlap (96 sides, 11 um, "
                                    "raised eta by 2 %)", json_schema_extra=added_later())
 
+    mesh_file: str | None = Field(None, description="the STL file of a closed cavity (shape = \"mesh\"), relative "
+                                  "to the current directory; its axes are the box frame's (z up), and it is moved so "
+                                  "that its bounding box starts at the origin (its lowest point is the floor's height)",
+                                  json_schema_extra=added_later())
+    mesh_scale: float = Field(1.0, gt=0, description="metres per length unit of mesh_file (0.001 for millimetres)",
+                              json_schema_extra=added_later())
+
+    native_mesh_walls: bool = Field(False, description="the native engine meets the triangles LIGGGHTS meets (the "
+                                    "box's floor, walls and lid, or the cylinder's polygon) instead of its analytic "
+                                    "walls: the check of its triangle-mesh contact against them",
+                                    json_schema_extra=added_later())
+
     lid_height_m: float | None = Field(None, gt=0, description="inner height of a lid above the floor, m "
                                        "(default: no lid, the paper's open box)")
     lid_gap_m: float | None = Field(None, gt=0, description="a lid this far above the settled bed's highest "
@@ -48,6 +61,19 @@ class Enclosure(Schema):
             raise ConfigError("cylinder_facets", f"must be at least 8, got {self.cylinder_facets}")
         if self.shape != "cylinder" and self.radius_m is not None:
             raise ConfigError("radius_m", f"is a cylinder's; the shape is {self.shape!r} (set shape = \"cylinder\")")
+        if self.shape == "mesh":
+            if self.mesh_file is None:
+                raise ConfigError("mesh_file", "a mesh cavity needs its STL file")
+            if self.closed:
+                raise ConfigError("lid_height_m" if self.lid_height_m is not None else "lid_gap_m",
+                                  "a mesh cavity is closed by its own surface; it takes no lid")
+        elif self.mesh_file is not None:
+            raise ConfigError("mesh_file", f"is a mesh cavity's; the shape is {self.shape!r} (set shape = \"mesh\")")
+        if self.native_mesh_walls and self.shape == "mesh":
+            raise ConfigError("native_mesh_walls", "a mesh cavity is met as its triangles already")
+        if self.native_mesh_walls and self.lid_gap_m is not None:
+            raise ConfigError("native_mesh_walls", "takes the lid's triangles where they are from the start: give "
+                              "lid_height_m, not lid_gap_m (a lid placed at the end of settling)")
         if self.lid_height_m is not None and self.lid_gap_m is not None:
             raise ConfigError("lid_height_m/lid_gap_m", "give the lid's height or its gap above the bed, not both")
         return self
@@ -56,3 +82,12 @@ class Enclosure(Schema):
     def closed(self) -> bool:
         """Whether a lid closes the box."""
         return self.lid_height_m is not None or self.lid_gap_m is not None
+
+    def cavity(self):
+        """The mesh cavity (:class:`~pdsim.model.cavity.Cavity`), read and checked once; None for the box and
+        the cylinder."""
+        if self.shape != "mesh":
+            return None
+        from pdsim.model import cavity  # numpy and, on first reading, trimesh
+
+        return cavity.load(self.mesh_file, self.mesh_scale)

@@ -1,5 +1,5 @@
-"""The box, open (section 2) or closed by a lid, or a vertical cylinder; their meshes; the initial
-lattice of spheres.
+"""The box, open (section 2) or closed by a lid, a vertical cylinder, or a mesh cavity; their meshes;
+the initial lattice of spheres.
 
 Coordinates are in the box frame: the inner floor spans [0, W_x] x [0, W_y]
 at z = 0, the four lateral walls (or a cylinder on the box's axis) rise from
@@ -50,6 +50,11 @@ class Box:
     its bounding square: the floor and lid span it)."""
     cylinder_facets: int = 384
     """Sides of the cylinder's polygon in LIGGGHTS's mesh (:class:`~pdsim.model.enclosure.Enclosure`)."""
+    native_mesh_walls: bool = False
+    """The native engine meets the triangles of :func:`meshes` instead of its analytic walls."""
+    cavity: object | None = None
+    """A mesh cavity (:class:`~pdsim.model.cavity.Cavity`) instead of the floor and walls: the box is its
+    bounding box, ``height_m`` its height."""
 
     @property
     def closed(self) -> bool:
@@ -74,8 +79,16 @@ def initial_positions(config: RunConfig) -> np.ndarray:
     if not config.strict_1d:
         room = min(JITTER * d, (wx / 2.0 - lo), (wy / 2.0 - lo))
         shift = rng.uniform(-1.0, 1.0, size=(n, 2)) * room
-        points[:, :2] = np.clip(points[:, :2] + shift, lo, [wx - lo, wy - lo])
-        if config.enclosure.shape == "cylinder":
+        if config.enclosure.shape != "mesh":
+            points[:, :2] = np.clip(points[:, :2] + shift, lo, [wx - lo, wy - lo])
+        cavity = config.enclosure.cavity()
+        if cavity is not None:
+            # a site the jitter took too near the mesh goes back where it was
+            moved = points.copy()
+            moved[:, :2] += shift
+            ok = _clear(cavity, moved, lo)
+            points[ok] = moved[ok]
+        elif config.enclosure.shape == "cylinder":
             # back inside the cylinder by what the jitter pushed a site out
             axis = np.array([wx / 2.0, wy / 2.0])
             off = points[:, :2] - axis
@@ -134,15 +147,32 @@ def lattice_sites(config: RunConfig) -> np.ndarray:
                 layers.append((offset, sites))
     per_cell = sum(len(sites) for _, sites in layers)
     period = a if len(layers) == 2 else LATTICE_GAP * d
-    cells = math.ceil(n / per_cell) + 1
+    cavity = config.enclosure.cavity()
+    # a mesh cavity's lattice fills its bounding box, and keeps the sites inside it
+    cells = math.ceil(n / per_cell) + 1 if cavity is None else math.ceil(cavity.extents_m[2] / period) + 1
     rows = []
     for c in range(cells):
         for offset, sites in layers:
             z = r + d * WALL_GAP + config.drop_height_m + (c + offset) * period
             rows.append(np.column_stack([sites, np.full(len(sites), z)]))
     points = np.vstack(rows)
+    if cavity is not None:
+        points = points[_clear(cavity, points, lo)]
+        if len(points) < n:
+            raise ConfigError("particles", f"the cavity of {MESH_FILE} ({cavity.source!r}) holds {len(points)} "
+                              f"spheres on the initial lattice, fewer than the {n} asked for")
     order = np.lexsort((points[:, 0], points[:, 1], points[:, 2]))
     return points[order][:n].copy()
+
+
+MESH_FILE = "enclosure.mesh_file"
+
+
+def _clear(cavity, points: np.ndarray, clearance_m: float) -> np.ndarray:
+    """Which of ``points`` lie inside the mesh cavity at least ``clearance_m`` from its surface."""
+    from pdsim.model.cavity import clearance_m as distance
+
+    return distance(cavity, points) >= clearance_m
 
 
 LID_HEIGHT = "enclosure.lid_height_m"
@@ -207,13 +237,19 @@ def box_for(config: RunConfig, positions: np.ndarray) -> Box:
     lid_height, gap = enclosure.lid_height_m, enclosure.lid_gap_m
     cylinder = enclosure.radius_m if enclosure.shape == "cylinder" else None
     facets = enclosure.cylinder_facets
+    cavity = enclosure.cavity()
+    if cavity is not None:
+        return Box(wx, wy, cavity.extents_m[2], cavity=cavity)
+    as_mesh = enclosure.native_mesh_walls
     if lid_height is not None:
-        return Box(wx, wy, lid_height, lid_height_m=lid_height, cylinder_radius_m=cylinder, cylinder_facets=facets)
+        return Box(wx, wy, lid_height, lid_height_m=lid_height, cylinder_radius_m=cylinder, cylinder_facets=facets,
+                   native_mesh_walls=as_mesh)
     height = wall_height_m(config, positions)
     if gap is not None:
         top = (positions[:, 2].max() + config.material.radius_m) if len(positions) else 0.0
         height = max(height, top + gap + config.material.diameter_m)
-    return Box(wx, wy, height, lid_gap_m=gap, cylinder_radius_m=cylinder, cylinder_facets=facets)
+    return Box(wx, wy, height, lid_gap_m=gap, cylinder_radius_m=cylinder, cylinder_facets=facets,
+               native_mesh_walls=as_mesh)
 
 
 def _quad(p0, p1, p2, p3, normal):
@@ -281,7 +317,10 @@ def lid_triangles(box: Box) -> list:
 
 def meshes(box: Box, strict_1d: bool) -> dict[str, list]:
     """The box's meshes, name -> facets: the floor; the lateral walls unless the column is strict 1D,
-    whose spheres never touch them (section 3); the lid of a closed box."""
+    whose spheres never touch them (section 3); the lid of a closed box. A mesh cavity is one mesh,
+    ``cavity``."""
+    if box.cavity is not None:
+        return {"cavity": box.cavity.facets()}
     out = {"floor": floor_triangles(box)}
     if not strict_1d:
         out["walls"] = wall_triangles(box) if box.cylinder_radius_m is None else cylinder_triangles(box)

@@ -157,7 +157,10 @@ class TimeSeries:
 
 
 def _lid_meta(box) -> dict:
-    """A closed box's lid: its height above the floor, or the gap it was placed at above the settled bed."""
+    """A closed box's lid: its height above the floor, or the gap it was placed at above the settled bed;
+    a mesh cavity is closed, with its top at the walls' height."""
+    if box.cavity is not None:
+        return {"lid": True, "cavity": True}
     if not box.closed:
         return {}
     return {"lid": True, **({"lid_height_m": box.lid_height_m} if box.lid_height_m is not None else

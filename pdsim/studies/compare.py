@@ -1,11 +1,12 @@
 """Two engines compared point by point from a collected campaign table with seeds.
 
-``python -m pdsim.compare TABLE.csv [--out FILE.md]`` pairs the ``pooled`` rows
+``python -m pdsim.studies.compare TABLE.csv [--out FILE.md] [--across FIELD]`` pairs the ``pooled`` rows
 (mean over seeds; error the larger of the seed spread's standard error and the
 pooled correlation-aware errors) of the two engines at each state point and
 judges m/m_p and eta/(m_p/M) by the agreement rule of ``pdsim crossval``
 (:class:`pdsim.studies.crossval.Row`). It prints a markdown table and writes it (and a
-CSV) beside the table or to ``--out``.
+CSV) beside the table or to ``--out``. ``--across FIELD`` compares the two values of another swept
+field instead of two engines.
 """
 
 from __future__ import annotations
@@ -32,17 +33,36 @@ def point_columns(frame: pd.DataFrame) -> list[str]:
     return columns + [c for c in frame.columns if "." in c]
 
 
-def compare(frame: pd.DataFrame, names: tuple[str, str] = DEFAULT_PAIR) -> pd.DataFrame:
-    """One row per state point and quantity: both engines' pooled values, difference, tolerance, agree."""
+def label(across: str, value) -> str:
+    """How a compared side is named: the engine, or ``field=value`` of another swept field."""
+    return str(value) if across == "engine" else f"{across.rsplit('.', 1)[-1]}={value}"
+
+
+def sides(frame: pd.DataFrame, across: str) -> tuple[str, str]:
+    """The two sides compared across ``across``: the default engine pair, or the field's two values."""
+    if across == "engine":
+        return DEFAULT_PAIR
+    values = sorted(frame[across].dropna().unique(), key=str)
+    if len(values) != 2:
+        raise ValueError(f"{across} takes {len(values)} values in the table; two are compared")
+    return label(across, values[0]), label(across, values[1])
+
+
+def compare(frame: pd.DataFrame, names: tuple[str, str] | None = None, across: str = "engine") -> pd.DataFrame:
+    """One row per state point and quantity: both sides' pooled values, difference, tolerance, agree.
+
+    The sides are two engines, or (``across``) the two values of another swept field, such as
+    ``enclosure.native_mesh_walls`` (the native engine's analytic walls against their triangles)."""
+    names = names or sides(frame, across)
     pooled = frame[frame["row"] == "pooled"] if "row" in frame.columns else frame
-    named = point_columns(frame)
+    named = [c for c in point_columns(frame) if c != across]
     if "status" in pooled.columns:
         pooled = pooled[pooled["status"] == "complete"]  # a point is compared once all its seeds are in
     out = []
-    by = ["engine_point"] if "engine_point" in pooled.columns else named
+    by = ["engine_point"] if across == "engine" and "engine_point" in pooled.columns else named
     for _, group in pooled.groupby(by, sort=False):
         point = {("accel_g" if c == "target_accel_g" else c): group.iloc[0][c] for c in named}
-        by_engine = {row["engine"]: row for _, row in group.iterrows()}
+        by_engine = {label(across, row[across]): row for _, row in group.iterrows()}
         if not all(n in by_engine for n in names):
             continue
         ref, other = by_engine[names[0]], by_engine[names[1]]
@@ -79,13 +99,23 @@ def main(argv: list[str] | None = None) -> int:
     parser = argparse.ArgumentParser(prog="python -m pdsim.studies.compare", description=__doc__.splitlines()[0])
     parser.add_argument("table", type=Path, help="CSV or Parquet from pdsim campaign collect (with seeds)")
     parser.add_argument("--out", type=Path, help="markdown file (default: <table>.compare.md)")
+    parser.add_argument("--across", default="engine", help="the swept field whose two values are compared "
+                        "(default: engine; e.g. enclosure.native_mesh_walls)")
     args = parser.parse_args(argv)
     frame = pd.read_parquet(args.table) if args.table.suffix == ".parquet" else pd.read_csv(args.table)
-    table = compare(frame)
+    if args.across not in frame.columns:
+        print(f"{args.table}: no column {args.across!r} to compare across", file=sys.stderr)
+        return 2
+    try:
+        names = sides(frame, args.across)
+    except ValueError as err:
+        print(f"{args.table}: {err}", file=sys.stderr)
+        return 2
+    table = compare(frame, names, args.across)
     if table.empty:
-        print(f"{args.table}: no state point has pooled rows of both engines", file=sys.stderr)
+        print(f"{args.table}: no state point has pooled rows of both {names[0]} and {names[1]}", file=sys.stderr)
         return 1
-    text = markdown(table)
+    text = markdown(table, names)
     out = args.out or args.table.with_name(args.table.stem + ".compare.md")
     out.write_text(text + "\n")
     table.to_csv(out.with_suffix(".csv"), index=False)

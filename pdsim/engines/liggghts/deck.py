@@ -37,15 +37,28 @@ def neigh_one(setup: Setup, facets: list) -> int:
     them, cut into rows, lie within a diameter and a skin of a sphere). The neighbour page is ten times
     it, the least LIGGGHTS accepts (it adds pages as needed)."""
     box = setup.box
+    reach = setup.spheres.diameter_m + 2.0 * setup.skin_m
+    if box.cavity is not None:
+        return max(NEIGH_ONE, 12 + _triangles_within(box.cavity.triangles, reach) + 20)
     if box.cylinder_radius_m is None or not facets:
         return NEIGH_ONE
-    reach = setup.spheres.diameter_m + 2.0 * setup.skin_m
     (_, (p0, p1, p2)) = facets[0]
     width = math.dist(p0[:2], p1[:2])
     row = abs(p2[2] - p1[2])
     rows = len(facets) // (2 * box.cylinder_facets)
     triangles = 2 * (math.ceil(reach / width) + 2) * min(rows, math.ceil(reach / row) + 1)
     return max(NEIGH_ONE, 12 + triangles + 20)
+
+
+def _triangles_within(triangles: np.ndarray, reach_m: float) -> int:
+    """An upper bound on the triangles of a mesh within ``reach_m`` of one point: those whose centroids lie
+    within twice the reach and the largest triangle's size of a triangle's centroid."""
+    from scipy.spatial import cKDTree
+
+    centroids = triangles.mean(axis=1)
+    size = float(np.linalg.norm(triangles - centroids[:, None, :], axis=2).max())
+    near = cKDTree(centroids).query_ball_point(centroids, 2.0 * (reach_m + size), return_length=True)
+    return int(np.max(near))
 
 
 def _finite(value) -> float:
@@ -99,6 +112,13 @@ MESH_CURVATURE_DEG = 1e-5
 """``curvature`` of the walls' mesh for such slivers, as LIGGGHTS suggests: faces meeting at less than this
 angle are one surface (no edge contact). The walls' faces meet at 0 (a quad's diagonal) or 90 degrees,
 so this is the same surface test as the default; decks that do not need it leave it out."""
+
+
+def _curvature(facets: list | None) -> float | None:
+    """A mesh's ``curvature`` (:data:`MESH_CURVATURE_DEG`) if it has slivers, else None (the default)."""
+    if not facets or geometry.smallest_facet_angle_deg(facets) >= SLIVER_DEG:
+        return None
+    return MESH_CURVATURE_DEG
 
 
 def context(setup: Setup) -> dict:
@@ -170,8 +190,9 @@ def context(setup: Setup) -> dict:
         "meshes": meshes,
         "has_walls": "walls" in meshes,
         "lid": ({"gap_m": box.lid_gap_m, "start_m": geometry.lid_start_m(box)} if box.closed else None),
-        "walls_curvature": (MESH_CURVATURE_DEG if "walls" in meshes and geometry.smallest_facet_angle_deg(
-            meshes["walls"]) < SLIVER_DEG else None),
+        "walls_curvature": _curvature(meshes.get("walls")),
+        "base": "cavity" if "cavity" in meshes else "floor",
+        "base_curvature": _curvature(meshes.get("cavity")),
     }
 
 

@@ -43,7 +43,7 @@ blocked path (:func:`pdsim.engines.native.kernels.advance_blocked`): the same nu
 The smallest bed measured where two threads pay: 1.14x in flight and 1.23x at rest at 20,000 spheres,
 1.3x at 100,000; at 2,000 and 5,000 spheres they cost 15-60 % more than one, the parallel loops'
 starts and the cut's bookkeeping outweighing the split work (benchmarks/bench_size.py, 2026-12-17)."""
-CODE = ("kernels.py", "engine.py", "params.py")
+CODE = ("kernels.py", "engine.py", "params.py", "mesh.py")
 """The modules whose code decides what the native engine computes (their digest ignores comments)."""
 
 _ready_s: dict[bool, float] = {}
@@ -92,7 +92,8 @@ class State:
         state.box[kernels.Z_BOX] = drive.z0
         state.box[kernels.Z_MASS] = drive.z0
         kernels.compute_forces(state.x, state.v, state.w, state.f, state.tq, state.active, state.pairs, count,
-                               drive.z0, 0.0, 0.0, problem.spheres, problem.pair, problem.wall, problem.walls)
+                               drive.z0, 0.0, 0.0, problem.spheres, problem.pair, problem.wall, problem.walls,
+                               problem.mesh)
         return state
 
     def block(self, parts: int) -> None:
@@ -114,7 +115,7 @@ class State:
 
     def start_drive(self, problem) -> None:
         kernels.start_drive(self.x, self.v, self.w, self.f, self.tq, self.active, self.pairs, self.box,
-                            *problem.arguments[:4], problem.drive)
+                            *problem.arguments[:5], problem.drive)
 
     def highest_m(self) -> float:
         """The highest sphere centre above the floor (box frame), m."""

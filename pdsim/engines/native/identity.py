@@ -34,6 +34,10 @@ EQUIVALENT = {
     # the planar wall and the cylinder's wall share their contact helper (_surface); the same operations,
     # so the same numbers, open and closed (test_native_identity, test_native_blocked)
     "d31731bbe7f90043": "c354154e6313c5ea",
+    # triangle-mesh contact (a mesh cavity, or the box's own triangles): a branch the box and the cylinder
+    # never take, and their analytic faces in a helper of their own; the same operations, so the same
+    # numbers (test_native_identity, test_native_blocked)
+    "3ca09b74f0154aea": "d31731bbe7f90043",
 }
 """digest -> the earlier digest whose numbers it reproduces (the key a run keeps)."""
 

@@ -217,6 +217,81 @@ def _ring(ox, oy, rho2, radius_wall, radius, vx, vy, vz, wx, wy, wz, contact):
     return _surface(-ox / rho, -oy / rho, 0.0, overlap, radius, vx, vy, vz, wx, wy, wz, contact)
 
 
+@njit(cache=True, error_model="numpy", _nrt=False, inline="always")
+def _closest_on_triangle(px, py, pz, t, k):
+    """The point of triangle k (corners ``t[k]``: A, B, C) closest to p, and where it lies: 0-2 on edge
+    AB, BC or CA, 3-5 at corner A, B or C, 6 inside the face. Voronoi regions of the corners, then the
+    edges, as in Ericson, Real-Time Collision Detection (2005), section 5.1.5."""
+    ax, ay, az = t[k, 0, 0], t[k, 0, 1], t[k, 0, 2]
+    bx, by, bz = t[k, 1, 0], t[k, 1, 1], t[k, 1, 2]
+    cx, cy, cz = t[k, 2, 0], t[k, 2, 1], t[k, 2, 2]
+    abx, aby, abz = bx - ax, by - ay, bz - az
+    acx, acy, acz = cx - ax, cy - ay, cz - az
+    d1 = abx * (px - ax) + aby * (py - ay) + abz * (pz - az)
+    d2 = acx * (px - ax) + acy * (py - ay) + acz * (pz - az)
+    if d1 <= 0.0 and d2 <= 0.0:
+        return ax, ay, az, 3
+    d3 = abx * (px - bx) + aby * (py - by) + abz * (pz - bz)
+    d4 = acx * (px - bx) + acy * (py - by) + acz * (pz - bz)
+    if d3 >= 0.0 and d4 <= d3:
+        return bx, by, bz, 4
+    vc = d1 * d4 - d3 * d2
+    if vc <= 0.0 and d1 >= 0.0 and d3 <= 0.0:
+        s = d1 / (d1 - d3)
+        return ax + s * abx, ay + s * aby, az + s * abz, 0
+    d5 = abx * (px - cx) + aby * (py - cy) + abz * (pz - cz)
+    d6 = acx * (px - cx) + acy * (py - cy) + acz * (pz - cz)
+    if d6 >= 0.0 and d5 <= d6:
+        return cx, cy, cz, 5
+    vb = d5 * d2 - d1 * d6
+    if vb <= 0.0 and d2 >= 0.0 and d6 <= 0.0:
+        s = d2 / (d2 - d6)
+        return ax + s * acx, ay + s * acy, az + s * acz, 2
+    va = d3 * d6 - d5 * d4
+    if va <= 0.0 and d4 - d3 >= 0.0 and d5 - d6 >= 0.0:
+        s = (d4 - d3) / ((d4 - d3) + (d5 - d6))
+        return bx + s * (cx - bx), by + s * (cy - by), bz + s * (cz - bz), 1
+    scale = 1.0 / (va + vb + vc)
+    s, u = vb * scale, vc * scale
+    return ax + abx * s + acx * u, ay + aby * s + acy * u, az + abz * s + acz * u, 6
+
+
+@njit(cache=True, error_model="numpy", _nrt=False, inline="always")
+def _cavity(px, py, pz, radius, vx, vy, vz, wx, wy, wz, contact, mesh):
+    """Eqs. (6)-(7) between a sphere at p (box frame) and the triangles of a mesh cavity it overlaps:
+    one contact per triangle whose closest point is within ``radius``, at its face, or at an edge or
+    corner that takes contacts (:mod:`pdsim.engines.native.mesh`); the normal points from that point
+    to the centre. Returns whether it touches and the summed (force, torque) on the sphere."""
+    fx = fy = fz = tx = ty = tz = 0.0
+    touches = False
+    ix = int(math.floor((px - mesh.origin[0]) / mesh.cell[0]))
+    iy = int(math.floor((py - mesh.origin[1]) / mesh.cell[1]))
+    iz = int(math.floor((pz - mesh.origin[2]) / mesh.cell[2]))
+    if not (0 <= ix < mesh.dims[0] and 0 <= iy < mesh.dims[1] and 0 <= iz < mesh.dims[2]):
+        return touches, fx, fy, fz, tx, ty, tz
+    c = (ix * mesh.dims[1] + iy) * mesh.dims[2] + iz
+    r2 = radius * radius
+    for slot in range(mesh.start[c], mesh.start[c + 1]):
+        k = mesh.items[slot]
+        qx, qy, qz, where = _closest_on_triangle(px, py, pz, mesh.triangles, k)
+        dx, dy, dz = px - qx, py - qy, pz - qz
+        d2 = dx * dx + dy * dy + dz * dz
+        if d2 >= r2 or d2 == 0.0 or (where < 6 and not mesh.active[k, where]):
+            continue
+        dist = math.sqrt(d2)
+        inv = 1.0 / dist
+        ax, ay, az, bx, by, bz = _surface(dx * inv, dy * inv, dz * inv, radius - dist, radius, vx, vy, vz,
+                                          wx, wy, wz, contact)
+        fx += ax
+        fy += ay
+        fz += az
+        tx += bx
+        ty += by
+        tz += bz
+        touches = True
+    return touches, fx, fy, fz, tx, ty, tz
+
+
 @njit(cache=True, error_model="numpy", _nrt=False)
 def _forces_1d(x, v, f, active, pairs, n_pairs, z_box, v_box, drag, spheres, pp, pw, walls):
     """:func:`compute_forces` for the strict 1D column: the same numbers, fewer operations.
@@ -270,18 +345,48 @@ def _forces_1d(x, v, f, active, pairs, n_pairs, z_box, v_box, drag, spheres, pp,
 
 
 @njit(cache=True, error_model="numpy", _nrt=False, inline="always")
-def _sphere_walls(i, x, v, w, f, tq, z_box, v_box, drag, spheres, pw, walls):
+def _sphere_walls(i, x, v, w, f, tq, z_box, v_box, drag, spheres, pw, walls, mesh):
     """Adds the walls, gravity and the settling drag to sphere i's pair forces in f[i], tq[i].
 
     Returns which faces it touches (bit k: face k; 0 the floor, 1-4 the lateral walls in LIGGGHTS's
-    mesh order, or 1 a cylinder's wall; 5 the lid) and each face's vertical force on the sphere, which the box feels with the
-    other sign.
+    mesh order, or 1 a cylinder's wall; 5 the lid; 0 a mesh cavity, which replaces them all) and each
+    face's vertical force on the sphere, which the box feels with the other sign.
     """
     r = spheres.radius
-    width_x, width_y, height = walls.width_x, walls.width_y, walls.height
     mask = 0
     a0 = a1 = a2 = a3 = a4 = a5 = 0.0
     px, py, pz = x[i, 0], x[i, 1], x[i, 2] - z_box
+    if mesh.triangles.shape[0] > 0:
+        touches, fx, fy, fz, cx, cy, cz = _cavity(px, py, pz, r, v[i, 0], v[i, 1], v[i, 2] - v_box, w[i, 0],
+                                                  w[i, 1], w[i, 2], pw, mesh)
+        if touches:
+            f[i, 0] += fx
+            f[i, 1] += fy
+            f[i, 2] += fz
+            tq[i, 0] += cx
+            tq[i, 1] += cy
+            tq[i, 2] += cz
+            mask = 1
+            a0 = fz
+    else:
+        mask, a0, a1, a2, a3, a4, a5 = _box_walls(i, x, v, w, f, tq, px, py, pz, v_box, r, pw, walls)
+    f[i, 2] -= spheres.mass * spheres.gravity
+    if drag != 0.0:
+        # the settling drag comes last in the deck, on the lab velocity
+        f[i, 0] -= drag * v[i, 0]
+        f[i, 1] -= drag * v[i, 1]
+        f[i, 2] -= drag * v[i, 2]
+    return mask, a0, a1, a2, a3, a4, a5
+
+
+@njit(cache=True, error_model="numpy", _nrt=False, inline="always")
+def _box_walls(i, x, v, w, f, tq, px, py, pz, v_box, r, pw, walls):
+    """:func:`_sphere_walls`'s analytic faces: the box's floor and walls or the cylinder, and the lid,
+    for sphere i at (px, py, pz) in the box frame; adds their forces to f[i], tq[i] and returns which
+    faces it touches and each one's vertical force on the sphere."""
+    width_x, width_y, height = walls.width_x, walls.width_y, walls.height
+    mask = 0
+    a0 = a1 = a2 = a3 = a4 = a5 = 0.0
     ring = False
     ox = oy = rho2 = 0.0
     if walls.cylinder > 0.0:
@@ -343,12 +448,6 @@ def _sphere_walls(i, x, v, w, f, tq, z_box, v_box, drag, spheres, pw, walls):
         tq[i, 0] = cx
         tq[i, 1] = cy
         tq[i, 2] = cz
-    f[i, 2] -= spheres.mass * spheres.gravity
-    if drag != 0.0:
-        # the settling drag comes last in the deck, on the lab velocity
-        f[i, 0] -= drag * v[i, 0]
-        f[i, 1] -= drag * v[i, 1]
-        f[i, 2] -= drag * v[i, 2]
     return mask, a0, a1, a2, a3, a4, a5
 
 
@@ -372,7 +471,7 @@ def _box_share(fp_floor, fp_wall, mask, a0, a1, a2, a3, a4, a5):
 
 
 @njit(cache=True, error_model="numpy", _nrt=False, inline="always")
-def compute_forces(x, v, w, f, tq, active, pairs, n_pairs, z_box, v_box, drag, spheres, pp, pw, walls):
+def compute_forces(x, v, w, f, tq, active, pairs, n_pairs, z_box, v_box, drag, spheres, pp, pw, walls, mesh):
     """All forces and torques on the spheres; returns (F_p floor, F_p walls), the vertical
     forces *on the box by the spheres* (negative when the spheres push down).
 
@@ -398,7 +497,8 @@ def compute_forces(x, v, w, f, tq, active, pairs, n_pairs, z_box, v_box, drag, s
     for i in range(n):
         if not active[i]:
             continue
-        mask, a0, a1, a2, a3, a4, a5 = _sphere_walls(i, x, v, w, f, tq, z_box, v_box, drag, spheres, pw, walls)
+        mask, a0, a1, a2, a3, a4, a5 = _sphere_walls(i, x, v, w, f, tq, z_box, v_box, drag, spheres, pw, walls,
+                                                     mesh)
         fp_floor, fp_wall = _box_share(fp_floor, fp_wall, mask, a0, a1, a2, a3, a4, a5)
     return fp_floor, fp_wall
 
@@ -493,7 +593,7 @@ def spring_force(cos_wt, sin_wt, z, zdot, drive):
 
 
 @njit(cache=True, error_model="numpy", _nrt=False)
-def start_drive(x, v, w, f, tq, active, pairs, box, spheres, pp, pw, walls, drive):
+def start_drive(x, v, w, f, tq, active, pairs, box, spheres, pp, pw, walls, mesh, drive):
     """t = 0: every sphere and the box take v0, the mass is released at (z0, v0).
 
     The forces are recomputed for the new velocities, as LIGGGHTS does when the
@@ -511,7 +611,7 @@ def start_drive(x, v, w, f, tq, active, pairs, box, spheres, pp, pw, walls, driv
     box[Z_MASS] = drive.z0
     box[V_MASS] = drive.v0
     fp_floor, fp_wall = compute_forces(x, v, w, f, tq, active, pairs, int(box[N_PAIRS]), drive.z0, 0.0, 0.0,
-                                       spheres, pp, pw, walls)
+                                       spheres, pp, pw, walls, mesh)
     box[FP_PREV] = fp_floor + fp_wall
     box[F_MASS] = spring_force(1.0, 0.0, drive.z0, drive.v0, drive) + box[FP_PREV] - drive.mass * drive.gravity
     box[WIN_FLOOR] = 0.0
@@ -720,7 +820,7 @@ def _rebuild(x, active, x_ref, cutoff, pairs, head, after, cell_of, box):
 
 @njit(cache=True, error_model="numpy", nogil=True, _nrt=False)
 def advance(first_step, n_steps, driving, x, v, w, f, tq, active, x_ref, pairs, head, after, cell_of, box,
-            samples, row, spheres, pp, pw, walls, domain, drive):
+            samples, row, spheres, pp, pw, walls, mesh, domain, drive):
     """Velocity-Verlet steps first_step+1 .. first_step+n_steps (see the module docstring).
 
     ``driving`` False: settling in the static box at z0 under the settling
@@ -754,7 +854,7 @@ def advance(first_step, n_steps, driving, x, v, w, f, tq, active, x_ref, pairs, 
             if n_pairs < 0:
                 return -1
         fp_floor, fp_wall = compute_forces(x, v, w, f, tq, active, pairs, n_pairs, box[Z_BOX], box[V_BOX], drag,
-                                           spheres, pp, pw, walls)
+                                           spheres, pp, pw, walls, mesh)
         _push_box(box, fp_floor, fp_wall, coupled, cos_wt, sin_wt, kick_mass, drive)
         _kick(v, w, f, tq, active, kick, spin, vertical)
         row = _end_step(box, fp_floor, fp_wall, coupled, driving, in_sample, row, step, cos_wt, sin_wt, kick_mass,
@@ -879,7 +979,7 @@ def _blocked_kick_drift(x, v, w, f, tq, x_ref, kick, spin, dt, edges, extent, pe
 
 @njit(cache=True, error_model="numpy", _nrt=False)
 def _part_forces(b, x, v, w, f, tq, active, pairs, edges, own, cross, cross_start, z_box, v_box, drag, spheres,
-                 pp, pw, walls, faces, share, part_touches):
+                 pp, pw, walls, mesh, faces, share, part_touches):
     """Part b's spheres: their pair forces (see the section's comment), walls (:func:`_sphere_walls`, the
     faces each touches in ``faces``, their forces in ``share``)."""
     radius = spheres.radius
@@ -907,7 +1007,7 @@ def _part_forces(b, x, v, w, f, tq, active, pairs, edges, own, cross, cross_star
         mask = 0
         if active[i]:
             mask, a0, a1, a2, a3, a4, a5 = _sphere_walls(i, x, v, w, f, tq, z_box, v_box, drag, spheres, pw,
-                                                         walls)
+                                                         walls, mesh)
             share[i, 0] = a0
             share[i, 1] = a1
             share[i, 2] = a2
@@ -921,11 +1021,11 @@ def _part_forces(b, x, v, w, f, tq, active, pairs, edges, own, cross, cross_star
 
 @njit(cache=True, error_model="numpy", parallel=True, _nrt=False)
 def _blocked_forces(x, v, w, f, tq, active, pairs, edges, own, cross, cross_start, z_box, v_box, drag, spheres,
-                    pp, pw, walls, faces, share, part_touches):
+                    pp, pw, walls, mesh, faces, share, part_touches):
     """:func:`_part_forces` of every part, in parallel."""
     for b in prange(edges.shape[0] - 1):
         _part_forces(b, x, v, w, f, tq, active, pairs, edges, own, cross, cross_start, z_box, v_box, drag, spheres,
-                     pp, pw, walls, faces, share, part_touches)
+                     pp, pw, walls, mesh, faces, share, part_touches)
 
 
 @njit(cache=True, error_model="numpy", _nrt=False, inline="always")
@@ -945,7 +1045,7 @@ def _blocked_share(edges, faces, share, part_touches):
 @njit(cache=True, error_model="numpy", nogil=True, _nrt=False)
 def advance_blocked(first_step, n_steps, driving, x, v, w, f, tq, active, x_ref, pairs, head, after, cell_of, box,
                     samples, row, edges, own, cross, cross_start, part_of, extent, faces, share, part_touches,
-                    spheres, pp, pw, walls, domain, drive):
+                    spheres, pp, pw, walls, mesh, domain, drive):
     """:func:`advance` with the spheres' work in ``len(edges) - 1`` parts, on as many threads as numba
     is given (see the section's comment): the same numbers. Not for the strict 1D column."""
     n = x.shape[0]
@@ -981,7 +1081,7 @@ def advance_blocked(first_step, n_steps, driving, x, v, w, f, tq, active, x_ref,
                 return -1
             split_pairs(pairs, n_pairs, n, edges, own, cross, cross_start, part_of)
         _blocked_forces(x, v, w, f, tq, active, pairs, edges, own, cross, cross_start, box[Z_BOX], box[V_BOX], drag,
-                        spheres, pp, pw, walls, faces, share, part_touches)
+                        spheres, pp, pw, walls, mesh, faces, share, part_touches)
         fp_floor, fp_wall = _blocked_share(edges, faces, share, part_touches)
         _push_box(box, fp_floor, fp_wall, coupled, cos_wt, sin_wt, kick_mass, drive)
         row = _end_step(box, fp_floor, fp_wall, coupled, driving, in_sample, row, step, cos_wt, sin_wt, kick_mass,

@@ -16,6 +16,8 @@ from dataclasses import dataclass
 
 import numpy as np
 
+from pdsim.engines.native import mesh as cavity_mesh
+from pdsim.engines.native.mesh import Mesh
 from pdsim.model.contact import PairCoefficients
 from pdsim.model.build import Setup
 
@@ -67,11 +69,14 @@ class Problem:
     drive: Drive
     positions: np.ndarray
     """Initial sphere centres (N, 3), lab frame."""
+    mesh: Mesh = dataclasses.field(default_factory=cavity_mesh.empty)
+    """A mesh cavity's triangles, which replace the box's walls (:mod:`pdsim.engines.native.mesh`); none
+    for the box and the cylinder."""
 
     @property
     def arguments(self) -> tuple:
         """The trailing parameter arguments of :func:`pdsim.engines.native.kernels.advance`."""
-        return self.spheres, self.pair, self.wall, self.walls, self.domain, self.drive
+        return self.spheres, self.pair, self.wall, self.walls, self.mesh, self.domain, self.drive
 
 
 def build(setup: Setup) -> Problem:
@@ -104,7 +109,25 @@ def build(setup: Setup) -> Problem:
             settle_drag=float(setup.settle_drag_N_s_m) if spheres.count else 0.0,
         ),
         positions=np.ascontiguousarray(setup.positions_m, dtype=float).reshape(-1, 3),
+        mesh=_mesh(setup),
     )
+
+
+def _mesh(setup: Setup) -> Mesh:
+    """The triangles the kernels meet: a mesh cavity's, or the box's meshes as LIGGGHTS meets them
+    (``native_mesh_walls``: all in one mesh, the floor's first), or none (the analytic walls)."""
+    box = setup.box
+    if box.cavity is not None:
+        triangles = box.cavity.triangles
+    elif box.native_mesh_walls:
+        from pdsim.model import geometry
+
+        facets = [corners for part in geometry.meshes(box, setup.spheres.strict_1d).values()
+                  for _, corners in part]
+        triangles = np.array(facets, dtype=float)
+    else:
+        return cavity_mesh.empty()
+    return cavity_mesh.build(triangles, float(setup.spheres.radius_m))
 
 
 def with_placed_lid(problem: Problem, top_m: float) -> Problem:
@@ -119,6 +142,14 @@ def digest(problem: Problem, total_steps: int) -> str:
     h = hashlib.sha256()
     for part in problem.arguments:
         name = type(part).__name__
+        if name == "Mesh":
+            # the triangles and which edges and corners take contacts decide the numbers (the grid only
+            # finds them); no mesh, as before it existed, adds nothing
+            if len(part.triangles):
+                h.update(b"Mesh")
+                h.update(np.ascontiguousarray(part.triangles, dtype="<f8").tobytes())
+                h.update(np.ascontiguousarray(part.active, dtype=np.uint8).tobytes())
+            continue
         before = ADDED_LATER.get(name, {})
         values = tuple(value for field, value in zip(part._fields, part)
                        if not (field in before and value == before[field]))
