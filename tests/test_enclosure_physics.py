@@ -137,7 +137,7 @@ def test_the_native_walls_push_a_resting_overlap_back_with_the_hertz_force(wall)
         x = np.array([[R, R, z_box + 10 * D - r + overlap]])
     f, tq, v, w = np.zeros((1, 3)), np.zeros((1, 3)), np.zeros((1, 3)), np.zeros((1, 3))
     fp_floor, fp_wall = kernels.compute_forces(x, v, w, f, tq, np.ones(1, dtype=np.bool_), np.zeros((1, 2), np.int64),
-                                               0, z_box, 0.0, 0.0, problem.spheres, problem.pair, problem.wall,
+                                               0, z_box, 0.0, 0.0, problem.spheres, problem.kinds, problem.pair, problem.wall,
                                                problem.walls, problem.mesh)
     push = contact.wall_pair(config).k_n_N_m32 * overlap**1.5
     weight = config.material.particle_mass_kg * config.primary.gravity_m_s2

@@ -4,6 +4,7 @@ from __future__ import annotations
 
 import argparse
 import json
+from pathlib import Path
 
 import pytest
 
@@ -44,6 +45,19 @@ VALUES = {
 OTHERS = {"box_m": ("enclosure.shape", "cylinder"), "enclosure.lid_gap_m": ("enclosure.lid_height_m", 0.05)}
 OTHER_VALUES = {**{k: v for k, v in VALUES.items() if k not in OTHERS}, **dict(OTHERS.values()),
                 "enclosure.radius_m": 0.02, "enclosure.cylinder_facets": 200}
+DATA = Path(__file__).resolve().parent / "data"
+HEX = DATA.parent.parent / "campaigns" / "cavities" / "hexagonal_prism_mm.stl"
+# a mesh cavity filled by deposition with a size law; and the box's triangles, sizes, a mixture, positions
+MESH_VALUES = {**{k: v for k, v in VALUES.items() if k not in ("box_m", "enclosure.lid_gap_m")},
+               "enclosure.shape": "mesh", "enclosure.mesh_file": str(HEX), "enclosure.mesh_scale": 0.001,
+               "grains.law": "lognormal", "grains.median_radius_m": 0.0018, "grains.sigma": 0.1,
+               "grains.min_radius_m": 0.0015, "grains.max_radius_m": 0.002, "grains.classes": 2,
+               "grains.packing": "deposition"}
+GRAIN_VALUES = {**{k: v for k, v in VALUES.items() if k != "enclosure.lid_gap_m"},
+                "enclosure.native_mesh_walls": True, "grains.sizes": ((0.002, 0.5), (0.0015, 0.5)),
+                "grains.mixture": ({"fraction": 1.0, "density_kg_m3": 2500.0},), "grains.packing": "file",
+                "grains.positions_file": str(DATA / "positions_40.txt")}
+ALL_SETS = [VALUES, OTHER_VALUES, MESH_VALUES, GRAIN_VALUES]
 
 
 def _toml(value) -> str:
@@ -51,18 +65,29 @@ def _toml(value) -> str:
         return "true" if value else "false"
     if isinstance(value, str):
         return f'"{value}"'
-    if isinstance(value, tuple):
-        return "[" + ", ".join(map(repr, value)) + "]"
+    if isinstance(value, (tuple, list)):
+        return "[" + ", ".join(map(_toml, value)) + "]"
+    if isinstance(value, dict):
+        return "{" + ", ".join(f"{k} = {_toml(v)}" for k, v in value.items()) + "}"
     return repr(value)
 
 
-@pytest.mark.parametrize("values", [VALUES, OTHER_VALUES], ids=["box", "cylinder"])
+def _same(stored, given) -> bool:
+    """A stored value is the given one (lists for tuples; a table holds at least the given fields)."""
+    if isinstance(given, (tuple, list)):
+        return isinstance(stored, list) and len(stored) == len(given) and all(map(_same, stored, given))
+    if isinstance(given, dict):
+        return all(_same(stored[k], v) for k, v in given.items())
+    return stored == given
+
+
+@pytest.mark.parametrize("values", ALL_SETS, ids=["box", "cylinder", "mesh", "grains"])
 def test_every_field_is_settable_with_set(values):
-    assert set(VALUES) | set(OTHER_VALUES) == set(schema.leaf_fields(RunConfig)) - {"amplitude_m"}
+    assert set().union(*ALL_SETS) == set(schema.leaf_fields(RunConfig)) - {"amplitude_m"}
     argv = [arg for name, value in values.items() for arg in ("--set", f"{name}={_toml(value)}")]
     config = schema.flatten(parse(argv).to_dict())
     for name, value in values.items():
-        assert config[name] == (list(value) if isinstance(value, tuple) else value), name
+        assert _same(config[name], value), name
 
 
 def test_every_field_is_settable_from_a_config_file_and_flags_override_it(tmp_path):

@@ -89,10 +89,10 @@ def _check_valid(series: TimeSeries, config: RunConfig) -> str:
         return f"{int(config.n_particles - n.min())} sphere(s) left the simulation domain"
     wall = series.meta.get("wall_height_m")
     if wall is not None and config.n_particles:
-        top = series.column("z_high_m") - series.column("z_m") + config.material.radius_m
+        top = series.column("z_high_m") - series.column("z_m") + config.max_radius_m
         if series.meta.get("lid"):
             # a sphere pressed against the lid overlaps it; its centre above the lid has gone through
-            if top.max() - config.material.radius_m > wall:
+            if top.max() - config.max_radius_m > wall:
                 top_name = "the cavity's top" if series.meta.get("cavity") else "the lid"
                 return f"a sphere went through {top_name} at {wall:.4g} m above the floor"
         elif top.max() > wall:
@@ -109,7 +109,7 @@ def gap_at_start_m(series: TimeSeries, config: RunConfig) -> float:
     lid = series.meta.get("lid_height_m")
     if lid is None or not config.n_particles or not len(series.column("z_m")):
         return float("nan")
-    top = series.column("z_high_m")[0] - series.column("z_m")[0] + config.material.radius_m
+    top = series.column("z_high_m")[0] - series.column("z_m")[0] + config.max_radius_m
     return float(lid - top)
 
 
@@ -249,9 +249,10 @@ def analyse(
         mean_fp_N=float(series.fp_N[rows].mean()),
         impulse_quarters_N_s=quarters,
         impulse_fraction_12=(quarters[0] + quarters[1]) / total if total else nan,
-        # the inelastic bouncing ball model is of the open box
+        # the inelastic bouncing ball model is of the open box and of one kind of sphere
         ibbm_eta_over_mass_ratio=(ibbm.loss_factor_over_mass_ratio(accel_g) if accel_g > 1
-                                  and not series.meta.get("lid") else nan),
+                                  and not series.meta.get("lid") and not config.grains.polydisperse
+                                  and not config.grains.mixed else nan),
         lid_gap_at_start_m=gap_at_start_m(series, config),
         measured_accel_g_err=est_accel.error,
         m_err_blocks_kg=stderr(m_blocks),

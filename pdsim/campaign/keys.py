@@ -69,18 +69,24 @@ def run_key(state: dict) -> str:
 
 
 def _by_content(config: dict) -> dict:
-    """``config`` with a mesh cavity's file named by its content's hash instead of its path, so that a
-    run's key is the same wherever the repository (or the user's file) lies, and changes with the file."""
-    enclosure = config.get("enclosure")
-    if not isinstance(enclosure, dict) or not isinstance(enclosure.get("mesh_file"), str):
-        return config
+    """``config`` with the files it names (a mesh cavity, initial positions) named by their content's hash
+    instead of their path, so that a run's key is the same wherever the repository (or the user's file)
+    lies, and changes with the file."""
     from pathlib import Path
 
-    try:
-        content = "sha256:" + hashlib.sha256(Path(enclosure["mesh_file"]).expanduser().read_bytes()).hexdigest()
-    except OSError:
-        content = "unreadable"  # a key that matches no run made with the file
-    return {**config, "enclosure": {**enclosure, "mesh_file": content}}
+    from pdsim.model.config import FILE_FIELDS
+
+    out = config
+    for table, field in FILE_FIELDS:
+        inner = config.get(table)
+        if not isinstance(inner, dict) or not isinstance(inner.get(field), str):
+            continue
+        try:
+            content = "sha256:" + hashlib.sha256(Path(inner[field]).expanduser().read_bytes()).hexdigest()
+        except OSError:
+            content = "unreadable"  # a key that matches no run made with the file
+        out = {**out, table: {**inner, field: content}}
+    return out
 
 
 SEED_FIELDS = ("seed",)

@@ -11,7 +11,7 @@ each other, so they cannot be set up differently.
 
 from __future__ import annotations
 
-from dataclasses import dataclass
+from dataclasses import dataclass, field
 
 import numpy as np
 
@@ -36,13 +36,20 @@ flies off is lost at the same place in both."""
 
 @dataclass(frozen=True)
 class Spheres:
-    """Identical spheres; ``strict_1d``: no rotation and no lateral force (section 3)."""
+    """The spheres: identical (the paper's), or of several classes (:mod:`pdsim.model.grains`);
+    ``strict_1d``: no rotation and no lateral force (section 3).
+
+    ``radius_m`` is the largest sphere's, ``mass_kg`` the mean mass; ``kinds`` the class of each sphere
+    (None: all of one class) and ``classes`` each class's :class:`~pdsim.model.grains.GrainClass`.
+    """
 
     count: int
     radius_m: float
     mass_kg: float
     density_kg_m3: float
     strict_1d: bool
+    kinds: np.ndarray | None = field(default=None, compare=False, repr=False)
+    classes: tuple = ()
 
     @property
     def diameter_m(self) -> float:
@@ -51,6 +58,25 @@ class Spheres:
     @property
     def inertia_kg_m2(self) -> float:
         return INERTIA_FACTOR * self.mass_kg * self.radius_m**2
+
+    @property
+    def single(self) -> bool:
+        """All of one class (the paper's grains)."""
+        return self.kinds is None
+
+    @property
+    def radii_m(self) -> np.ndarray:
+        """Each sphere's radius (N,)."""
+        if self.single:
+            return np.full(self.count, self.radius_m)
+        return np.array([c.radius_m for c in self.classes])[self.kinds]
+
+    @property
+    def masses_kg(self) -> np.ndarray:
+        """Each sphere's mass (N,)."""
+        if self.single:
+            return np.full(self.count, self.mass_kg)
+        return np.array([c.mass_kg for c in self.classes])[self.kinds]
 
 
 @dataclass(frozen=True)
@@ -107,6 +133,10 @@ class Setup:
     """c of the drag -c v on every sphere while the bed settles (0: none)."""
     domain: Domain
     skin_m: float
+    pair_table: tuple = ()
+    """Of several classes of spheres: Eqs. (6)-(7) between each two classes (K x K), and"""
+    wall_table: tuple = ()
+    """between each class and a wall (K); empty for the paper's grains (``pair``, ``wall``)."""
 
 
 def initial_state(config: RunConfig) -> tuple[float, float]:
@@ -125,7 +155,7 @@ def initial_state(config: RunConfig) -> tuple[float, float]:
 def setup(config: RunConfig) -> Setup:
     """The model of ``config``: computed here once, for every engine."""
     material = config.material
-    d = material.diameter_m
+    d = 2.0 * config.max_radius_m
     positions_box = geometry.initial_positions(config)
     box = geometry.box_for(config, positions_box)
     z0, v0 = initial_state(config)
@@ -140,19 +170,35 @@ def setup(config: RunConfig) -> Setup:
         zlo=z0 - excursion - 0.01,
         zhi=z0 + excursion + box.height_m + 0.01,
     )
+    spheres = spheres_of(config)
     return Setup(
         confinement=config.confinement,
-        spheres=Spheres(config.n_particles, material.radius_m, material.particle_mass_kg, material.density_kg_m3,
-                        config.strict_1d),
+        spheres=spheres,
         positions_m=positions_box + np.array([0.0, 0.0, z0]),
         box=box,
         pair=contact.particle_pair(config),
         wall=contact.wall_pair(config),
+        pair_table=() if spheres.single else tuple(map(tuple, contact.pair_table(config))),
+        wall_table=() if spheres.single else tuple(contact.wall_table(config)),
         limit_force=config.limit_force,
         primary=config.primary,
         drive=Drive(config.drive, drive.amplitude_m(config), config.omega_rad_s, config.period_s, z0, v0),
         time=timestep.time_grid(config),
-        settle_drag_N_s_m=material.particle_mass_kg / config.settle_drag_s if config.settle_drag_s > 0 else 0.0,
+        # one drag for all (LIGGGHTS's fix viscous), of the mean sphere
+        settle_drag_N_s_m=spheres.mass_kg / config.settle_drag_s if config.settle_drag_s > 0 else 0.0,
         domain=domain,
         skin_m=SKIN_DIAMETERS * d,
     )
+
+
+def spheres_of(config: RunConfig) -> Spheres:
+    """The spheres of ``config``: the paper's identical ones, or its classes drawn over the lattice."""
+    material = config.material
+    if not (config.grains.polydisperse or config.grains.mixed):
+        return Spheres(config.n_particles, material.radius_m, material.particle_mass_kg, material.density_kg_m3,
+                       config.strict_1d)
+    classes = tuple(config.grain_classes)
+    kinds = geometry.sphere_kinds(config)
+    n = config.n_particles
+    mean_mass = config.particles_mass_kg / n if n else classes[0].mass_kg
+    return Spheres(n, config.max_radius_m, mean_mass, material.density_kg_m3, config.strict_1d, kinds, classes)

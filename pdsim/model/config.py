@@ -22,6 +22,7 @@ from pdsim.errors import ConfigError
 from pdsim.model import drive, timestep
 from pdsim.model.confinements import CONFINEMENTS, Confinement
 from pdsim.model.enclosure import Enclosure
+from pdsim.model.grains import Grains
 from pdsim.model.material import Material
 from pdsim.model.primary import PrimarySystem
 from pdsim.model.schema import Count, CountOrZero, Pair, Schema, added_later, finite, flag
@@ -106,6 +107,9 @@ class RunConfig(Schema):
     primary: PrimarySystem = Field(default_factory=PrimarySystem, description="the primary system M, K, C, g")
     enclosure: Enclosure = Field(default_factory=Enclosure, description="the cavity: the paper's open box, or "
                                  "closed by a lid", json_schema_extra=added_later())
+    grains: Grains = Field(default_factory=Grains, description="sizes and materials of the spheres: the paper's "
+                           "equal spheres of material, or a size distribution and a mixture",
+                           json_schema_extra=added_later())
 
     @classmethod
     def from_toml(cls, path) -> "RunConfig":
@@ -156,7 +160,7 @@ class RunConfig(Schema):
         if self.max_periods is not None and self.max_periods < self.periods:
             raise ConfigError("max_periods", f"{self.max_periods} is fewer than the {self.periods} periods a "
                               "target_error run analyses at least")
-        d = self.material.diameter_m
+        d = 2.0 * self.max_radius_m
         if self.enclosure.shape == "cylinder":
             if self.box_m is not None:
                 raise ConfigError("box_m", "is the rectangular box's; a cylinder's size is enclosure.radius_m")
@@ -173,6 +177,9 @@ class RunConfig(Schema):
                 raise ConfigError("enclosure.shape", "a strict 1D column touches no lateral wall; a mesh cavity "
                                   "needs another confinement (q1d, q2d or 3d: their spheres and damping)")
             self.enclosure.cavity()  # refuses a file that is not a closed surface
+        if not self.grains.default and self.strict_1d:
+            raise ConfigError("grains", "the strict 1D column is of the paper's equal spheres; sizes, a "
+                              "mixture or a deposition need another confinement")
         if self.enclosure.native_mesh_walls and self.strict_1d:
             raise ConfigError("enclosure.native_mesh_walls", "the strict 1D column touches only the floor (and a "
                               "lid), as planes: there are no walls to meet as triangles")
@@ -190,14 +197,15 @@ class RunConfig(Schema):
         timestep.check(self)
         if self.enclosure.closed:
             self._check_lid()
-        if self.enclosure.shape == "mesh":
+        if self.enclosure.shape == "mesh" or self.grains.packing != "lattice":
             from pdsim.model import geometry
 
-            geometry.initial_positions(self)  # refuses a cavity that cannot hold the spheres
+            # refuses a cavity that cannot hold the spheres, and positions that overlap or lie outside it
+            geometry.initial_positions(self)
         return self
 
     def _check_lid(self) -> None:
-        d = self.material.diameter_m
+        d = 2.0 * self.max_radius_m
         gap = self.enclosure.lid_gap_m
         if gap is not None and gap < d:
             raise ConfigError("enclosure.lid_gap_m", f"{gap:.4g} m is less than a sphere diameter ({d:.4g} m): "
@@ -255,9 +263,31 @@ class RunConfig(Schema):
         return (self.spec.box_diameters[0] * d, self.spec.box_diameters[1] * d)
 
     @property
+    def grain_classes(self) -> list:
+        """The classes of spheres (:meth:`~pdsim.model.grains.Grains.kinds`): one for the paper's grains."""
+        return self.grains.kinds(self.material)
+
+    @property
+    def class_counts(self) -> list[int]:
+        """How many spheres each class has (:func:`~pdsim.model.grains.counts`)."""
+        from pdsim.model.grains import counts
+
+        return counts([c.fraction for c in self.grain_classes], self.n_particles)
+
+    @property
+    def max_radius_m(self) -> float:
+        """The largest sphere's radius: what the lattice, the walls' clearance and the skin are sized by."""
+        if self.grains.default:
+            return self.material.radius_m
+        return max(c.radius_m for c, n in zip(self.grain_classes, self.class_counts) if n) if self.n_particles \
+            else max(c.radius_m for c in self.grain_classes)
+
+    @property
     def particles_mass_kg(self) -> float:
         """m_p, the total mass of the spheres."""
-        return self.n_particles * self.material.particle_mass_kg
+        if self.grains.default:
+            return self.n_particles * self.material.particle_mass_kg
+        return math.fsum(n * c.mass_kg for c, n in zip(self.grain_classes, self.class_counts))
 
     @property
     def mass_ratio(self) -> float:
@@ -326,7 +356,7 @@ def read_toml_table(path) -> dict:
     return table
 
 
-FILE_FIELDS = (("enclosure", "mesh_file"),)
+FILE_FIELDS = (("enclosure", "mesh_file"), ("grains", "positions_file"))
 """Fields naming a file: in a configuration or campaign file, relative to that file (a run's key holds the
 file's content, not its path: :func:`pdsim.campaign.keys.run_key`)."""
 

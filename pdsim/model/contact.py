@@ -76,14 +76,70 @@ def pair_coefficients(material, damping_factor: float, wall: bool) -> PairCoeffi
     )
 
 
+def effective_modulus_pa(a, b) -> float:
+    """E* of two materials in contact (Hertz; Johnson, Contact Mechanics, 1985, section 4.2):
+    1/E* = (1 - nu_a^2)/E_a + (1 - nu_b^2)/E_b; F_n = (4/3) E* sqrt(R*) a^{3/2}."""
+    return 1.0 / ((1.0 - a.poisson_ratio**2) / a.youngs_modulus_pa + (1.0 - b.poisson_ratio**2) / b.youngs_modulus_pa)
+
+
+def between(a, b, wall_material, damping_factor: float) -> PairCoefficients:
+    """Eqs. (6)-(7) coefficients between a sphere of class ``a`` (a :class:`~pdsim.model.grains.GrainClass`)
+    and one of class ``b``, or the wall (``b`` None, of ``wall_material``).
+
+    R* = R_a R_b/(R_a + R_b) (R_a on a wall) and m* = m_a m_b/(m_a + m_b) (m_a on a wall, which does not
+    move under the contact); k_n = (4/3) E* sqrt(R*), which for one material is Eq. (6)'s
+    (2E/3) sqrt(R*)/(1 - nu^2); gamma_n, gamma_s and mu the means of the two materials' (for one material
+    its own). Equal partners take the one-material expressions as written, so that the paper's grains get
+    the same numbers to the last bit as :func:`pair_coefficients`.
+    """
+    other = wall_material if b is None else b.material
+    if b is None:
+        r_eff, m_eff = a.radius_m, a.mass_kg
+    else:
+        r_eff = a.radius_m / 2.0 if a.radius_m == b.radius_m else a.radius_m * b.radius_m / (a.radius_m + b.radius_m)
+        m_eff = a.mass_kg / 2.0 if a.mass_kg == b.mass_kg else a.mass_kg * b.mass_kg / (a.mass_kg + b.mass_kg)
+    one = a.material
+    if (one.youngs_modulus_pa, one.poisson_ratio) == (other.youngs_modulus_pa, other.poisson_ratio):
+        k_n = hertz_stiffness(one.youngs_modulus_pa, one.poisson_ratio, r_eff)
+    else:
+        k_n = 4.0 / 3.0 * effective_modulus_pa(one, other) * math.sqrt(r_eff)
+    return PairCoefficients(
+        k_n_N_m32=k_n,
+        gamma_n=_mean(one.gamma_n, other.gamma_n) * damping_factor,
+        gamma_s=_mean(one.gamma_s, other.gamma_s) * damping_factor,
+        friction=_mean(one.friction, other.friction),
+        r_eff_m=r_eff,
+        m_eff_kg=m_eff,
+    )
+
+
+def _mean(a: float, b: float) -> float:
+    return a if a == b else 0.5 * (a + b)
+
+
+def pair_table(config) -> list[list[PairCoefficients]]:
+    """Coefficients of every pair of sphere classes (:meth:`~pdsim.model.grains.Grains.kinds`)."""
+    classes = config.grain_classes
+    return [[between(a, b, config.material, config.damping) for b in classes] for a in classes]
+
+
+def wall_table(config) -> list[PairCoefficients]:
+    """Coefficients of every sphere class on the walls (of ``material``)."""
+    return [between(a, None, config.material, config.damping) for a in config.grain_classes]
+
+
 def particle_pair(config) -> PairCoefficients:
-    """The particle-particle coefficients of a run (its material and damping factor)."""
-    return pair_coefficients(config.material, config.damping, wall=False)
+    """The particle-particle coefficients of a run (its material and damping factor); of several classes,
+    those of two spheres of the first (:func:`pair_table` has them all)."""
+    return pair_coefficients(config.material, config.damping, wall=False) if config.grains.default \
+        else pair_table(config)[0][0]
 
 
 def wall_pair(config) -> PairCoefficients:
-    """The particle-wall coefficients of a run (the walls share the spheres' material)."""
-    return pair_coefficients(config.material, config.damping, wall=True)
+    """The particle-wall coefficients of a run (the walls share the spheres' material); of several classes,
+    the first's (:func:`wall_table`)."""
+    return pair_coefficients(config.material, config.damping, wall=True) if config.grains.default \
+        else wall_table(config)[0]
 
 
 def hertz_contact_time_s(pair: PairCoefficients, impact_speed_m_s: float) -> float:

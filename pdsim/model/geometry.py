@@ -61,16 +61,53 @@ class Box:
         return self.lid_height_m is not None or self.lid_gap_m is not None
 
 
+_PLACED: dict[str, np.ndarray] = {}
+
+
 def initial_positions(config: RunConfig) -> np.ndarray:
+    """:func:`_initial_positions`, computed once per configuration and state of the files it names (a
+    mesh cavity's placement takes seconds, and validating a configuration computes it too); a copy."""
+    key = config.model_dump_json() + repr(_file_states(config))
+    if key not in _PLACED:
+        if len(_PLACED) >= 16:
+            _PLACED.pop(next(iter(_PLACED)))
+        _PLACED[key] = _initial_positions(config)
+    return _PLACED[key].copy()
+
+
+def _file_states(config: RunConfig) -> tuple:
+    import os
+
+    out = []
+    for path in (config.enclosure.mesh_file, config.grains.positions_file):
+        try:
+            stat = os.stat(path) if path else None
+            out.append(None if stat is None else (stat.st_mtime_ns, stat.st_size))
+        except OSError:
+            out.append("missing")
+    return tuple(out)
+
+
+def _initial_positions(config: RunConfig) -> np.ndarray:
     """Centres (N, 3) of the spheres on a BCC lattice, lowest sites first, box frame, each shifted
     by a seeded jitter (:data:`JITTER`); under a lid lower than the lattice's top, its layers are
-    closed up to fit (:func:`_squeeze`); in a cylinder, a site the jitter pushed out is brought back."""
+    closed up to fit (:func:`_squeeze`); in a cylinder, a site the jitter pushed out is brought back.
+    Or another packing (``grains.packing``): a random sequential placement, or the user's positions
+    (:mod:`pdsim.model.packing`)."""
+    if config.grains.packing != "lattice":
+        from pdsim.model import packing
+
+        box = box_for(config, np.zeros((0, 3)))  # the cavity's shape and any lid: the height is the bed's
+        radii = sphere_radii(config)
+        if config.grains.packing == "file":
+            return packing.from_file(config, box, radii)
+        return packing.deposition(config, box, radii)
     points = lattice_sites(config)
     n = len(points)
     if n == 0:
         return points
-    d = config.material.diameter_m
-    r = config.material.radius_m
+    d = (2.0 * config.max_radius_m)
+    r = config.max_radius_m
     wx, wy = config.box_size_m
     lo = r + WALL_GAP * d
     lid = config.enclosure.lid_height_m
@@ -120,8 +157,8 @@ def lattice_sites(config: RunConfig) -> np.ndarray:
     n = config.n_particles
     if n == 0:
         return np.zeros((0, 3))
-    d = config.material.diameter_m
-    r = config.material.radius_m
+    d = (2.0 * config.max_radius_m)
+    r = config.max_radius_m
     wx, wy = config.box_size_m
     a = LATTICE_GAP * d * 2.0 / math.sqrt(3.0)  # BCC: nearest neighbours at a sqrt(3)/2
     lo = r + WALL_GAP * d  # nearest allowed centre to a wall
@@ -183,8 +220,8 @@ def _squeeze(config: RunConfig, sites: np.ndarray, lid_m: float) -> bool:
     jitter): their heights spread evenly from the floor to the lid, the lowest and highest spheres
     touching them (a lid at the bed's top clamps it; a closed-up strict 1D column has no room for the
     jitter). Returns whether it did; a ConfigError naming the lid if not one layer fits."""
-    d = config.material.diameter_m
-    r = config.material.radius_m
+    d = (2.0 * config.max_radius_m)
+    r = config.max_radius_m
     low, high = float(sites[:, 2].min()), float(sites[:, 2].max())
     room = JITTER * d if config.strict_1d else 0.0
     if high + room <= lid_m - r - WALL_GAP * d:
@@ -224,9 +261,9 @@ def wall_height_m(config: RunConfig, positions: np.ndarray) -> float:
     g = config.primary.gravity_m_s2
     accel = drive.target_accel_g(config) * g
     w = config.omega_rad_s
-    bed_top = (positions[:, 2].max() + config.material.radius_m) if len(positions) else 0.0
+    bed_top = (positions[:, 2].max() + config.max_radius_m) if len(positions) else 0.0
     rise = (accel / w) ** 2 / (2.0 * g)
-    return bed_top + 2.0 * accel / w**2 + RISE_MARGIN * rise + 5.0 * config.material.diameter_m
+    return bed_top + 2.0 * accel / w**2 + RISE_MARGIN * rise + 5.0 * (2.0 * config.max_radius_m)
 
 
 def box_for(config: RunConfig, positions: np.ndarray) -> Box:
@@ -246,8 +283,8 @@ def box_for(config: RunConfig, positions: np.ndarray) -> Box:
                    native_mesh_walls=as_mesh)
     height = wall_height_m(config, positions)
     if gap is not None:
-        top = (positions[:, 2].max() + config.material.radius_m) if len(positions) else 0.0
-        height = max(height, top + gap + config.material.diameter_m)
+        top = (positions[:, 2].max() + config.max_radius_m) if len(positions) else 0.0
+        height = max(height, top + gap + (2.0 * config.max_radius_m))
     return Box(wx, wy, height, lid_gap_m=gap, cylinder_radius_m=cylinder, cylinder_facets=facets,
                native_mesh_walls=as_mesh)
 
@@ -341,3 +378,18 @@ def smallest_facet_angle_deg(facets: list) -> float:
             cos = float(np.dot(a, b) / (np.linalg.norm(a) * np.linalg.norm(b)))
             smallest = min(smallest, math.degrees(math.acos(max(-1.0, min(1.0, cos)))))
     return smallest
+
+
+def sphere_kinds(config: RunConfig) -> np.ndarray:
+    """The class of each sphere (N,) of several classes (:attr:`RunConfig.class_counts` of each), in an
+    order drawn with the run's seed (a stream of its own: the lattice's jitter is the same as without)."""
+    kinds = np.repeat(np.arange(len(config.class_counts)), config.class_counts)
+    np.random.default_rng([config.seed, 2]).shuffle(kinds)
+    return kinds
+
+
+def sphere_radii(config: RunConfig) -> np.ndarray:
+    """Each sphere's radius (N,): its class's (:func:`sphere_kinds`), or the material's."""
+    if not (config.grains.polydisperse or config.grains.mixed):
+        return np.full(config.n_particles, config.material.radius_m)
+    return np.array([c.radius_m for c in config.grain_classes])[sphere_kinds(config)]

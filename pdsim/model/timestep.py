@@ -54,8 +54,12 @@ def impact_speed_m_s(config) -> float:
 def contact_time_s(config) -> float:
     """Shortest Hertz contact time (particle-particle or particle-wall) at :func:`impact_speed_m_s`."""
     v = impact_speed_m_s(config)
-    return min(contact.hertz_contact_time_s(contact.particle_pair(config), v),
-               contact.hertz_contact_time_s(contact.wall_pair(config), v))
+    if config.grains.default:
+        return min(contact.hertz_contact_time_s(contact.particle_pair(config), v),
+                   contact.hertz_contact_time_s(contact.wall_pair(config), v))
+    # several classes: the shortest contact of any pair
+    pairs = [p for row in contact.pair_table(config) for p in row] + contact.wall_table(config)
+    return min(contact.hertz_contact_time_s(p, v) for p in pairs)
 
 
 def requested_dt_s(config) -> float:

@@ -33,7 +33,7 @@ def point_columns(frame: pd.DataFrame) -> list[str]:
     return columns + [c for c in frame.columns if "." in c]
 
 
-def label(across: str, value) -> str:
+def side_label(across: str, value) -> str:
     """How a compared side is named: the engine, or ``field=value`` of another swept field."""
     return str(value) if across == "engine" else f"{across.rsplit('.', 1)[-1]}={value}"
 
@@ -45,7 +45,7 @@ def sides(frame: pd.DataFrame, across: str) -> tuple[str, str]:
     values = sorted(frame[across].dropna().unique(), key=str)
     if len(values) != 2:
         raise ValueError(f"{across} takes {len(values)} values in the table; two are compared")
-    return label(across, values[0]), label(across, values[1])
+    return side_label(across, values[0]), side_label(across, values[1])
 
 
 def compare(frame: pd.DataFrame, names: tuple[str, str] | None = None, across: str = "engine") -> pd.DataFrame:
@@ -62,7 +62,7 @@ def compare(frame: pd.DataFrame, names: tuple[str, str] | None = None, across: s
     by = ["engine_point"] if across == "engine" and "engine_point" in pooled.columns else named
     for _, group in pooled.groupby(by, sort=False):
         point = {("accel_g" if c == "target_accel_g" else c): group.iloc[0][c] for c in named}
-        by_engine = {label(across, row[across]): row for _, row in group.iterrows()}
+        by_engine = {side_label(across, row[across]): row for _, row in group.iterrows()}
         if not all(n in by_engine for n in names):
             continue
         ref, other = by_engine[names[0]], by_engine[names[1]]

@@ -105,6 +105,28 @@ def _matrix(pp: float, pw: float) -> str:
     return " ".join(_num(v) for v in m.ravel())
 
 
+def _class_matrix(pairs: list[list[float]], walls: list[float]) -> str:
+    """(K+1)x(K+1) per-type-pair table of K classes of spheres: class pairs, then each class on the walls
+    (type K+1; wall-wall is never used, and holds the first class's wall value)."""
+    k = len(walls)
+    m = np.empty((k + 1, k + 1))
+    m[:k, :k] = pairs
+    m[:k, k] = m[k, :k] = walls
+    m[k, k] = walls[0]
+    return " ".join(_num(v) for v in m.ravel())
+
+
+def _tables(setup: Setup) -> dict[str, str]:
+    """The ``fix property/global`` tables: of one class of spheres (:func:`_matrix`), or of several."""
+    if setup.spheres.single:
+        pp, pw = setup.pair.liggghts_table(), setup.wall.liggghts_table()
+        return {name: _matrix(pp[name], pw[name]) for name in pp}
+    pairs = [[p.liggghts_table() for p in row] for row in setup.pair_table]
+    walls = [w.liggghts_table() for w in setup.wall_table]
+    return {name: _class_matrix([[p[name] for p in row] for row in pairs], [w[name] for w in walls])
+            for name in walls[0]}
+
+
 SLIVER_DEG = 0.27
 """A wall triangle with a smaller angle gets :data:`MESH_CURVATURE_DEG`: LIGGGHTS stops on an angle below its
 default curvature, 0.256235 degrees (and warns below 0.5); a deck it accepts stays as it was."""
@@ -112,6 +134,13 @@ MESH_CURVATURE_DEG = 1e-5
 """``curvature`` of the walls' mesh for such slivers, as LIGGGHTS suggests: faces meeting at less than this
 angle are one surface (no edge contact). The walls' faces meet at 0 (a quad's diagonal) or 90 degrees,
 so this is the same surface test as the default; decks that do not need it leave it out."""
+
+
+def _types(setup: Setup) -> list[int]:
+    """Each sphere's atom type: its class's, counted from 1."""
+    if setup.spheres.single:
+        return [1] * setup.spheres.count
+    return [int(k) + 1 for k in setup.spheres.kinds]
 
 
 def _curvature(facets: list | None) -> float | None:
@@ -127,7 +156,6 @@ def context(setup: Setup) -> dict:
     box = setup.box
     d = spheres.diameter_m
     z0, v0 = drive.z0_m, drive.v0_m_s
-    pp, pw = setup.pair.liggghts_table(), setup.wall.liggghts_table()
     steps_per_period = time.steps_per_period
     phase_per_step = 2.0 * math.pi / steps_per_period
     omega = drive.omega_rad_s
@@ -145,10 +173,15 @@ def context(setup: Setup) -> dict:
         "strict_1d": spheres.strict_1d,
         "limit_force": setup.limit_force,
         "n_particles": spheres.count,
-        "positions": setup.positions_m.tolist(),
+        "atoms": list(zip(setup.positions_m.tolist(), _types(setup))),
+        "n_types": 1 if spheres.single else len(spheres.classes),
+        "wall_type": (1 if spheres.single else len(spheres.classes)) + 1,
+        "kinds": [] if spheres.single else [
+            {"type": k + 1, "diameter_m": 2.0 * c.radius_m, "density_kg_m3": c.material.density_kg_m3}
+            for k, c in enumerate(spheres.classes)],
         "diameter_m": d,
         "density_kg_m3": spheres.density_kg_m3,
-        "tables": {name: _matrix(pp[name], pw[name]) for name in pp},
+        "tables": _tables(setup),
         "domain": vars(setup.domain),
         "skin_m": setup.skin_m,
         "neigh_one": neighbours,

@@ -50,6 +50,12 @@ _ready_s: dict[bool, float] = {}
 """Seconds to ready the serial (False) and the blocked (True) kernels, once each per process."""
 
 
+def _size_ratio(problem: params.Problem) -> float:
+    """The largest sphere's radius over the smallest's (1 for the paper's grains)."""
+    radius = problem.kinds.radius
+    return float(radius.max() / radius.min()) if len(radius) else 1.0
+
+
 @dataclass
 class State:
     """Arrays the kernels update in place (sphere i is row i), and the neighbour-list workspaces."""
@@ -80,7 +86,7 @@ class State:
         drive = problem.drive
         state = cls(
             x=x.copy(), v=zeros(), w=zeros(), f=zeros(), tq=zeros(), active=np.ones(n, dtype=np.bool_),
-            x_ref=x.copy(), pairs=np.zeros((kernels.pair_capacity(n), 2), dtype=np.int64),
+            x_ref=x.copy(), pairs=np.zeros((kernels.pair_capacity(n, _size_ratio(problem)), 2), dtype=np.int64),
             head=np.zeros(kernels.CELL_SLOTS, dtype=np.int64), after=np.zeros(n, dtype=np.int64),
             cell_of=np.zeros(n, dtype=np.int64), box=np.zeros(kernels.BOX_STATE_SIZE),
         )
@@ -92,8 +98,8 @@ class State:
         state.box[kernels.Z_BOX] = drive.z0
         state.box[kernels.Z_MASS] = drive.z0
         kernels.compute_forces(state.x, state.v, state.w, state.f, state.tq, state.active, state.pairs, count,
-                               drive.z0, 0.0, 0.0, problem.spheres, problem.pair, problem.wall, problem.walls,
-                               problem.mesh)
+                               drive.z0, 0.0, 0.0, problem.spheres, problem.kinds, problem.pair, problem.wall,
+                               problem.walls, problem.mesh)
         return state
 
     def block(self, parts: int) -> None:
@@ -115,16 +121,19 @@ class State:
 
     def start_drive(self, problem) -> None:
         kernels.start_drive(self.x, self.v, self.w, self.f, self.tq, self.active, self.pairs, self.box,
-                            *problem.arguments[:5], problem.drive)
+                            *problem.arguments[:6], problem.drive)
 
     def highest_m(self) -> float:
         """The highest sphere centre above the floor (box frame), m."""
         on = self.x[self.active]
         return float(on[:, 2].max() - self.box[kernels.Z_BOX]) if len(on) else 0.0
 
-    def kinetic_energy_J(self, mass_kg: float) -> float:
-        """Translational kinetic energy of the spheres (what LIGGGHTS's ``compute ke`` reports)."""
+    def kinetic_energy_J(self, mass_kg) -> float:
+        """Translational kinetic energy of the spheres (what LIGGGHTS's ``compute ke`` reports); ``mass_kg``
+        one mass for all, or each sphere's."""
         v = self.v[self.active]
+        if np.ndim(mass_kg):
+            return float(0.5 * (np.asarray(mass_kg)[self.active] * (v * v).sum(axis=1)).sum())
         return float(0.5 * mass_kg * (v * v).sum())
 
     def finite(self) -> bool:
@@ -346,7 +355,8 @@ def run(setup: build.Setup, run_dir: RunDir, progress: ProgressFn | None = None,
     note(f"settling: {grid.settle_steps} steps")
     _, settle_s, _ = _phase(state, problem, 0, grid.settle_steps, False, samples, progress, total, clock, chunk,
                             run_dir)
-    settle_ke = state.kinetic_energy_J(problem.spheres.mass)
+    masses = problem.kinds.mass
+    settle_ke = state.kinetic_energy_J(problem.spheres.mass if (masses == problem.spheres.mass).all() else masses)
     if problem.walls.lid_gap > 0.0:
         top = state.highest_m() + problem.spheres.radius
         problem = params.with_placed_lid(problem, top)

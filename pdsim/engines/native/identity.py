@@ -38,6 +38,14 @@ EQUIVALENT = {
     # never take, and their analytic faces in a helper of their own; the same operations, so the same
     # numbers (test_native_identity, test_native_blocked)
     "3ca09b74f0154aea": "d31731bbe7f90043",
+    # spheres of several classes (each sphere's radius, mass and kick factors; the pair law of its pair of
+    # classes): the paper's grains are one class of the same values, their sums in the same order, so the
+    # same numbers (test_native_identity, test_native_blocked)
+    "f93db64295a82345": "3ca09b74f0154aea",
+    # a mesh's edges and corners take contacts by LIGGGHTS's rules (which triangle holds a shared edge or
+    # corner; none at a corner between edges in line): what meets no mesh is unchanged, and a mesh's
+    # runs have its edges' and corners' flags in their digest (test_native_identity)
+    "cef186e6113262e2": "f93db64295a82345",
 }
 """digest -> the earlier digest whose numbers it reproduces (the key a run keeps)."""
 

@@ -33,9 +33,14 @@ so that the two engines integrate the same discrete equations:
 from __future__ import annotations
 
 import math
+from collections import namedtuple
 
 import numpy as np
 from numba import njit, prange
+
+PairLaw = namedtuple("PairLaw", "k_n gamma_n gamma_s friction limit_force")
+"""The coefficients of one pair of classes, taken from the tables of ``kinds`` as a contact needs them
+(the fields of :class:`pdsim.engines.native.params.Contact`)."""
 
 # indices into the ``box`` state array (layout only)
 Z_BOX, V_BOX, Z_MASS, V_MASS, F_MASS, FP_PREV, WIN_FLOOR, WIN_WALL, REBUILDS, N_PAIRS = range(10)
@@ -47,14 +52,16 @@ CELL_SLOTS = MAX_CELLS_PER_AXIS**3
 """Size of the cell-list workspace (the grid's head array)."""
 
 
-def pair_capacity(n: int) -> int:
+def pair_capacity(n: int, size_ratio: float = 1.0) -> int:
     """Room in the pair list: all pairs for a few spheres, else 8 per sphere.
 
     Equal spheres that do not interpenetrate have at most 12-13 neighbours
     within 1.1 d, so about 6.5 pairs per sphere; the kernel reports an
-    overflow rather than drop a pair.
+    overflow rather than drop a pair. A big sphere among small ones (radii ``size_ratio`` apart) has
+    about (1 + ratio)^2 times as many, so the room grows with the ratio squared.
     """
-    return max(1, min(n * (n - 1) // 2, 8 * n + 16))
+    per = 8 if size_ratio <= 1.0 else 8 + math.ceil(4.0 * (size_ratio**2 - 1.0))
+    return max(1, min(n * (n - 1) // 2, per * n + 16))
 
 
 # -- Eqs. (6)-(7) ---------------------------------------------------------------
@@ -116,28 +123,46 @@ def _contact(ex, ey, ez, overlap, vrx, vry, vrz, sx, sy, sz, contact):
 
 
 @njit(cache=True, error_model="numpy", _nrt=False, inline="always")
-def _pair(i, j, x, v, w, radius, contact):
+def _law(kinds, a, b, limit_force):
+    """The pair law of classes a and b (b < 0: a sphere of class a on a wall)."""
+    if b < 0:
+        return PairLaw(kinds.wall_k_n[a], kinds.wall_gamma_n[a], kinds.wall_gamma_s[a], kinds.wall_friction[a],
+                       limit_force)
+    return PairLaw(kinds.k_n[a, b], kinds.gamma_n[a, b], kinds.gamma_s[a, b], kinds.friction[a, b], limit_force)
+
+
+@njit(cache=True, error_model="numpy", _nrt=False, inline="always")
+def _pair(i, j, x, v, w, kinds, limit_force):
     """Eqs. (6)-(7) between spheres i and j: whether they touch, the force on i (on j the opposite) and
     the torque each takes from it (the same for two equal spheres); normal from j to i."""
-    radsum = 2.0 * radius
+    ri = kinds.radius[i]
+    rj = kinds.radius[j]
+    radsum = ri + rj
     dx = x[i, 0] - x[j, 0]
     dy = x[i, 1] - x[j, 1]
     dz = x[i, 2] - x[j, 2]
     rsq = dx * dx + dy * dy + dz * dz
     if rsq >= radsum * radsum:
-        return False, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0
+        return False, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0
     r = math.sqrt(rsq)
     rinv = 1.0 / r  # as LIGGGHTS: the normal is delta * (1/r)
     overlap = radsum - r
-    arm = radius - 0.5 * overlap
+    arm = ri - 0.5 * overlap
+    contact = _law(kinds, kinds.kind[i], kinds.kind[j], limit_force)
+    if ri == rj:
+        sx, sy, sz = arm * (w[i, 0] + w[j, 0]), arm * (w[i, 1] + w[j, 1]), arm * (w[i, 2] + w[j, 2])
+        other = arm
+    else:
+        other = rj - 0.5 * overlap
+        sx = arm * w[i, 0] + other * w[j, 0]
+        sy = arm * w[i, 1] + other * w[j, 1]
+        sz = arm * w[i, 2] + other * w[j, 2]
     fx, fy, fz, cx, cy, cz = _contact(
         dx * rinv, dy * rinv, dz * rinv, overlap,
-        v[i, 0] - v[j, 0], v[i, 1] - v[j, 1], v[i, 2] - v[j, 2],
-        arm * (w[i, 0] + w[j, 0]), arm * (w[i, 1] + w[j, 1]), arm * (w[i, 2] + w[j, 2]),
-        contact,
+        v[i, 0] - v[j, 0], v[i, 1] - v[j, 1], v[i, 2] - v[j, 2], sx, sy, sz, contact,
     )
-    # i's contact point is at -arm e with F_t, j's at +arm e with -F_t: the same torque
-    return True, fx, fy, fz, -arm * cx, -arm * cy, -arm * cz
+    # i's contact point is at -arm_i e with F_t, j's at +arm_j e with -F_t: the same torque for equal arms
+    return True, fx, fy, fz, -arm * cx, -arm * cy, -arm * cz, -other * cx, -other * cy, -other * cz
 
 
 @njit(cache=True, error_model="numpy", _nrt=False, inline="always")
@@ -153,7 +178,7 @@ def _onto_first(f, tq, i, fx, fy, fz, tx, ty, tz):
 
 @njit(cache=True, error_model="numpy", _nrt=False, inline="always")
 def _onto_second(f, tq, j, fx, fy, fz, tx, ty, tz):
-    """The same pair onto its second sphere: the opposite force, the same torque."""
+    """The same pair onto its second sphere: the opposite force, its torque (the same for equal spheres)."""
     f[j, 0] -= fx
     f[j, 1] -= fy
     f[j, 2] -= fz
@@ -163,7 +188,7 @@ def _onto_second(f, tq, j, fx, fy, fz, tx, ty, tz):
 
 
 @njit(cache=True, error_model="numpy", _nrt=False)
-def _pair_forces(x, v, w, f, tq, active, pairs, n_pairs, radius, contact):
+def _pair_forces(x, v, w, f, tq, active, pairs, n_pairs, kinds, limit_force):
     """Eqs. (6)-(7) for every listed pair in contact, summed onto both spheres in list order.
 
     The list holds active spheres only: it is rebuilt in the step a sphere is deleted, before the forces.
@@ -171,11 +196,11 @@ def _pair_forces(x, v, w, f, tq, active, pairs, n_pairs, radius, contact):
     for p in range(n_pairs):
         i = pairs[p, 0]
         j = pairs[p, 1]
-        touch, fx, fy, fz, tx, ty, tz = _pair(i, j, x, v, w, radius, contact)
+        touch, fx, fy, fz, tx, ty, tz, ux, uy, uz = _pair(i, j, x, v, w, kinds, limit_force)
         if not touch:
             continue
         _onto_first(f, tq, i, fx, fy, fz, tx, ty, tz)
-        _onto_second(f, tq, j, fx, fy, fz, tx, ty, tz)
+        _onto_second(f, tq, j, fx, fy, fz, ux, uy, uz)
 
 
 @njit(cache=True, error_model="numpy", _nrt=False)
@@ -345,14 +370,15 @@ def _forces_1d(x, v, f, active, pairs, n_pairs, z_box, v_box, drag, spheres, pp,
 
 
 @njit(cache=True, error_model="numpy", _nrt=False, inline="always")
-def _sphere_walls(i, x, v, w, f, tq, z_box, v_box, drag, spheres, pw, walls, mesh):
+def _sphere_walls(i, x, v, w, f, tq, z_box, v_box, drag, spheres, kinds, pw, walls, mesh):
     """Adds the walls, gravity and the settling drag to sphere i's pair forces in f[i], tq[i].
 
     Returns which faces it touches (bit k: face k; 0 the floor, 1-4 the lateral walls in LIGGGHTS's
     mesh order, or 1 a cylinder's wall; 5 the lid; 0 a mesh cavity, which replaces them all) and each
     face's vertical force on the sphere, which the box feels with the other sign.
     """
-    r = spheres.radius
+    r = kinds.radius[i]
+    pw = _law(kinds, kinds.kind[i], -1, pw.limit_force)
     mask = 0
     a0 = a1 = a2 = a3 = a4 = a5 = 0.0
     px, py, pz = x[i, 0], x[i, 1], x[i, 2] - z_box
@@ -370,7 +396,7 @@ def _sphere_walls(i, x, v, w, f, tq, z_box, v_box, drag, spheres, pw, walls, mes
             a0 = fz
     else:
         mask, a0, a1, a2, a3, a4, a5 = _box_walls(i, x, v, w, f, tq, px, py, pz, v_box, r, pw, walls)
-    f[i, 2] -= spheres.mass * spheres.gravity
+    f[i, 2] -= kinds.mass[i] * spheres.gravity
     if drag != 0.0:
         # the settling drag comes last in the deck, on the lab velocity
         f[i, 0] -= drag * v[i, 0]
@@ -471,7 +497,7 @@ def _box_share(fp_floor, fp_wall, mask, a0, a1, a2, a3, a4, a5):
 
 
 @njit(cache=True, error_model="numpy", _nrt=False, inline="always")
-def compute_forces(x, v, w, f, tq, active, pairs, n_pairs, z_box, v_box, drag, spheres, pp, pw, walls, mesh):
+def compute_forces(x, v, w, f, tq, active, pairs, n_pairs, z_box, v_box, drag, spheres, kinds, pp, pw, walls, mesh):
     """All forces and torques on the spheres; returns (F_p floor, F_p walls), the vertical
     forces *on the box by the spheres* (negative when the spheres push down).
 
@@ -486,19 +512,18 @@ def compute_forces(x, v, w, f, tq, active, pairs, n_pairs, z_box, v_box, drag, s
     if spheres.strict_1d:
         return _forces_1d(x, v, f, active, pairs, n_pairs, z_box, v_box, drag, spheres, pp, pw, walls)
     n = x.shape[0]
-    r = spheres.radius
     for i in range(n):
         for k in range(3):
             f[i, k] = 0.0
             tq[i, k] = 0.0
-    _pair_forces(x, v, w, f, tq, active, pairs, n_pairs, r, pp)
+    _pair_forces(x, v, w, f, tq, active, pairs, n_pairs, kinds, pp.limit_force)
     fp_floor = 0.0
     fp_wall = 0.0
     for i in range(n):
         if not active[i]:
             continue
-        mask, a0, a1, a2, a3, a4, a5 = _sphere_walls(i, x, v, w, f, tq, z_box, v_box, drag, spheres, pw, walls,
-                                                     mesh)
+        mask, a0, a1, a2, a3, a4, a5 = _sphere_walls(i, x, v, w, f, tq, z_box, v_box, drag, spheres, kinds, pw,
+                                                     walls, mesh)
         fp_floor, fp_wall = _box_share(fp_floor, fp_wall, mask, a0, a1, a2, a3, a4, a5)
     return fp_floor, fp_wall
 
@@ -593,7 +618,7 @@ def spring_force(cos_wt, sin_wt, z, zdot, drive):
 
 
 @njit(cache=True, error_model="numpy", _nrt=False)
-def start_drive(x, v, w, f, tq, active, pairs, box, spheres, pp, pw, walls, mesh, drive):
+def start_drive(x, v, w, f, tq, active, pairs, box, spheres, kinds, pp, pw, walls, mesh, drive):
     """t = 0: every sphere and the box take v0, the mass is released at (z0, v0).
 
     The forces are recomputed for the new velocities, as LIGGGHTS does when the
@@ -611,7 +636,7 @@ def start_drive(x, v, w, f, tq, active, pairs, box, spheres, pp, pw, walls, mesh
     box[Z_MASS] = drive.z0
     box[V_MASS] = drive.v0
     fp_floor, fp_wall = compute_forces(x, v, w, f, tq, active, pairs, int(box[N_PAIRS]), drive.z0, 0.0, 0.0,
-                                       spheres, pp, pw, walls, mesh)
+                                       spheres, kinds, pp, pw, walls, mesh)
     box[FP_PREV] = fp_floor + fp_wall
     box[F_MASS] = spring_force(1.0, 0.0, drive.z0, drive.v0, drive) + box[FP_PREV] - drive.mass * drive.gravity
     box[WIN_FLOOR] = 0.0
@@ -702,14 +727,15 @@ def _kick_drift(x, v, w, f, tq, active, x_ref, kick, spin, dt, half_skin2, verti
     if vertical:
         # strict 1D: x, y, v_x, v_y stay as they are, no rotation
         for i in range(n):
-            v[i, 2] += kick * f[i, 2]
+            v[i, 2] += kick[i] * f[i, 2]
             x[i, 2] += dt * v[i, 2]
     else:
-        xs, vs, ws, fs, ts = x.reshape(-1), v.reshape(-1), w.reshape(-1), f.reshape(-1), tq.reshape(-1)
-        for k in range(xs.size):
-            vs[k] += kick * fs[k]
-            xs[k] += dt * vs[k]
-            ws[k] += spin * ts[k]
+        for i in range(n):
+            a, b = kick[i], spin[i]
+            for k in range(3):
+                v[i, k] += a * f[i, k]
+                x[i, k] += dt * v[i, k]
+                w[i, k] += b * tq[i, k]
     moved2, lo0, lo1, lo2, hi0, hi1, hi2 = _extent(x, x_ref, 0, n)
     deleted = _leave_domain(x, v, w, active, x_ref, lo0, lo1, lo2, hi0, hi1, hi2, domain)
     return moved2 > half_skin2 or deleted
@@ -720,12 +746,13 @@ def _kick(v, w, f, tq, active, kick, spin, vertical):
     """Second half kick of the spheres (``fix nve/sphere``'s final_integrate); see :func:`_kick_drift`."""
     if vertical:
         for i in range(v.shape[0]):
-            v[i, 2] += kick * f[i, 2]
+            v[i, 2] += kick[i] * f[i, 2]
         return
-    vs, ws, fs, ts = v.reshape(-1), w.reshape(-1), f.reshape(-1), tq.reshape(-1)
-    for k in range(vs.size):
-        vs[k] += kick * fs[k]
-        ws[k] += spin * ts[k]
+    for i in range(v.shape[0]):
+        a, b = kick[i], spin[i]
+        for k in range(3):
+            v[i, k] += a * f[i, k]
+            w[i, k] += b * tq[i, k]
 
 
 # The step's bookkeeping outside the spheres, shared by the serial and the blocked path so that both
@@ -818,9 +845,19 @@ def _rebuild(x, active, x_ref, cutoff, pairs, head, after, cell_of, box):
     return n_pairs
 
 
+@njit(cache=True, error_model="numpy", _nrt=False, inline="always")
+def _kicks(kinds, dt):
+    """Each sphere's half-kick factors dt/2m and dt/2I, into the workspaces of ``kinds``."""
+    kick, spin = kinds.kick, kinds.spin
+    for i in range(kick.shape[0]):
+        kick[i] = 0.5 * dt / kinds.mass[i]
+        spin[i] = 0.5 * dt / kinds.inertia[i]
+    return kick, spin
+
+
 @njit(cache=True, error_model="numpy", nogil=True, _nrt=False)
 def advance(first_step, n_steps, driving, x, v, w, f, tq, active, x_ref, pairs, head, after, cell_of, box,
-            samples, row, spheres, pp, pw, walls, mesh, domain, drive):
+            samples, row, spheres, kinds, pp, pw, walls, mesh, domain, drive):
     """Velocity-Verlet steps first_step+1 .. first_step+n_steps (see the module docstring).
 
     ``driving`` False: settling in the static box at z0 under the settling
@@ -834,8 +871,7 @@ def advance(first_step, n_steps, driving, x, v, w, f, tq, active, x_ref, pairs, 
     releases the GIL, so a run can go on beside another in a thread.
     """
     dt = drive.dt
-    kick = 0.5 * dt / spheres.mass
-    spin = 0.5 * dt / spheres.inertia
+    kick, spin = _kicks(kinds, dt)
     kick_mass = 0.5 * dt / drive.mass  # LIGGGHTS's fix nve: dtf / m, then times f
     vertical = spheres.strict_1d
     half_skin2 = (0.5 * drive.skin) ** 2
@@ -854,7 +890,7 @@ def advance(first_step, n_steps, driving, x, v, w, f, tq, active, x_ref, pairs, 
             if n_pairs < 0:
                 return -1
         fp_floor, fp_wall = compute_forces(x, v, w, f, tq, active, pairs, n_pairs, box[Z_BOX], box[V_BOX], drag,
-                                           spheres, pp, pw, walls, mesh)
+                                           spheres, kinds, pp, pw, walls, mesh)
         _push_box(box, fp_floor, fp_wall, coupled, cos_wt, sin_wt, kick_mass, drive)
         _kick(v, w, f, tq, active, kick, spin, vertical)
         row = _end_step(box, fp_floor, fp_wall, coupled, driving, in_sample, row, step, cos_wt, sin_wt, kick_mass,
@@ -961,12 +997,12 @@ def _blocked_kick_drift(x, v, w, f, tq, x_ref, kick, spin, dt, edges, extent, pe
         for i in range(edges[b], edges[b + 1]):
             for k in range(3):
                 if pending:
-                    v[i, k] += kick * f[i, k]
-                    w[i, k] += spin * tq[i, k]
+                    v[i, k] += kick[i] * f[i, k]
+                    w[i, k] += spin[i] * tq[i, k]
                 if drift:
-                    v[i, k] += kick * f[i, k]
+                    v[i, k] += kick[i] * f[i, k]
                     x[i, k] += dt * v[i, k]
-                    w[i, k] += spin * tq[i, k]
+                    w[i, k] += spin[i] * tq[i, k]
         moved2, lo0, lo1, lo2, hi0, hi1, hi2 = _extent(x, x_ref, edges[b], edges[b + 1])
         extent[b, 0] = moved2
         extent[b, 1] = lo0
@@ -979,10 +1015,9 @@ def _blocked_kick_drift(x, v, w, f, tq, x_ref, kick, spin, dt, edges, extent, pe
 
 @njit(cache=True, error_model="numpy", _nrt=False)
 def _part_forces(b, x, v, w, f, tq, active, pairs, edges, own, cross, cross_start, z_box, v_box, drag, spheres,
-                 pp, pw, walls, mesh, faces, share, part_touches):
+                 kinds, pp, pw, walls, mesh, faces, share, part_touches):
     """Part b's spheres: their pair forces (see the section's comment), walls (:func:`_sphere_walls`, the
     faces each touches in ``faces``, their forces in ``share``)."""
-    radius = spheres.radius
     lo, hi = edges[b], edges[b + 1]
     for i in range(lo, hi):
         for k in range(3):
@@ -991,23 +1026,23 @@ def _part_forces(b, x, v, w, f, tq, active, pairs, edges, own, cross, cross_star
     for c in range(cross_start[b], cross_start[b + 1]):
         p = cross[c]
         j = pairs[p, 1]
-        touch, fx, fy, fz, tx, ty, tz = _pair(pairs[p, 0], j, x, v, w, radius, pp)
+        touch, fx, fy, fz, tx, ty, tz, ux, uy, uz = _pair(pairs[p, 0], j, x, v, w, kinds, pp.limit_force)
         if touch:
-            _onto_second(f, tq, j, fx, fy, fz, tx, ty, tz)
+            _onto_second(f, tq, j, fx, fy, fz, ux, uy, uz)
     for p in range(own[b], own[b + 1]):
         i = pairs[p, 0]
         j = pairs[p, 1]
-        touch, fx, fy, fz, tx, ty, tz = _pair(i, j, x, v, w, radius, pp)
+        touch, fx, fy, fz, tx, ty, tz, ux, uy, uz = _pair(i, j, x, v, w, kinds, pp.limit_force)
         if touch:
             _onto_first(f, tq, i, fx, fy, fz, tx, ty, tz)
             if j < hi:
-                _onto_second(f, tq, j, fx, fy, fz, tx, ty, tz)
+                _onto_second(f, tq, j, fx, fy, fz, ux, uy, uz)
     touches = False
     for i in range(lo, hi):
         mask = 0
         if active[i]:
-            mask, a0, a1, a2, a3, a4, a5 = _sphere_walls(i, x, v, w, f, tq, z_box, v_box, drag, spheres, pw,
-                                                         walls, mesh)
+            mask, a0, a1, a2, a3, a4, a5 = _sphere_walls(i, x, v, w, f, tq, z_box, v_box, drag, spheres, kinds,
+                                                         pw, walls, mesh)
             share[i, 0] = a0
             share[i, 1] = a1
             share[i, 2] = a2
@@ -1021,11 +1056,11 @@ def _part_forces(b, x, v, w, f, tq, active, pairs, edges, own, cross, cross_star
 
 @njit(cache=True, error_model="numpy", parallel=True, _nrt=False)
 def _blocked_forces(x, v, w, f, tq, active, pairs, edges, own, cross, cross_start, z_box, v_box, drag, spheres,
-                    pp, pw, walls, mesh, faces, share, part_touches):
+                    kinds, pp, pw, walls, mesh, faces, share, part_touches):
     """:func:`_part_forces` of every part, in parallel."""
     for b in prange(edges.shape[0] - 1):
         _part_forces(b, x, v, w, f, tq, active, pairs, edges, own, cross, cross_start, z_box, v_box, drag, spheres,
-                     pp, pw, walls, mesh, faces, share, part_touches)
+                     kinds, pp, pw, walls, mesh, faces, share, part_touches)
 
 
 @njit(cache=True, error_model="numpy", _nrt=False, inline="always")
@@ -1045,14 +1080,13 @@ def _blocked_share(edges, faces, share, part_touches):
 @njit(cache=True, error_model="numpy", nogil=True, _nrt=False)
 def advance_blocked(first_step, n_steps, driving, x, v, w, f, tq, active, x_ref, pairs, head, after, cell_of, box,
                     samples, row, edges, own, cross, cross_start, part_of, extent, faces, share, part_touches,
-                    spheres, pp, pw, walls, mesh, domain, drive):
+                    spheres, kinds, pp, pw, walls, mesh, domain, drive):
     """:func:`advance` with the spheres' work in ``len(edges) - 1`` parts, on as many threads as numba
     is given (see the section's comment): the same numbers. Not for the strict 1D column."""
     n = x.shape[0]
     parts = edges.shape[0] - 1
     dt = drive.dt
-    kick = 0.5 * dt / spheres.mass
-    spin = 0.5 * dt / spheres.inertia
+    kick, spin = _kicks(kinds, dt)
     kick_mass = 0.5 * dt / drive.mass
     half_skin2 = (0.5 * drive.skin) ** 2
     cutoff = 2.0 * spheres.radius + drive.skin
@@ -1081,7 +1115,7 @@ def advance_blocked(first_step, n_steps, driving, x, v, w, f, tq, active, x_ref,
                 return -1
             split_pairs(pairs, n_pairs, n, edges, own, cross, cross_start, part_of)
         _blocked_forces(x, v, w, f, tq, active, pairs, edges, own, cross, cross_start, box[Z_BOX], box[V_BOX], drag,
-                        spheres, pp, pw, walls, mesh, faces, share, part_touches)
+                        spheres, kinds, pp, pw, walls, mesh, faces, share, part_touches)
         fp_floor, fp_wall = _blocked_share(edges, faces, share, part_touches)
         _push_box(box, fp_floor, fp_wall, coupled, cos_wt, sin_wt, kick_mass, drive)
         row = _end_step(box, fp_floor, fp_wall, coupled, driving, in_sample, row, step, cos_wt, sin_wt, kick_mass,

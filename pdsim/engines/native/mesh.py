@@ -2,11 +2,18 @@
 take contacts, and a grid of cells listing the triangles a sphere in each cell can reach.
 
 A sphere touches a triangle where the triangle's closest point to its centre lies: inside the face,
-on an edge or at a corner (:func:`pdsim.engines.native.kernels._closest_on_triangle`). As in
-LIGGGHTS's ``mesh/surface``, an edge or corner shared by several triangles takes a contact from one
-of them only (the first in the mesh's order), and none where the triangles around it are one flat
-surface (there a neighbour's face takes it); otherwise a sphere touching a ridge would be pushed
-once by each of its triangles.
+on an edge or at a corner (:func:`pdsim.engines.native.kernels._closest_on_triangle`). An edge or
+corner shared by several triangles takes a contact from one of them only, and none where the
+triangles around it are one flat surface (there a neighbour's face takes it); otherwise a sphere
+touching a ridge would be pushed once by each of its triangles. Which one, and when none, follows
+LIGGGHTS 3.8's ``mesh/surface`` (``SurfaceMesh::handleSharedEdge`` and ``handleCorner``, read in its
+source): a shared edge is active on the later triangle unless the two are flat (their normals within
+``curvature`` of parallel, 0.256 degrees by default); a corner is active on the last triangle meeting
+at it, unless two edges through it are in line or none of its edges is active.
+
+One consequence both engines share: in a shallow valley (a polygonal cylinder seen from inside), a
+sphere pressing on one face near the edge also reaches the edge of its neighbour if the neighbour
+holds the edge, and is pushed by both.
 
 The grid is built once, in the box frame, where the mesh is at rest: a cell lists every triangle whose
 bounding box, grown by a sphere radius, overlaps it, so a sphere whose centre is in the cell can
@@ -64,24 +71,53 @@ def build(triangles: np.ndarray, radius_m: float) -> Mesh:
 
 
 def _active(t: np.ndarray) -> np.ndarray:
-    """(T, 6): edges AB, BC, CA and corners A, B, C that take contacts (see the module's docstring)."""
+    """(T, 6): edges AB, BC, CA and corners A, B, C that take contacts, by LIGGGHTS's rules (see the
+    module's docstring): an edge of one triangle is active; an edge two triangles share is inactive on
+    both if they are one flat surface, else active on the later one only; a corner is inactive where two
+    of the edges meeting at it are in line or none of them is active, else active on the last triangle
+    meeting there."""
     n = len(t)
     normals = np.cross(t[:, 1] - t[:, 0], t[:, 2] - t[:, 0])
     normals /= np.linalg.norm(normals, axis=1)[:, None]
     _, corner_id = np.unique(t.reshape(-1, 3), axis=0, return_inverse=True)
     corner_id = corner_id.reshape(n, 3)
     flat = math.cos(math.radians(FLAT_DEG))
-    active = np.ones((n, 6), dtype=np.bool_)
+    active = np.zeros((n, 6), dtype=np.bool_)
     edges: dict[tuple[int, int], list[tuple[int, int]]] = {}
-    corners: dict[int, list[tuple[int, int]]] = {}
     for k in range(n):
         for e in range(3):
-            a, b = corner_id[k, e], corner_id[k, (e + 1) % 3]
+            a, b = int(corner_id[k, e]), int(corner_id[k, (e + 1) % 3])
             edges.setdefault((min(a, b), max(a, b)), []).append((k, e))
-            corners.setdefault(int(corner_id[k, e]), []).append((k, 3 + e))
-    for shared in (*edges.values(), *corners.values()):
-        around = [k for k, _ in shared]
-        one_surface = all(float(normals[around[0]] @ normals[k]) >= flat for k in around)
-        for rank, (k, slot) in enumerate(shared):
-            active[k, slot] = rank == 0 and not (len(shared) > 1 and one_surface)
+    live = set()
+    for key, shared in edges.items():
+        if len(shared) == 1:
+            active[shared[0]] = True
+        elif abs(float(normals[shared[0][0]] @ normals[shared[1][0]])) < flat:
+            k, e = max(shared)
+            active[k, e] = True
+        else:
+            continue
+        live.add(key)
+    position = {int(c): t[k, j] for k in range(n) for j, c in enumerate(corner_id[k])}
+    meeting: dict[int, list[tuple[int, int]]] = {}
+    for (a, b) in edges:
+        meeting.setdefault(a, []).append((a, b))
+        meeting.setdefault(b, []).append((a, b))
+    last: dict[int, tuple[int, int]] = {}
+    for k in range(n):
+        for j in range(3):
+            last[int(corner_id[k, j])] = (k, 3 + j)
+    for node, around in meeting.items():
+        if not any(edge in live for edge in around):
+            continue
+        ways = []
+        for a, b in around:
+            d = position[b if a == node else a] - position[node]
+            ways.append(d / np.linalg.norm(d))
+        ways = np.array(ways)
+        cos = np.abs(ways @ ways.T)
+        np.fill_diagonal(cos, 0.0)
+        if (cos >= flat).any():
+            continue  # two edges in line through it: a corner of no shape
+        active[last[node]] = True
     return active

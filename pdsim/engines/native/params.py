@@ -19,10 +19,17 @@ import numpy as np
 from pdsim.engines.native import mesh as cavity_mesh
 from pdsim.engines.native.mesh import Mesh
 from pdsim.model.contact import PairCoefficients
-from pdsim.model.build import Setup
+from pdsim.model.build import INERTIA_FACTOR, Setup
 
 Spheres = namedtuple("Spheres", "radius mass inertia gravity strict_1d")
 """Identical spheres; ``strict_1d``: no rotation and no lateral force (section 3)."""
+
+Kinds = namedtuple("Kinds", "radius mass inertia kind kick spin k_n gamma_n gamma_s friction "
+                   "wall_k_n wall_gamma_n wall_gamma_s wall_friction")
+"""Each sphere's radius, mass, moment of inertia and class ``kind`` (N); workspaces for its half-kick
+factors (``kick``, ``spin``, N); and per pair of classes (K x K) and per class on a wall (K) the
+coefficients of :data:`Contact`. The paper's grains are one class, the values of ``Spheres`` and
+``Contact``, so that they compute what they did before there were classes."""
 
 Contact = namedtuple("Contact", "k_n gamma_n gamma_s friction limit_force")
 """Eq. (6)-(7) coefficients of one kind of pair: F_n = k_n a^3/2 - gamma_n sqrt(a) v_n,
@@ -62,6 +69,7 @@ class Problem:
     """Everything the kernels need for one run."""
 
     spheres: Spheres
+    kinds: Kinds
     pair: Contact
     wall: Contact
     walls: Walls
@@ -76,7 +84,7 @@ class Problem:
     @property
     def arguments(self) -> tuple:
         """The trailing parameter arguments of :func:`pdsim.engines.native.kernels.advance`."""
-        return self.spheres, self.pair, self.wall, self.walls, self.mesh, self.domain, self.drive
+        return self.spheres, self.kinds, self.pair, self.wall, self.walls, self.mesh, self.domain, self.drive
 
 
 def build(setup: Setup) -> Problem:
@@ -85,6 +93,7 @@ def build(setup: Setup) -> Problem:
     return Problem(
         spheres=Spheres(float(spheres.radius_m), float(spheres.mass_kg), float(spheres.inertia_kg_m2),
                         float(p.gravity_m_s2), bool(spheres.strict_1d)),
+        kinds=kinds_of(setup),
         pair=contact_of(setup.pair, setup.limit_force),
         wall=contact_of(setup.wall, setup.limit_force),
         walls=Walls(float(box.width_x_m), float(box.width_y_m), float(box.height_m), not spheres.strict_1d,
@@ -111,6 +120,28 @@ def build(setup: Setup) -> Problem:
         positions=np.ascontiguousarray(setup.positions_m, dtype=float).reshape(-1, 3),
         mesh=_mesh(setup),
     )
+
+
+def kinds_of(setup: Setup) -> Kinds:
+    """:data:`Kinds` of ``setup``'s spheres: one class (the paper's), or its classes' tables."""
+    spheres, n = setup.spheres, setup.spheres.count
+    if spheres.single:
+        radius = np.full(n, float(spheres.radius_m))
+        mass = np.full(n, float(spheres.mass_kg))
+        inertia = np.full(n, float(spheres.inertia_kg_m2))
+        kind = np.zeros(n, dtype=np.int64)
+        pairs, walls = [[setup.pair]], [setup.wall]
+    else:
+        radius = np.ascontiguousarray(spheres.radii_m, dtype=float)
+        mass = np.ascontiguousarray(spheres.masses_kg, dtype=float)
+        inertia = INERTIA_FACTOR * mass * radius**2
+        kind = np.ascontiguousarray(spheres.kinds, dtype=np.int64)
+        pairs, walls = setup.pair_table, setup.wall_table
+    table = lambda name: np.array([[float(getattr(p, name)) for p in row] for row in pairs])  # noqa: E731
+    column = lambda name: np.array([float(getattr(p, name)) for p in walls])  # noqa: E731
+    return Kinds(radius, mass, inertia, kind, np.zeros(n), np.zeros(n), table("k_n_N_m32"), table("gamma_n"),
+                 table("gamma_s"), table("friction"), column("k_n_N_m32"), column("gamma_n"), column("gamma_s"),
+                 column("friction"))
 
 
 def _mesh(setup: Setup) -> Mesh:
@@ -142,6 +173,15 @@ def digest(problem: Problem, total_steps: int) -> str:
     h = hashlib.sha256()
     for part in problem.arguments:
         name = type(part).__name__
+        if name == "Kinds":
+            # one class is what Spheres and the two Contacts hold already; classes add their arrays
+            if len(part.k_n) > 1 or (part.radius != problem.spheres.radius).any() \
+                    or (part.mass != problem.spheres.mass).any():
+                h.update(b"Kinds")
+                for field in ("radius", "mass", "kind", "k_n", "gamma_n", "gamma_s", "friction", "wall_k_n",
+                              "wall_gamma_n", "wall_gamma_s", "wall_friction"):
+                    h.update(np.ascontiguousarray(getattr(part, field), dtype="<f8").tobytes())
+            continue
         if name == "Mesh":
             # the triangles and which edges and corners take contacts decide the numbers (the grid only
             # finds them); no mesh, as before it existed, adds nothing
