@@ -256,3 +256,19 @@ def test_a_cavity_file_named_in_a_configuration_file_is_relative_to_it(tmp_path)
                                      '[enclosure]\nshape = "mesh"\nmesh_file = "pocket.stl"\nmesh_scale = 0.001\n')
     config = RunConfig.from_toml(folder / "run.toml")
     assert Path(config.enclosure.mesh_file) == (folder / "pocket.stl").resolve()
+
+
+@pytest.mark.parametrize("up, turn", [("y", [[1, 0, 0], [0, 0, 1], [0, -1, 0]]), ("x", [[0, 0, 1], [0, 1, 0], [-1, 0, 0]])])
+def test_a_file_whose_up_axis_is_not_z_is_turned_upright(tmp_path, up, turn):
+    lying = trimesh.load_mesh(HEX)
+    matrix = np.eye(4)
+    matrix[:3, :3] = turn  # the pocket's axis (z) laid along the file's `up` axis
+    lying.apply_transform(matrix)
+    lying.export(tmp_path / "lying.stl", file_type="stl_ascii")
+    upright = cavity.load(str(HEX), 0.001)
+    turned = cavity.load(str(tmp_path / "lying.stl"), 0.001, up)
+    np.testing.assert_allclose(turned.extents_m, upright.extents_m, rtol=1e-12)
+    assert turned.volume_m3 == pytest.approx(upright.volume_m3, rel=1e-12)
+    with pytest.raises(ConfigError) as err:
+        hex_config(enclosure=hex_enclosure(mesh_up="w"))
+    assert err.value.parameter == "enclosure.mesh_up"

@@ -232,3 +232,30 @@ def test_the_open_box_as_triangles_moves_the_spheres_as_its_analytic_walls_to_ro
     assert np.abs(sa[:, 5]).max() > 0.01, "the bed should press on the lateral walls"
     assert np.abs(a.x - b.x).max() < 1e-11 and np.abs(a.v - b.v).max() < 1e-8
     np.testing.assert_allclose(sa[:, 4] + sa[:, 5], sb[:, 4] + sb[:, 5], rtol=1e-9, atol=1e-9)
+
+
+@pytest.mark.liggghts
+@pytest.mark.skipif(not HAVE_LIGGGHTS, reason="LIGGGHTS binary not installed")
+@pytest.mark.parametrize("enclosure", [
+    {"shape": "cylinder", "radius_m": 0.012, "native_mesh_walls": True},
+    {"shape": "mesh", "mesh_file": str(HEX), "mesh_scale": 0.001},
+], ids=["cylinder polygon", "hexagonal pocket"])
+def test_the_native_triangle_contact_follows_liggghts_step_for_step(tmp_path, enclosure):
+    # 40 spheres thrown about a 384-sided polygon of strips (which LIGGGHTS meets, and the native engine
+    # with native_mesh_walls) or the hexagonal pocket from its STL file: the same triangles, their faces,
+    # shared edges and corners, in both engines, to a millionth of a radius until the bed's chaos parts them
+    from tests.test_native import COLUMN, _raw
+
+    config = small_config(confinement="3d", particles=40, accel_g=3.4, periods=6, transient=0, blocks=2,
+                          samples_per_period=100, settle_s=0.002, enclosure=enclosure)
+    native = _raw(config.replace(engine="native"), tmp_path / "native")
+    reference = _raw(config, tmp_path / "liggghts")
+    early = slice(0, 500)  # five of the six periods
+    for name, tol in (("z_m", 1e-10), ("z_low_m", 1e-9), ("z_high_m", 1e-9)):
+        k = COLUMN[name]
+        assert np.abs(native[early, k] - reference[early, k]).max() <= tol, name
+    total = lambda r: r[early, COLUMN["fp_floor_N"]] + r[early, COLUMN["fp_wall_N"]]  # noqa: E731
+    # window means of F_p (peaks of 4 N): the parting shows first in the forces of the last windows
+    assert np.abs(total(native) - total(reference)).max() <= 1e-3
+    if enclosure["shape"] == "cylinder":
+        assert np.abs(reference[early, COLUMN["fp_wall_N"]]).max() > 1e-3, "the polygon should be touched"

@@ -50,6 +50,7 @@ HEX = DATA.parent.parent / "campaigns" / "cavities" / "hexagonal_prism_mm.stl"
 # a mesh cavity filled by deposition with a size law; and the box's triangles, sizes, a mixture, positions
 MESH_VALUES = {**{k: v for k, v in VALUES.items() if k not in ("box_m", "enclosure.lid_gap_m")},
                "enclosure.shape": "mesh", "enclosure.mesh_file": str(HEX), "enclosure.mesh_scale": 0.001,
+               "enclosure.mesh_up": "y",
                "grains.law": "lognormal", "grains.median_radius_m": 0.0018, "grains.sigma": 0.1,
                "grains.min_radius_m": 0.0015, "grains.max_radius_m": 0.002, "grains.classes": 2,
                "grains.packing": "deposition"}

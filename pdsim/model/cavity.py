@@ -5,9 +5,9 @@ with trimesh, the field's well-kept mesh library (it reads ASCII and binary STL,
 vertices the format repeats, and tells whether a surface is closed, watertight and consistently
 wound): a cavity that is not a closed surface has no inside to hold the spheres, and is refused.
 
-Placement: the file's axes are the box frame's (z up, gravity along -z), its lengths times
-``mesh_scale`` (0.001 for a file in millimetres); the mesh is moved so that its bounding box starts
-at the box frame's origin, so the cavity's lowest point is the floor's height, z = 0, and the box
+Placement: the file's axes are the box frame's (z up, gravity along -z), or turned by a quarter
+turn so that its axis ``mesh_up`` points up; its lengths are times ``mesh_scale`` (0.001 for a file
+in millimetres); the mesh is moved so that its bounding box starts at the box frame's origin, so the cavity's lowest point is the floor's height, z = 0, and the box
 of :mod:`pdsim.model.geometry` is the cavity's bounding box.
 """
 
@@ -54,9 +54,15 @@ class Cavity:
                 for k in range(len(n))]
 
 
-def load(path: str, scale: float) -> Cavity:
+UP = {"z": ((1, 0, 0), (0, 1, 0), (0, 0, 1)),
+      "y": ((1, 0, 0), (0, 0, -1), (0, 1, 0)),   # a quarter turn about x: the file's y to z
+      "x": ((0, 0, -1), (0, 1, 0), (1, 0, 0))}   # a quarter turn about y: the file's x to z
+"""Rotations (rows: the box frame's x, y, z in the file's axes) that bring the file's up axis to z."""
+
+
+def load(path: str, scale: float, up: str = "z") -> Cavity:
     """The cavity of the STL file ``path`` (relative to the current directory) at ``scale`` metres per
-    file unit; a ConfigError naming ``enclosure.mesh_file`` if it cannot be read or is not a closed,
+    file unit, turned so that its axis ``up`` points up (z); a ConfigError naming ``enclosure.mesh_file`` if it cannot be read or is not a closed,
     watertight, consistently wound surface."""
     resolved = Path(path).expanduser()
     try:
@@ -65,11 +71,11 @@ def load(path: str, scale: float) -> Cavity:
         raise ConfigError(MESH_FILE, f"cannot read {str(path)!r}: {err.strerror or err}") from None
     if not resolved.is_file():
         raise ConfigError(MESH_FILE, f"{str(path)!r} is not a file")
-    return _load(str(resolved), stat.st_mtime_ns, stat.st_size, float(scale), str(path))
+    return _load(str(resolved), stat.st_mtime_ns, stat.st_size, float(scale), str(path), up)
 
 
 @lru_cache(maxsize=8)
-def _load(resolved: str, mtime_ns: int, size: int, scale: float, given: str) -> Cavity:
+def _load(resolved: str, mtime_ns: int, size: int, scale: float, given: str, up: str) -> Cavity:
     # keyed on the file's time and size too: a file edited between two runs is read again
     import trimesh  # heavy, and only a mesh cavity needs it
 
@@ -88,7 +94,7 @@ def _load(resolved: str, mtime_ns: int, size: int, scale: float, given: str) -> 
                           "normals point to opposite sides")
     if (mesh.area_faces <= 0).any():
         raise ConfigError(MESH_FILE, f"{given!r} has triangles of zero area")
-    corners = np.asarray(mesh.triangles, dtype=float) * scale
+    corners = np.asarray(mesh.triangles, dtype=float) @ np.array(UP[up], dtype=float).T * scale
     if mesh.volume > 0:
         # the file's normals point out of its solid, which is the cavity: turn them inwards
         corners = corners[:, ::-1, :]

@@ -40,6 +40,8 @@ class Enclosure(Schema):
                                   json_schema_extra=added_later())
     mesh_scale: float = Field(1.0, gt=0, description="metres per length unit of mesh_file (0.001 for millimetres)",
                               json_schema_extra=added_later())
+    mesh_up: str = Field("z", description="the axis of mesh_file that points up, against gravity: x, y or z (the "
+                         "file is turned by a quarter turn to bring it to z)", json_schema_extra=added_later())
 
     native_mesh_walls: bool = Field(False, description="the native engine meets the triangles LIGGGHTS meets (the "
                                     "box's floor, walls and lid, or the cylinder's polygon) instead of its analytic "
@@ -61,6 +63,8 @@ class Enclosure(Schema):
             raise ConfigError("cylinder_facets", f"must be at least 8, got {self.cylinder_facets}")
         if self.shape != "cylinder" and self.radius_m is not None:
             raise ConfigError("radius_m", f"is a cylinder's; the shape is {self.shape!r} (set shape = \"cylinder\")")
+        if self.mesh_up not in ("x", "y", "z"):
+            raise ConfigError("mesh_up", f"must be x, y or z, got {self.mesh_up!r}")
         if self.shape == "mesh":
             if self.mesh_file is None:
                 raise ConfigError("mesh_file", "a mesh cavity needs its STL file")
@@ -90,4 +94,4 @@ class Enclosure(Schema):
             return None
         from pdsim.model import cavity  # numpy and, on first reading, trimesh
 
-        return cavity.load(self.mesh_file, self.mesh_scale)
+        return cavity.load(self.mesh_file, self.mesh_scale, self.mesh_up)
