@@ -223,3 +223,20 @@ def test_a_bed_of_several_kinds_rests_on_the_structure_with_its_whole_weight(tmp
     assert result.mean_fp_N == pytest.approx(result.weight_N, rel=0.02)
     assert result.mean_z_m == pytest.approx(result.static_z_m, rel=0.01)
     assert Material().particle_mass_kg * 60 != pytest.approx(config.particles_mass_kg, rel=1e-3)
+
+
+def test_particle_output_gives_each_sphere_its_own_radius(tmp_path):
+    config = small_config(confinement="3d", particles=30, periods=2, transient=0, blocks=2, engine="native",
+                          grains=MIXTURE)
+    simulate(config, tmp_path, dump_every=50)
+    radii = model.setup(config).spheres.radii_m
+    rows, atoms = [], False
+    for line in (tmp_path / "dump" / "particles.dump").read_text().splitlines():
+        if line.startswith("ITEM:"):
+            atoms = line.startswith("ITEM: ATOMS")
+            continue
+        if atoms:
+            fields = line.split()
+            rows.append((int(fields[0]), float(fields[-1])))
+    assert rows and all(radius == radii[i - 1] for i, radius in rows)
+    assert {radius for _, radius in rows} == {0.003, 0.0025}

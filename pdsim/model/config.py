@@ -161,21 +161,19 @@ class RunConfig(Schema):
             raise ConfigError("max_periods", f"{self.max_periods} is fewer than the {self.periods} periods a "
                               "target_error run analyses at least")
         d = 2.0 * self.max_radius_m
-        if self.enclosure.shape == "cylinder":
+        shape = self.enclosure.shape
+        if shape != "box":
+            name, size = {"cylinder": ("a cylinder", "enclosure.radius_m"),
+                          "mesh": ("a mesh cavity", "its STL file's")}[shape]
             if self.box_m is not None:
-                raise ConfigError("box_m", "is the rectangular box's; a cylinder's size is enclosure.radius_m")
+                raise ConfigError("box_m", f"is the rectangular box's; {name}'s size is {size}")
             if self.strict_1d:
-                raise ConfigError("enclosure.shape", "a strict 1D column touches no lateral wall; a cylinder "
+                raise ConfigError("enclosure.shape", f"a strict 1D column touches no lateral wall; {name} "
                                   "needs another confinement (q1d, q2d or 3d: their spheres and damping)")
-            if not self.enclosure.radius_m > d / 2 * 1.02:
-                raise ConfigError("enclosure.radius_m", f"{self.enclosure.radius_m:.4g} m is not wider than a "
-                                  f"sphere (radius {d / 2:.4g} m)")
-        if self.enclosure.shape == "mesh":
-            if self.box_m is not None:
-                raise ConfigError("box_m", "is the rectangular box's; a mesh cavity's size is its STL file's")
-            if self.strict_1d:
-                raise ConfigError("enclosure.shape", "a strict 1D column touches no lateral wall; a mesh cavity "
-                                  "needs another confinement (q1d, q2d or 3d: their spheres and damping)")
+        if shape == "cylinder" and not self.enclosure.radius_m > d / 2 * 1.02:
+            raise ConfigError("enclosure.radius_m", f"{self.enclosure.radius_m:.4g} m is not wider than a "
+                              f"sphere (radius {d / 2:.4g} m)")
+        if shape == "mesh":
             self.enclosure.cavity()  # refuses a file that is not a closed surface
         if not self.grains.default and self.strict_1d:
             raise ConfigError("grains", "the strict 1D column is of the paper's equal spheres; sizes, a "

@@ -77,7 +77,7 @@ def write(run_dir, setup, series, shots: list[Frame], progress=None) -> Path:
 
 
 def _write_into(work: Path, final: Path, setup, series, shots, progress, meshio) -> Path:
-    radius = setup.spheres.radius_m
+    radius_of = setup.spheres.radii_m  # each sphere's, by id - 1
     tri = box_triangles(setup, series)
     corners = tri.reshape(-1, 3)
     cells = np.arange(len(corners), dtype=np.int64).reshape(-1, 3)
@@ -86,7 +86,7 @@ def _write_into(work: Path, final: Path, setup, series, shots, progress, meshio)
     with open(work / TEXT_NAME, "w") as text:
         for frame, z_box in zip(shots, heights):
             n = len(frame.ids)
-            radii = np.full(n, radius)
+            radii = radius_of[frame.ids.astype(np.int64) - 1]
             text.write(_text_frame(frame, radii, _bounds(setup.box, z_box)))
             part = f"particles_{frame.step:012d}.vtu"
             meshio.write(work / part, meshio.Mesh(

@@ -95,7 +95,7 @@ def animate(run_dir: Path, out: Path, periods: float = 3.0, fps: int = 20, progr
     bed.set_xlabel(f"{'xy'[axis]} (mm)")
     bed.set_ylabel("z (mm), lab frame")
     first = shots[0]
-    size = np.full(len(first.ids), 2 * radius * 1e3)
+    size = 2e3 * setup.spheres.radii_m[first.ids.astype(np.int64) - 1]  # each sphere's diameter, mm
     depth_axis = 1 - axis
     depth_m = box.width_y_m if depth_axis == 1 else box.width_x_m
 
