@@ -32,19 +32,19 @@ RESULTS = Path(__file__).parent / "results"
 
 
 @njit(cache=False)
-def _loop_forces(n, x, v, w, f, tq, active, pairs, n_pairs, z_box, spheres, pp, pw, walls):
+def _loop_forces(n, x, v, w, f, tq, active, pairs, n_pairs, z_box, spheres, kinds, pp, pw, walls, mesh):
     s = 0.0
     for _ in range(n):
-        a, b = kernels.compute_forces(x, v, w, f, tq, active, pairs, n_pairs, z_box, 0.0, 0.0, spheres, pp, pw,
-                                      walls)
+        a, b = kernels.compute_forces(x, v, w, f, tq, active, pairs, n_pairs, z_box, 0.0, 0.0, spheres, kinds, pp,
+                                      pw, walls, mesh)
         s += a + b
     return s
 
 
 @njit(cache=False)
-def _loop_pairs(n, x, v, w, f, tq, active, pairs, n_pairs, radius, pp):
+def _loop_pairs(n, x, v, w, f, tq, active, pairs, n_pairs, kinds, pp):
     for _ in range(n):
-        kernels._pair_forces(x, v, w, f, tq, active, pairs, n_pairs, radius, pp)
+        kernels._pair_forces(x, v, w, f, tq, active, pairs, n_pairs, kinds, pp)
 
 
 @njit(cache=False)
@@ -59,8 +59,8 @@ def _loop_build(n, x, active, cutoff, pairs, head, after, cell_of):
 def _loop_kicks(n, x, v, w, f, tq, active, x_ref, kick, spin, dt, half_skin2, domain):
     r = False
     for _ in range(n):
-        r |= kernels._kick_drift(x, v, w, f, tq, active, x_ref, kick, spin, 0.0, half_skin2, False, domain)
-        kernels._kick(v, w, f, tq, active, 0.0, 0.0, False)
+        r |= kernels._kick_drift(x, v, w, f, tq, active, x_ref, kick, spin, True, 0.0, half_skin2, False, domain)
+        kernels._kick(v, w, f, tq, active, kick, spin, True, False)
     return r
 
 
@@ -103,7 +103,7 @@ def main(argv=None) -> int:
     state.advance(problem, grid.settle_steps, steps, True, samples, 0)
     whole_us = (time.thread_time() - t) / steps * 1e6
     rebuilds_per_1000 = (state.box[kernels.REBUILDS] - before) / steps * 1000
-    sp, pp, pw, walls, domain, drive = problem.arguments
+    sp, kinds, pp, pw, walls, mesh, domain, drive = problem.arguments
     states = {"in flight (after the drive)": state, "resting (settled, before the drive)": settled}
     parts = {"whole step (drive, in advance)": whole_us}
     counts = {}
@@ -113,16 +113,17 @@ def main(argv=None) -> int:
         n = 2000
         parts[f"{label}: compute_forces"] = _median_us(
             lambda k: _loop_forces(k, s.x, s.v, s.w, s.f, s.tq, s.active, s.pairs, n_pairs, s.box[kernels.Z_BOX],
-                                   sp, pp, pw, walls), n, args.repeats)
+                                   sp, kinds, pp, pw, walls, mesh), n, args.repeats)
         parts[f"{label}: pair forces alone"] = _median_us(
-            lambda k: _loop_pairs(k, s.x, s.v, s.w, s.f, s.tq, s.active, s.pairs, n_pairs, sp.radius, pp),
+            lambda k: _loop_pairs(k, s.x, s.v, s.w, s.f, s.tq, s.active, s.pairs, n_pairs, kinds, pp),
             n, args.repeats)
     s = state
     parts["neighbour-list build"] = _median_us(
         lambda k: _loop_build(k, s.x.copy(), s.active, 2 * sp.radius + drive.skin, s.pairs.copy(),
                               s.head, s.after, s.cell_of), 200, args.repeats)
     parts["two half kicks + drift check"] = _median_us(
-        lambda k: _loop_kicks(k, s.x, s.v.copy(), s.w.copy(), s.f, s.tq, s.active, s.x_ref, 0.0, 0.0, 0.0,
+        lambda k: _loop_kicks(k, s.x, s.v.copy(), s.w.copy(), s.f, s.tq, s.active, s.x_ref, np.zeros(len(s.x)),
+                              np.zeros(len(s.x)), 0.0,
                               (0.5 * drive.skin) ** 2, domain), n, args.repeats)
     out = {
         "date_utc": time.strftime("%Y-%m-%d %H:%M:%S", time.gmtime()),

@@ -138,7 +138,7 @@ def test_the_native_kernels_get_each_spheres_radius_and_mass_and_each_pairs_law(
     total = setup.time.total_steps
     assert params.digest(problem, total) != params.digest(
         params.build(model.setup(bed({"mixture": [{"fraction": 0.5}, {**GLASS, "friction": 0.31}]}))), total)
-    assert len(paper.kinds.k_n) == 1
+    assert isinstance(paper.kinds, kernels.OneKind) and paper.kinds.radius == 0.003
 
 
 def test_two_unequal_spheres_push_each_other_back_with_their_pairs_hertz_force_and_their_own_arms():

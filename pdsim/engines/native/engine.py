@@ -52,7 +52,7 @@ _ready_s: dict[bool, float] = {}
 
 def _size_ratio(problem: params.Problem) -> float:
     """The largest sphere's radius over the smallest's (1 for the paper's grains)."""
-    radius = problem.kinds.radius
+    radius = np.atleast_1d(problem.kinds.radius)
     return float(radius.max() / radius.min()) if len(radius) else 1.0
 
 
@@ -355,8 +355,7 @@ def run(setup: build.Setup, run_dir: RunDir, progress: ProgressFn | None = None,
     note(f"settling: {grid.settle_steps} steps")
     _, settle_s, _ = _phase(state, problem, 0, grid.settle_steps, False, samples, progress, total, clock, chunk,
                             run_dir)
-    masses = problem.kinds.mass
-    settle_ke = state.kinetic_energy_J(problem.spheres.mass if (masses == problem.spheres.mass).all() else masses)
+    settle_ke = state.kinetic_energy_J(problem.kinds.mass)  # one mass for all, or each sphere's
     if problem.walls.lid_gap > 0.0:
         top = state.highest_m() + problem.spheres.radius
         problem = params.with_placed_lid(problem, top)

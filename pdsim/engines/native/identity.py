@@ -46,6 +46,10 @@ EQUIVALENT = {
     # corner; none at a corner between edges in line): what meets no mesh is unchanged, and a mesh's
     # runs have its edges' and corners' flags in their digest (test_native_identity)
     "cef186e6113262e2": "f93db64295a82345",
+    # one class of spheres compiles to the arithmetic of one radius and one pair law (helpers specialised
+    # on which kind of classes the kernels get), several to the lookups: the same numbers either way
+    # (test_native_identity, test_native_blocked, the grains' crossval keys)
+    "e2c871e745018a38": "cef186e6113262e2",
 }
 """digest -> the earlier digest whose numbers it reproduces (the key a run keeps)."""
 

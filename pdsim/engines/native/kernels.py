@@ -37,10 +37,80 @@ from collections import namedtuple
 
 import numpy as np
 from numba import njit, prange
+from numba.extending import overload
 
 PairLaw = namedtuple("PairLaw", "k_n gamma_n gamma_s friction limit_force")
 """The coefficients of one pair of classes, taken from the tables of ``kinds`` as a contact needs them
 (the fields of :class:`pdsim.engines.native.params.Contact`)."""
+
+OneKind = namedtuple("OneKind", "radius mass inertia kick spin")
+"""The paper's grains, one class: the radius, mass and moment of inertia of every sphere (scalars), and
+the workspaces of the half-kick factors (N). Spheres of several classes come as
+:class:`pdsim.engines.native.params.Kinds`, arrays and tables. The helpers below are specialised by
+numba on which of the two ``kinds`` is, so the paper's grains compile to the arithmetic of one radius
+and one pair law, as before there were classes (and as fast), and other beds to the lookups."""
+
+
+def _one(kinds) -> bool:
+    return getattr(kinds, "instance_class", None) is OneKind
+
+
+def _radius_of(kinds, i):
+    """Sphere i's radius (compiled code only, like the helpers below)."""
+
+
+def _mass_of(kinds, i):
+    """Sphere i's mass."""
+
+
+def _inertia_of(kinds, i):
+    """Sphere i's moment of inertia."""
+
+
+def _pair_law(kinds, i, j, pp):
+    """The pair law of spheres i and j: ``pp`` for one class, else their classes' (:func:`_law`)."""
+
+
+def _wall_law(kinds, i, pw):
+    """The law of sphere i on a wall: ``pw`` for one class, else its class's."""
+
+
+def _same_size(kinds, ri, rj):
+    """Whether two spheres' radii are equal (always, for one class)."""
+
+
+@overload(_radius_of, inline="always")
+def _radius_of_typed(kinds, i):
+    return (lambda kinds, i: kinds.radius) if _one(kinds) else (lambda kinds, i: kinds.radius[i])
+
+
+@overload(_mass_of, inline="always")
+def _mass_of_typed(kinds, i):
+    return (lambda kinds, i: kinds.mass) if _one(kinds) else (lambda kinds, i: kinds.mass[i])
+
+
+@overload(_inertia_of, inline="always")
+def _inertia_of_typed(kinds, i):
+    return (lambda kinds, i: kinds.inertia) if _one(kinds) else (lambda kinds, i: kinds.inertia[i])
+
+
+@overload(_pair_law, inline="always")
+def _pair_law_typed(kinds, i, j, pp):
+    if _one(kinds):
+        return lambda kinds, i, j, pp: pp
+    return lambda kinds, i, j, pp: _law(kinds, kinds.kind[i], kinds.kind[j], pp.limit_force)
+
+
+@overload(_wall_law, inline="always")
+def _wall_law_typed(kinds, i, pw):
+    if _one(kinds):
+        return lambda kinds, i, pw: pw
+    return lambda kinds, i, pw: _law(kinds, kinds.kind[i], -1, pw.limit_force)
+
+
+@overload(_same_size, inline="always")
+def _same_size_typed(kinds, ri, rj):
+    return (lambda kinds, ri, rj: True) if _one(kinds) else (lambda kinds, ri, rj: ri == rj)
 
 # indices into the ``box`` state array (layout only)
 Z_BOX, V_BOX, Z_MASS, V_MASS, F_MASS, FP_PREV, WIN_FLOOR, WIN_WALL, REBUILDS, N_PAIRS = range(10)
@@ -132,11 +202,11 @@ def _law(kinds, a, b, limit_force):
 
 
 @njit(cache=True, error_model="numpy", _nrt=False, inline="always")
-def _pair(i, j, x, v, w, kinds, limit_force):
+def _pair(i, j, x, v, w, kinds, pp):
     """Eqs. (6)-(7) between spheres i and j: whether they touch, the force on i (on j the opposite) and
     the torque each takes from it (the same for two equal spheres); normal from j to i."""
-    ri = kinds.radius[i]
-    rj = kinds.radius[j]
+    ri = _radius_of(kinds, i)
+    rj = _radius_of(kinds, j)
     radsum = ri + rj
     dx = x[i, 0] - x[j, 0]
     dy = x[i, 1] - x[j, 1]
@@ -148,8 +218,8 @@ def _pair(i, j, x, v, w, kinds, limit_force):
     rinv = 1.0 / r  # as LIGGGHTS: the normal is delta * (1/r)
     overlap = radsum - r
     arm = ri - 0.5 * overlap
-    contact = _law(kinds, kinds.kind[i], kinds.kind[j], limit_force)
-    if ri == rj:
+    contact = _pair_law(kinds, i, j, pp)
+    if _same_size(kinds, ri, rj):
         sx, sy, sz = arm * (w[i, 0] + w[j, 0]), arm * (w[i, 1] + w[j, 1]), arm * (w[i, 2] + w[j, 2])
         other = arm
     else:
@@ -188,7 +258,7 @@ def _onto_second(f, tq, j, fx, fy, fz, tx, ty, tz):
 
 
 @njit(cache=True, error_model="numpy", _nrt=False)
-def _pair_forces(x, v, w, f, tq, active, pairs, n_pairs, kinds, limit_force):
+def _pair_forces(x, v, w, f, tq, active, pairs, n_pairs, kinds, pp):
     """Eqs. (6)-(7) for every listed pair in contact, summed onto both spheres in list order.
 
     The list holds active spheres only: it is rebuilt in the step a sphere is deleted, before the forces.
@@ -196,7 +266,7 @@ def _pair_forces(x, v, w, f, tq, active, pairs, n_pairs, kinds, limit_force):
     for p in range(n_pairs):
         i = pairs[p, 0]
         j = pairs[p, 1]
-        touch, fx, fy, fz, tx, ty, tz, ux, uy, uz = _pair(i, j, x, v, w, kinds, limit_force)
+        touch, fx, fy, fz, tx, ty, tz, ux, uy, uz = _pair(i, j, x, v, w, kinds, pp)
         if not touch:
             continue
         _onto_first(f, tq, i, fx, fy, fz, tx, ty, tz)
@@ -377,8 +447,8 @@ def _sphere_walls(i, x, v, w, f, tq, z_box, v_box, drag, spheres, kinds, pw, wal
     mesh order, or 1 a cylinder's wall; 5 the lid; 0 a mesh cavity, which replaces them all) and each
     face's vertical force on the sphere, which the box feels with the other sign.
     """
-    r = kinds.radius[i]
-    pw = _law(kinds, kinds.kind[i], -1, pw.limit_force)
+    r = _radius_of(kinds, i)
+    pw = _wall_law(kinds, i, pw)
     mask = 0
     a0 = a1 = a2 = a3 = a4 = a5 = 0.0
     px, py, pz = x[i, 0], x[i, 1], x[i, 2] - z_box
@@ -396,7 +466,7 @@ def _sphere_walls(i, x, v, w, f, tq, z_box, v_box, drag, spheres, kinds, pw, wal
             a0 = fz
     else:
         mask, a0, a1, a2, a3, a4, a5 = _box_walls(i, x, v, w, f, tq, px, py, pz, v_box, r, pw, walls)
-    f[i, 2] -= kinds.mass[i] * spheres.gravity
+    f[i, 2] -= _mass_of(kinds, i) * spheres.gravity
     if drag != 0.0:
         # the settling drag comes last in the deck, on the lab velocity
         f[i, 0] -= drag * v[i, 0]
@@ -516,7 +586,7 @@ def compute_forces(x, v, w, f, tq, active, pairs, n_pairs, z_box, v_box, drag, s
         for k in range(3):
             f[i, k] = 0.0
             tq[i, k] = 0.0
-    _pair_forces(x, v, w, f, tq, active, pairs, n_pairs, kinds, pp.limit_force)
+    _pair_forces(x, v, w, f, tq, active, pairs, n_pairs, kinds, pp)
     fp_floor = 0.0
     fp_wall = 0.0
     for i in range(n):
@@ -714,7 +784,7 @@ def _extent(x, x_ref, lo, hi):
 
 
 @njit(cache=True, error_model="numpy", _nrt=False, inline="always")
-def _kick_drift(x, v, w, f, tq, active, x_ref, kick, spin, dt, half_skin2, vertical, domain):
+def _kick_drift(x, v, w, f, tq, active, x_ref, kick, spin, uniform, dt, half_skin2, vertical, domain):
     """First half of a velocity-Verlet step of the spheres (``fix nve/sphere``'s initial_integrate).
 
     Returns whether the neighbour list must be rebuilt: a sphere moved more
@@ -729,6 +799,14 @@ def _kick_drift(x, v, w, f, tq, active, x_ref, kick, spin, dt, half_skin2, verti
         for i in range(n):
             v[i, 2] += kick[i] * f[i, 2]
             x[i, 2] += dt * v[i, 2]
+    elif uniform:
+        # one class: the flat loops vectorise
+        a, b = kick[0], spin[0]
+        xs, vs, ws, fs, ts = x.reshape(-1), v.reshape(-1), w.reshape(-1), f.reshape(-1), tq.reshape(-1)
+        for k in range(xs.size):
+            vs[k] += a * fs[k]
+            xs[k] += dt * vs[k]
+            ws[k] += b * ts[k]
     else:
         for i in range(n):
             a, b = kick[i], spin[i]
@@ -742,11 +820,18 @@ def _kick_drift(x, v, w, f, tq, active, x_ref, kick, spin, dt, half_skin2, verti
 
 
 @njit(cache=True, error_model="numpy", _nrt=False, inline="always")
-def _kick(v, w, f, tq, active, kick, spin, vertical):
+def _kick(v, w, f, tq, active, kick, spin, uniform, vertical):
     """Second half kick of the spheres (``fix nve/sphere``'s final_integrate); see :func:`_kick_drift`."""
     if vertical:
         for i in range(v.shape[0]):
             v[i, 2] += kick[i] * f[i, 2]
+        return
+    if uniform:
+        a, b = kick[0], spin[0]
+        vs, ws, fs, ts = v.reshape(-1), w.reshape(-1), f.reshape(-1), tq.reshape(-1)
+        for k in range(vs.size):
+            vs[k] += a * fs[k]
+            ws[k] += b * ts[k]
         return
     for i in range(v.shape[0]):
         a, b = kick[i], spin[i]
@@ -847,12 +932,15 @@ def _rebuild(x, active, x_ref, cutoff, pairs, head, after, cell_of, box):
 
 @njit(cache=True, error_model="numpy", _nrt=False, inline="always")
 def _kicks(kinds, dt):
-    """Each sphere's half-kick factors dt/2m and dt/2I, into the workspaces of ``kinds``."""
+    """Each sphere's half-kick factors dt/2m and dt/2I, into the workspaces of ``kinds``, and whether
+    they are all the same (one class: the kicks then take the vectorised loops over the flat arrays)."""
     kick, spin = kinds.kick, kinds.spin
+    uniform = True
     for i in range(kick.shape[0]):
-        kick[i] = 0.5 * dt / kinds.mass[i]
-        spin[i] = 0.5 * dt / kinds.inertia[i]
-    return kick, spin
+        kick[i] = 0.5 * dt / _mass_of(kinds, i)
+        spin[i] = 0.5 * dt / _inertia_of(kinds, i)
+        uniform = uniform and kick[i] == kick[0] and spin[i] == spin[0]
+    return kick, spin, uniform and kick.shape[0] > 0
 
 
 @njit(cache=True, error_model="numpy", nogil=True, _nrt=False)
@@ -871,7 +959,7 @@ def advance(first_step, n_steps, driving, x, v, w, f, tq, active, x_ref, pairs, 
     releases the GIL, so a run can go on beside another in a thread.
     """
     dt = drive.dt
-    kick, spin = _kicks(kinds, dt)
+    kick, spin, uniform = _kicks(kinds, dt)
     kick_mass = 0.5 * dt / drive.mass  # LIGGGHTS's fix nve: dtf / m, then times f
     vertical = spheres.strict_1d
     half_skin2 = (0.5 * drive.skin) ** 2
@@ -881,7 +969,7 @@ def advance(first_step, n_steps, driving, x, v, w, f, tq, active, x_ref, pairs, 
     n_pairs = int(box[N_PAIRS])
     in_period, in_sample, rot_cos, rot_sin, cos_wt, sin_wt = _clock_at(first_step, drive)
     for step in range(first_step + 1, first_step + n_steps + 1):
-        rebuild = _kick_drift(x, v, w, f, tq, active, x_ref, kick, spin, dt, half_skin2, vertical, domain)
+        rebuild = _kick_drift(x, v, w, f, tq, active, x_ref, kick, spin, uniform, dt, half_skin2, vertical, domain)
         in_period, in_sample, cos_wt, sin_wt = _clock(in_period, in_sample, cos_wt, sin_wt, rot_cos, rot_sin,
                                                       driving, drive)
         _move_box(box, coupled, driving, cos_wt, dt, kick_mass, drive)
@@ -892,7 +980,7 @@ def advance(first_step, n_steps, driving, x, v, w, f, tq, active, x_ref, pairs, 
         fp_floor, fp_wall = compute_forces(x, v, w, f, tq, active, pairs, n_pairs, box[Z_BOX], box[V_BOX], drag,
                                            spheres, kinds, pp, pw, walls, mesh)
         _push_box(box, fp_floor, fp_wall, coupled, cos_wt, sin_wt, kick_mass, drive)
-        _kick(v, w, f, tq, active, kick, spin, vertical)
+        _kick(v, w, f, tq, active, kick, spin, uniform, vertical)
         row = _end_step(box, fp_floor, fp_wall, coupled, driving, in_sample, row, step, cos_wt, sin_wt, kick_mass,
                         x, active, drive, samples)
     return row
@@ -1026,13 +1114,13 @@ def _part_forces(b, x, v, w, f, tq, active, pairs, edges, own, cross, cross_star
     for c in range(cross_start[b], cross_start[b + 1]):
         p = cross[c]
         j = pairs[p, 1]
-        touch, fx, fy, fz, tx, ty, tz, ux, uy, uz = _pair(pairs[p, 0], j, x, v, w, kinds, pp.limit_force)
+        touch, fx, fy, fz, tx, ty, tz, ux, uy, uz = _pair(pairs[p, 0], j, x, v, w, kinds, pp)
         if touch:
             _onto_second(f, tq, j, fx, fy, fz, ux, uy, uz)
     for p in range(own[b], own[b + 1]):
         i = pairs[p, 0]
         j = pairs[p, 1]
-        touch, fx, fy, fz, tx, ty, tz, ux, uy, uz = _pair(i, j, x, v, w, kinds, pp.limit_force)
+        touch, fx, fy, fz, tx, ty, tz, ux, uy, uz = _pair(i, j, x, v, w, kinds, pp)
         if touch:
             _onto_first(f, tq, i, fx, fy, fz, tx, ty, tz)
             if j < hi:
@@ -1086,7 +1174,7 @@ def advance_blocked(first_step, n_steps, driving, x, v, w, f, tq, active, x_ref,
     n = x.shape[0]
     parts = edges.shape[0] - 1
     dt = drive.dt
-    kick, spin = _kicks(kinds, dt)
+    kick, spin, _ = _kicks(kinds, dt)
     kick_mass = 0.5 * dt / drive.mass
     half_skin2 = (0.5 * drive.skin) ** 2
     cutoff = 2.0 * spheres.radius + drive.skin

@@ -17,6 +17,7 @@ from dataclasses import dataclass
 import numpy as np
 
 from pdsim.engines.native import mesh as cavity_mesh
+from pdsim.engines.native.kernels import OneKind
 from pdsim.engines.native.mesh import Mesh
 from pdsim.model.contact import PairCoefficients
 from pdsim.model.build import INERTIA_FACTOR, Setup
@@ -69,7 +70,7 @@ class Problem:
     """Everything the kernels need for one run."""
 
     spheres: Spheres
-    kinds: Kinds
+    kinds: "Kinds | OneKind"
     pair: Contact
     wall: Contact
     walls: Walls
@@ -122,21 +123,18 @@ def build(setup: Setup) -> Problem:
     )
 
 
-def kinds_of(setup: Setup) -> Kinds:
-    """:data:`Kinds` of ``setup``'s spheres: one class (the paper's), or its classes' tables."""
+def kinds_of(setup: Setup) -> "Kinds | OneKind":
+    """The kernels' view of ``setup``'s spheres: :class:`~pdsim.engines.native.kernels.OneKind` for one
+    class (the paper's: the values of ``Spheres``), else :data:`Kinds`, its classes' arrays and tables."""
     spheres, n = setup.spheres, setup.spheres.count
     if spheres.single:
-        radius = np.full(n, float(spheres.radius_m))
-        mass = np.full(n, float(spheres.mass_kg))
-        inertia = np.full(n, float(spheres.inertia_kg_m2))
-        kind = np.zeros(n, dtype=np.int64)
-        pairs, walls = [[setup.pair]], [setup.wall]
-    else:
-        radius = np.ascontiguousarray(spheres.radii_m, dtype=float)
-        mass = np.ascontiguousarray(spheres.masses_kg, dtype=float)
-        inertia = INERTIA_FACTOR * mass * radius**2
-        kind = np.ascontiguousarray(spheres.kinds, dtype=np.int64)
-        pairs, walls = setup.pair_table, setup.wall_table
+        return OneKind(float(spheres.radius_m), float(spheres.mass_kg), float(spheres.inertia_kg_m2), np.zeros(n),
+                       np.zeros(n))
+    radius = np.ascontiguousarray(spheres.radii_m, dtype=float)
+    mass = np.ascontiguousarray(spheres.masses_kg, dtype=float)
+    inertia = INERTIA_FACTOR * mass * radius**2
+    kind = np.ascontiguousarray(spheres.kinds, dtype=np.int64)
+    pairs, walls = setup.pair_table, setup.wall_table
     table = lambda name: np.array([[float(getattr(p, name)) for p in row] for row in pairs])  # noqa: E731
     column = lambda name: np.array([float(getattr(p, name)) for p in walls])  # noqa: E731
     return Kinds(radius, mass, inertia, kind, np.zeros(n), np.zeros(n), table("k_n_N_m32"), table("gamma_n"),
@@ -173,14 +171,14 @@ def digest(problem: Problem, total_steps: int) -> str:
     h = hashlib.sha256()
     for part in problem.arguments:
         name = type(part).__name__
+        if name == "OneKind":
+            continue  # one class: what Spheres holds already
         if name == "Kinds":
-            # one class is what Spheres and the two Contacts hold already; classes add their arrays
-            if len(part.k_n) > 1 or (part.radius != problem.spheres.radius).any() \
-                    or (part.mass != problem.spheres.mass).any():
-                h.update(b"Kinds")
-                for field in ("radius", "mass", "kind", "k_n", "gamma_n", "gamma_s", "friction", "wall_k_n",
-                              "wall_gamma_n", "wall_gamma_s", "wall_friction"):
-                    h.update(np.ascontiguousarray(getattr(part, field), dtype="<f8").tobytes())
+            # classes: their arrays and tables (even one class of another radius than the material's)
+            h.update(b"Kinds")
+            for field in ("radius", "mass", "kind", "k_n", "gamma_n", "gamma_s", "friction", "wall_k_n",
+                          "wall_gamma_n", "wall_gamma_s", "wall_friction"):
+                h.update(np.ascontiguousarray(getattr(part, field), dtype="<f8").tobytes())
             continue
         if name == "Mesh":
             # the triangles and which edges and corners take contacts decide the numbers (the grid only
