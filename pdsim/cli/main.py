@@ -34,6 +34,7 @@ COMMANDS = (
     ("figure", "pdsim.cli.paper", "configure_figure"),
     ("bundle", "pdsim.cli.paper", "configure_bundle"),
     ("animate", "pdsim.cli.animate", "configure"),
+    ("design", "pdsim.cli.design", "configure"),
 )
 """Every command of ``pdsim``: adding one is a module with ``configure(parser)`` and a line here."""
 
@@ -45,6 +46,7 @@ HELPS = {
     "figure": "one of the paper's figures from campaigns' runs or a results bundle",
     "bundle": "the runs behind the report in a few megabytes, so a clone can regenerate it (--from)",
     "animate": "an animation of a run with particle output (--dump-every)",
+    "design": "a damper's surfaces of m and eta, and the structure's response predicted from them",
 }
 """The one-line help of each command for ``pdsim --help``, kept here so that listing the commands
 imports none of their modules."""

@@ -1,0 +1,103 @@
+"""``pdsim design``: from a damper's m and eta to its structure's response.
+
+    pdsim design fit CAMPAIGN.toml [--out SURFACE.json]
+    pdsim design predict SURFACE.json --base-amplitude U | --force F0 --from F1 --to F2 [--points N]
+                         [--mass M] [--stiffness K] [--damping C] [--out DIR]
+
+``fit`` turns a campaign over accelerations and frequencies (with seeds) into the surfaces
+m/m_p(A_gamma, f) and eta/(m_p/M)(A_gamma, f) (:mod:`pdsim.design.surrogate`); ``predict`` gives the
+primary's frequency response with the damper by harmonic balance on them (:mod:`pdsim.design.response`),
+as a table (``frf.csv``) and a figure (``frf.png``). Bad input exits 2, naming the option.
+"""
+
+from __future__ import annotations
+
+import argparse
+from pathlib import Path
+
+from pdsim.cli.common import say
+
+
+def configure(p: argparse.ArgumentParser) -> None:
+    sub = p.add_subparsers(dest="design_command", required=True, metavar="{fit,predict}")
+    fit = sub.add_parser("fit", help="the surfaces of m and eta of a campaign's damper", description=(
+        "Fit the surfaces m/m_p(A_gamma, f) and eta/(m_p/M)(A_gamma, f) to a campaign's finished runs "
+        "(pooled over their seeds), by Gaussian-process regression."))
+    fit.add_argument("campaign", type=Path, help="the campaign file (accel_g and frequency_hz swept, with seeds)")
+    fit.add_argument("--out", type=Path, help="the surface file (default: surface.json in the campaign's output)")
+    fit.set_defaults(func=command_fit)
+    pr = sub.add_parser("predict", help="the structure's frequency response with the damper", description=(
+        "Predict the primary's response amplitude and phase against frequency with the damper, by harmonic "
+        "balance on a fitted surface: every self-consistent amplitude at each frequency, with a band."))
+    pr.add_argument("surface", type=Path, help="a surface file from pdsim design fit")
+    level = pr.add_mutually_exclusive_group(required=True)
+    level.add_argument("--base-amplitude", type=float, metavar="U_M", help="base excitation u = U cos wt, m")
+    level.add_argument("--force", type=float, metavar="F0_N", help="a force F0 cos wt on the mass, N")
+    pr.add_argument("--from", dest="f_from", type=float, required=True, metavar="HZ", help="lowest frequency")
+    pr.add_argument("--to", dest="f_to", type=float, required=True, metavar="HZ", help="highest frequency")
+    pr.add_argument("--points", type=int, default=60, help="frequencies, evenly spaced (default 60)")
+    for name, what in (("mass", "M, kg"), ("stiffness", "K, N/m"), ("damping", "C, N s/m")):
+        pr.add_argument(f"--{name}", type=float, help=f"the primary's {what} (default: the one the surface was "
+                        "measured on)")
+    pr.add_argument("--out", type=Path, default=Path("frf"), help="directory for frf.csv and frf.png (default frf)")
+    pr.set_defaults(func=command_predict)
+
+
+def command_fit(args: argparse.Namespace) -> int:
+    from pdsim.campaign.api import Campaign
+    from pdsim.design import surrogate
+    from pdsim.errors import ConfigError
+
+    if not args.campaign.is_file():
+        raise ConfigError("campaign", f"no campaign file {str(args.campaign)!r}")
+    campaign = Campaign.from_file(args.campaign)
+    table = campaign.table(pooled=True)
+    base = campaign.points[0].config
+    damper = {"campaign": str(args.campaign), "mp_kg": base.particles_mass_kg,
+              "primary": base.primary.model_dump(), "config": base.to_dict()}
+    surface = surrogate.fit(table, damper)
+    out = args.out or campaign.output_dir / "surface.json"
+    surface.save(out)
+    say(f"surfaces of m/m_p and eta/(m_p/M) from {len(surface.accel_g)} points "
+        f"(A_gamma/g {surface.accel_g.min():.3g}-{surface.accel_g.max():.3g}, "
+        f"f {surface.frequency_hz.min():.4g}-{surface.frequency_hz.max():.4g} Hz) -> {out}")
+    return 0
+
+
+def command_predict(args: argparse.Namespace) -> int:
+    import numpy as np
+
+    from pdsim.design import response, surrogate
+    from pdsim.errors import ConfigError
+
+    surface = surrogate.load(args.surface)
+    primary = surface.damper["primary"]
+    values = {"mass": args.mass, "stiffness": args.stiffness, "damping": args.damping}
+    for name, value in values.items():
+        if value is not None and not (value > 0 or (name == "damping" and value == 0)):
+            raise ConfigError(f"--{name}", f"must be positive, got {value!r}")
+    if not (args.f_from > 0 and args.f_to > args.f_from):
+        raise ConfigError("--from/--to", f"need 0 < from < to, got {args.f_from!r} and {args.f_to!r}")
+    if args.points < 2:
+        raise ConfigError("--points", f"must be at least 2, got {args.points}")
+    structure = response.Primary(args.mass or primary["mass_kg"], args.stiffness or primary["stiffness_N_m"],
+                                 primary["damping_N_s_m"] if args.damping is None else args.damping,
+                                 primary.get("gravity_m_s2", 9.81))
+    excitation, level = ("base", args.base_amplitude) if args.base_amplitude is not None else ("force", args.force)
+    frequencies = np.linspace(args.f_from, args.f_to, args.points)
+    try:
+        table = response.predict(surface, structure, frequencies, level, excitation)
+    except ConfigError as err:
+        raise ConfigError("--from/--to" if err.parameter == "band" else err.parameter, err.reason) from None
+    args.out.mkdir(parents=True, exist_ok=True)
+    from pdsim.rundir.layout import atomic_write_text
+
+    atomic_write_text(args.out / "frf.csv", table.to_csv(index=False))
+    from pdsim.design import figure
+
+    figure.draw(table, structure, excitation, level, args.out / "frf.png")
+    found = table.dropna(subset=["accel_g"])
+    say(f"{len(found)} fixed points at {table['frequency_hz'].nunique()} frequencies "
+        f"({(table.groupby('frequency_hz')['branch'].max() > 0).sum()} with several branches) -> "
+        f"{args.out / 'frf.csv'}, {args.out / 'frf.png'}")
+    return 0

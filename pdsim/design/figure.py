@@ -1,0 +1,42 @@
+"""The predicted frequency response as a figure: the primary alone, with the grains as a rigid mass, and
+with the damper (each fixed point, its band; unstable branches dashed)."""
+
+from __future__ import annotations
+
+from pathlib import Path
+
+
+def draw(table, primary, excitation: str, level: float, out: Path) -> Path:
+    import matplotlib
+
+    matplotlib.use("Agg")
+    import matplotlib.pyplot as plt
+    import numpy as np
+
+    g = primary.gravity_m_s2
+    fig, ax = plt.subplots(figsize=(7.0, 4.2))
+    first = table.drop_duplicates("frequency_hz")
+    f = first["frequency_hz"].to_numpy()
+    w2 = (2 * np.pi * f) ** 2
+    ax.plot(f, first["undamped_z_m"] * w2 / g, color="0.6", lw=1, label="without the damper")
+    ax.plot(f, first["rigid_z_m"] * w2 / g, color="0.3", lw=1, ls=":", label="grains as a rigid mass")
+    found = table.dropna(subset=["accel_g"])
+    for stable, style in ((True, "o"), (False, "x")):
+        part = found[found["stable"] == stable]
+        if len(part):
+            ax.errorbar(part["frequency_hz"], part["accel_g"],
+                        yerr=[part["accel_g"] - part["accel_lo_g"], part["accel_hi_g"] - part["accel_g"]],
+                        fmt=style, ms=3, lw=0.8, color="C0" if stable else "C3",
+                        label="with the damper (band: 16-84 % of the surfaces' draws)" if stable
+                        else "with the damper, unstable branch")
+    what = f"base amplitude {level * 1e3:.3g} mm" if excitation == "base" else f"force {level:.3g} N"
+    ax.set_title(f"Predicted response, {what}; M = {primary.mass_kg:.3g} kg, K = {primary.stiffness_N_m:.4g} N/m",
+                 fontsize=9)
+    ax.set_xlabel("f (Hz)")
+    ax.set_ylabel("A_γ/g of the primary")
+    ax.set_yscale("log")
+    ax.legend(fontsize=7)
+    fig.tight_layout()
+    fig.savefig(out, dpi=120)
+    plt.close(fig)
+    return Path(out)

@@ -1,0 +1,178 @@
+"""Surfaces of m and eta over the motion: m/m_p(A_gamma, f) and eta/(m_p/M)(A_gamma, f) of one damper,
+interpolated from a campaign's seeds by Gaussian-process regression, with their uncertainty.
+
+Gaussian-process regression is the field's standard for a smooth response sampled at a few costly,
+noisy points: it interpolates, it takes each point's own error (the pooled seeds' standard error, as
+the noise of that point), and it says how uncertain it is between the points. scikit-learn's
+``GaussianProcessRegressor`` is the well-kept implementation; its kernel here is a constant times an
+anisotropic squared exponential in (ln A_gamma/g, ln f) (accelerations and frequencies span decades),
+the inputs scaled to [0, 1], the outputs normalised.
+
+A surface is saved as JSON beside the campaign's table: the training points, their errors and the
+fitted kernel's hyperparameters, so that reloading it refits nothing and predicts the same numbers.
+It refuses a point outside the sampled region: the convex hull of the points in (ln A_gamma/g, ln f).
+"""
+
+from __future__ import annotations
+
+import json
+import math
+from dataclasses import dataclass, field
+from pathlib import Path
+
+import numpy as np
+
+from pdsim.errors import ConfigError
+
+QUANTITIES = {"m_over_mp": "m/m_p", "eta_over_mass_ratio": "eta/(m_p/M)"}
+"""The two surfaces: the table columns they are fitted to, and how they are named."""
+FORMAT = "pdsim-surface-1"
+MIN_POINTS = 6
+HULL_TOLERANCE = 1e-9
+
+
+@dataclass(frozen=True)
+class Surface:
+    """One damper's two surfaces over (A_gamma/g, f), and what they were fitted to."""
+
+    accel_g: np.ndarray = field(repr=False)
+    """The sampled points' measured A_gamma/g (n)."""
+    frequency_hz: np.ndarray = field(repr=False)
+    values: dict = field(repr=False)
+    """quantity -> (mean (n), standard error (n)) at the points."""
+    kernels: dict = field(repr=False)
+    """quantity -> the fitted kernel's log-hyperparameters (scikit-learn's ``theta``)."""
+    damper: dict
+    """What the surfaces are of: the campaign, its primary (M, K, C), m_p and the damper's fields."""
+
+    @property
+    def mass_ratio(self) -> float:
+        return self.damper["mp_kg"] / self.damper["primary"]["mass_kg"]
+
+    def _inputs(self, accel_g, frequency_hz) -> np.ndarray:
+        """(ln A_gamma/g, ln f) scaled to [0, 1] by the sampled ranges."""
+        a, f = np.log(np.asarray(accel_g, dtype=float)), np.log(np.asarray(frequency_hz, dtype=float))
+        lo = np.array([math.log(self.accel_g.min()), math.log(self.frequency_hz.min())])
+        hi = np.array([math.log(self.accel_g.max()), math.log(self.frequency_hz.max())])
+        return (np.column_stack([a.ravel(), f.ravel()]) - lo) / np.where(hi > lo, hi - lo, 1.0)
+
+    def inside(self, accel_g, frequency_hz) -> np.ndarray:
+        """Whether each (A_gamma/g, f) lies in the sampled region (the points' convex hull)."""
+        from scipy.spatial import Delaunay
+
+        hull = Delaunay(self._inputs(self.accel_g, self.frequency_hz))
+        return hull.find_simplex(self._inputs(accel_g, frequency_hz), tol=HULL_TOLERANCE) >= 0
+
+    def predict(self, quantity: str, accel_g, frequency_hz, std: bool = True, check: bool = True):
+        """The surface ``quantity`` (a key of :data:`QUANTITIES`) at the points, and its standard
+        deviation; a ConfigError if a point is outside the sampled region (``check``)."""
+        a, f = np.broadcast_arrays(np.asarray(accel_g, dtype=float), np.asarray(frequency_hz, dtype=float))
+        if check and not self.inside(a, f).all():
+            bad = np.flatnonzero(~self.inside(a, f))[0]
+            raise ConfigError("surface", f"A_gamma/g = {a.ravel()[bad]:.4g} at f = {f.ravel()[bad]:.4g} Hz is outside "
+                              f"the sampled region (A_gamma/g {self.accel_g.min():.3g}-{self.accel_g.max():.3g}, "
+                              f"f {self.frequency_hz.min():.4g}-{self.frequency_hz.max():.4g} Hz, their hull): a "
+                              "surface does not extrapolate")
+        gp = self._model(quantity)
+        mean, sd = gp.predict(self._inputs(a, f), return_std=True)
+        return (mean.reshape(a.shape), sd.reshape(a.shape)) if std else mean.reshape(a.shape)
+
+    def sample(self, quantity: str, accel_g, frequency_hz, n: int, seed: int = 0) -> np.ndarray:
+        """``n`` draws (n, points) of the surface's posterior at the points, jointly (for bands)."""
+        gp = self._model(quantity)
+        x = self._inputs(accel_g, frequency_hz)
+        return gp.sample_y(x, n_samples=n, random_state=seed).T
+
+    def _model(self, quantity: str):
+        cache = self.__dict__.setdefault("_models", {})
+        if quantity not in cache:
+            mean, err = self.values[quantity]
+            cache[quantity] = _regressor(self._inputs(self.accel_g, self.frequency_hz), mean, err,
+                                         np.asarray(self.kernels[quantity]))
+        return cache[quantity]
+
+    def save(self, path: Path) -> Path:
+        data = {
+            "format": FORMAT,
+            "damper": self.damper,
+            "accel_g": self.accel_g.tolist(),
+            "frequency_hz": self.frequency_hz.tolist(),
+            "values": {q: [m.tolist(), e.tolist()] for q, (m, e) in self.values.items()},
+            "kernels": {q: list(map(float, k)) for q, k in self.kernels.items()},
+        }
+        from pdsim.rundir.layout import atomic_write_text
+
+        atomic_write_text(Path(path), json.dumps(data, indent=1) + "\n")
+        return Path(path)
+
+
+def _kernel():
+    from sklearn.gaussian_process.kernels import RBF, ConstantKernel
+
+    return ConstantKernel(1.0, (1e-3, 1e3)) * RBF(length_scale=[0.3, 0.3], length_scale_bounds=(0.03, 100.0))
+
+
+def _regressor(x: np.ndarray, mean: np.ndarray, err: np.ndarray, theta: np.ndarray | None):
+    """A fitted regressor: hyperparameters optimised (``theta`` None) or given (as saved)."""
+    from sklearn.gaussian_process import GaussianProcessRegressor
+
+    scale = float(np.std(mean)) or 1.0
+    # each point's noise is its own error, in the normalised units scikit-learn fits in
+    alpha = np.maximum((np.asarray(err) / scale) ** 2, 1e-10)
+    kernel = _kernel()
+    if theta is not None:
+        kernel = kernel.clone_with_theta(theta)
+    gp = GaussianProcessRegressor(kernel=kernel, alpha=alpha, normalize_y=True,
+                                  optimizer=None if theta is not None else "fmin_l_bfgs_b",
+                                  n_restarts_optimizer=0 if theta is not None else 4, random_state=0)
+    import warnings
+
+    from sklearn.exceptions import ConvergenceWarning
+
+    with warnings.catch_warnings():
+        # a surface flat along an axis takes the longest length scale allowed: that is its answer
+        warnings.simplefilter("ignore", ConvergenceWarning)
+        return gp.fit(x, mean)
+
+
+def fit(table, damper: dict) -> Surface:
+    """The surfaces of a collected campaign table (its ``pooled`` rows, or its runs if it has none):
+    each point's measured A_gamma/g, f, and both quantities with their errors."""
+    import pandas as pd
+
+    frame = table if isinstance(table, pd.DataFrame) else pd.read_csv(table)
+    rows = frame[frame["row"] == "pooled"] if "row" in frame.columns and (frame["row"] == "pooled").any() else frame
+    if "status" in rows.columns:
+        rows = rows[rows["status"] == "complete"]
+    needed = ["measured_accel_g", "frequency_hz", *QUANTITIES, *(q + "_err" for q in QUANTITIES)]
+    missing = [c for c in needed if c not in rows.columns]
+    if missing:
+        raise ConfigError("table", f"has no column {missing[0]!r}: not a collected pdsim campaign table")
+    rows = rows.dropna(subset=needed)
+    if len(rows) < MIN_POINTS:
+        raise ConfigError("table", f"has {len(rows)} finished points; a surface needs at least {MIN_POINTS}")
+    if rows["frequency_hz"].nunique() < 2 or rows["measured_accel_g"].nunique() < 2:
+        raise ConfigError("table", "samples one frequency or one acceleration only: a surface needs both varied")
+    a = rows["measured_accel_g"].to_numpy(float)
+    f = rows["frequency_hz"].to_numpy(float)
+    values = {q: (rows[q].to_numpy(float), rows[q + "_err"].to_numpy(float)) for q in QUANTITIES}
+    surface = Surface(a, f, values, {}, damper)
+    x = surface._inputs(a, f)
+    kernels = {q: _regressor(x, m, e, None).kernel_.theta.tolist() for q, (m, e) in values.items()}
+    return Surface(a, f, values, kernels, damper)
+
+
+def load(path: Path) -> Surface:
+    """A saved surface; a ConfigError naming the file if it is not one."""
+    try:
+        data = json.loads(Path(path).read_text())
+    except (OSError, ValueError) as err:
+        raise ConfigError(str(path), f"cannot read a surface from it ({err})") from None
+    if not isinstance(data, dict) or data.get("format") != FORMAT:
+        raise ConfigError(str(path), f"is not a pdsim surface (format {FORMAT})")
+    try:
+        return Surface(np.asarray(data["accel_g"], float), np.asarray(data["frequency_hz"], float),
+                       {q: (np.asarray(m, float), np.asarray(e, float)) for q, (m, e) in data["values"].items()},
+                       {q: list(k) for q, k in data["kernels"].items()}, dict(data["damper"]))
+    except (KeyError, TypeError, ValueError) as err:
+        raise ConfigError(str(path), f"is a damaged surface ({err})") from None

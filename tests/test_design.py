@@ -1,0 +1,131 @@
+"""The surfaces of m and eta and the harmonic-balance response predicted from them, against closed forms
+(a damper of constant m and eta is a complex mass), and the command line's refusals."""
+
+from __future__ import annotations
+
+import math
+
+import numpy as np
+import pandas as pd
+import pytest
+
+from pdsim.cli.main import main
+from pdsim.design import response, surrogate
+from pdsim.errors import ConfigError
+
+PRIMARY = {"mass_kg": 1.0, "stiffness_N_m": 39500.0, "damping_N_s_m": 2.0, "gravity_m_s2": 9.81}
+MP = 0.065
+
+
+def table(m_over_mp, eta_ratio, accels=(0.3, 1.0, 3.0, 6.0, 12.0), freqs=(24.0, 28.0, 32.0, 36.0, 44.0),
+          err=0.002) -> pd.DataFrame:
+    """Pooled rows of a damper whose m/m_p and eta/(m_p/M) are the functions given of (A, f)."""
+    rows = [{"row": "pooled", "status": "complete", "measured_accel_g": a, "frequency_hz": f,
+             "m_over_mp": m_over_mp(a, f), "m_over_mp_err": err, "eta_over_mass_ratio": eta_ratio(a, f),
+             "eta_over_mass_ratio_err": err} for a in accels for f in freqs]
+    return pd.DataFrame(rows)
+
+
+def damper():
+    return {"campaign": "synthetic", "mp_kg": MP, "primary": dict(PRIMARY)}
+
+
+def test_a_smooth_surface_is_interpolated_within_its_errors_and_reloads_to_the_same_numbers(tmp_path):
+    smooth = lambda a, f: 0.2 + 0.05 * math.log(a) - 0.002 * (f - 32.0)  # noqa: E731
+    surface = surrogate.fit(table(smooth, lambda a, f: 0.4 - 0.01 * a), damper())
+    a, f = np.array([0.5, 2.0, 8.0]), np.array([26.0, 30.0, 40.0])
+    mean, sd = surface.predict("m_over_mp", a, f)
+    truth = np.array([smooth(x, y) for x, y in zip(a, f)])
+    assert np.all(np.abs(mean - truth) < 0.01) and np.all(sd < 0.01)
+    again = surrogate.load(surface.save(tmp_path / "surface.json"))
+    np.testing.assert_allclose(again.predict("m_over_mp", a, f)[0], mean, rtol=1e-12, atol=1e-14)
+    np.testing.assert_allclose(again.predict("eta_over_mass_ratio", a, f)[1],
+                               surface.predict("eta_over_mass_ratio", a, f)[1], rtol=1e-12, atol=1e-14)
+
+
+def test_a_surface_does_not_extrapolate():
+    surface = surrogate.fit(table(lambda a, f: 0.1, lambda a, f: 0.4), damper())
+    for a, f in ((20.0, 30.0), (2.0, 60.0), (0.1, 30.0)):
+        with pytest.raises(ConfigError) as err:
+            surface.predict("m_over_mp", a, f)
+        assert err.value.parameter == "surface" and "outside the sampled region" in err.value.reason
+
+
+def test_a_constant_damper_is_the_complex_mass_of_eqs_8_11():
+    # m and eta constant: every fixed point is the closed form with m_d = (M + m) e^{-i atan eta} - M
+    m_ratio, eta_ratio = 0.4, 0.5
+    surface = surrogate.fit(table(lambda a, f: m_ratio, lambda a, f: eta_ratio), damper())
+    primary = response.Primary(**PRIMARY)
+    freqs = np.array([27.0, 30.0, 31.0, 33.0, 40.0])
+    U = 1e-4
+    out = response.predict(surface, primary, freqs, U, "base", draws=8)
+    m_d = response.damper_mass(m_ratio * MP, eta_ratio * MP / 1.0, 1.0)
+    for _, row in out.iterrows():
+        w = 2 * math.pi * row["frequency_hz"]
+        z = abs(response.amplitude(primary, w, m_d, U, "base"))
+        assert row["accel_g"] == pytest.approx(w**2 * z / 9.81, rel=2e-3)
+        assert row["stable"] and row["accel_lo_g"] <= row["accel_g"] * 1.01 and row["accel_hi_g"] >= row["accel_g"] * 0.99
+    # the damper's loss lowers and its mass shifts the peak from the empty primary's
+    peak = out.loc[out["accel_g"].idxmax()]
+    assert peak["accel_g"] < (peak["undamped_z_m"] * (2 * math.pi * peak["frequency_hz"]) ** 2 / 9.81)
+
+
+def test_a_rigid_damper_is_the_rigid_mass_and_force_excitation_too():
+    surface = surrogate.fit(table(lambda a, f: 1.0, lambda a, f: 0.0), damper())
+    primary = response.Primary(**PRIMARY)
+    out = response.predict(surface, primary, np.array([28.0, 36.0]), 2.0, "force", draws=4)
+    for _, row in out.iterrows():
+        assert row["z_m"] == pytest.approx(row["rigid_z_m"], rel=2e-3)
+
+
+def test_a_loss_that_falls_with_amplitude_gives_several_fixed_points_near_the_resonance():
+    # eta falling steeply with A_gamma (a bed that stops dissipating when thrown high): near the
+    # resonance both a low, damped and a high, undamped response balance, with an unstable one between
+    falling = lambda a, f: 4.0 / (1.0 + (a / 2.0) ** 4)  # noqa: E731
+    surface = surrogate.fit(table(lambda a, f: 0.0, falling, accels=np.geomspace(0.3, 12.0, 12), err=0.001),
+                            damper())
+    primary = response.Primary(mass_kg=1.0, stiffness_N_m=39500.0, damping_N_s_m=4.0)
+    out = response.predict(surface, primary, np.linspace(30.0, 33.5, 8), 4e-5, "base", draws=4)
+    several = out.groupby("frequency_hz")["branch"].max()
+    assert (several >= 2).any(), out[["frequency_hz", "branch", "accel_g", "stable"]]
+    three = out[out["frequency_hz"] == several.idxmax()]
+    assert list(three["stable"])[:3] == [True, False, True]
+
+
+def test_crossings_find_each_root_and_its_stability():
+    a = np.linspace(0.0, 10.0, 101)
+    roots = response._crossings(a, a + np.sin(a))  # predicted - A = sin(A): roots at pi, 2 pi, 3 pi
+    assert [round(r, 2) for r, _ in roots[1:]] == [3.14, 6.28, 9.42]
+    assert [s for _, s in roots[1:]] == [True, False, True]
+
+
+def test_the_command_line_fits_and_predicts_and_refuses_bad_input(tmp_path, capsys):
+    surface = surrogate.fit(table(lambda a, f: 0.3, lambda a, f: 0.4), damper())
+    path = surface.save(tmp_path / "s.json")
+    out = tmp_path / "frf"
+    assert main(["design", "predict", str(path), "--base-amplitude", "1e-4", "--from", "26", "--to", "40",
+                 "--points", "8", "--out", str(out)]) == 0
+    frame = pd.read_csv(out / "frf.csv")
+    assert len(frame) >= 8 and (out / "frf.png").stat().st_size > 1000
+    capsys.readouterr()
+    for argv, words in (
+        (["--base-amplitude", "1e-4", "--from", "10", "--to", "40"], "--from/--to"),
+        (["--base-amplitude", "-1", "--from", "26", "--to", "40"], "level"),
+        (["--base-amplitude", "1e-4", "--from", "30", "--to", "26"], "--from/--to"),
+        (["--base-amplitude", "1e-4", "--from", "26", "--to", "40", "--mass", "0"], "--mass"),
+    ):
+        assert main(["design", "predict", str(path), *argv, "--out", str(out)]) == 2
+        err = capsys.readouterr().err
+        assert words in err and "Traceback" not in err
+    (tmp_path / "bad.json").write_text("{}")
+    assert main(["design", "predict", str(tmp_path / "bad.json"), "--force", "1", "--from", "26", "--to", "40"]) == 2
+    assert main(["design", "fit", str(tmp_path / "none.toml")]) == 2
+
+
+def test_a_table_that_cannot_make_a_surface_is_refused():
+    with pytest.raises(ConfigError) as err:
+        surrogate.fit(table(lambda a, f: 0.1, lambda a, f: 0.4, accels=np.geomspace(0.5, 8, 8), freqs=(30.0,)), damper())
+    assert err.value.parameter == "table" and "one frequency" in err.value.reason
+    with pytest.raises(ConfigError) as err:
+        surrogate.fit(pd.DataFrame({"frequency_hz": [1.0]}), damper())
+    assert err.value.parameter == "table"
