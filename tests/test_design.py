@@ -129,3 +129,30 @@ def test_a_table_that_cannot_make_a_surface_is_refused():
     with pytest.raises(ConfigError) as err:
         surrogate.fit(pd.DataFrame({"frequency_hz": [1.0]}), damper())
     assert err.value.parameter == "table"
+
+
+def test_the_higher_harmonics_share_of_a_signal_is_measured():
+    from pdsim.design.check import harmonics_share
+
+    s, periods = 64, 10
+    t = np.arange(s * periods) / s
+    signal = 3.0 * np.cos(2 * np.pi * t + 0.3) + 0.3 * np.cos(2 * np.pi * 3 * t) + 0.4 * np.sin(2 * np.pi * 2 * t)
+    assert harmonics_share(signal, s, periods) == pytest.approx(0.5 / 3.0, rel=1e-9)
+    assert harmonics_share(np.cos(2 * np.pi * t), s, periods) == pytest.approx(0.0, abs=1e-12)
+
+
+def test_a_prediction_is_compared_with_direct_runs_point_by_point():
+    from pdsim.design.check import compare
+
+    surface = surrogate.fit(table(lambda a, f: 0.4, lambda a, f: 0.5), damper())
+    primary = response.Primary(**PRIMARY)
+    m_d = response.damper_mass(0.4 * MP, 0.5 * MP, 1.0)
+    rows = []
+    for f, shift in ((28.0, 0.0), (31.0, 0.0), (34.0, 0.5)):
+        w = 2 * math.pi * f
+        a = w**2 * abs(response.amplitude(primary, w, m_d, 1e-4, "base")) / 9.81
+        rows.append({"amplitude_m": 1e-4, "frequency_hz": f, "measured_accel_g": a + shift,
+                     "measured_accel_g_err": 0.01, "harmonics_share": 0.05})
+    out = compare(surface, primary, pd.DataFrame(rows), draws=8)
+    assert list(out["agree"]) == [True, True, False]
+    assert out["difference_g"].iloc[2] == pytest.approx(-0.5, abs=0.02)

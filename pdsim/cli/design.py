@@ -3,8 +3,10 @@
     pdsim design fit CAMPAIGN.toml [--out SURFACE.json]
     pdsim design predict SURFACE.json --base-amplitude U | --force F0 --from F1 --to F2 [--points N]
                          [--mass M] [--stiffness K] [--damping C] [--out DIR]
+    pdsim design check SURFACE.json DIRECT_CAMPAIGN.toml [--out DIR]
 
-``fit`` turns a campaign over accelerations and frequencies (with seeds) into the surfaces
+``check`` compares a prediction with a campaign that runs the coupled system directly at fixed base
+amplitudes (:mod:`pdsim.design.check`). ``fit`` turns a campaign over accelerations and frequencies (with seeds) into the surfaces
 m/m_p(A_gamma, f) and eta/(m_p/M)(A_gamma, f) (:mod:`pdsim.design.surrogate`); ``predict`` gives the
 primary's frequency response with the damper by harmonic balance on them (:mod:`pdsim.design.response`),
 as a table (``frf.csv``) and a figure (``frf.png``). Bad input exits 2, naming the option.
@@ -19,7 +21,7 @@ from pdsim.cli.common import say
 
 
 def configure(p: argparse.ArgumentParser) -> None:
-    sub = p.add_subparsers(dest="design_command", required=True, metavar="{fit,predict}")
+    sub = p.add_subparsers(dest="design_command", required=True, metavar="{fit,predict,check}")
     fit = sub.add_parser("fit", help="the surfaces of m and eta of a campaign's damper", description=(
         "Fit the surfaces m/m_p(A_gamma, f) and eta/(m_p/M)(A_gamma, f) to a campaign's finished runs "
         "(pooled over their seeds), by Gaussian-process regression."))
@@ -41,6 +43,14 @@ def configure(p: argparse.ArgumentParser) -> None:
                         "measured on)")
     pr.add_argument("--out", type=Path, default=Path("frf"), help="directory for frf.csv and frf.png (default frf)")
     pr.set_defaults(func=command_predict)
+    ch = sub.add_parser("check", help="the predicted response against a direct simulation", description=(
+        "Compare the response predicted from a surface with a campaign that drives the damper on its primary "
+        "at fixed base amplitudes (amplitude_m) across frequencies, with seeds: each point's measured A_gamma/g "
+        "against the prediction, and the runs' higher-harmonics share."))
+    ch.add_argument("surface", type=Path, help="a surface file from pdsim design fit")
+    ch.add_argument("campaign", type=Path, help="the direct campaign (amplitude_m and frequency_hz swept)")
+    ch.add_argument("--out", type=Path, default=Path("frf-check"), help="directory for check.csv and check.png")
+    ch.set_defaults(func=command_check)
 
 
 def command_fit(args: argparse.Namespace) -> int:
@@ -71,7 +81,6 @@ def command_predict(args: argparse.Namespace) -> int:
     from pdsim.errors import ConfigError
 
     surface = surrogate.load(args.surface)
-    primary = surface.damper["primary"]
     values = {"mass": args.mass, "stiffness": args.stiffness, "damping": args.damping}
     for name, value in values.items():
         if value is not None and not (value > 0 or (name == "damping" and value == 0)):
@@ -80,9 +89,10 @@ def command_predict(args: argparse.Namespace) -> int:
         raise ConfigError("--from/--to", f"need 0 < from < to, got {args.f_from!r} and {args.f_to!r}")
     if args.points < 2:
         raise ConfigError("--points", f"must be at least 2, got {args.points}")
-    structure = response.Primary(args.mass or primary["mass_kg"], args.stiffness or primary["stiffness_N_m"],
-                                 primary["damping_N_s_m"] if args.damping is None else args.damping,
-                                 primary.get("gravity_m_s2", 9.81))
+    default = _primary_of(surface)
+    structure = response.Primary(args.mass or default.mass_kg, args.stiffness or default.stiffness_N_m,
+                                 default.damping_N_s_m if args.damping is None else args.damping,
+                                 default.gravity_m_s2)
     excitation, level = ("base", args.base_amplitude) if args.base_amplitude is not None else ("force", args.force)
     frequencies = np.linspace(args.f_from, args.f_to, args.points)
     try:
@@ -100,4 +110,43 @@ def command_predict(args: argparse.Namespace) -> int:
     say(f"{len(found)} fixed points at {table['frequency_hz'].nunique()} frequencies "
         f"({(table.groupby('frequency_hz')['branch'].max() > 0).sum()} with several branches) -> "
         f"{args.out / 'frf.csv'}, {args.out / 'frf.png'}")
+    return 0
+
+
+def _primary_of(surface):
+    from pdsim.design import response
+
+    p = surface.damper["primary"]
+    return response.Primary(p["mass_kg"], p["stiffness_N_m"], p["damping_N_s_m"], p.get("gravity_m_s2", 9.81))
+
+
+def command_check(args: argparse.Namespace) -> int:
+    import numpy as np
+
+    from pdsim.campaign.api import Campaign
+    from pdsim.design import check, figure, response, surrogate
+    from pdsim.errors import ConfigError
+    from pdsim.rundir.layout import atomic_write_text
+
+    surface = surrogate.load(args.surface)
+    if not args.campaign.is_file():
+        raise ConfigError("campaign", f"no campaign file {str(args.campaign)!r}")
+    campaign = Campaign.from_file(args.campaign)
+    measured = check.direct(campaign)
+    if not len(measured) or "amplitude_m" not in measured.columns or measured["amplitude_m"].isna().all():
+        raise ConfigError("campaign", "has no finished points driven at a base amplitude (amplitude_m)")
+    primary = _primary_of(surface)
+    table = check.compare(surface, primary, measured)
+    args.out.mkdir(parents=True, exist_ok=True)
+    atomic_write_text(args.out / "check.csv", table.to_csv(index=False))
+    lo, hi = surface.frequency_hz.min(), surface.frequency_hz.max()
+    f = np.linspace(max(lo, measured["frequency_hz"].min()), min(hi, measured["frequency_hz"].max()), 40)
+    curves = {}
+    for u in sorted(measured["amplitude_m"].unique()):
+        curves[u] = response.predict(surface, primary, f, float(u), "base")
+    figure.draw_check(curves, table, primary, args.out / "check.png")
+    agree = int(table["agree"].sum())
+    say(f"{agree} of {len(table)} points agree within {check.AGREE_SIGMAS:g} combined errors; higher harmonics "
+        f"{np.nanmin(table['harmonics_share']):.2g}-{np.nanmax(table['harmonics_share']):.2g} of the fundamental "
+        f"-> {args.out / 'check.csv'}, {args.out / 'check.png'}")
     return 0

@@ -40,3 +40,37 @@ def draw(table, primary, excitation: str, level: float, out: Path) -> Path:
     fig.savefig(out, dpi=120)
     plt.close(fig)
     return Path(out)
+
+
+def draw_check(curves: dict, measured, primary, out: Path) -> Path:
+    """Each base amplitude's predicted response (stable fixed points and band) and its direct runs."""
+    import matplotlib
+
+    matplotlib.use("Agg")
+    import matplotlib.pyplot as plt
+
+    fig, ax = plt.subplots(figsize=(7.0, 4.2))
+    for k, (u, table) in enumerate(curves.items()):
+        colour = f"C{k}"
+        found = table.dropna(subset=["accel_g"])
+        stable = found[found["stable"]]
+        ax.fill_between(stable["frequency_hz"], stable["accel_lo_g"], stable["accel_hi_g"], color=colour, alpha=0.2,
+                        lw=0)
+        ax.plot(stable["frequency_hz"], stable["accel_g"], ".", ms=3, color=colour,
+                label=f"predicted, U = {u * 1e3:.3g} mm")
+        unstable = found[~found["stable"]]
+        if len(unstable):
+            ax.plot(unstable["frequency_hz"], unstable["accel_g"], "x", ms=3, color=colour)
+        runs = measured[measured["amplitude_m"] == u]
+        ax.errorbar(runs["frequency_hz"], runs["measured_accel_g"], yerr=runs["measured_accel_g_err"], fmt="o",
+                    mfc="none", color=colour, ms=5, label=f"direct simulation, U = {u * 1e3:.3g} mm")
+    ax.set_xlabel("f (Hz)")
+    ax.set_ylabel("A_γ/g of the primary")
+    ax.set_yscale("log")
+    ax.set_title(f"Predicted against simulated response; M = {primary.mass_kg:.3g} kg, "
+                 f"K = {primary.stiffness_N_m:.4g} N/m", fontsize=9)
+    ax.legend(fontsize=7)
+    fig.tight_layout()
+    fig.savefig(out, dpi=120)
+    plt.close(fig)
+    return Path(out)

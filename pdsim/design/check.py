@@ -1,0 +1,85 @@
+"""The predicted response against the directly simulated one: a campaign that drives the damper on its
+primary through the base at fixed amplitudes U across frequencies (with seeds), each point's measured
+A_gamma/g against the harmonic balance's (:mod:`pdsim.design.response`) at the same U and f.
+
+Harmonic balance keeps the fundamental only. How far that holds is measured on the runs themselves:
+each run's higher harmonics' share of its acceleration, sqrt(sum_k>=2 |c_k|^2) / |c_1| of gamma(t) over
+its analysed periods.
+"""
+
+from __future__ import annotations
+
+import math
+
+import numpy as np
+
+AGREE_SIGMAS = 3.0
+"""A prediction agrees with a measurement within this many combined standard errors."""
+
+
+def harmonics_share(gamma: np.ndarray, samples_per_period: int, periods: int) -> float:
+    """sqrt(sum_k>=2 |c_k|^2) / |c_1| of the last ``periods`` whole periods of ``gamma``."""
+    n = samples_per_period * periods
+    if periods < 1 or len(gamma) < n:
+        return math.nan
+    spectrum = np.fft.rfft(gamma[-n:] - gamma[-n:].mean())
+    bins = np.arange(periods, len(spectrum), periods)  # the drive's harmonics: every periods-th bin
+    c = np.abs(spectrum[bins])
+    return float(np.sqrt((c[1:] ** 2).sum()) / c[0]) if len(c) and c[0] > 0 else math.nan
+
+
+def direct(campaign):
+    """The campaign's points (pooled over seeds): base amplitude, frequency, measured A_gamma/g and its
+    error, and the runs' mean higher-harmonics share."""
+    from pdsim.rundir.layout import RunDir
+    from pdsim.rundir.timeseries import TimeSeries
+
+    runs = campaign.table(pooled=False)
+    shares = {}
+    for _, run in runs[runs["status"] == "complete"].iterrows():
+        path = campaign.spec.runs_dir / run["key"]
+        try:
+            series = TimeSeries.load(RunDir(path).timeseries)
+        except Exception:  # a run whose series is gone keeps its numbers, without this check
+            continue
+        shares.setdefault((run["amplitude_m"], run["frequency_hz"]), []).append(
+            harmonics_share(series.column("gamma_m_s2"), series.samples_per_period, int(run["n_periods"])))
+    pooled = campaign.table(pooled=True)
+    pooled = pooled[pooled["status"] == "complete"].copy()
+    pooled["harmonics_share"] = [float(np.nanmean(shares.get((a, f), [math.nan])))
+                                 for a, f in zip(pooled["amplitude_m"], pooled["frequency_hz"])]
+    return pooled
+
+
+def compare(surface, primary, measured, draws: int = 48):
+    """One row per measured point: its A_gamma/g, the prediction's fixed point nearest it (and every
+    branch there), the difference and whether it agrees within :data:`AGREE_SIGMAS` combined errors (the
+    measurement's and half the prediction's band)."""
+    import pandas as pd
+
+    from pdsim.design import response
+    from pdsim.errors import ConfigError
+
+    out = []
+    for _, row in measured.iterrows():
+        f, u = float(row["frequency_hz"]), float(row["amplitude_m"])
+        a, a_err = float(row["measured_accel_g"]), float(row.get("measured_accel_g_err", math.nan))
+        try:
+            fixed = response.predict(surface, primary, [f], u, "base", draws=draws).dropna(subset=["accel_g"])
+        except ConfigError as err:
+            fixed, note = None, err.reason
+        else:
+            note = "" if len(fixed) else "no fixed point in the sampled accelerations"
+        base = {"amplitude_m": u, "frequency_hz": f, "measured_accel_g": a, "measured_accel_g_err": a_err,
+                "harmonics_share": row.get("harmonics_share", math.nan)}
+        if fixed is None or not len(fixed):
+            out.append({**base, "predicted_accel_g": math.nan, "branches": 0, "agree": False, "note": note})
+            continue
+        near = fixed.loc[(fixed["accel_g"] - a).abs().idxmin()]
+        band = 0.5 * (near["accel_hi_g"] - near["accel_lo_g"])
+        tolerance = AGREE_SIGMAS * math.hypot(a_err if math.isfinite(a_err) else 0.0, band)
+        out.append({**base, "predicted_accel_g": float(near["accel_g"]), "predicted_lo_g": float(near["accel_lo_g"]),
+                    "predicted_hi_g": float(near["accel_hi_g"]), "stable": bool(near["stable"]),
+                    "branches": len(fixed), "difference_g": float(near["accel_g"]) - a, "tolerance_g": tolerance,
+                    "agree": abs(float(near["accel_g"]) - a) <= tolerance, "note": ""})
+    return pd.DataFrame(out)
