@@ -4,6 +4,7 @@
     pdsim design predict SURFACE.json --base-amplitude U | --force F0 --from F1 --to F2 [--points N]
                          [--mass M] [--stiffness K] [--damping C] [--out DIR]
     pdsim design check SURFACE.json DIRECT_CAMPAIGN.toml [--out DIR]
+    pdsim design optimize DESIGN.toml [--workers N]
 
 ``check`` compares a prediction with a campaign that runs the coupled system directly at fixed base
 amplitudes (:mod:`pdsim.design.check`). ``fit`` turns a campaign over accelerations and frequencies (with seeds) into the surfaces
@@ -21,7 +22,7 @@ from pdsim.cli.common import say
 
 
 def configure(p: argparse.ArgumentParser) -> None:
-    sub = p.add_subparsers(dest="design_command", required=True, metavar="{fit,predict,check}")
+    sub = p.add_subparsers(dest="design_command", required=True, metavar="{fit,predict,check,optimize}")
     fit = sub.add_parser("fit", help="the surfaces of m and eta of a campaign's damper", description=(
         "Fit the surfaces m/m_p(A_gamma, f) and eta/(m_p/M)(A_gamma, f) to a campaign's finished runs "
         "(pooled over their seeds), by Gaussian-process regression."))
@@ -51,6 +52,12 @@ def configure(p: argparse.ArgumentParser) -> None:
     ch.add_argument("campaign", type=Path, help="the direct campaign (amplitude_m and frequency_hz swept)")
     ch.add_argument("--out", type=Path, default=Path("frf-check"), help="directory for check.csv and check.png")
     ch.set_defaults(func=command_check)
+    op = sub.add_parser("optimize", help="the best damper in a space of designs, for an objective", description=(
+        "Search a space of damper fields for the best objective at an operating point, within a budget of "
+        "designs each run with seeds (optuna); resumes where it stopped."))
+    op.add_argument("file", type=Path, help="the design file (docs/cli.md, pdsim design)")
+    op.add_argument("--workers", type=int, help="processes per design's runs (default: the cores)")
+    op.set_defaults(func=command_optimize)
 
 
 def command_fit(args: argparse.Namespace) -> int:
@@ -149,4 +156,28 @@ def command_check(args: argparse.Namespace) -> int:
     say(f"{agree} of {len(table)} points agree within {check.AGREE_SIGMAS:g} combined errors; higher harmonics "
         f"{np.nanmin(table['harmonics_share']):.2g}-{np.nanmax(table['harmonics_share']):.2g} of the fundamental "
         f"-> {args.out / 'check.csv'}, {args.out / 'check.png'}")
+    return 0
+
+
+def command_optimize(args: argparse.Namespace) -> int:
+    from pdsim.design import figure, optimize
+    from pdsim.errors import ConfigError
+    from pdsim.rundir.layout import atomic_write_text
+
+    if not args.file.is_file():
+        raise ConfigError("file", f"no design file {str(args.file)!r}")
+    if args.workers is not None and args.workers < 1:
+        raise ConfigError("--workers", f"must be at least 1, got {args.workers}")
+    plan = optimize.read(args.file)
+    table = optimize.run(plan, workers=args.workers, say=say)
+    if not len(table):
+        say("no design finished")
+        return 4
+    atomic_write_text(plan.output / "designs.csv", table.to_csv(index=False))
+    top, close = optimize.best(table, plan.objective)
+    figure.draw_tradeoff(table, plan.objective, top, plan.output / "tradeoff.png")
+    params = {k: optimize.plain(top[k], plan.space[k]) for k in plan.space}
+    say(f"best of {len(table)} designs: {params}: {plan.objective} = {top[plan.objective]:.4g} ± "
+        f"{top[plan.objective + '_err']:.2g} (m_p {top['mp_kg'] * 1e3:.4g} g); {len(close)} within two combined "
+        f"errors of it -> {plan.output / 'designs.csv'}, {plan.output / 'tradeoff.png'}")
     return 0

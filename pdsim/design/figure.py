@@ -74,3 +74,24 @@ def draw_check(curves: dict, measured, primary, out: Path) -> Path:
     fig.savefig(out, dpi=120)
     plt.close(fig)
     return Path(out)
+
+
+def draw_tradeoff(table, objective: str, top, out: Path) -> Path:
+    """Every design's objective (with its error over the seeds) against the mass of its grains."""
+    import matplotlib
+
+    matplotlib.use("Agg")
+    import matplotlib.pyplot as plt
+
+    fig, ax = plt.subplots(figsize=(6.0, 4.0))
+    ax.errorbar(table["mp_kg"] * 1e3, table[objective], yerr=table[objective + "_err"], fmt="o", ms=4,
+                color="C0", label="designs tried")
+    ax.errorbar([top["mp_kg"] * 1e3], [top[objective]], yerr=[top[objective + "_err"]], fmt="*", ms=12,
+                color="C3", label="best")
+    ax.set_xlabel("mass of the grains m_p (g)")
+    ax.set_ylabel(objective)
+    ax.legend(fontsize=8)
+    fig.tight_layout()
+    fig.savefig(out, dpi=120)
+    plt.close(fig)
+    return Path(out)

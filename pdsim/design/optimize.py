@@ -1,0 +1,282 @@
+"""A damper optimiser: the best design in a space of fields, for an objective at an operating point,
+within a budget of designs each run with seeds (``pdsim design optimize FILE.toml``).
+
+The design file::
+
+    description = "..."
+    output = "glass.opt"          # relative to this file
+    trials = 12                   # the budget: designs tried, each run with `seeds` seeds
+    seeds = 2
+
+    [base]                        # the damper and its structure, as a campaign's [base]
+    ...
+    [space]                       # the fields varied: [low, high] (whole numbers for a count), or choices
+    particles = [50, 800]
+    "material.radius_m" = [0.0015, 0.004]
+    "material.friction" = {choices = [0.2, 0.4]}
+
+    [objective]                   # maximised at the operating point (frequency_hz, accel_g)
+    name = "eta"                  # eta, eta_per_mass_ratio (eta/(m_p/M)) or eta_per_kg (eta/m_p)
+    frequency_hz = 100
+    accel_g = 4
+
+The proposals come from optuna's tree-structured Parzen estimator, seeded: optuna is the field's
+well-kept library for sequential optimisation, keeps its study in a SQLite file (so a killed optimiser
+resumes where it stopped), and its sampler takes the noisy seed-mean of each design as it is; the
+noise is then handled where it matters, in the answer: the best design is reported with its error
+over the seeds, beside every design within two combined errors of it (the designs the runs cannot
+tell apart). Each design's runs are campaign runs with their keys, in the output's ``trials/``
+directory (one campaign file a design, one runs folder for all), so a resumed optimiser, or a design
+proposed twice, reuses every finished run.
+"""
+
+from __future__ import annotations
+
+import math
+from dataclasses import dataclass
+from pathlib import Path
+
+from pdsim.errors import ConfigError
+
+OBJECTIVES = {
+    "eta": "the loss factor eta",
+    "eta_per_mass_ratio": "eta/(m_p/M), the loss per added mass ratio",
+    "eta_per_kg": "eta/m_p, the loss per kilogram of grains",
+}
+KEYS = ("description", "output", "trials", "seeds", "base", "space", "objective")
+
+
+@dataclass(frozen=True)
+class Plan:
+    """A read and checked design file."""
+
+    path: Path
+    output: Path
+    trials: int
+    seeds: int
+    base: dict
+    space: dict
+    objective: str
+    frequency_hz: float
+    accel_g: float
+
+
+def read(path: Path) -> Plan:
+    """The design file at ``path``, checked: a ConfigError naming the key if anything is wrong."""
+    import tomllib
+
+    from pdsim.model import schema
+    from pdsim.model.config import RunConfig, anchor_files
+
+    try:
+        data = tomllib.loads(Path(path).read_text())
+    except OSError as err:
+        raise ConfigError(str(path), f"cannot read it ({err.strerror or err})") from None
+    except tomllib.TOMLDecodeError as err:
+        raise ConfigError(str(path), f"is not valid TOML ({err})") from None
+    unknown = sorted(set(data) - set(KEYS))
+    if unknown:
+        raise ConfigError(unknown[0], f"unknown key of a design file; known: {', '.join(KEYS)}")
+    trials, seeds = data.get("trials", 12), data.get("seeds", 2)
+    for name, value in (("trials", trials), ("seeds", seeds)):
+        if not isinstance(value, int) or isinstance(value, bool) or value < 1:
+            raise ConfigError(name, f"must be a whole number of at least 1, got {value!r}")
+    base = data.get("base", {})
+    if not isinstance(base, dict):
+        raise ConfigError("base", "must be a table of the damper's fields")
+    anchor_files(base, Path(path).parent)
+    space = data.get("space")
+    if not isinstance(space, dict) or not space:
+        raise ConfigError("space", "is empty: name at least one field to vary, with [low, high] or choices")
+    fields = schema.leaf_fields(RunConfig)
+    for name, spec in space.items():
+        if name not in fields:
+            raise ConfigError(f"space.{name}", "is not a field of the configuration")
+        if isinstance(spec, dict):
+            if not isinstance(spec.get("choices"), list) or not spec["choices"] or set(spec) != {"choices"}:
+                raise ConfigError(f"space.{name}", "a table here must be {choices = [...]} with at least one value")
+        elif not (isinstance(spec, list) and len(spec) == 2 and all(isinstance(v, (int, float)) for v in spec)
+                  and spec[0] < spec[1]):
+            raise ConfigError(f"space.{name}", f"must be [low, high] with low < high, or {{choices = [...]}}, "
+                              f"got {spec!r}")
+    objective = data.get("objective")
+    if not isinstance(objective, dict):
+        raise ConfigError("objective", "is missing: give its name, frequency_hz and accel_g")
+    name = objective.get("name")
+    if name not in OBJECTIVES:
+        raise ConfigError("objective.name", f"unknown {name!r}; choose one of {', '.join(OBJECTIVES)}")
+    for key in ("frequency_hz", "accel_g"):
+        value = objective.get(key)
+        if not isinstance(value, (int, float)) or isinstance(value, bool) or not value > 0:
+            raise ConfigError(f"objective.{key}", f"the operating point needs a positive {key}, got {value!r}")
+    output = data.get("output", f"{Path(path).stem}.opt")
+    plan = Plan(Path(path).resolve(), (Path(path).resolve().parent / output).resolve(), trials, seeds, base, space,
+                name, float(objective["frequency_hz"]), float(objective["accel_g"]))
+    config_of(plan, {n: _low(s) for n, s in space.items()}, 1)  # the base with the space's corner is a damper
+    return plan
+
+
+def _low(spec):
+    return spec["choices"][0] if isinstance(spec, dict) else spec[0]
+
+
+def config_of(plan: Plan, params: dict, seed: int):
+    """The run configuration of one design at one seed; a ConfigError naming the field if it is not one."""
+    from pdsim.model import schema
+    from pdsim.model.config import RunConfig
+
+    data = {k: (dict(v) if isinstance(v, dict) else v) for k, v in plan.base.items()}
+    for name, value in params.items():
+        schema.set_dotted(data, name, value)
+    data.update(frequency_hz=plan.frequency_hz, accel_g=plan.accel_g, seed=seed)
+    data.pop("amplitude_m", None)
+    try:
+        return RunConfig(**data)
+    except ConfigError as err:
+        raise ConfigError(f"base/space: {err.parameter}", err.reason) from None
+
+
+def objective_of(name: str, eta: float, mp_kg: float, mass_ratio: float) -> float:
+    if name == "eta":
+        return eta
+    if name == "eta_per_mass_ratio":
+        return eta / mass_ratio
+    return eta / mp_kg
+
+
+def _suggest(trial, space: dict) -> dict:
+    out = {}
+    for name, spec in space.items():
+        if isinstance(spec, dict):
+            out[name] = trial.suggest_categorical(name, spec["choices"])
+        elif all(isinstance(v, int) for v in spec):
+            out[name] = trial.suggest_int(name, spec[0], spec[1])
+        else:
+            log = spec[0] > 0 and spec[1] / spec[0] > 10
+            out[name] = trial.suggest_float(name, float(spec[0]), float(spec[1]), log=log)
+    return out
+
+
+def _trial_campaign(plan: Plan, number: int, params: dict) -> Path:
+    """A campaign file for one design's seeds, in the output's ``trials/``."""
+    import json
+
+    folder = plan.output / "trials"
+    folder.mkdir(parents=True, exist_ok=True)
+    path = folder / f"trial_{number:04d}.toml"
+    config = config_of(plan, params, 1).to_dict()
+    config.pop("seed", None)
+    # one output for every design: a design proposed again finds its runs there
+    lines = [f"description = {json.dumps(f'design {number}: {params}')}", 'output = "designs.out"', "", "[base]"]
+    tables = []
+    for key, value in config.items():
+        if isinstance(value, dict):
+            tables.append((key, value))
+        elif value is not None:
+            lines.append(f"{key} = {_toml(value)}")
+    for key, table in tables:
+        lines.append(f"\n[base.{key}]")
+        lines += [f"{k} = {_toml(v)}" for k, v in table.items() if v is not None and not isinstance(v, dict)]
+    lines += ["", "[sweep]", f"seeds = {plan.seeds}", ""]
+    text = "\n".join(lines)
+    if not path.exists() or path.read_text() != text:
+        from pdsim.rundir.layout import atomic_write_text
+
+        atomic_write_text(path, text)
+    return path
+
+
+def _toml(value) -> str:
+    import json
+
+    if isinstance(value, bool):
+        return "true" if value else "false"
+    if isinstance(value, (list, tuple)):
+        return "[" + ", ".join(_toml(v) for v in value) + "]"
+    if isinstance(value, dict):
+        return "{" + ", ".join(f"{k} = {_toml(v)}" for k, v in value.items() if v is not None) + "}"
+    if isinstance(value, float):
+        return repr(value)
+    return json.dumps(value)
+
+
+def evaluate(plan: Plan, number: int, params: dict, workers: int | None):
+    """Run (or reuse) one design's seeds; (objective mean, its error, m_p, the pooled row)."""
+    from pdsim.campaign.api import Campaign
+
+    campaign = Campaign.from_file(_trial_campaign(plan, number, params))
+    campaign.run(workers=workers)
+    row = campaign.table(pooled=True).iloc[0]
+    value = float(row.get("eta_over_mass_ratio", math.nan))
+    if row.get("status") != "complete" or not math.isfinite(value):
+        return math.nan, math.nan, math.nan, row
+    config = campaign.points[0].config
+    mp = config.particles_mass_kg
+    ratio = mp / config.primary.mass_kg
+    # the seeds' eta/(m_p/M) and its error (the larger of their spread's and the runs' own), as eta
+    eta, eta_err = value * ratio, float(row["eta_over_mass_ratio_err"]) * ratio
+    return objective_of(plan.objective, eta, mp, ratio), objective_of(plan.objective, eta_err, mp, ratio), mp, row
+
+
+def run(plan: Plan, workers: int | None = None, say=print):
+    """Optimise to the budget, resuming the study in the output; returns the table of every design."""
+    import optuna
+    import pandas as pd
+
+    optuna.logging.set_verbosity(optuna.logging.WARNING)
+    plan.output.mkdir(parents=True, exist_ok=True)
+    storage = f"sqlite:///{plan.output / 'study.db'}"
+    study = optuna.create_study(study_name="pdsim", storage=storage, direction="maximize", load_if_exists=True,
+                                sampler=optuna.samplers.TPESampler(seed=1, n_startup_trials=min(5, plan.trials)))
+    complete = optuna.trial.TrialState.COMPLETE
+
+    def designs():
+        return [t for t in study.trials if t.state == complete and not t.user_attrs.get("repeat")]
+
+    # a trial a kill interrupted is evaluated again with its own parameters: its finished runs are reused
+    for stale in [t for t in study.trials if t.state == optuna.trial.TrialState.RUNNING]:
+        study.tell(stale.number, state=optuna.trial.TrialState.FAIL)
+        study.enqueue_trial(stale.params, skip_if_exists=False)
+    asked = 0
+    while len(designs()) < plan.trials and asked < 4 * plan.trials:
+        asked += 1
+        trial = study.ask()
+        params = _suggest(trial, plan.space)
+        seen = next((t for t in designs() if t.params == params), None)
+        if seen is not None:
+            # the same design again: its seeds would give the same numbers; it does not spend the budget
+            trial.set_user_attr("repeat", True)
+            for key in ("error", "mp_kg"):
+                trial.set_user_attr(key, seen.user_attrs[key])
+            study.tell(trial, seen.value)
+            continue
+        say(f"design {len(designs()) + 1} of {plan.trials}: {params}")
+        value, err, mp, _ = evaluate(plan, trial.number, params, workers)
+        if not math.isfinite(value):
+            study.tell(trial, state=optuna.trial.TrialState.FAIL)
+            say("  no finished valid run; left out")
+            continue
+        trial.set_user_attr("error", err)
+        trial.set_user_attr("mp_kg", mp)
+        study.tell(trial, value)
+        say(f"  {plan.objective} = {value:.4g} ± {err:.2g}")
+    rows = [{"design": k + 1, **t.params, plan.objective: t.value, f"{plan.objective}_err": t.user_attrs["error"],
+             "mp_kg": t.user_attrs["mp_kg"]} for k, t in enumerate(designs())]
+    return pd.DataFrame(rows)
+
+
+def plain(value, spec):
+    """A table's value of a field as the space names it: a whole number for a count's range."""
+    value = value.item() if hasattr(value, "item") else value
+    if isinstance(spec, list) and all(isinstance(v, int) for v in spec):
+        return int(value)
+    return value
+
+
+def best(table, objective: str):
+    """The best design, and every design within two combined errors of it (those the seeds cannot tell
+    from it)."""
+    top = table.loc[table[objective].idxmax()]
+    err = f"{objective}_err"
+    close = table[(top[objective] - table[objective]) <= 2.0 * (top[err] ** 2 + table[err] ** 2) ** 0.5]
+    return top, close
