@@ -108,3 +108,12 @@ def test_a_killed_optimiser_resumes_and_finishes_its_budget_reusing_the_finished
     table = pd.read_csv(out / "designs.csv")
     assert len(table) == 3 and table["particles"].nunique() == 3
     assert kept <= runs_in(out)
+
+
+def test_the_design_guides_design_file_reads():
+    from pdsim.design import optimize
+
+    root = Path(__file__).resolve().parent.parent
+    plan = optimize.read(root / "campaigns" / "designs" / "glass_fill_radius.toml")
+    assert plan.trials == 8 and set(plan.space) == {"particles", "material.radius_m"}
+    assert plan.output == root / "runs" / "optimize" / "glass_fill_radius"
