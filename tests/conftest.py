@@ -42,3 +42,16 @@ def regenerated_report(tmp_path_factory):
     start = time.monotonic()
     assert main(["report", "--from", str(bundle), "--out", str(out), "--overwrite"]) == 0
     return out, time.monotonic() - start
+
+
+def dumped_atoms(run_dir) -> list[list[str]]:
+    """Every atom row (its fields as text: id type x y z vx vy vz radius) of every frame of ``run_dir``'s
+    particle output (``dump/particles.dump``)."""
+    rows, atoms = [], False
+    for line in (run_dir / "dump" / "particles.dump").read_text().splitlines():
+        if line.startswith("ITEM:"):
+            atoms = line.startswith("ITEM: ATOMS")
+            continue
+        if atoms:
+            rows.append(line.split())
+    return rows

@@ -21,7 +21,7 @@ from pdsim.model import contact
 from pdsim.run import simulate
 from pdsim.rundir.layout import RunDir
 from pdsim.rundir.timeseries import TimeSeries
-from tests.conftest import HAVE_LIGGGHTS, small_config
+from tests.conftest import HAVE_LIGGGHTS, dumped_atoms, small_config
 from tests.test_liggghts_physics import flight_fits
 
 D = 0.006
@@ -152,14 +152,7 @@ def test_the_native_walls_push_a_resting_overlap_back_with_the_hertz_force(wall)
 
 def _dumped_positions(run_dir) -> np.ndarray:
     """Every sphere centre of every frame of ``run_dir``'s particle output (``particles.dump``)."""
-    rows, atoms = [], False
-    for line in (run_dir / "dump" / "particles.dump").read_text().splitlines():
-        if line.startswith("ITEM:"):
-            atoms = line.startswith("ITEM: ATOMS")
-            continue
-        if atoms:
-            rows.append([float(v) for v in line.split()[2:5]])
-    return np.array(rows)
+    return np.array([[float(v) for v in row[2:5]] for row in dumped_atoms(run_dir)])
 
 
 @pytest.mark.parametrize("engine", ENGINES)

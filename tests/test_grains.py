@@ -18,7 +18,7 @@ from pdsim.model import contact
 from pdsim.model.grains import counts
 from pdsim.model.material import Material
 from pdsim.run import simulate
-from tests.conftest import HAVE_LIGGGHTS, small_config
+from tests.conftest import HAVE_LIGGGHTS, dumped_atoms, small_config
 
 LOGNORMAL = {"law": "lognormal", "median_radius_m": 0.003, "sigma": 0.25, "min_radius_m": 0.002,
              "max_radius_m": 0.0045, "classes": 4}
@@ -230,13 +230,6 @@ def test_particle_output_gives_each_sphere_its_own_radius(tmp_path):
                           grains=MIXTURE)
     simulate(config, tmp_path, dump_every=50)
     radii = model.setup(config).spheres.radii_m
-    rows, atoms = [], False
-    for line in (tmp_path / "dump" / "particles.dump").read_text().splitlines():
-        if line.startswith("ITEM:"):
-            atoms = line.startswith("ITEM: ATOMS")
-            continue
-        if atoms:
-            fields = line.split()
-            rows.append((int(fields[0]), float(fields[-1])))
+    rows = [(int(fields[0]), float(fields[-1])) for fields in dumped_atoms(tmp_path)]
     assert rows and all(radius == radii[i - 1] for i, radius in rows)
     assert {radius for _, radius in rows} == {0.003, 0.0025}
