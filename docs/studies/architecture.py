@@ -19,6 +19,7 @@ PACKAGE = ROOT / "pdsim"
 FLOORS = [
     ("cli", "the command line: one thin module per command"),
     ("studies", "many runs read together: crossval, calibration, the paper's report"),
+    ("design", "m and eta to the response: surfaces, harmonic balance, optimiser"),
     ("campaign", "many runs from one file: plan, execute, record, collect"),
     ("run", "one run: simulate, load, seeds pooled (pdsim/run.py)"),
     ("engines", "the registry, LIGGGHTS (deck, launcher, output) and native (numba)"),
@@ -27,9 +28,10 @@ FLOORS = [
     ("model", "the configuration and the engine-neutral setup"),
     ("ground", "errors, signals, progress, version"),
 ]
-"""Top to bottom; engines and analysis share a floor and do not import each other."""
-SAME_FLOOR = {("engines", "analysis")}
-FLOOR_OF = {"cli": 7, "studies": 6, "campaign": 5, "run": 4, "engines": 3, "analysis": 3, "rundir": 2,
+"""Top to bottom; engines and analysis share a floor and do not import each other, nor do studies and
+design."""
+SAME_FLOOR = {("engines", "analysis"), ("studies", "design")}
+FLOOR_OF = {"cli": 7, "studies": 6, "design": 6, "campaign": 5, "run": 4, "engines": 3, "analysis": 3, "rundir": 2,
             "model": 1, "ground": 0, "facade": 8}
 
 
@@ -97,9 +99,9 @@ def draw(found: Counter, out: Path) -> None:
     boxes = {}
     for name, what in FLOORS:
         y = FLOOR_OF[name]
-        if name == "engines":
+        if name in ("engines", "studies"):
             x0, w = 0.3, 4.6
-        elif name == "analysis":
+        elif name in ("analysis", "design"):
             x0, w = 5.1, 4.6
         else:
             x0, w = 0.3, 9.4
