@@ -42,12 +42,13 @@ def direct(campaign):
             series = TimeSeries.load(RunDir(path).timeseries)
         except Exception:  # a run whose series is gone keeps its numbers, without this check
             continue
-        shares.setdefault((run["amplitude_m"], run["frequency_hz"]), []).append(
+        shares.setdefault(run["point"], []).append(
             harmonics_share(series.column("gamma_m_s2"), series.samples_per_period, int(run["n_periods"])))
     pooled = campaign.table(pooled=True)
     pooled = pooled[pooled["status"] == "complete"].copy()
-    pooled["harmonics_share"] = [float(np.nanmean(shares.get((a, f), [math.nan])))
-                                 for a, f in zip(pooled["amplitude_m"], pooled["frequency_hz"])]
+    # a pooled row holds the seeds' combined numbers; the base amplitude is each of its runs'
+    pooled["amplitude_m"] = pooled["point"].map(runs.groupby("point")["amplitude_m"].first())
+    pooled["harmonics_share"] = [float(np.mean(shares[p])) if shares.get(p) else math.nan for p in pooled["point"]]
     return pooled
 
 
