@@ -86,13 +86,20 @@ class Campaign:
         run, or with ``pooled`` one row per state point with its seeds combined (``*_err`` is the larger
         of the seed spread's standard error and the pooled run errors). A campaign without a seed axis
         has no pooled rows: ``pooled=True`` then gives its runs."""
+        runs, seeds = self.tables()
+        return seeds if pooled else runs
+
+    def tables(self):
+        """:meth:`table` of the runs and of the pooled points, from one survey of the run directories."""
         from pdsim.campaign.runner import survey
         from pdsim.campaign.table import table
 
         planned = self._planned()
         frame = table(planned, survey(planned), self.spec.ensemble)
-        kind = "pooled" if pooled and (frame["row"] == "pooled").any() else "run"
-        return frame[frame["row"] == kind].reset_index(drop=True)
+        runs = frame[frame["row"] == "run"].reset_index(drop=True)
+        if not (frame["row"] == "pooled").any():
+            return runs, runs
+        return runs, frame[frame["row"] == "pooled"].reset_index(drop=True)
 
     def __repr__(self) -> str:
         return f"Campaign({str(self.spec.path)!r}, {len(self.points)} runs)"

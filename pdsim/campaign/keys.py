@@ -17,8 +17,10 @@ not depend on the order or spelling of the campaign file.
 
 from __future__ import annotations
 
+import functools
 import hashlib
 import json
+from pathlib import Path
 
 from pdsim import engines, model
 from pdsim.model.config import RunConfig
@@ -72,8 +74,6 @@ def _by_content(config: dict) -> dict:
     """``config`` with the files it names (a mesh cavity, initial positions) named by their content's hash
     instead of their path, so that a run's key is the same wherever the repository (or the user's file)
     lies, and changes with the file."""
-    from pathlib import Path
-
     from pdsim.model.config import FILE_FIELDS
 
     out = config
@@ -81,12 +81,25 @@ def _by_content(config: dict) -> dict:
         inner = config.get(table)
         if not isinstance(inner, dict) or not isinstance(inner.get(field), str):
             continue
-        try:
-            content = "sha256:" + hashlib.sha256(Path(inner[field]).expanduser().read_bytes()).hexdigest()
-        except OSError:
-            content = "unreadable"  # a key that matches no run made with the file
-        out = {**out, table: {**inner, field: content}}
+        out = {**out, table: {**inner, field: _content_of(Path(inner[field]).expanduser())}}
     return out
+
+
+def _content_of(path) -> str:
+    """A file's content hash, read once per state of the file (a campaign keys every run with it)."""
+    try:
+        stat = path.stat()
+    except OSError:
+        return "unreadable"  # a key that matches no run made with the file
+    return _hashed(str(path), stat.st_mtime_ns, stat.st_size)
+
+
+@functools.lru_cache(maxsize=32)
+def _hashed(path: str, mtime_ns: int, size: int) -> str:
+    try:
+        return "sha256:" + hashlib.sha256(Path(path).read_bytes()).hexdigest()
+    except OSError:
+        return "unreadable"
 
 
 SEED_FIELDS = ("seed",)

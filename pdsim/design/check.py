@@ -34,7 +34,7 @@ def direct(campaign):
     from pdsim.rundir.layout import RunDir
     from pdsim.rundir.timeseries import TimeSeries
 
-    runs = campaign.table(pooled=False)
+    runs, pooled = campaign.tables()
     shares = {}
     for _, run in runs[runs["status"] == "complete"].iterrows():
         path = campaign.spec.runs_dir / run["key"]
@@ -44,7 +44,6 @@ def direct(campaign):
             continue
         shares.setdefault(run["point"], []).append(
             harmonics_share(series.column("gamma_m_s2"), series.samples_per_period, int(run["n_periods"])))
-    pooled = campaign.table(pooled=True)
     pooled = pooled[pooled["status"] == "complete"].copy()
     # a pooled row holds the seeds' combined numbers; the base amplitude is each of its runs'
     pooled["amplitude_m"] = pooled["point"].map(runs.groupby("point")["amplitude_m"].first())

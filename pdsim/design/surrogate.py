@@ -58,10 +58,12 @@ class Surface:
 
     def inside(self, accel_g, frequency_hz) -> np.ndarray:
         """Whether each (A_gamma/g, f) lies in the sampled region (the points' convex hull)."""
-        from scipy.spatial import Delaunay
+        cache = self.__dict__.setdefault("_models", {})
+        if "hull" not in cache:  # built once: a prediction asks at every frequency
+            from scipy.spatial import Delaunay
 
-        hull = Delaunay(self._inputs(self.accel_g, self.frequency_hz))
-        return hull.find_simplex(self._inputs(accel_g, frequency_hz), tol=HULL_TOLERANCE) >= 0
+            cache["hull"] = Delaunay(self._inputs(self.accel_g, self.frequency_hz))
+        return cache["hull"].find_simplex(self._inputs(accel_g, frequency_hz), tol=HULL_TOLERANCE) >= 0
 
     def predict(self, quantity: str, accel_g, frequency_hz, std: bool = True, check: bool = True):
         """The surface ``quantity`` (a key of :data:`QUANTITIES`) at the points, and its standard
