@@ -156,3 +156,50 @@ def test_a_prediction_is_compared_with_direct_runs_point_by_point():
     out = compare(surface, primary, pd.DataFrame(rows), draws=8)
     assert list(out["agree"]) == [True, True, False]
     assert out["difference_g"].iloc[2] == pytest.approx(-0.5, abs=0.02)
+
+
+def closed_peak(primary, m_d, level, lo, hi):
+    """(f, Z) of the closed-form response's peak of a constant complex mass, on a fine grid."""
+    f = np.linspace(lo, hi, 40001)
+    z = np.abs(response.amplitude(primary, 2 * math.pi * f, m_d, level, "base"))
+    return f[z.argmax()], z.max()
+
+
+def test_the_peak_of_a_constant_damper_is_the_closed_forms_and_outside_the_surface_it_is_refused():
+    surface = surrogate.fit(table(lambda a, f: 0.4, lambda a, f: 0.5), damper())
+    primary = response.Primary(**PRIMARY)
+    top = response.peak(surface, primary, (27.0, 40.0), 5e-5, draws=12, points=131)
+    f_true, z_true = closed_peak(primary, response.damper_mass(0.4 * MP, 0.5 * MP, 1.0), 5e-5, 27.0, 40.0)
+    assert top.z_m == pytest.approx(z_true, rel=2e-3) and abs(top.frequency_hz - f_true) <= 0.1
+    assert 0 < top.z_err_m < 0.05 * top.z_m and top.frequency_err_hz > 0
+    f_alone, z_alone = closed_peak(primary, 0.0, 5e-5, 27.0, 40.0)
+    assert top.alone_z_m == pytest.approx(z_alone, rel=1e-4) and top.reduction == pytest.approx(1 - z_true / z_alone,
+                                                                                                  rel=5e-3)
+    for band, level, where in (((27.0, 50.0), 5e-5, "outside the frequencies"), ((27.0, 40.0), 1e-3, "above"),
+                               ((24.0, 26.0), 1e-6, "below")):
+        with pytest.raises(ConfigError) as err:
+            response.peak(surface, primary, band, level, draws=4)
+        assert err.value.parameter == "band" and where in err.value.reason
+
+
+def test_the_measured_and_predicted_peaks_are_compared_as_their_own_quantities():
+    from pdsim.design.check import compare, peaks
+
+    surface = surrogate.fit(table(lambda a, f: 0.4, lambda a, f: 0.5), damper())
+    primary = response.Primary(**PRIMARY)
+    m_d = response.damper_mass(0.4 * MP, 0.5 * MP, 1.0)
+    rows = []
+    for u, moved in ((5e-5, 0.0), (4e-5, 1.0)):  # the second amplitude's peak is measured one point early
+        for f in (28.0, 30.0, 31.0, 32.0, 34.0):
+            w = 2 * math.pi * f
+            a = w**2 * abs(response.amplitude(primary, w, m_d, u, "base")) / 9.81
+            rows.append({"amplitude_m": u, "frequency_hz": f, "measured_accel_g": a * (1 + moved * (f == 30.0)),
+                         "measured_accel_g_err": 0.002, "harmonics_share": 0.01})
+    out = peaks(surface, primary, compare(surface, primary, pd.DataFrame(rows), draws=8), draws=8).set_index(
+        "amplitude_m")
+    good, bad = out.loc[5e-5], out.loc[4e-5]
+    assert good["peak_z_agree"] and good["peak_hz_agree"] and good["measured_peak_hz"] == 31.0
+    assert good["measured_peak_resolution_hz"] == 0.5
+    f_true, z_true = closed_peak(primary, m_d, 5e-5, 28.0, 34.0)
+    assert good["between_peak_z_m"] == pytest.approx(z_true, rel=3e-3)
+    assert bad["measured_peak_hz"] == 30.0 and not bad["peak_hz_agree"]

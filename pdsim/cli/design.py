@@ -152,11 +152,35 @@ def command_check(args: argparse.Namespace) -> int:
     for u in sorted(measured["amplitude_m"].unique()):
         curves[u] = response.predict(surface, primary, f, float(u), "base")
     figure.draw_check(curves, table, primary, args.out / "check.png")
+    tops = check.peaks(surface, primary, table)
+    atomic_write_text(args.out / "peaks.csv", tops.to_csv(index=False))
     agree = int(table["agree"].sum())
     say(f"{agree} of {len(table)} points agree within {check.AGREE_SIGMAS:g} combined errors; higher harmonics "
         f"{np.nanmin(table['harmonics_share']):.2g}-{np.nanmax(table['harmonics_share']):.2g} of the fundamental "
         f"-> {args.out / 'check.csv'}, {args.out / 'check.png'}")
+    for _, top in tops.iterrows():
+        say(_peak_line(top))
+    say(f"peaks -> {args.out / 'peaks.csv'}")
     return 0
+
+
+def _peak_line(top) -> str:
+    """One amplitude's peaks, measured against predicted, in words."""
+    import math
+
+    line = (f"U = {top['amplitude_m'] * 1e3:.3g} mm: peak measured Z = {top['measured_peak_z_m'] * 1e3:.4g} ± "
+            f"{top['measured_peak_z_err_m'] * 1e3:.2g} mm at {top['measured_peak_hz']:.4g} Hz")
+    if math.isfinite(top.get("predicted_peak_z_m", math.nan)):
+        verdict = "agree" if top["peak_z_agree"] and top["peak_hz_agree"] else "disagree"
+        line += (f", predicted {top['predicted_peak_z_m'] * 1e3:.4g} ± {top['predicted_peak_z_err_m'] * 1e3:.2g} mm "
+                 f"at {top['predicted_peak_hz']:.4g} Hz ({verdict})")
+    if math.isfinite(top.get("between_peak_z_m", math.nan)):
+        line += (f"; between the sampled frequencies the prediction peaks at {top['between_peak_z_m'] * 1e3:.4g} ± "
+                 f"{top['between_peak_z_err_m'] * 1e3:.2g} mm, {top['between_peak_hz']:.4g} ± "
+                 f"{top['between_peak_hz_err']:.2g} Hz")
+    elif top.get("between_note"):
+        line += f"; between the sampled frequencies: {top['between_note']}"
+    return line
 
 
 def command_optimize(args: argparse.Namespace) -> int:

@@ -83,3 +83,48 @@ def compare(surface, primary, measured, draws: int = 48):
                     "branches": len(fixed), "difference_g": float(near["accel_g"]) - a, "tolerance_g": tolerance,
                     "agree": abs(float(near["accel_g"]) - a) <= tolerance, "note": ""})
     return pd.DataFrame(out)
+
+
+def peaks(surface, primary, compared, draws: int = 48):
+    """One row per base amplitude: the resonance peak measured and predicted, as their own quantities.
+
+    Measured: the sampled frequency with the largest Z = A_gamma g / w^2, with its error; its frequency
+    is known to half the spacing of its neighbours. Predicted on the same frequencies (the fixed point
+    :func:`compare` matched at each), so that both peaks are sampled alike; and the prediction's own
+    peak between the sampled frequencies (:func:`pdsim.design.response.peak`), where the surface holds
+    the response. Agreement: Z within :data:`AGREE_SIGMAS` combined errors, and the same frequency."""
+    import pandas as pd
+
+    from pdsim.design import response
+    from pdsim.errors import ConfigError
+
+    g = primary.gravity_m_s2
+    out = []
+    for u, rows in compared.groupby("amplitude_m"):
+        rows = rows.sort_values("frequency_hz").reset_index(drop=True)
+        w2 = (2.0 * math.pi * rows["frequency_hz"]) ** 2
+        z = rows["measured_accel_g"] * g / w2
+        k = int(z.idxmax())
+        f = rows["frequency_hz"].to_numpy(float)
+        spacing = np.diff(f)
+        resolution = 0.5 * min(spacing[max(k - 1, 0)] if k > 0 else math.inf,
+                               spacing[k] if k < len(spacing) else math.inf)
+        z_err = float(rows["measured_accel_g_err"].iloc[k] * g / w2.iloc[k])
+        row = {"amplitude_m": float(u), "measured_peak_hz": f[k], "measured_peak_resolution_hz": resolution,
+               "measured_peak_z_m": float(z.iloc[k]), "measured_peak_z_err_m": z_err}
+        zp = rows["predicted_accel_g"] * g / w2
+        if zp.notna().any():
+            j = int(zp.idxmax())
+            band = 0.5 * (rows["predicted_hi_g"].iloc[j] - rows["predicted_lo_g"].iloc[j]) * g / w2.iloc[j]
+            tolerance = AGREE_SIGMAS * math.hypot(z_err, band)
+            row.update(predicted_peak_hz=f[j], predicted_peak_z_m=float(zp.iloc[j]), predicted_peak_z_err_m=band,
+                       peak_z_agree=bool(abs(zp.iloc[j] - z.iloc[k]) <= tolerance), peak_hz_agree=bool(j == k))
+        try:
+            top = response.peak(surface, primary, (f.min(), f.max()), float(u), "base", draws=draws)
+        except ConfigError as err:
+            row["between_note"] = err.reason
+        else:
+            row.update(between_peak_hz=top.frequency_hz, between_peak_hz_err=top.frequency_err_hz,
+                       between_peak_z_m=top.z_m, between_peak_z_err_m=top.z_err_m, between_note="")
+        out.append(row)
+    return pd.DataFrame(out)

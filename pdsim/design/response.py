@@ -73,6 +73,24 @@ def _crossings(accel_g: np.ndarray, predicted_g: np.ndarray):
     return out
 
 
+def _predicted_g(surface, primary: Primary, w: float, accel_g, f: float, m_over_mp, eta_ratio, level: float,
+                 excitation: str):
+    """The A_gamma/g the surfaces' (m, eta) at ``accel_g`` make the primary move with: the harmonic
+    balance's map, whose fixed points are the response."""
+    load = _load(surface, accel_g, f, m_over_mp, eta_ratio)
+    return w**2 * np.abs(amplitude(primary, w, load, level, excitation)) / primary.gravity_m_s2
+
+
+def _searched(surface, f: float) -> np.ndarray:
+    """The A_gamma/g searched for fixed points at ``f``: the grid's part inside the sampled region."""
+    grid = np.geomspace(surface.accel_g.min(), surface.accel_g.max(), GRID)
+    inside = surface.inside(grid, np.full(GRID, f))
+    if inside.sum() < 2:
+        raise ConfigError("band", f"{f:.4g} Hz is outside the frequencies the surface sampled "
+                          f"({surface.frequency_hz.min():.4g}-{surface.frequency_hz.max():.4g} Hz)")
+    return grid[inside]
+
+
 def predict(surface, primary: Primary, frequencies_hz, level: float, excitation: str = "base",
             draws: int = DRAWS, seed: int = 0):
     """The predicted response at each frequency: a table (pandas) of every fixed point, with the
@@ -91,23 +109,15 @@ def predict(surface, primary: Primary, frequencies_hz, level: float, excitation:
         none = abs(amplitude(primary, w, 0.0, level, excitation))
         rigid = abs(amplitude(primary, w, mp, level, excitation))
         base = {"frequency_hz": f, "undamped_z_m": none, "rigid_z_m": rigid}
-        grid = np.geomspace(surface.accel_g.min(), surface.accel_g.max(), GRID)
-        inside = surface.inside(grid, np.full(GRID, f))
-        if inside.sum() < 2:
-            raise ConfigError("band", f"{f:.4g} Hz is outside the frequencies the surface sampled "
-                              f"({surface.frequency_hz.min():.4g}-{surface.frequency_hz.max():.4g} Hz)")
-        a = grid[inside]
+        a = _searched(surface, f)
         freq = np.full(len(a), f)
         m_mean = surface.predict("m_over_mp", a, freq, std=False, check=False)
         e_mean = surface.predict("eta_over_mass_ratio", a, freq, std=False, check=False)
-        predicted = w**2 * np.abs(amplitude(primary, w, _load(surface, a, f, m_mean, e_mean), level, excitation)) / g
-        roots = _crossings(a, predicted)
+        roots = _crossings(a, _predicted_g(surface, primary, w, a, f, m_mean, e_mean, level, excitation))
         m_draws = surface.sample("m_over_mp", a, freq, draws, seed)
         e_draws = surface.sample("eta_over_mass_ratio", a, freq, draws, seed + 1)
-        drawn = []
-        for m_d, e_d in zip(m_draws, e_draws):
-            p = w**2 * np.abs(amplitude(primary, w, _load(surface, a, f, m_d, e_d), level, excitation)) / g
-            drawn.append([r for r, _ in _crossings(a, p)])
+        drawn = [[r for r, _ in _crossings(a, _predicted_g(surface, primary, w, a, f, m_d, e_d, level, excitation))]
+                 for m_d, e_d in zip(m_draws, e_draws)]
         if not roots:
             rows.append({**base, "branch": 0, "accel_g": math.nan, "z_m": math.nan, "phase_rad": math.nan,
                          "accel_lo_g": math.nan, "accel_hi_g": math.nan, "stable": False,
@@ -124,3 +134,114 @@ def predict(surface, primary: Primary, frequencies_hz, level: float, excitation:
                          "phase_rad": float(np.angle(z)), "accel_lo_g": float(lo), "accel_hi_g": float(hi),
                          "stable": stable, "m_over_mp": m_r, "eta_over_mass_ratio": e_r, "note": ""})
     return pd.DataFrame(rows)
+
+
+PEAK_POINTS = 81
+"""Frequencies across a band searched for its peak."""
+PEAK_WINDOW = 4
+"""Grid steps either side of the mean peak over which the surfaces are drawn jointly for its error."""
+DRAW_GRID = 60
+"""A_gamma/g values a frequency's fixed points are searched on in each joint draw."""
+
+
+@dataclass(frozen=True)
+class Peak:
+    """The highest stable response in a band: its frequency (Hz), amplitude Z (m) and A_gamma/g, the
+    first two with their errors (half the 16-84 % spread over joint draws of the surfaces: the draws'
+    peaks have a long upper tail where a draw moves a jump, which a standard deviation would follow);
+    and the primary alone's peak in the band."""
+
+    frequency_hz: float
+    frequency_err_hz: float
+    z_m: float
+    z_err_m: float
+    accel_g: float
+    alone_z_m: float
+    alone_frequency_hz: float
+
+    @property
+    def reduction(self) -> float:
+        """1 - Z/Z_alone: the share of the primary alone's peak the damper takes off."""
+        return 1.0 - self.z_m / self.alone_z_m
+
+
+def _top(surface, primary, grids: dict, level, excitation, draw=None):
+    """(f, A_gamma/g, Z) of the highest stable fixed point over the frequencies of ``grids`` (f -> the
+    A_gamma/g searched there) under the mean surfaces, or under ``draw`` (f -> (m/m_p, eta ratio) on
+    that grid); (f, None, None) at the first frequency that has none."""
+    best = None
+    for f, a in grids.items():
+        w = 2.0 * math.pi * f
+        if draw is None:
+            freq = np.full(len(a), f)
+            m = surface.predict("m_over_mp", a, freq, std=False, check=False)
+            e = surface.predict("eta_over_mass_ratio", a, freq, std=False, check=False)
+        else:
+            m, e = draw[f]
+        roots = [r for r, stable in _crossings(a, _predicted_g(surface, primary, w, a, f, m, e, level, excitation))
+                 if stable]
+        if not roots:
+            return f, None, None
+        z = max(roots) * primary.gravity_m_s2 / w**2
+        if best is None or z > best[2]:
+            best = (f, max(roots), z)
+    return best
+
+
+def _side(surface, primary, f: float, level: float, excitation: str) -> str:
+    """Where the response at ``f`` lies when no fixed point is inside the surface: below or above it."""
+    a = _searched(surface, f)
+    freq = np.full(len(a), f)
+    m = surface.predict("m_over_mp", a, freq, std=False, check=False)
+    e = surface.predict("eta_over_mass_ratio", a, freq, std=False, check=False)
+    h = _predicted_g(surface, primary, 2.0 * math.pi * f, a, f, m, e, level, excitation) - a
+    if (h < 0).all():
+        return "below"
+    return "above" if (h > 0).all() else "at an unstable crossing of"
+
+
+def peak(surface, primary: Primary, band_hz, level: float, excitation: str = "base", points: int = PEAK_POINTS,
+         draws: int = DRAWS, seed: int = 0) -> Peak:
+    """The response's peak in ``band_hz`` = (low, high): the highest stable fixed point over ``points``
+    frequencies (the top of the upper branch where the response jumps). Its error is the spread of the
+    same peak over ``draws`` joint draws of both surfaces on the frequencies near it, so that a draw is
+    one consistent surface, not a new one at each frequency. A ConfigError naming ``band`` if the band,
+    or the response anywhere in it, lies outside the sampled region."""
+    lo, hi = map(float, band_hz)
+    if not 0 < lo < hi:
+        raise ConfigError("band", f"needs 0 < low < high, got {band_hz!r}")
+    if not level > 0:
+        raise ConfigError("level", f"must be positive, got {level!r}")
+    frequencies = np.linspace(lo, hi, points)
+    mean = _top(surface, primary, {f: _searched(surface, f) for f in frequencies}, level, excitation)
+    if mean[1] is None:
+        raise ConfigError("band", f"at {mean[0]:.4g} Hz the response has no stable fixed point inside the sampled "
+                          f"accelerations (A_gamma/g {surface.accel_g.min():.3g}-{surface.accel_g.max():.3g}): it "
+                          f"lies {_side(surface, primary, mean[0], level, excitation)} the surface")
+    f_peak, a_peak, z_peak = mean
+    k = int(np.argmin(np.abs(frequencies - f_peak)))
+    near = frequencies[max(0, k - PEAK_WINDOW): k + PEAK_WINDOW + 1]
+    # a coarser search for the draws: the joint draw's cost grows as the cube of its points
+    grids = {f: a[:: max(1, len(a) // DRAW_GRID)] for f, a in ((f, _searched(surface, f)) for f in near)}
+    a_all = np.concatenate([grids[f] for f in near])
+    f_all = np.concatenate([np.full(len(grids[f]), f) for f in near])
+    m_draws = surface.sample("m_over_mp", a_all, f_all, draws, seed)
+    e_draws = surface.sample("eta_over_mass_ratio", a_all, f_all, draws, seed + 1)
+    bounds = np.cumsum([0] + [len(grids[f]) for f in near])
+    tops = []
+    for m_d, e_d in zip(m_draws, e_draws):
+        draw = {f: (m_d[bounds[i]:bounds[i + 1]], e_d[bounds[i]:bounds[i + 1]]) for i, f in enumerate(near)}
+        top = _top(surface, primary, grids, level, excitation, draw)
+        if top[1] is not None:
+            tops.append((top[0], top[2]))
+    if len(tops) > 2:
+        lo_q, hi_q = np.percentile(np.array(tops), [16, 84], axis=0)
+        f_err, z_err = 0.5 * (hi_q - lo_q)
+    else:
+        f_err = z_err = math.nan
+    # the peak's frequency is known to the search's step at best
+    f_err = max(f_err, (hi - lo) / (points - 1) / math.sqrt(12.0))
+    fine = np.linspace(lo, hi, 20 * points)
+    alone = np.abs(amplitude(primary, 2.0 * math.pi * fine, 0.0, level, excitation))
+    return Peak(float(f_peak), float(f_err), float(z_peak), float(z_err), float(a_peak), float(alone.max()),
+                float(fine[int(alone.argmax())]))
