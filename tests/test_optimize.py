@@ -117,3 +117,98 @@ def test_the_design_guides_design_file_reads():
     plan = optimize.read(root / "campaigns" / "designs" / "glass_fill_radius.toml")
     assert plan.trials == 8 and set(plan.space) == {"particles", "material.radius_m"}
     assert plan.output == root / "runs" / "optimize" / "glass_fill_radius"
+
+
+RESPONSE = """description = "tiny response"
+output = "tiny.opt"
+trials = {trials}
+seeds = 2
+
+[base]
+confinement = "q1d"
+engine = "native"
+periods = 4
+transient = 1
+blocks = 2
+samples_per_period = 50
+settle_s = 0.002
+
+[base.primary]
+mass_kg = 0.05
+stiffness_N_m = 50532
+damping_N_s_m = 2.0
+
+[space]
+particles = [5, 15]
+
+[objective]
+name = "peak_reduction_per_mass_ratio"
+band_hz = {band}
+base_amplitude_m = {level}
+
+[objective.surface]
+accel_g = {accels}
+frequency_hz = [150, 160, 170]
+"""
+"""A primary of f_0 = 160 Hz carrying a few spheres, excited so that its response spans about 1-6 g."""
+
+
+def response_design(tmp_path, trials=2, band="[152, 168]", level="2.7e-6", accels="[0.5, 2, 8]") -> Path:
+    path = tmp_path / "response.toml"
+    path.write_text(RESPONSE.format(trials=trials, band=band, level=level, accels=accels))
+    return path
+
+
+def test_a_response_objective_fits_each_designs_surfaces_and_finds_its_peak(tmp_path, capsys):
+    path = response_design(tmp_path)
+    assert main(["-q", "design", "optimize", str(path), "--workers", "1"]) == 0
+    out = tmp_path / "tiny.opt"
+    table = pd.read_csv(out / "designs.csv")
+    assert len(table) == 2 and table["note"].isna().all()
+    # each design's 3 x 3 grid with its seeds, and its surfaces beside its campaign file
+    assert len(runs_in(out)) == 2 * 18 and len(list((out / "trials").glob("*.surface.json"))) == 2
+    alone = 2.7e-6 / (2 * 0.02)  # the primary alone at resonance: U / (2 zeta), zeta = C / (2 sqrt(K M))
+    assert table["alone_peak_z_m"].to_numpy() == pytest.approx(alone, rel=0.01)
+    assert (table["peak_z_m"] < table["alone_peak_z_m"]).all() and (table["peak_z_err_m"] > 0).all()
+    assert ((table["peak_hz"] > 150) & (table["peak_hz"] < 160)).all()  # the grains' mass lowers the resonance
+    ratio = table["mp_kg"] / 0.05
+    reduction = 1 - table["peak_z_m"] / table["alone_peak_z_m"]
+    assert table["peak_reduction_per_mass_ratio"].to_numpy() == pytest.approx((reduction / ratio).to_numpy())
+    assert "best of 2 designs" in capsys.readouterr().err
+
+
+def test_a_design_whose_response_leaves_its_surface_is_left_out_and_spends_the_budget(tmp_path, capsys):
+    # the response's peak (about 5 g) lies above a grid that stops at 3 g
+    path = response_design(tmp_path, trials=1, accels="[0.5, 1.5, 3]")
+    assert main(["-q", "design", "optimize", str(path), "--workers", "1"]) == 4
+    table = pd.read_csv(tmp_path / "tiny.opt" / "designs.csv")
+    assert len(table) == 1 and table["peak_reduction_per_mass_ratio"].isna().all()
+    assert "above the surface" in table["note"].iloc[0] and "objective.surface.accel_g" in table["note"].iloc[0]
+    assert "no design finished" in capsys.readouterr().err
+
+
+@pytest.mark.parametrize("changes, key, words", [
+    ({"band": "[140, 168]"}, "objective.band_hz", "outside the frequencies"),
+    ({"band": "[160, 150]"}, "objective.band_hz", "low < high"),
+    ({"level": "1e-4"}, "objective.base_amplitude_m", "outside the surface"),
+    ({"level": "1e-9"}, "objective.base_amplitude_m", "below"),
+    ({"level": "-1"}, "objective.base_amplitude_m", "positive"),
+    ({"accels": "[2]"}, "objective.surface.accel_g", "at least two"),
+])
+def test_a_response_objective_outside_its_surface_is_refused_before_a_run(tmp_path, capsys, changes, key, words):
+    path = response_design(tmp_path, **changes)
+    assert main(["design", "optimize", str(path)]) == 2
+    err = capsys.readouterr().err
+    assert key in err and words in err and "Traceback" not in err
+    assert not (tmp_path / "tiny.opt").exists()
+
+
+def test_an_objectives_keys_are_checked_for_its_kind(tmp_path, capsys):
+    path = response_design(tmp_path)
+    path.write_text(path.read_text().replace("[objective.surface]\n", "[objective.grid]\n"))
+    assert main(["design", "optimize", str(path)]) == 2
+    assert "objective.grid" in capsys.readouterr().err
+    path = design(tmp_path)
+    path.write_text(path.read_text().replace("accel_g = 3\n", "accel_g = 3\nband_hz = [100, 200]\n"))
+    assert main(["design", "optimize", str(path)]) == 2
+    assert "objective.band_hz" in capsys.readouterr().err

@@ -68,11 +68,7 @@ def command_fit(args: argparse.Namespace) -> int:
     if not args.campaign.is_file():
         raise ConfigError("campaign", f"no campaign file {str(args.campaign)!r}")
     campaign = Campaign.from_file(args.campaign)
-    table = campaign.table(pooled=True)
-    base = campaign.points[0].config
-    damper = {"campaign": str(args.campaign), "mp_kg": base.particles_mass_kg,
-              "primary": base.primary.model_dump(), "config": base.to_dict()}
-    surface = surrogate.fit(table, damper)
+    surface = surrogate.of_campaign(campaign)
     out = args.out or campaign.output_dir / "surface.json"
     surface.save(out)
     say(f"surfaces of m/m_p and eta/(m_p/M) from {len(surface.accel_g)} points "
@@ -96,7 +92,7 @@ def command_predict(args: argparse.Namespace) -> int:
         raise ConfigError("--from/--to", f"need 0 < from < to, got {args.f_from!r} and {args.f_to!r}")
     if args.points < 2:
         raise ConfigError("--points", f"must be at least 2, got {args.points}")
-    default = _primary_of(surface)
+    default = response.primary_of(surface)
     structure = response.Primary(args.mass or default.mass_kg, args.stiffness or default.stiffness_N_m,
                                  default.damping_N_s_m if args.damping is None else args.damping,
                                  default.gravity_m_s2)
@@ -120,13 +116,6 @@ def command_predict(args: argparse.Namespace) -> int:
     return 0
 
 
-def _primary_of(surface):
-    from pdsim.design import response
-
-    p = surface.damper["primary"]
-    return response.Primary(p["mass_kg"], p["stiffness_N_m"], p["damping_N_s_m"], p.get("gravity_m_s2", 9.81))
-
-
 def command_check(args: argparse.Namespace) -> int:
     import numpy as np
 
@@ -142,7 +131,7 @@ def command_check(args: argparse.Namespace) -> int:
     measured = check.direct(campaign)
     if not len(measured) or "amplitude_m" not in measured.columns or measured["amplitude_m"].isna().all():
         raise ConfigError("campaign", "has no finished points driven at a base amplitude (amplitude_m)")
-    primary = _primary_of(surface)
+    primary = response.primary_of(surface)
     table = check.compare(surface, primary, measured)
     args.out.mkdir(parents=True, exist_ok=True)
     atomic_write_text(args.out / "check.csv", table.to_csv(index=False))
@@ -194,14 +183,17 @@ def command_optimize(args: argparse.Namespace) -> int:
         raise ConfigError("--workers", f"must be at least 1, got {args.workers}")
     plan = optimize.read(args.file)
     table = optimize.run(plan, workers=args.workers, say=say)
-    if not len(table):
-        say("no design finished")
+    if not table[plan.objective].notna().any():
+        if len(table):
+            atomic_write_text(plan.output / "designs.csv", table.to_csv(index=False))
+        say("no design finished with an objective" + (f"; see {plan.output / 'designs.csv'}" if len(table) else ""))
         return 4
     atomic_write_text(plan.output / "designs.csv", table.to_csv(index=False))
     top, close = optimize.best(table, plan.objective)
     figure.draw_tradeoff(table, plan.objective, top, plan.output / "tradeoff.png")
     params = {k: optimize.plain(top[k], plan.space[k]) for k in plan.space}
-    say(f"best of {len(table)} designs: {params}: {plan.objective} = {top[plan.objective]:.4g} ± "
+    left = int(table[plan.objective].isna().sum())
+    say(f"best of {len(table)} designs{f' ({left} left out)' if left else ''}: {params}: {plan.objective} = {top[plan.objective]:.4g} ± "
         f"{top[plan.objective + '_err']:.2g} (m_p {top['mp_kg'] * 1e3:.4g} g); {len(close)} within two combined "
         f"errors of it -> {plan.output / 'designs.csv'}, {plan.output / 'tradeoff.png'}")
     return 0

@@ -20,6 +20,24 @@ The design file::
     frequency_hz = 100
     accel_g = 4
 
+or, for the structure's response over an operating envelope::
+
+    [objective]
+    name = "peak_reduction_per_mass_ratio"   # or peak_reduction
+    band_hz = [26, 38]            # the frequency band the structure is excited in
+    base_amplitude_m = 5e-5       # its excitation: base amplitude U, or force_N (F_0 on the mass)
+    [objective.surface]           # each design's surfaces are fitted to its runs over this grid
+    accel_g = [0.5, 1, 2, 4, 8]
+    frequency_hz = [26, 31, 38]
+
+A response objective fits each design's surfaces of m and eta (:mod:`pdsim.design.surrogate`) to its
+runs over the grid, with the seeds, and finds the resonance peak in the band by harmonic balance
+(:func:`pdsim.design.response.peak`): the reduction is 1 - Z_peak / Z_peak of the primary alone, with
+the peak's error from the surfaces' posterior. The band must lie inside the grid's frequencies (a
+surface does not extrapolate), and the excitation must keep the band's edges, where the grains hardly
+change the response, inside the grid's accelerations; a design whose response still leaves its
+surface is reported and left out.
+
 The proposals come from optuna's tree-structured Parzen estimator, seeded: optuna is the field's
 well-kept library for sequential optimisation, keeps its study in a SQLite file (so a killed optimiser
 resumes where it stopped), and its sampler takes the noisy seed-mean of each design as it is; the
@@ -42,8 +60,26 @@ OBJECTIVES = {
     "eta": "the loss factor eta",
     "eta_per_mass_ratio": "eta/(m_p/M), the loss per added mass ratio",
     "eta_per_kg": "eta/m_p, the loss per kilogram of grains",
+    "peak_reduction": "1 - Z_peak/Z_peak alone, the share of the structure's resonance peak taken off",
+    "peak_reduction_per_mass_ratio": "the peak reduction per added mass ratio m_p/M",
 }
+RESPONSE_OBJECTIVES = ("peak_reduction", "peak_reduction_per_mass_ratio")
 KEYS = ("description", "output", "trials", "seeds", "base", "space", "objective")
+EDGE_MARGIN = 1.25
+"""How far (a factor) the band's edges may move outside the grid's accelerations before a design file is
+refused: the grains change the response there a little, not by this much."""
+
+
+@dataclass(frozen=True)
+class Envelope:
+    """A response objective's operating envelope and each design's surface grid."""
+
+    band_hz: tuple[float, float]
+    excitation: str
+    """base (``level`` the base amplitude U, m) or force (``level`` F_0, N)."""
+    level: float
+    accel_g: tuple[float, ...]
+    frequency_hz: tuple[float, ...]
 
 
 @dataclass(frozen=True)
@@ -58,7 +94,14 @@ class Plan:
     space: dict
     objective: str
     frequency_hz: float
+    """The operating point of a point objective (for a response objective: the grid's first)."""
     accel_g: float
+    envelope: Envelope | None = None
+
+    @property
+    def runs_per_design(self) -> int:
+        grid = len(self.envelope.accel_g) * len(self.envelope.frequency_hz) if self.envelope else 1
+        return grid * self.seeds
 
 
 def read(path: Path) -> Plan:
@@ -101,19 +144,96 @@ def read(path: Path) -> Plan:
                               f"got {spec!r}")
     objective = data.get("objective")
     if not isinstance(objective, dict):
-        raise ConfigError("objective", "is missing: give its name, frequency_hz and accel_g")
+        raise ConfigError("objective", "is missing: give its name, and its operating point or envelope")
     name = objective.get("name")
     if name not in OBJECTIVES:
         raise ConfigError("objective.name", f"unknown {name!r}; choose one of {', '.join(OBJECTIVES)}")
-    for key in ("frequency_hz", "accel_g"):
-        value = objective.get(key)
-        if not isinstance(value, (int, float)) or isinstance(value, bool) or not value > 0:
-            raise ConfigError(f"objective.{key}", f"the operating point needs a positive {key}, got {value!r}")
     output = data.get("output", f"{Path(path).stem}.opt")
-    plan = Plan(Path(path).resolve(), (Path(path).resolve().parent / output).resolve(), trials, seeds, base, space,
-                name, float(objective["frequency_hz"]), float(objective["accel_g"]))
-    config_of(plan, {n: _low(s) for n, s in space.items()}, 1)  # the base with the space's corner is a damper
+    where = (Path(path).resolve(), (Path(path).resolve().parent / output).resolve(), trials, seeds, base, space, name)
+    if name in RESPONSE_OBJECTIVES:
+        envelope = _envelope(objective)
+        plan = Plan(*where, envelope.frequency_hz[0], envelope.accel_g[0], envelope)
+    else:
+        _known(objective, ("name", "frequency_hz", "accel_g"))
+        for key in ("frequency_hz", "accel_g"):
+            _positive(objective.get(key), f"objective.{key}")
+        plan = Plan(*where, float(objective["frequency_hz"]), float(objective["accel_g"]))
+    corner = config_of(plan, {n: _low(s) for n, s in space.items()}, 1)  # the base with the space's corner is a damper
+    if plan.envelope is not None:
+        _edges_inside(plan.envelope, corner)
     return plan
+
+
+def _known(table: dict, keys: tuple[str, ...]) -> None:
+    unknown = sorted(set(table) - set(keys))
+    if unknown:
+        raise ConfigError(f"objective.{unknown[0]}", f"is not a key of a {table.get('name')} objective; known: "
+                          f"{', '.join(keys)}")
+
+
+def _positive(value, key: str) -> float:
+    if not isinstance(value, (int, float)) or isinstance(value, bool) or not value > 0:
+        raise ConfigError(key, f"must be a positive number, got {value!r}")
+    return float(value)
+
+
+def _envelope(objective: dict) -> Envelope:
+    """A response objective's envelope, checked; the band inside the grid's frequencies."""
+    _known(objective, ("name", "band_hz", "base_amplitude_m", "force_N", "surface"))
+    band = objective.get("band_hz")
+    if not (isinstance(band, list) and len(band) == 2 and all(isinstance(v, (int, float)) for v in band)
+            and 0 < band[0] < band[1]):
+        raise ConfigError("objective.band_hz", f"must be [low, high] with 0 < low < high, got {band!r}")
+    given = [k for k in ("base_amplitude_m", "force_N") if k in objective]
+    if len(given) != 1:
+        raise ConfigError("objective.base_amplitude_m", "give the excitation: base_amplitude_m or force_N, one of them")
+    level = _positive(objective[given[0]], f"objective.{given[0]}")
+    grid = objective.get("surface")
+    if not isinstance(grid, dict):
+        raise ConfigError("objective.surface", "is missing: the accel_g and frequency_hz each design's surfaces are "
+                          "fitted over")
+    unknown = sorted(set(grid) - {"accel_g", "frequency_hz"})
+    if unknown:
+        raise ConfigError(f"objective.surface.{unknown[0]}", "is not a key; known: accel_g, frequency_hz")
+    axes = {}
+    for key in ("accel_g", "frequency_hz"):
+        values = grid.get(key)
+        if not (isinstance(values, list) and len(values) >= 2):
+            raise ConfigError(f"objective.surface.{key}", f"must list at least two values, got {values!r}")
+        axes[key] = tuple(sorted(_positive(v, f"objective.surface.{key}") for v in values))
+    from pdsim.design.surrogate import MIN_POINTS
+
+    if len(axes["accel_g"]) * len(axes["frequency_hz"]) < MIN_POINTS:
+        raise ConfigError("objective.surface", f"has {len(axes['accel_g']) * len(axes['frequency_hz'])} points; a "
+                          f"surface needs at least {MIN_POINTS}")
+    f_lo, f_hi = axes["frequency_hz"][0], axes["frequency_hz"][-1]
+    if band[0] < f_lo or band[1] > f_hi:
+        raise ConfigError("objective.band_hz", f"{band[0]:g}-{band[1]:g} Hz is outside the frequencies each design's "
+                          f"surface samples ({f_lo:g}-{f_hi:g} Hz, objective.surface.frequency_hz): a surface does not "
+                          "extrapolate")
+    return Envelope((float(band[0]), float(band[1])), "base" if given[0] == "base_amplitude_m" else "force", level,
+                    axes["accel_g"], axes["frequency_hz"])
+
+
+def _edges_inside(envelope: Envelope, config) -> None:
+    """Refuse an excitation that puts the band's edges outside the grid's accelerations, for the structure
+    alone and with the grains as a rigid mass alike: there, off the resonance, the grains cannot bring
+    the response back inside."""
+    from pdsim.design import response
+
+    p = config.primary
+    primary = response.Primary(p.mass_kg, p.stiffness_N_m, p.damping_N_s_m, p.gravity_m_s2)
+    lo, hi = envelope.accel_g[0], envelope.accel_g[-1]
+    key = "objective.base_amplitude_m" if envelope.excitation == "base" else "objective.force_N"
+    for f in envelope.band_hz:
+        w = 2.0 * math.pi * f
+        a = [w**2 * abs(response.amplitude(primary, w, load, envelope.level, envelope.excitation)) / p.gravity_m_s2
+             for load in (0.0, config.particles_mass_kg)]
+        if max(a) < lo / EDGE_MARGIN or min(a) > hi * EDGE_MARGIN:
+            side = "below" if max(a) < lo else "above"
+            raise ConfigError(key, f"at the band's edge {f:g} Hz the structure moves at about {min(a):.3g}-{max(a):.3g} "
+                              f"g, {side} the accelerations each design's surface samples ({lo:g}-{hi:g} g, "
+                              "objective.surface.accel_g): the envelope lies outside the surface")
 
 
 def _low(spec):
@@ -166,6 +286,9 @@ def _trial_campaign(plan: Plan, number: int, params: dict) -> Path:
     path = folder / f"trial_{number:04d}.toml"
     config = config_of(plan, params, 1).to_dict()
     config.pop("seed", None)
+    if plan.envelope is not None:  # swept below
+        config.pop("accel_g", None)
+        config.pop("frequency_hz", None)
     # one output for every design: a design proposed again finds its runs there
     lines = [f"description = {json.dumps(f'design {number}: {params}')}", 'output = "designs.out"', "", "[base]"]
     tables = []
@@ -177,7 +300,11 @@ def _trial_campaign(plan: Plan, number: int, params: dict) -> Path:
     for key, table in tables:
         lines.append(f"\n[base.{key}]")
         lines += [f"{k} = {_toml(v)}" for k, v in table.items() if v is not None and not isinstance(v, dict)]
-    lines += ["", "[sweep]", f"seeds = {plan.seeds}", ""]
+    lines += ["", "[sweep]"]
+    if plan.envelope is not None:  # a response objective's design is run over its surface's grid
+        lines += [f"accel_g = {_toml(list(plan.envelope.accel_g))}",
+                  f"frequency_hz = {_toml(list(plan.envelope.frequency_hz))}"]
+    lines += [f"seeds = {plan.seeds}", ""]
     text = "\n".join(lines)
     if not path.exists() or path.read_text() != text:
         from pdsim.rundir.layout import atomic_write_text
@@ -204,8 +331,11 @@ def evaluate(plan: Plan, number: int, params: dict, workers: int | None):
     """Run (or reuse) one design's seeds; (objective mean, its error, m_p, the pooled row)."""
     from pdsim.campaign.api import Campaign
 
-    campaign = Campaign.from_file(_trial_campaign(plan, number, params))
+    path = _trial_campaign(plan, number, params)
+    campaign = Campaign.from_file(path)
     campaign.run(workers=workers)
+    if plan.envelope is not None:
+        return _response_objective(plan, campaign, path.with_suffix(".surface.json"))
     row = campaign.table(pooled=True).iloc[0]
     value = float(row.get("eta_over_mass_ratio", math.nan))
     if row.get("status") != "complete" or not math.isfinite(value):
@@ -218,8 +348,32 @@ def evaluate(plan: Plan, number: int, params: dict, workers: int | None):
     return objective_of(plan.objective, eta, mp, ratio), objective_of(plan.objective, eta_err, mp, ratio), mp, row
 
 
+def _response_objective(plan: Plan, campaign, surface_path: Path):
+    """A design's response objective from its finished runs: its surfaces (saved beside its campaign
+    file), the peak in the band, the reduction and its error; NaNs and the reason if the surfaces cannot
+    be fitted or the response leaves them."""
+    from pdsim.design import response, surrogate
+
+    config = campaign.points[0].config
+    mp = config.particles_mass_kg
+    ratio = mp / config.primary.mass_kg
+    try:
+        surface = surrogate.of_campaign(campaign)
+        surface.save(surface_path)
+        top = response.peak(surface, response.primary_of(surface), plan.envelope.band_hz, plan.envelope.level,
+                            plan.envelope.excitation)
+    except ConfigError as err:
+        hint = " (widen objective.surface.accel_g, or narrow objective.band_hz)" if err.parameter == "band" else ""
+        return math.nan, math.nan, mp, {"reason": f"{err.parameter}: {err.reason}{hint}"}
+    scale = 1.0 / ratio if plan.objective == "peak_reduction_per_mass_ratio" else 1.0
+    details = {"peak_hz": top.frequency_hz, "peak_hz_err": top.frequency_err_hz, "peak_z_m": top.z_m,
+               "peak_z_err_m": top.z_err_m, "alone_peak_z_m": top.alone_z_m}
+    return top.reduction * scale, top.z_err_m / top.alone_z_m * scale, mp, details
+
+
 def run(plan: Plan, workers: int | None = None, say=print):
-    """Optimise to the budget, resuming the study in the output; returns the table of every design."""
+    """Optimise to the budget, resuming the study in the output; returns the table of every design tried
+    (a design left out has no objective and says why in ``note``)."""
     import optuna
     import pandas as pd
 
@@ -228,40 +382,54 @@ def run(plan: Plan, workers: int | None = None, say=print):
     storage = f"sqlite:///{plan.output / 'study.db'}"
     study = optuna.create_study(study_name="pdsim", storage=storage, direction="maximize", load_if_exists=True,
                                 sampler=optuna.samplers.TPESampler(seed=1, n_startup_trials=min(5, plan.trials)))
-    complete = optuna.trial.TrialState.COMPLETE
+    complete, fail = optuna.trial.TrialState.COMPLETE, optuna.trial.TrialState.FAIL
 
-    def designs():
-        return [t for t in study.trials if t.state == complete and not t.user_attrs.get("repeat")]
+    def spent():
+        # every design whose runs were spent, found good or left out; not a repeat, nor a killed one
+        return [t for t in study.trials if not t.user_attrs.get("repeat")
+                and (t.user_attrs.get("spent") or t.state == complete)]
 
     # a trial a kill interrupted is evaluated again with its own parameters: its finished runs are reused
     for stale in [t for t in study.trials if t.state == optuna.trial.TrialState.RUNNING]:
-        study.tell(stale.number, state=optuna.trial.TrialState.FAIL)
+        study.tell(stale.number, state=fail)
         study.enqueue_trial(stale.params, skip_if_exists=False)
     asked = 0
-    while len(designs()) < plan.trials and asked < 4 * plan.trials:
+    while len(spent()) < plan.trials and asked < 4 * plan.trials:
         asked += 1
         trial = study.ask()
         params = _suggest(trial, plan.space)
-        seen = next((t for t in designs() if t.params == params), None)
+        seen = next((t for t in spent() if t.params == params), None)
         if seen is not None:
-            # the same design again: its seeds would give the same numbers; it does not spend the budget
+            # the same design again: its seeds would give the same answer; it does not spend the budget
             trial.set_user_attr("repeat", True)
-            for key in ("error", "mp_kg"):
-                trial.set_user_attr(key, seen.user_attrs[key])
-            study.tell(trial, seen.value)
+            if seen.state == complete:
+                for key in ("error", "mp_kg"):
+                    trial.set_user_attr(key, seen.user_attrs[key])
+                study.tell(trial, seen.value)
+            else:
+                study.tell(trial, state=fail)
             continue
-        say(f"design {len(designs()) + 1} of {plan.trials}: {params}")
-        value, err, mp, _ = evaluate(plan, trial.number, params, workers)
+        say(f"design {len(spent()) + 1} of {plan.trials} ({plan.runs_per_design} runs): {params}")
+        value, err, mp, details = evaluate(plan, trial.number, params, workers)
+        trial.set_user_attr("spent", True)
+        trial.set_user_attr("mp_kg", mp)
         if not math.isfinite(value):
-            study.tell(trial, state=optuna.trial.TrialState.FAIL)
-            say("  no finished valid run; left out")
+            reason = details.get("reason") if isinstance(details, dict) else None
+            trial.set_user_attr("note", reason or "no finished valid run")
+            study.tell(trial, state=fail)
+            say(f"  left out: {reason or 'no finished valid run'}")
             continue
         trial.set_user_attr("error", err)
-        trial.set_user_attr("mp_kg", mp)
+        if isinstance(details, dict):
+            for key, value_ in details.items():
+                trial.set_user_attr(key, value_)
         study.tell(trial, value)
         say(f"  {plan.objective} = {value:.4g} ± {err:.2g}")
-    rows = [{"design": k + 1, **t.params, plan.objective: t.value, f"{plan.objective}_err": t.user_attrs["error"],
-             "mp_kg": t.user_attrs["mp_kg"]} for k, t in enumerate(designs())]
+    extra = ("peak_hz", "peak_hz_err", "peak_z_m", "peak_z_err_m", "alone_peak_z_m") if plan.envelope else ()
+    rows = [{"design": k + 1, **t.params, plan.objective: t.value if t.state == complete else math.nan,
+             f"{plan.objective}_err": t.user_attrs.get("error", math.nan), "mp_kg": t.user_attrs.get("mp_kg", math.nan),
+             **{key: t.user_attrs.get(key, math.nan) for key in extra}, "note": t.user_attrs.get("note", "")}
+            for k, t in enumerate(spent())]
     return pd.DataFrame(rows)
 
 
@@ -275,7 +443,8 @@ def plain(value, spec):
 
 def best(table, objective: str):
     """The best design, and every design within two combined errors of it (those the seeds cannot tell
-    from it)."""
+    from it); designs left out are no candidates."""
+    table = table.dropna(subset=[objective])
     top = table.loc[table[objective].idxmax()]
     err = f"{objective}_err"
     close = table[(top[objective] - table[objective]) <= 2.0 * (top[err] ** 2 + table[err] ** 2) ** 0.5]

@@ -40,6 +40,12 @@ class Primary:
     gravity_m_s2: float = 9.81
 
 
+def primary_of(surface) -> Primary:
+    """The primary a surface was measured on."""
+    p = surface.damper["primary"]
+    return Primary(p["mass_kg"], p["stiffness_N_m"], p["damping_N_s_m"], p.get("gravity_m_s2", 9.81))
+
+
 def damper_mass(m_kg, eta, measured_on_kg: float):
     """The damper's complex mass m_d = (M + m) e^{-i atan eta} - M (M: the primary it was measured on)."""
     return (measured_on_kg + np.asarray(m_kg)) * np.exp(-1j * np.arctan(np.asarray(eta))) - measured_on_kg

@@ -164,6 +164,15 @@ def fit(table, damper: dict) -> Surface:
     return Surface(a, f, values, kernels, damper)
 
 
+def of_campaign(campaign) -> Surface:
+    """The surfaces of a campaign's (:class:`pdsim.campaign.api.Campaign`) finished runs, pooled over
+    their seeds, with what they are of: the campaign, its primary, m_p and the damper's fields."""
+    base = campaign.points[0].config
+    damper = {"campaign": str(campaign.spec.path), "mp_kg": base.particles_mass_kg,
+              "primary": base.primary.model_dump(), "config": base.to_dict()}
+    return fit(campaign.table(pooled=True), damper)
+
+
 def load(path: Path) -> Surface:
     """A saved surface; a ConfigError naming the file if it is not one."""
     try:
