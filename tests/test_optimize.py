@@ -10,11 +10,7 @@ import pytest
 
 from pdsim.cli.main import main
 
-TINY = """description = "tiny"
-output = "tiny.opt"
-trials = {trials}
-seeds = 2
-
+BASE = """
 [base]
 confinement = "q1d"
 engine = "native"
@@ -23,7 +19,14 @@ transient = 1
 blocks = 2
 samples_per_period = 50
 settle_s = 0.002
+"""
+"""A tiny damper: a few spheres, a few periods."""
 
+TINY = """description = "tiny"
+output = "tiny.opt"
+trials = {trials}
+seeds = 2
+""" + BASE + """
 [space]
 particles = [5, 15]
 {space}
@@ -123,16 +126,7 @@ RESPONSE = """description = "tiny response"
 output = "tiny.opt"
 trials = {trials}
 seeds = 2
-
-[base]
-confinement = "q1d"
-engine = "native"
-periods = 4
-transient = 1
-blocks = 2
-samples_per_period = 50
-settle_s = 0.002
-
+""" + BASE + """
 [base.primary]
 mass_kg = 0.05
 stiffness_N_m = 50532
@@ -212,3 +206,12 @@ def test_an_objectives_keys_are_checked_for_its_kind(tmp_path, capsys):
     path.write_text(path.read_text().replace("accel_g = 3\n", "accel_g = 3\nband_hz = [100, 200]\n"))
     assert main(["design", "optimize", str(path)]) == 2
     assert "objective.band_hz" in capsys.readouterr().err
+
+
+def test_the_design_guides_response_design_file_reads():
+    from pdsim.design import optimize
+
+    root = Path(__file__).resolve().parent.parent
+    plan = optimize.read(root / "campaigns" / "designs" / "glass_fill_peak.toml")
+    assert plan.objective == "peak_reduction_per_mass_ratio" and plan.envelope.band_hz == (28.0, 36.0)
+    assert plan.runs_per_design == 24
