@@ -21,6 +21,10 @@ from pathlib import Path
 from pdsim.cli.common import say
 
 
+CHECK_POINTS = 81
+"""Frequencies the check's figure draws the prediction at."""
+
+
 def configure(p: argparse.ArgumentParser) -> None:
     sub = p.add_subparsers(dest="design_command", required=True, metavar="{fit,predict,check,optimize}")
     fit = sub.add_parser("fit", help="the surfaces of m and eta of a campaign's damper", description=(
@@ -135,14 +139,14 @@ def command_check(args: argparse.Namespace) -> int:
     table = check.compare(surface, primary, measured)
     args.out.mkdir(parents=True, exist_ok=True)
     atomic_write_text(args.out / "check.csv", table.to_csv(index=False))
+    tops = check.peaks(surface, primary, table)
+    atomic_write_text(args.out / "peaks.csv", tops.to_csv(index=False))
     lo, hi = surface.frequency_hz.min(), surface.frequency_hz.max()
-    f = np.linspace(max(lo, measured["frequency_hz"].min()), min(hi, measured["frequency_hz"].max()), 40)
+    f = np.linspace(max(lo, measured["frequency_hz"].min()), min(hi, measured["frequency_hz"].max()), CHECK_POINTS)
     curves = {}
     for u in sorted(measured["amplitude_m"].unique()):
         curves[u] = response.predict(surface, primary, f, float(u), "base")
-    figure.draw_check(curves, table, primary, args.out / "check.png")
-    tops = check.peaks(surface, primary, table)
-    atomic_write_text(args.out / "peaks.csv", tops.to_csv(index=False))
+    figure.draw_check(curves, table, primary, args.out / "check.png", tops)
     agree = int(table["agree"].sum())
     say(f"{agree} of {len(table)} points agree within {check.AGREE_SIGMAS:g} combined errors; higher harmonics "
         f"{np.nanmin(table['harmonics_share']):.2g}-{np.nanmax(table['harmonics_share']):.2g} of the fundamental "
