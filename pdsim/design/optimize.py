@@ -327,7 +327,7 @@ def _toml(value) -> str:
     return json.dumps(value)
 
 
-def evaluate(plan: Plan, number: int, params: dict, workers: int | None):
+def evaluate(plan: Plan, number: int, params: dict, workers: int | None, say=print):
     """Run (or reuse) one design's seeds; (objective mean, its error, m_p, the pooled row)."""
     from pdsim.campaign.api import Campaign
 
@@ -335,6 +335,7 @@ def evaluate(plan: Plan, number: int, params: dict, workers: int | None):
     campaign = Campaign.from_file(path)
     campaign.run(workers=workers)
     if plan.envelope is not None:
+        say("  fitting its surfaces and finding its peak in the band")
         return _response_objective(plan, campaign, path.with_suffix(".surface.json"))
     row = campaign.table(pooled=True).iloc[0]
     value = float(row.get("eta_over_mass_ratio", math.nan))
@@ -410,7 +411,7 @@ def run(plan: Plan, workers: int | None = None, say=print):
                 study.tell(trial, state=fail)
             continue
         say(f"design {len(spent()) + 1} of {plan.trials} ({plan.runs_per_design} runs): {params}")
-        value, err, mp, details = evaluate(plan, trial.number, params, workers)
+        value, err, mp, details = evaluate(plan, trial.number, params, workers, say)
         trial.set_user_attr("spent", True)
         trial.set_user_attr("mp_kg", mp)
         if not math.isfinite(value):
