@@ -203,3 +203,17 @@ def test_the_measured_and_predicted_peaks_are_compared_as_their_own_quantities()
     f_true, z_true = closed_peak(primary, m_d, 5e-5, 28.0, 34.0)
     assert good["between_peak_z_m"] == pytest.approx(z_true, rel=3e-3)
     assert bad["measured_peak_hz"] == 30.0 and not bad["peak_hz_agree"]
+
+
+def test_no_peak_verdict_is_claimed_where_the_measured_peak_has_no_prediction():
+    from pdsim.design.check import peaks
+
+    surface = surrogate.fit(table(lambda a, f: 0.4, lambda a, f: 0.5), damper())
+    compared = pd.DataFrame({"amplitude_m": 5e-5, "frequency_hz": [30.0, 31.0, 32.0],
+                             "measured_accel_g": [3.0, 9.0, 4.0], "measured_accel_g_err": 0.01,
+                             "predicted_accel_g": [3.0, math.nan, 4.0], "predicted_lo_g": [2.9, math.nan, 3.9],
+                             "predicted_hi_g": [3.1, math.nan, 4.1],
+                             "note": ["", "no fixed point in the sampled accelerations", ""]})
+    row = peaks(surface, response.Primary(**PRIMARY), compared, draws=4).iloc[0]
+    assert row["measured_peak_hz"] == 31.0 and "no fixed point" in row["peak_note"]
+    assert "peak_z_agree" not in row or not isinstance(row["peak_z_agree"], bool)

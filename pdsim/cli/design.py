@@ -167,6 +167,8 @@ def _peak_line(top) -> str:
         verdict = "agree" if top["peak_z_agree"] and top["peak_hz_agree"] else "disagree"
         line += (f", predicted {top['predicted_peak_z_m'] * 1e3:.4g} ± {top['predicted_peak_z_err_m'] * 1e3:.2g} mm "
                  f"at {top['predicted_peak_hz']:.4g} Hz ({verdict})")
+    elif isinstance(top.get("peak_note"), str) and top["peak_note"]:
+        line += f"; {top['peak_note']}"
     if math.isfinite(top.get("between_peak_z_m", math.nan)):
         line += (f"; between the sampled frequencies the prediction peaks at {top['between_peak_z_m'] * 1e3:.4g} ± "
                  f"{top['between_peak_z_err_m'] * 1e3:.2g} mm, {top['between_peak_hz']:.4g} ± "

@@ -113,12 +113,18 @@ def peaks(surface, primary, compared, draws: int = 48):
         row = {"amplitude_m": float(u), "measured_peak_hz": f[k], "measured_peak_resolution_hz": resolution,
                "measured_peak_z_m": float(z.iloc[k]), "measured_peak_z_err_m": z_err}
         zp = rows["predicted_accel_g"] * g / w2
-        if zp.notna().any():
+        if not math.isfinite(zp.iloc[k]):
+            # no prediction where the measured peak is: a peak over the other frequencies would mislead
+            why = rows["note"].iloc[k] if "note" in rows else None
+            row["peak_note"] = (f"no prediction at the measured peak's {f[k]:g} Hz: "
+                                f"{why if isinstance(why, str) and why else 'the response lies outside the surface'}")
+        elif zp.notna().any():
             j = int(zp.idxmax())
             band = 0.5 * (rows["predicted_hi_g"].iloc[j] - rows["predicted_lo_g"].iloc[j]) * g / w2.iloc[j]
             tolerance = AGREE_SIGMAS * math.hypot(z_err, band)
             row.update(predicted_peak_hz=f[j], predicted_peak_z_m=float(zp.iloc[j]), predicted_peak_z_err_m=band,
-                       peak_z_agree=bool(abs(zp.iloc[j] - z.iloc[k]) <= tolerance), peak_hz_agree=bool(j == k))
+                       peak_z_agree=bool(abs(zp.iloc[j] - z.iloc[k]) <= tolerance), peak_hz_agree=bool(j == k),
+                       peak_note="")
         try:
             top = response.peak(surface, primary, (f.min(), f.max()), float(u), "base", draws=draws)
         except ConfigError as err:
