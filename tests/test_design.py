@@ -217,3 +217,12 @@ def test_no_peak_verdict_is_claimed_where_the_measured_peak_has_no_prediction():
     row = peaks(surface, response.Primary(**PRIMARY), compared, draws=4).iloc[0]
     assert row["measured_peak_hz"] == 31.0 and "no fixed point" in row["peak_note"]
     assert "peak_z_agree" not in row or not isinstance(row["peak_z_agree"], bool)
+
+
+def test_points_whose_runs_reach_their_steady_state_late_are_named():
+    from pdsim.design.check import _unsteady
+
+    runs = pd.DataFrame({"point": ["a", "a", "b"], "seed": [1, 2, 1], "status": "complete",
+                         "equilibration_period": [49, 3, 20], "transient_periods": 20})
+    notes = _unsteady(runs)
+    assert set(notes) == {"a"} and "period 49 (seeds 1)" in notes["a"] and "after the 20 discarded" in notes["a"]

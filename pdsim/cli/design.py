@@ -148,6 +148,10 @@ def command_check(args: argparse.Namespace) -> int:
         curves[u] = response.predict(surface, primary, f, float(u), "base")
     figure.draw_check(curves, table, primary, args.out / "check.png", tops)
     agree = int(table["agree"].sum())
+    late = table["steady_note"].fillna("").astype(bool)
+    if late.any():
+        say(f"{int(late.sum())} points have runs whose steady state starts after their discarded periods "
+            f"({int(table.loc[late, 'agree'].sum())} of them agree): see steady_note in check.csv")
     say(f"{agree} of {len(table)} points agree within {check.AGREE_SIGMAS:g} combined errors; higher harmonics "
         f"{np.nanmin(table['harmonics_share']):.2g}-{np.nanmax(table['harmonics_share']):.2g} of the fundamental "
         f"-> {args.out / 'check.csv'}, {args.out / 'check.png'}")

@@ -48,7 +48,17 @@ def direct(campaign):
     # a pooled row holds the seeds' combined numbers; the base amplitude is each of its runs'
     pooled["amplitude_m"] = pooled["point"].map(runs.groupby("point")["amplitude_m"].first())
     pooled["harmonics_share"] = [float(np.mean(shares[p])) if shares.get(p) else math.nan for p in pooled["point"]]
+    pooled["steady_note"] = pooled["point"].map(_unsteady(runs)).fillna("")
     return pooled
+
+
+def _unsteady(runs) -> dict:
+    """point -> a note naming its runs whose steady state (pdsim's equilibration test) starts after the
+    periods they discarded: their measured amplitude mixes in the approach to it."""
+    late = runs[(runs["status"] == "complete") & (runs["equilibration_period"] > runs["transient_periods"])]
+    return {point: "steady state starts at period " + ", ".join(f"{int(e)}" for e in group["equilibration_period"])
+            + f" (seeds {', '.join(str(int(x)) for x in group['seed'])}), after the {int(group['transient_periods'].iloc[0])}"
+            " discarded" for point, group in late.groupby("point")}
 
 
 def compare(surface, primary, measured, draws: int = 48):
@@ -71,7 +81,7 @@ def compare(surface, primary, measured, draws: int = 48):
         else:
             note = "" if len(fixed) else "no fixed point in the sampled accelerations"
         base = {"amplitude_m": u, "frequency_hz": f, "measured_accel_g": a, "measured_accel_g_err": a_err,
-                "harmonics_share": row.get("harmonics_share", math.nan)}
+                "harmonics_share": row.get("harmonics_share", math.nan), "steady_note": row.get("steady_note", "")}
         if fixed is None or not len(fixed):
             out.append({**base, "predicted_accel_g": math.nan, "branches": 0, "agree": False, "note": note})
             continue

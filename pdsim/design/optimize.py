@@ -426,6 +426,9 @@ def run(plan: Plan, workers: int | None = None, say=print):
                 trial.set_user_attr(key, value_)
         study.tell(trial, value)
         say(f"  {plan.objective} = {value:.4g} ± {err:.2g}")
+        if not err < abs(value):
+            say("  its error is as large as the objective: the runs cannot rank this design (for a response "
+                "objective, a finer objective.surface grid or more seeds)")
     extra = ("peak_hz", "peak_hz_err", "peak_z_m", "peak_z_err_m", "alone_peak_z_m") if plan.envelope else ()
     rows = [{"design": k + 1, **t.params, plan.objective: t.value if t.state == complete else math.nan,
              f"{plan.objective}_err": t.user_attrs.get("error", math.nan), "mp_kg": t.user_attrs.get("mp_kg", math.nan),
