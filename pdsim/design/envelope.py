@@ -1,0 +1,127 @@
+"""A response objective's operating envelope: the band and excitation the structure sees, and the grid
+of accelerations and frequencies each design's surfaces are fitted over (:mod:`pdsim.design.optimize`).
+
+The envelope must lie inside the grid: the band inside its frequencies (a surface does not
+extrapolate), and the band's edges, where the grains hardly change the response, inside its
+accelerations. A design is evaluated by fitting its surfaces to its runs over the grid and finding
+the resonance peak in the band by harmonic balance (:func:`pdsim.design.response.peak`).
+"""
+
+from __future__ import annotations
+
+import math
+from dataclasses import dataclass
+from pathlib import Path
+
+from pdsim.errors import ConfigError
+
+EDGE_MARGIN = 1.25
+"""How far (a factor) the band's edges may move outside the grid's accelerations before a design file is
+refused: the grains change the response there a little, not by this much."""
+
+
+@dataclass(frozen=True)
+class Envelope:
+    """A response objective's operating envelope and each design's surface grid."""
+
+    band_hz: tuple[float, float]
+    excitation: str
+    """base (``level`` the base amplitude U, m) or force (``level`` F_0, N)."""
+    level: float
+    accel_g: tuple[float, ...]
+    frequency_hz: tuple[float, ...]
+
+
+def read(objective: dict) -> Envelope:
+    """A response objective's envelope, checked; the band inside the grid's frequencies."""
+    known(objective, ("name", "band_hz", "base_amplitude_m", "force_N", "surface"))
+    band = objective.get("band_hz")
+    if not (isinstance(band, list) and len(band) == 2 and all(isinstance(v, (int, float)) for v in band)
+            and 0 < band[0] < band[1]):
+        raise ConfigError("objective.band_hz", f"must be [low, high] with 0 < low < high, got {band!r}")
+    given = [k for k in ("base_amplitude_m", "force_N") if k in objective]
+    if len(given) != 1:
+        raise ConfigError("objective.base_amplitude_m", "give the excitation: base_amplitude_m or force_N, one of them")
+    level = positive(objective[given[0]], f"objective.{given[0]}")
+    grid = objective.get("surface")
+    if not isinstance(grid, dict):
+        raise ConfigError("objective.surface", "is missing: the accel_g and frequency_hz each design's surfaces are "
+                          "fitted over")
+    unknown = sorted(set(grid) - {"accel_g", "frequency_hz"})
+    if unknown:
+        raise ConfigError(f"objective.surface.{unknown[0]}", "is not a key; known: accel_g, frequency_hz")
+    axes = {}
+    for key in ("accel_g", "frequency_hz"):
+        values = grid.get(key)
+        if not (isinstance(values, list) and len(values) >= 2):
+            raise ConfigError(f"objective.surface.{key}", f"must list at least two values, got {values!r}")
+        axes[key] = tuple(sorted(positive(v, f"objective.surface.{key}") for v in values))
+    from pdsim.design.surrogate import MIN_POINTS
+
+    if len(axes["accel_g"]) * len(axes["frequency_hz"]) < MIN_POINTS:
+        raise ConfigError("objective.surface", f"has {len(axes['accel_g']) * len(axes['frequency_hz'])} points; a "
+                          f"surface needs at least {MIN_POINTS}")
+    f_lo, f_hi = axes["frequency_hz"][0], axes["frequency_hz"][-1]
+    if band[0] < f_lo or band[1] > f_hi:
+        raise ConfigError("objective.band_hz", f"{band[0]:g}-{band[1]:g} Hz is outside the frequencies each design's "
+                          f"surface samples ({f_lo:g}-{f_hi:g} Hz, objective.surface.frequency_hz): a surface does not "
+                          "extrapolate")
+    return Envelope((float(band[0]), float(band[1])), "base" if given[0] == "base_amplitude_m" else "force", level,
+                    axes["accel_g"], axes["frequency_hz"])
+
+
+def check_edges(envelope: Envelope, config) -> None:
+    """Refuse an excitation that puts the band's edges outside the grid's accelerations, for the structure
+    alone and with the grains as a rigid mass alike: there, off the resonance, the grains cannot bring
+    the response back inside."""
+    from pdsim.design import response
+
+    p = config.primary
+    primary = response.Primary(p.mass_kg, p.stiffness_N_m, p.damping_N_s_m, p.gravity_m_s2)
+    lo, hi = envelope.accel_g[0], envelope.accel_g[-1]
+    key = "objective.base_amplitude_m" if envelope.excitation == "base" else "objective.force_N"
+    for f in envelope.band_hz:
+        w = 2.0 * math.pi * f
+        a = [w**2 * abs(response.amplitude(primary, w, load, envelope.level, envelope.excitation)) / p.gravity_m_s2
+             for load in (0.0, config.particles_mass_kg)]
+        if max(a) < lo / EDGE_MARGIN or min(a) > hi * EDGE_MARGIN:
+            side = "below" if max(a) < lo else "above"
+            raise ConfigError(key, f"at the band's edge {f:g} Hz the structure moves at about {min(a):.3g}-{max(a):.3g} "
+                              f"g, {side} the accelerations each design's surface samples ({lo:g}-{hi:g} g, "
+                              "objective.surface.accel_g): the envelope lies outside the surface")
+
+
+def evaluate(envelope: Envelope, objective: str, campaign, surface_path: Path):
+    """A design's response objective from its finished runs: its surfaces (saved beside its campaign
+    file), the peak in the band, the reduction and its error; NaNs and the reason if the surfaces cannot
+    be fitted or the response leaves them."""
+    from pdsim.design import response, surrogate
+
+    config = campaign.points[0].config
+    mp = config.particles_mass_kg
+    ratio = mp / config.primary.mass_kg
+    try:
+        surface = surrogate.of_campaign(campaign)
+        surface.save(surface_path)
+        top = response.peak(surface, response.primary_of(surface), envelope.band_hz, envelope.level,
+                            envelope.excitation)
+    except ConfigError as err:
+        hint = " (widen objective.surface.accel_g, or narrow objective.band_hz)" if err.parameter == "band" else ""
+        return math.nan, math.nan, mp, {"reason": f"{err.parameter}: {err.reason}{hint}"}
+    scale = 1.0 / ratio if objective == "peak_reduction_per_mass_ratio" else 1.0
+    details = {"peak_hz": top.frequency_hz, "peak_hz_err": top.frequency_err_hz, "peak_z_m": top.z_m,
+               "peak_z_err_m": top.z_err_m, "alone_peak_z_m": top.alone_z_m}
+    return top.reduction * scale, top.z_err_m / top.alone_z_m * scale, mp, details
+
+
+def known(table: dict, keys: tuple[str, ...]) -> None:
+    unknown = sorted(set(table) - set(keys))
+    if unknown:
+        raise ConfigError(f"objective.{unknown[0]}", f"is not a key of a {table.get('name')} objective; known: "
+                          f"{', '.join(keys)}")
+
+
+def positive(value, key: str) -> float:
+    if not isinstance(value, (int, float)) or isinstance(value, bool) or not value > 0:
+        raise ConfigError(key, f"must be a positive number, got {value!r}")
+    return float(value)
