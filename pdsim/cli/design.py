@@ -136,14 +136,17 @@ def command_check(args: argparse.Namespace) -> int:
     if not len(measured) or "amplitude_m" not in measured.columns or measured["amplitude_m"].isna().all():
         raise ConfigError("campaign", "has no finished points driven at a base amplitude (amplitude_m)")
     primary = response.primary_of(surface)
+    say(f"predicting the response at {len(measured)} measured points (about a second each)")
     table = check.compare(surface, primary, measured)
     args.out.mkdir(parents=True, exist_ok=True)
     atomic_write_text(args.out / "check.csv", table.to_csv(index=False))
+    say("finding the peaks, measured and predicted")
     tops = check.peaks(surface, primary, table)
     atomic_write_text(args.out / "peaks.csv", tops.to_csv(index=False))
     lo, hi = surface.frequency_hz.min(), surface.frequency_hz.max()
     f = np.linspace(max(lo, measured["frequency_hz"].min()), min(hi, measured["frequency_hz"].max()), CHECK_POINTS)
     curves = {}
+    say(f"drawing the predicted response at {CHECK_POINTS} frequencies")
     for u in sorted(measured["amplitude_m"].unique()):
         curves[u] = response.predict(surface, primary, f, float(u), "base")
     figure.draw_check(curves, table, primary, args.out / "check.png", tops)
