@@ -226,3 +226,43 @@ def test_points_whose_runs_reach_their_steady_state_late_are_named():
                          "equilibration_period": [49, 3, 20], "transient_periods": 20})
     notes = _unsteady(runs)
     assert set(notes) == {"a"} and "period 49 (seeds 1)" in notes["a"] and "after the 20 discarded" in notes["a"]
+
+
+def test_the_command_line_checks_a_prediction_against_a_direct_campaign(tmp_path, capsys):
+    # a synthetic surface, and a tiny damper on the same primary run directly at three frequencies
+    surface = surrogate.fit(table(lambda a, f: 0.4, lambda a, f: 0.5), damper())
+    path = surface.save(tmp_path / "s.json")
+    direct = tmp_path / "direct.toml"
+    direct.write_text("""description = "tiny direct"
+output = "direct.out"
+
+[base]
+confinement = "q1d"
+engine = "native"
+particles = 5
+periods = 4
+transient = 2
+blocks = 2
+samples_per_period = 50
+settle_s = 0.002
+
+[base.primary]
+mass_kg = 1.0
+stiffness_N_m = 39500
+damping_N_s_m = 2.0
+
+[sweep]
+amplitude_m = [5e-5]
+frequency_hz = [28.0, 31.0, 34.0]
+seeds = 2
+""")
+    assert main(["-q", "campaign", "run", str(direct), "--workers", "1"]) == 0
+    out = tmp_path / "check"
+    capsys.readouterr()
+    assert main(["design", "check", str(path), str(direct), "--out", str(out)]) == 0
+    said = capsys.readouterr().err
+    assert "points agree within 3 combined errors" in said and "U = 0.05 mm: peak measured" in said
+    points, tops = pd.read_csv(out / "check.csv"), pd.read_csv(out / "peaks.csv")
+    assert len(points) == 3 and points["predicted_accel_g"].notna().all() and "steady_note" in points
+    assert len(tops) == 1 and tops["measured_peak_hz"].iloc[0] == 31.0
+    assert (out / "check.png").stat().st_size > 1000

@@ -48,7 +48,8 @@ def direct(campaign):
     # a pooled row holds the seeds' combined numbers; the base amplitude is each of its runs'
     pooled["amplitude_m"] = pooled["point"].map(runs.groupby("point")["amplitude_m"].first())
     pooled["harmonics_share"] = [float(np.mean(shares[p])) if shares.get(p) else math.nan for p in pooled["point"]]
-    pooled["steady_note"] = pooled["point"].map(_unsteady(runs)).fillna("")
+    late = _unsteady(runs)
+    pooled["steady_note"] = [late.get(p, "") for p in pooled["point"]]
     return pooled
 
 
