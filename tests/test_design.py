@@ -266,3 +266,12 @@ seeds = 2
     assert len(points) == 3 and points["predicted_accel_g"].notna().all() and "steady_note" in points
     assert len(tops) == 1 and tops["measured_peak_hz"].iloc[0] == 31.0
     assert (out / "check.png").stat().st_size > 1000
+
+
+def test_a_band_that_does_not_hold_its_fixed_point_is_still_drawn(tmp_path):
+    from pdsim.design import figure
+
+    frame = pd.DataFrame({"frequency_hz": [30.0, 31.0], "undamped_z_m": 1e-3, "rigid_z_m": 1e-3, "branch": 0,
+                          "accel_g": [2.0, 3.0], "accel_lo_g": [2.1, 2.5], "accel_hi_g": [2.4, 3.5], "stable": True})
+    out = figure.draw(frame, response.Primary(**PRIMARY), "base", 1e-4, tmp_path / "frf.png")
+    assert out.stat().st_size > 1000

@@ -24,8 +24,10 @@ def draw(table, primary, excitation: str, level: float, out: Path) -> Path:
     for stable, style in ((True, "o"), (False, "x")):
         part = found[found["stable"] == stable]
         if len(part):
-            ax.errorbar(part["frequency_hz"], part["accel_g"],
-                        yerr=[part["accel_g"] - part["accel_lo_g"], part["accel_hi_g"] - part["accel_g"]],
+            # the band is the draws' own fixed points: on a skewed posterior the mean's may lie outside it
+            below = np.clip(part["accel_g"] - part["accel_lo_g"], 0.0, None)
+            above = np.clip(part["accel_hi_g"] - part["accel_g"], 0.0, None)
+            ax.errorbar(part["frequency_hz"], part["accel_g"], yerr=[below, above],
                         fmt=style, ms=3, lw=0.8, color="C0" if stable else "C3",
                         label="with the damper (band: 16-84 % of the surfaces' draws)" if stable
                         else "with the damper, unstable branch")
