@@ -96,7 +96,7 @@ def command_predict(args: argparse.Namespace) -> int:
         raise ConfigError("--from/--to", f"need 0 < from < to, got {args.f_from!r} and {args.f_to!r}")
     if args.points < 2:
         raise ConfigError("--points", f"must be at least 2, got {args.points}")
-    default = response.primary_of(surface)
+    default = response.primary_of(surface.damper["primary"])
     structure = response.Primary(args.mass or default.mass_kg, args.stiffness or default.stiffness_N_m,
                                  default.damping_N_s_m if args.damping is None else args.damping,
                                  default.gravity_m_s2)
@@ -135,7 +135,7 @@ def command_check(args: argparse.Namespace) -> int:
     measured = check.direct(campaign)
     if not len(measured) or "amplitude_m" not in measured.columns or measured["amplitude_m"].isna().all():
         raise ConfigError("campaign", "has no finished points driven at a base amplitude (amplitude_m)")
-    primary = response.primary_of(surface)
+    primary = response.primary_of(surface.damper["primary"])
     say(f"predicting the response at {len(measured)} measured points (about a second each)")
     table = check.compare(surface, primary, measured)
     args.out.mkdir(parents=True, exist_ok=True)

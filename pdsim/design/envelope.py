@@ -20,6 +20,10 @@ EDGE_MARGIN = 1.25
 refused: the grains change the response there a little, not by this much."""
 
 
+DETAILS = ("peak_hz", "peak_hz_err", "peak_z_m", "peak_z_err_m", "alone_peak_z_m")
+"""What a design's evaluation reports beside its objective: its peak, and the primary alone's."""
+
+
 @dataclass(frozen=True)
 class Envelope:
     """A response objective's operating envelope and each design's surface grid."""
@@ -47,9 +51,7 @@ def read(objective: dict) -> Envelope:
     if not isinstance(grid, dict):
         raise ConfigError("objective.surface", "is missing: the accel_g and frequency_hz each design's surfaces are "
                           "fitted over")
-    unknown = sorted(set(grid) - {"accel_g", "frequency_hz"})
-    if unknown:
-        raise ConfigError(f"objective.surface.{unknown[0]}", "is not a key; known: accel_g, frequency_hz")
+    known(grid, ("accel_g", "frequency_hz"), "objective.surface")
     axes = {}
     for key in ("accel_g", "frequency_hz"):
         values = grid.get(key)
@@ -76,13 +78,13 @@ def check_edges(envelope: Envelope, config) -> None:
     the response back inside."""
     from pdsim.design import response
 
-    p = config.primary
-    primary = response.Primary(p.mass_kg, p.stiffness_N_m, p.damping_N_s_m, p.gravity_m_s2)
+    primary = response.primary_of(config.primary.model_dump())
+    g = primary.gravity_m_s2
     lo, hi = envelope.accel_g[0], envelope.accel_g[-1]
     key = "objective.base_amplitude_m" if envelope.excitation == "base" else "objective.force_N"
     for f in envelope.band_hz:
         w = 2.0 * math.pi * f
-        a = [w**2 * abs(response.amplitude(primary, w, load, envelope.level, envelope.excitation)) / p.gravity_m_s2
+        a = [w**2 * abs(response.amplitude(primary, w, load, envelope.level, envelope.excitation)) / g
              for load in (0.0, config.particles_mass_kg)]
         if max(a) < lo / EDGE_MARGIN or min(a) > hi * EDGE_MARGIN:
             side = "below" if max(a) < lo else "above"
@@ -103,22 +105,22 @@ def evaluate(envelope: Envelope, objective: str, campaign, surface_path: Path):
     try:
         surface = surrogate.of_campaign(campaign)
         surface.save(surface_path)
-        top = response.peak(surface, response.primary_of(surface), envelope.band_hz, envelope.level,
-                            envelope.excitation)
+        primary = response.primary_of(surface.damper["primary"])
+        top = response.peak(surface, primary, envelope.band_hz, envelope.level, envelope.excitation)
     except ConfigError as err:
         hint = " (widen objective.surface.accel_g, or narrow objective.band_hz)" if err.parameter == "band" else ""
         return math.nan, math.nan, mp, {"reason": f"{err.parameter}: {err.reason}{hint}"}
     scale = 1.0 / ratio if objective == "peak_reduction_per_mass_ratio" else 1.0
-    details = {"peak_hz": top.frequency_hz, "peak_hz_err": top.frequency_err_hz, "peak_z_m": top.z_m,
-               "peak_z_err_m": top.z_err_m, "alone_peak_z_m": top.alone_z_m}
+    details = dict(zip(DETAILS, (top.frequency_hz, top.frequency_err_hz, top.z_m, top.z_err_m, top.alone_z_m)))
     return top.reduction * scale, top.z_err_m / top.alone_z_m * scale, mp, details
 
 
-def known(table: dict, keys: tuple[str, ...]) -> None:
+def known(table: dict, keys: tuple[str, ...], where: str = "objective") -> None:
+    """A ConfigError naming the first key of ``table`` (at ``where`` in the file) not among ``keys``."""
     unknown = sorted(set(table) - set(keys))
     if unknown:
-        raise ConfigError(f"objective.{unknown[0]}", f"is not a key of a {table.get('name')} objective; known: "
-                          f"{', '.join(keys)}")
+        kind = f" of a {table['name']} objective" if "name" in table else ""
+        raise ConfigError(f"{where}.{unknown[0]}", f"is not a key{kind}; known: {', '.join(keys)}")
 
 
 def positive(value, key: str) -> float:

@@ -238,7 +238,8 @@ def _toml(value) -> str:
 
 
 def evaluate(plan: Plan, number: int, params: dict, workers: int | None, say=print):
-    """Run (or reuse) one design's seeds; (objective mean, its error, m_p, the pooled row)."""
+    """Run (or reuse) one design's seeds; (objective mean, its error, m_p, details): the details are
+    {"reason": ...} for a design left out, and a response objective's peak (:data:`envelope.DETAILS`)."""
     from pdsim.campaign.api import Campaign
 
     path = _trial_campaign(plan, number, params)
@@ -250,13 +251,13 @@ def evaluate(plan: Plan, number: int, params: dict, workers: int | None, say=pri
     row = campaign.table(pooled=True).iloc[0]
     value = float(row.get("eta_over_mass_ratio", math.nan))
     if row.get("status") != "complete" or not math.isfinite(value):
-        return math.nan, math.nan, math.nan, row
+        return math.nan, math.nan, math.nan, {"reason": "no finished valid run"}
     config = campaign.points[0].config
     mp = config.particles_mass_kg
     ratio = mp / config.primary.mass_kg
     # the seeds' eta/(m_p/M) and its error (the larger of their spread's and the runs' own), as eta
     eta, eta_err = value * ratio, float(row["eta_over_mass_ratio_err"]) * ratio
-    return objective_of(plan.objective, eta, mp, ratio), objective_of(plan.objective, eta_err, mp, ratio), mp, row
+    return objective_of(plan.objective, eta, mp, ratio), objective_of(plan.objective, eta_err, mp, ratio), mp, {}
 
 
 def run(plan: Plan, workers: int | None = None, say=print):
@@ -302,21 +303,19 @@ def run(plan: Plan, workers: int | None = None, say=print):
         trial.set_user_attr("spent", True)
         trial.set_user_attr("mp_kg", mp)
         if not math.isfinite(value):
-            reason = details.get("reason") if isinstance(details, dict) else None
-            trial.set_user_attr("note", reason or "no finished valid run")
+            trial.set_user_attr("note", details["reason"])
             study.tell(trial, state=fail)
-            say(f"  left out: {reason or 'no finished valid run'}")
+            say(f"  left out: {details['reason']}")
             continue
         trial.set_user_attr("error", err)
-        if isinstance(details, dict):
-            for key, value_ in details.items():
-                trial.set_user_attr(key, value_)
+        for key, value_ in details.items():
+            trial.set_user_attr(key, value_)
         study.tell(trial, value)
         say(f"  {plan.objective} = {value:.4g} ± {err:.2g}")
         if not err < abs(value):
             say("  its error is as large as the objective: the runs cannot rank this design (for a response "
                 "objective, a finer objective.surface grid or more seeds)")
-    extra = ("peak_hz", "peak_hz_err", "peak_z_m", "peak_z_err_m", "alone_peak_z_m") if plan.envelope else ()
+    extra = envelopes.DETAILS if plan.envelope else ()
     rows = [{"design": k + 1, **t.params, plan.objective: t.value if t.state == complete else math.nan,
              f"{plan.objective}_err": t.user_attrs.get("error", math.nan), "mp_kg": t.user_attrs.get("mp_kg", math.nan),
              **{key: t.user_attrs.get(key, math.nan) for key in extra}, "note": t.user_attrs.get("note", "")}

@@ -40,10 +40,11 @@ class Primary:
     gravity_m_s2: float = 9.81
 
 
-def primary_of(surface) -> Primary:
-    """The primary a surface was measured on."""
-    p = surface.damper["primary"]
-    return Primary(p["mass_kg"], p["stiffness_N_m"], p["damping_N_s_m"], p.get("gravity_m_s2", 9.81))
+def primary_of(fields: dict) -> Primary:
+    """The primary of a configuration's ``primary`` fields (``RunConfig.primary.model_dump()``, as a
+    surface keeps them in ``damper["primary"]``)."""
+    return Primary(fields["mass_kg"], fields["stiffness_N_m"], fields["damping_N_s_m"],
+                   fields.get("gravity_m_s2", 9.81))
 
 
 def damper_mass(m_kg, eta, measured_on_kg: float):
@@ -87,6 +88,13 @@ def _predicted_g(surface, primary: Primary, w: float, accel_g, f: float, m_over_
     return w**2 * np.abs(amplitude(primary, w, load, level, excitation)) / primary.gravity_m_s2
 
 
+def _means(surface, accel_g, f: float):
+    """(m/m_p, eta/(m_p/M)) of the surfaces' means at ``accel_g``, all at frequency ``f``."""
+    freq = np.full(np.shape(accel_g), f)
+    return (surface.predict("m_over_mp", accel_g, freq, std=False, check=False),
+            surface.predict("eta_over_mass_ratio", accel_g, freq, std=False, check=False))
+
+
 def _searched(surface, f: float) -> np.ndarray:
     """The A_gamma/g searched for fixed points at ``f``: the grid's part inside the sampled region."""
     grid = np.geomspace(surface.accel_g.min(), surface.accel_g.max(), GRID)
@@ -117,8 +125,7 @@ def predict(surface, primary: Primary, frequencies_hz, level: float, excitation:
         base = {"frequency_hz": f, "undamped_z_m": none, "rigid_z_m": rigid}
         a = _searched(surface, f)
         freq = np.full(len(a), f)
-        m_mean = surface.predict("m_over_mp", a, freq, std=False, check=False)
-        e_mean = surface.predict("eta_over_mass_ratio", a, freq, std=False, check=False)
+        m_mean, e_mean = _means(surface, a, f)
         roots = _crossings(a, _predicted_g(surface, primary, w, a, f, m_mean, e_mean, level, excitation))
         m_draws = surface.sample("m_over_mp", a, freq, draws, seed)
         e_draws = surface.sample("eta_over_mass_ratio", a, freq, draws, seed + 1)
@@ -133,8 +140,7 @@ def predict(surface, primary: Primary, frequencies_hz, level: float, excitation:
         for branch, (root, stable) in enumerate(roots):
             near = [min(d, key=lambda r: abs(r - root)) for d in drawn if d]
             lo, hi = (np.percentile(near, [16, 84]) if near else (math.nan, math.nan))
-            m_r = float(surface.predict("m_over_mp", root, f, std=False, check=False))
-            e_r = float(surface.predict("eta_over_mass_ratio", root, f, std=False, check=False))
+            m_r, e_r = map(float, _means(surface, root, f))
             z = amplitude(primary, w, _load(surface, root, f, m_r, e_r), level, excitation)
             rows.append({**base, "branch": branch, "accel_g": root, "z_m": root * g / w**2,
                          "phase_rad": float(np.angle(z)), "accel_lo_g": float(lo), "accel_hi_g": float(hi),
@@ -178,12 +184,7 @@ def _top(surface, primary, grids: dict, level, excitation, draw=None):
     best = None
     for f, a in grids.items():
         w = 2.0 * math.pi * f
-        if draw is None:
-            freq = np.full(len(a), f)
-            m = surface.predict("m_over_mp", a, freq, std=False, check=False)
-            e = surface.predict("eta_over_mass_ratio", a, freq, std=False, check=False)
-        else:
-            m, e = draw[f]
+        m, e = _means(surface, a, f) if draw is None else draw[f]
         roots = [r for r, stable in _crossings(a, _predicted_g(surface, primary, w, a, f, m, e, level, excitation))
                  if stable]
         if not roots:
@@ -197,9 +198,7 @@ def _top(surface, primary, grids: dict, level, excitation, draw=None):
 def _side(surface, primary, f: float, level: float, excitation: str) -> str:
     """Where the response at ``f`` lies when no fixed point is inside the surface: below or above it."""
     a = _searched(surface, f)
-    freq = np.full(len(a), f)
-    m = surface.predict("m_over_mp", a, freq, std=False, check=False)
-    e = surface.predict("eta_over_mass_ratio", a, freq, std=False, check=False)
+    m, e = _means(surface, a, f)
     h = _predicted_g(surface, primary, 2.0 * math.pi * f, a, f, m, e, level, excitation) - a
     if (h < 0).all():
         return "below"
