@@ -164,6 +164,7 @@ def _run_held(config: RunConfig, workdir: Path, progress, engine, overwrite: boo
     else:
         out = engine.run(setup, run_dir, progress, frames=recorder)
     out.series.save(run_dir.timeseries)
+    setup = model.settled(setup, out.series.meta)
     if recorder is not None:
         dump.write(run_dir, setup, out.series, recorder.frames,
                    None if progress is None else Count("particle output", "frames"))
@@ -299,6 +300,6 @@ def load_frames(workdir: Path) -> list:
     run_dir = RunDir(Path(workdir))
     if not (run_dir.dump / dump.TEXT_NAME).exists():
         raise ReadError(run_dir.dump, "no particle output: the run was made without dump_every")
-    setup = model.setup(load_config(workdir))
+    setup = model.settled(model.setup(load_config(workdir)), TimeSeries.load(run_dir.timeseries).meta)
     return dump.read(run_dir, setup.time.dt_s, setup.time.settle_steps)
 

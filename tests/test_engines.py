@@ -103,7 +103,7 @@ def test_a_campaign_runner_leaves_compiled_kernels_to_its_workers():
 
     native.compile_seconds()  # the cache now holds them
     probe = ("from pdsim.engines.native import engine as e; e.NativeEngine().warm_up(load={}); "
-             "print(False not in e._ready_s)")
+             "print((False, False) not in e._ready_s)")
     for load, untouched in ((False, "True"), (True, "False")):
         out = subprocess.run([sys.executable, "-c", probe.format(load)], capture_output=True, text=True, check=True)
         assert out.stdout.strip() == untouched

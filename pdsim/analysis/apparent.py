@@ -22,7 +22,7 @@ from pdsim.model import primary
 from pdsim.model.config import RunConfig
 from pdsim.errors import InvalidRun
 from pdsim.rundir.timeseries import TimeSeries
-from pdsim.model import drive, timestep
+from pdsim.model import drive, settling, timestep
 
 
 @dataclass(frozen=True)
@@ -84,6 +84,11 @@ def _check_valid(series: TimeSeries, config: RunConfig) -> str:
     for name in ("z_m", "zdot_m_s", "F_N", "gamma_m_s2", "fp_floor_N", "fp_wall_N"):
         if not np.isfinite(series.column(name)).all():
             return f"the engine's {name} holds non-finite values"
+    bed = settling.from_meta(series.meta)
+    if bed is not None and config.n_particles:
+        reason = settling.verdict(bed, config.settle_auto, config.settle_cap_s)
+        if reason:
+            return reason
     n = series.column("n_grains")
     if n.size and n.min() < config.n_particles:
         return f"{int(config.n_particles - n.min())} sphere(s) left the simulation domain"
@@ -98,6 +103,16 @@ def _check_valid(series: TimeSeries, config: RunConfig) -> str:
         elif top.max() > wall:
             return f"a sphere rose to {top.max():.4g} m above the floor, over the {wall:.4g} m walls"
     return ""
+
+
+def settle_fields(series: TimeSeries) -> dict:
+    """The result's record of the settling (:mod:`pdsim.model.settling`): how long, and the bed's state at
+    the drive's start where the engine measured it."""
+    nan = float("nan")
+    bed = settling.from_meta(series.meta)
+    return {"settle_time_s": float(series.meta.get("settle_time_s", nan)),
+            "settle_ke_over_pe": nan if bed is None else bed.ke_over_pe,
+            "settle_weight_carried": nan if bed is None else bed.carried}
 
 
 def gap_at_start_m(series: TimeSeries, config: RunConfig) -> float:
@@ -187,6 +202,7 @@ def analyse(
         workdir=str(workdir),
         static_z_m=primary.static_position_m(config.primary, mp),
         weight_N=-mp * g,
+        **settle_fields(series),
     )
     rows = analysed_indices(series, config.transient, config.periods)
     reason = _check_valid(series, config)

@@ -77,6 +77,13 @@ class Result:
     """Why a ``target_error`` run ended (:mod:`pdsim.analysis.adaptive`); empty for a fixed-length run."""
     lid_gap_at_start_m: float = float("nan")
     """A closed box's gap between the bed's top and the lid at the drive's start (nan: open box)."""
+    settle_time_s: float = float("nan")
+    """How long the bed settled before the drive (``settle_s``, or where ``auto`` found it settled), s."""
+    settle_ke_over_pe: float = float("nan")
+    """The bed's kinetic over potential energy at the drive's start (:mod:`pdsim.model.settling`; nan: not
+    measured, a run made before pdsim measured it or with ``settle_s = 0``)."""
+    settle_weight_carried: float = float("nan")
+    """The share of the bed's weight the box carried over the last window of settling (1: all)."""
 
     def to_dict(self) -> dict:
         out = asdict(self)

@@ -11,7 +11,7 @@ Nothing here imports from a layer above (engines, analysis, run directories, stu
 
 _EXPORTS = {
     "RunConfig": "config", "Material": "material", "CONFINEMENTS": "confinements",
-    "setup": "build", "Setup": "build", "PROXY_GAP_DIAMETERS": "build", "initial_state": "build",
+    "setup": "build", "Setup": "build", "settled": "build", "PROXY_GAP_DIAMETERS": "build", "initial_state": "build",
 }
 
 

@@ -11,6 +11,7 @@ each other, so they cannot be set up differently.
 
 from __future__ import annotations
 
+import dataclasses
 from dataclasses import dataclass, field
 
 import numpy as np
@@ -137,6 +138,9 @@ class Setup:
     """Of several classes of spheres: Eqs. (6)-(7) between each two classes (K x K), and"""
     wall_table: tuple = ()
     """between each class and a wall (K); empty for the paper's grains (``pair``, ``wall``)."""
+    settle_auto: bool = False
+    """Settle until measured settled (``settle_s = "auto"``, :mod:`pdsim.model.settling`): ``time`` then
+    holds the cap, and the engine ends the settling where the bed has settled."""
 
 
 def initial_state(config: RunConfig) -> tuple[float, float]:
@@ -188,7 +192,19 @@ def setup(config: RunConfig) -> Setup:
         settle_drag_N_s_m=spheres.mass_kg / config.settle_drag_s if config.settle_drag_s > 0 else 0.0,
         domain=domain,
         skin_m=SKIN_DIAMETERS * d,
+        settle_auto=config.settle_auto,
     )
+
+
+def settled(setup: Setup, meta: dict) -> Setup:
+    """``setup`` with the settling its engine recorded in a series' ``meta`` (an automatic settling ends
+    where the bed settled; a fixed one where it was planned)."""
+    steps = meta.get("settle_steps")
+    if steps is None or int(steps) == setup.time.settle_steps:
+        return setup
+    from pdsim.model.timestep import settled_grid
+
+    return dataclasses.replace(setup, time=settled_grid(setup.time, int(steps)))
 
 
 def spheres_of(config: RunConfig) -> Spheres:
@@ -202,3 +218,10 @@ def spheres_of(config: RunConfig) -> Spheres:
     n = config.n_particles
     mean_mass = config.particles_mass_kg / n if n else classes[0].mass_kg
     return Spheres(n, config.max_radius_m, mean_mass, material.density_kg_m3, config.strict_1d, kinds, classes)
+
+
+def without_settling_if_empty(setup: Setup) -> Setup:
+    """An automatic settling of a box without spheres has nothing to wait for: the drive starts at once."""
+    if not setup.settle_auto or setup.spheres.count:
+        return setup
+    return dataclasses.replace(settled(setup, {"settle_steps": 0}), settle_auto=False)

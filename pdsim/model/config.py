@@ -82,10 +82,15 @@ class RunConfig(Schema):
                             "number of steps and samples")
     samples_per_period: Count = Field(200, description="samples per drive period (at least 8)",
                                       json_schema_extra=flag("samples-per-period"))
-    settle_s: float = Field(0.1, ge=0, description="time the bed settles in the resting box before the drive, s",
-                            json_schema_extra=flag("settle"))
-    """With the default drag a 250-sphere bed has about 1e-5 of its potential energy d m_p g left as
-    kinetic energy by then."""
+    settle_s: str | float = Field("auto", description="how long the bed settles in the resting box before the drive: "
+                                  "'auto' (until measured settled: kinetic over potential energy at most 1e-4 and "
+                                  "the box carrying at least 95 % of the weight, over 10 ms; at most settle_max_s) "
+                                  "or seconds (measured at its end)", json_schema_extra=flag("settle"))
+    """A bed that has not settled at the drive's start gives an invalid run (:mod:`pdsim.model.settling`).
+    The paper's runs settled for 0.1 s, with the default drag enough for its equal spheres; shipped
+    campaigns give that value, and their runs keep their keys."""
+    settle_max_s: float = Field(1.0, gt=0, description="cap on an automatic settling (settle_s = auto), s",
+                                json_schema_extra=added_later())
     settle_drag_s: float = Field(0.02, ge=0, description="time constant m/c of a viscous drag on every sphere while "
                                  "it settles, s; 0 for none", json_schema_extra=flag("settle-drag"))
     """Without it a bed with no static friction takes far longer than settle_s to stop sloshing."""
@@ -134,6 +139,17 @@ class RunConfig(Schema):
     def _engine_name(cls, value: str) -> str:
         if not re.match(ENGINE_NAME, value):
             raise ConfigError("engine", f"{value!r} is not an engine's name; choose liggghts or native")
+        return value
+
+    @field_validator("settle_s")
+    @classmethod
+    def _settle_kind(cls, value):
+        if isinstance(value, str):
+            if value != "auto":
+                raise ConfigError("settle_s", f"must be 'auto' (settle until measured settled) or a time in "
+                                  f"seconds, got {value!r}")
+        elif not value >= 0:
+            raise ConfigError("settle_s", f"must be >= 0 seconds, got {value!r}")
         return value
 
     @field_validator("dt")
@@ -304,6 +320,16 @@ class RunConfig(Schema):
     def damping(self) -> float:
         """The factor on gamma_n and gamma_s in force: ``damping_factor``, or the confinement's."""
         return self.spec.damping_factor if self.damping_factor is None else float(self.damping_factor)
+
+    @property
+    def settle_auto(self) -> bool:
+        """Whether the bed settles until measured settled (``settle_s = "auto"``)."""
+        return self.settle_s == "auto"
+
+    @property
+    def settle_cap_s(self) -> float:
+        """The longest the bed may settle: a fixed ``settle_s``, or ``settle_max_s`` for ``auto``, s."""
+        return self.settle_max_s if self.settle_auto else float(self.settle_s)
 
     @property
     def n_blocks(self) -> int:

@@ -75,11 +75,13 @@ def requested_dt_s(config) -> float:
 
 def time_grid(config) -> TimeGrid:
     """Settling, then ``drive_periods`` periods of ``samples_per_period`` samples of whole steps; the
-    step is the requested one rounded down to fit (it never grows)."""
+    step is the requested one rounded down to fit (it never grows). An automatic settling
+    (``settle_s = "auto"``) is planned at its cap; the engine ends it sooner and says where
+    (:func:`settled_grid`)."""
     period_s = config.period_s
     steps_per_sample = max(1, math.ceil(period_s / (config.samples_per_period * requested_dt_s(config)) - 1e-9))
     dt_s = period_s / (steps_per_sample * config.samples_per_period)
-    settle_steps = steps_per_sample * math.ceil(config.settle_s / (dt_s * steps_per_sample) - 1e-9)
+    settle_steps = steps_per_sample * math.ceil(config.settle_cap_s / (dt_s * steps_per_sample) - 1e-9)
     return TimeGrid(dt_s, settle_steps, steps_per_sample, config.samples_per_period, config.drive_periods)
 
 
@@ -104,7 +106,7 @@ def check(config) -> None:
         )
     periods = config.transient + config.planned_periods
     try:
-        steps = config.settle_s / requested + periods * config.period_s / requested
+        steps = config.settle_cap_s / requested + periods * config.period_s / requested
     except OverflowError:
         steps = math.inf
     if not steps <= MAX_STEPS:
@@ -112,3 +114,10 @@ def check(config) -> None:
             "dt", f"the run would take {steps:.3g} time steps of {requested:.3g} s (settling plus "
             f"{periods} periods of {config.period_s:.3g} s), more than {MAX_STEPS:.0e}"
         )
+
+
+def settled_grid(grid: TimeGrid, settle_steps: int) -> TimeGrid:
+    """``grid`` with the settling an engine measured (``settle_s = "auto"``): the drive starts there."""
+    import dataclasses
+
+    return dataclasses.replace(grid, settle_steps=int(settle_steps))

@@ -94,6 +94,11 @@ class Recorder:
     dt_s: float
     frames: list = field(default_factory=list)
 
+    def start_at(self, grid: TimeGrid) -> None:
+        """The drive starts where ``grid``'s settling ended (an automatic settling ends where the bed has
+        settled): the frames follow it, every as many steps as planned."""
+        self.schedule = Schedule(grid.settle_steps, self.schedule.every_steps, grid.total_steps)
+
     def add(self, step: int, ids: np.ndarray, x_m: np.ndarray, v_m_s: np.ndarray) -> None:
         self.frames.append(frame(step, self.schedule.first_step, self.dt_s, ids, x_m, v_m_s))
 

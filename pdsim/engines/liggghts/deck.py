@@ -17,7 +17,7 @@ import numpy as np
 
 from pdsim.version import __version__
 from pdsim.rundir import layout
-from pdsim.model import geometry
+from pdsim.model import geometry, settling
 from pdsim.model.build import PROXY_GAP_DIAMETERS, Setup
 
 DECK_NAME = "in.pdsim"
@@ -233,12 +233,31 @@ CHUNK_MARKER = "PDSIM_CHUNK_DONE"
 """Printed with the step after each chunk of an adaptive run's drive: pdsim's cue to read and decide."""
 
 
+SETTLE_MARKER = "PDSIM_SETTLE"
+"""Printed with the bed's sums (:func:`settle_line`) at the end of a window of settling."""
+SETTLE_BEFORE = "PDSIM_SETTLE_BEFORE"
+"""The same at the start of a fixed settling's last window."""
+
+
+def settle_line(marker: str = SETTLE_MARKER) -> str:
+    """The deck's print of the bed's state: step, translational and rotational energy, sum m v_z, sum z, sum m z
+    (:class:`pdsim.model.settling.Sums`)."""
+    return (f'print           "{marker} ${{settle_step}} ${{settle_ke}} ${{settle_rot}} ${{settle_p}} ${{settle_z}} '
+            '${settle_mzsum}"')
+
+
+def next_settle_chunk(steps: int) -> str:
+    """What pdsim sends an automatic settling for its next window of ``steps``."""
+    return f"run {steps} pre no post no\n{settle_line()}\n"
+
+
 def next_chunk(steps: int) -> str:
     """What pdsim sends an adaptive deck for its next chunk of ``steps`` (whole periods)."""
     return f'run {steps} pre no post no\nprint "{CHUNK_MARKER} ${{stepnow}}"\n'
 
 
-def render(setup: Setup, dump=None, first_chunk_steps: int | None = None) -> dict[str, str]:
+def render(setup: Setup, dump=None, first_chunk_steps: int | None = None, *, measure: bool = False,
+           part: str = "all") -> dict[str, str]:
     """The deck and its mesh files, as ``{file name: text}``.
 
     ``dump``: a :class:`~pdsim.rundir.frames.Schedule` of particle frames; output only, so
@@ -246,8 +265,21 @@ def render(setup: Setup, dump=None, first_chunk_steps: int | None = None) -> dic
     ``first_chunk_steps``: an adaptive run's deck, whose drive runs this many steps and then reads
     its next chunks (:func:`next_chunk`) from the standard input; it computes what the fixed deck
     computes, so the digest is that of the fixed deck too.
+    ``measure``: print the bed's state over the last window of settling (:mod:`pdsim.model.settling`), which
+    only splits the settling's run in two with no set-up between them: output only, so the digest is that of
+    the deck without it. ``part``: ``all``; or of an automatic settling (``settle_s = "auto"``, which implies
+    ``measure``) ``head``, the deck up to the first window of settling, which then reads the next windows
+    from the standard input, and ``tail``, the rest sent there once the bed has settled (rendered from the
+    setup with its measured settling, :func:`pdsim.model.build.settled`).
     """
     ctx = context(setup)
+    every = settling.check_steps(setup.time.steps_per_sample, setup.time.dt_s)
+    measure = (measure or part != "all") and setup.spheres.count > 0
+    ctx["measure"] = measure
+    ctx["part"] = part
+    ctx["settle"] = {"every": every, "line": settle_line(), "before_line": settle_line(SETTLE_BEFORE),
+                     "split": setup.time.settle_steps - every if measure and setup.time.settle_steps > every else 0,
+                     "extra": setup.time.steps_per_sample if ctx["lid"] and ctx["lid"]["gap_m"] is not None else 0}
     ctx["dump"] = None if dump is None else {"first_step": dump.first_step, "every_steps": dump.every_steps,
                                              "file": layout.RAW_DUMP}
     ctx["chunk"] = None if first_chunk_steps is None else {"first_steps": first_chunk_steps,

@@ -27,9 +27,10 @@ from functools import lru_cache
 from pathlib import Path
 
 from pdsim.engines.liggghts import deck
-from pdsim.engines.liggghts.output import ENGINE_NAME, loop_times, read_frames, read_series
+from pdsim.engines.liggghts.output import ENGINE_NAME, loop_times, read_frames, read_series, settle_measure
 from pdsim.engines.registry import EngineOutput, ProgressFn
 from pdsim.errors import ConfigError, EngineNotFound, ReadError, RunFailed
+from pdsim.model import build, settling
 from pdsim.model.build import Setup
 from pdsim.rundir.layout import RunDir
 from pdsim.signals import kill_with_parent
@@ -38,7 +39,7 @@ log = logging.getLogger(__name__)
 
 INSTALL_HINT = "install it with: apt-get install -y --no-install-recommends liggghts (or set PDSIM_LIGGGHTS)"
 BINARY_ENV, LAUNCHER_ENV = "PDSIM_LIGGGHTS", "PDSIM_LIGGGHTS_LAUNCHER"
-_THERMO = re.compile(r"^\s*(\d+)(\s+[-+0-9.eE]+){1,2}\s*$")
+_THERMO = re.compile(r"^\s*(\d+)(\s+[-+0-9.eE]+){1,6}\s*$")
 _VERSION = re.compile(r"^LIGGGHTS \(Version .*\)\s*$", re.M)
 
 _live: set[subprocess.Popen] = set()
@@ -168,11 +169,20 @@ class LiggghtsEngine:
         periods and ends where the rule says (:class:`Chunks`). ``frames``: a
         :class:`~pdsim.rundir.frames.Recorder`; LIGGGHTS dumps the spheres on its steps."""
         cmd = self.profile.argv(deck.DECK_NAME, run_dir.log.name)
+        setup = build.without_settling_if_empty(setup)
         chunks = None if stop is None else Chunks(setup, run_dir, stop)
-        run_dir.prepare(deck.render(setup, None if frames is None else frames.schedule,
-                                    None if chunks is None else chunks.first_steps))
+        schedule = None if frames is None else frames.schedule
+        if setup.settle_auto:
+            settle = Settle(setup, run_dir, frames, chunks)
+            run_dir.prepare(deck.render(setup, part="head"))  # the drive goes in the tail, once settled
+        else:
+            settle = None
+            run_dir.prepare(deck.render(setup, schedule, None if chunks is None else chunks.first_steps,
+                                        measure=True))
         try:
-            wall = execute(run_dir, setup.time.total_steps, progress, cmd, self.profile.environment(), chunks)
+            wall = execute(run_dir, setup.time.total_steps, progress, cmd, self.profile.environment(), chunks, settle)
+            if settle is not None:
+                setup = settle.setup
             series = read_series(run_dir, setup, None if chunks is None else chunks.samples)
             if frames is not None:
                 read_frames(run_dir, frames, None if chunks is None else chunks.last_step)
@@ -189,6 +199,54 @@ class LiggghtsEngine:
         loops = [s for s, _ in loop_times(run_dir)]
         # settling, then the drive (an adaptive drive's chunks summed), as the native engine has them
         return EngineOutput(series, wall, {"loop_s": loops[:1] + ([sum(loops[1:])] if loops[1:] else [])})
+
+
+class Settle:
+    """An automatic settling (``settle_s = "auto"``) in windows of :data:`pdsim.model.settling.CHECK_S`: the deck
+    prints the bed's state after each (:func:`~pdsim.engines.liggghts.deck.settle_line`) and reads on from its
+    standard input; :meth:`answer` sends the next window, or, once the bed has settled (or at the cap), the
+    rest of the deck, rendered with the settling measured (:func:`pdsim.model.build.settled`)."""
+
+    def __init__(self, setup: Setup, run_dir: RunDir, frames=None, chunks: "Chunks | None" = None):
+        self.setup, self.run_dir, self.frames, self.chunks = setup, run_dir, frames, chunks
+        self.every = settling.check_steps(setup.time.steps_per_sample, setup.time.dt_s)
+        self.watch = settling.Watch(self.every * setup.time.dt_s)
+        self.lines: list = []
+        self.done = 0
+        self.settled = False
+
+    def answer(self, fields: list[str]) -> tuple[str, bool]:
+        """What to send after a window ended with ``fields``, and whether to close the input after it."""
+        if self.settled:
+            raise ReadError(self.run_dir.stdout, "a settling line after the drive was sent")
+        cap = self.setup.time.settle_steps
+        try:
+            step = int(float(fields[0]))
+        except (IndexError, ValueError) as err:
+            raise ReadError(self.run_dir.stdout, f"malformed settling line {fields!r}") from err
+        expected = min(self.done + self.every, cap)
+        if step != expected:
+            raise ReadError(self.run_dir.stdout, f"a window of settling ended at step {step}, expected {expected}")
+        self.done = step
+        self.lines.append((deck.SETTLE_MARKER, fields))
+        bed = settle_measure(self.lines, self.setup, self.run_dir.stdout)
+        if not self.watch.add(bed) and step < cap:
+            return deck.next_settle_chunk(min(self.every, cap - step)), False
+        self.settled = True
+        extra = self.setup.time.steps_per_sample if self.setup.box.lid_gap_m is not None else 0
+        self.setup = build.settled(self.setup, {"settle_steps": step + extra})
+        if self.frames is not None:
+            self.frames.start_at(self.setup.time)
+        if self.chunks is not None:
+            self.chunks.setup = self.setup
+        tail = deck.render(self.setup, None if self.frames is None else self.frames.schedule,
+                           None if self.chunks is None else self.chunks.first_steps, part="tail")[deck.DECK_NAME]
+        return tail, self.chunks is None
+
+    def note(self, close: bool) -> str:
+        if not self.settled:
+            return f"pdsim: settling, {self.done} steps: on"
+        return f"pdsim: settled at step {self.done}: the drive" + (" (input closed)" if close else "")
 
 
 class Chunks:
@@ -273,11 +331,12 @@ def inputs_digest(files: dict[str, str]) -> str:
 
 
 def execute(run_dir: RunDir, total_steps: int, progress: ProgressFn | None, cmd: list[str],
-            env: dict | None = None, chunks: Chunks | None = None) -> float:
+            env: dict | None = None, chunks: Chunks | None = None, settle: Settle | None = None) -> float:
     """Run ``cmd`` (LIGGGHTS on ``run_dir``'s deck) in ``run_dir``; return the wall time in seconds.
 
     ``env``: the process's environment (None: pdsim's own). ``chunks``: an adaptive deck's, fed its
-    next chunks on the standard input as it asks (:class:`Chunks`).
+    next chunks on the standard input as it asks (:class:`Chunks`); ``settle``: an automatic settling's
+    deck, fed its windows and then its drive (:class:`Settle`).
 
     LIGGGHTS runs in its own process group, so an interrupt stops it and any
     MPI helpers it started; the run directory is kept either way.
@@ -290,7 +349,7 @@ def execute(run_dir: RunDir, total_steps: int, progress: ProgressFn | None, cmd:
             cwd=run_dir.path,
             stdout=subprocess.PIPE,
             stderr=subprocess.STDOUT,
-            stdin=subprocess.DEVNULL if chunks is None else subprocess.PIPE,
+            stdin=subprocess.DEVNULL if chunks is None and settle is None else subprocess.PIPE,
             env=env,
             text=True,
             encoding="utf-8",
@@ -304,6 +363,14 @@ def execute(run_dir: RunDir, total_steps: int, progress: ProgressFn | None, cmd:
         try:
             for line in proc.stdout:
                 screen.write(line)
+                if settle is not None and line.startswith(deck.SETTLE_MARKER + " "):
+                    screen.flush()
+                    text, close = settle.answer(line.split()[1:])
+                    screen.write(settle.note(close) + "\n")
+                    _send(proc, text)
+                    if close:
+                        _send(proc, None)
+                    continue
                 if chunks is not None and line.startswith(deck.CHUNK_MARKER + " "):
                     screen.flush()
                     answer = chunks.answer(line.split()[1:])

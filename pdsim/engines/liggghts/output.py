@@ -11,6 +11,7 @@ import numpy as np
 
 from pdsim.errors import ReadError
 from pdsim.model.build import Setup
+from pdsim.model import settling
 from pdsim.rundir.layout import RunDir
 from pdsim.rundir.timeseries import SAMPLE_FIELDS, TimeSeries, from_samples
 
@@ -99,8 +100,54 @@ def read_series(run_dir: RunDir, setup: Setup, samples: int | None = None) -> Ti
         bad = int(np.flatnonzero(steps != expected)[0])
         raise ReadError(run_dir.samples, f"sample {bad + 1} is at step {steps[bad]}, expected {expected[bad]}")
     settle_ke = float(markers["PDSIM_SETTLED"][0])
+    bed = settle_measure(settle_lines(run_dir), setup)
     return from_samples(setup, dict(zip(SAMPLE_FIELDS, raw.T)), engine=ENGINE_NAME,
-                        extra_meta={"settle_ke_J": settle_ke})
+                        extra_meta={"settle_ke_J": settle_ke, **settling.meta(bed, setup.time)})
+
+
+def settle_lines(run_dir: RunDir) -> list[tuple[str, list[str]]]:
+    """The deck's prints of the bed's state while it settled (:func:`pdsim.engines.liggghts.deck.settle_line`),
+    in order: (marker, fields)."""
+    from pdsim.engines.liggghts.deck import SETTLE_BEFORE, SETTLE_MARKER
+
+    out = []
+    for line in run_dir.stdout.read_text(errors="replace").splitlines():
+        name, _, rest = line.partition(" ")
+        if name in (SETTLE_MARKER, SETTLE_BEFORE):
+            out.append((name, rest.split()))
+    return out
+
+
+def settle_sums(fields: list[str], dt_s: float, where) -> "settling.Sums":
+    """One print of the bed's state as :class:`pdsim.model.settling.Sums`."""
+    try:
+        step, ke, rot, p, z, mz = (float(f) for f in fields)
+    except ValueError as err:
+        raise ReadError(where, f"malformed settling line {fields!r}") from err
+    return settling.Sums(step * dt_s, ke + rot, p, z, mz)
+
+
+def initial_sums(setup: Setup) -> "settling.Sums":
+    """The bed at rest on its lattice, before the first step of settling."""
+    z = setup.positions_m[:, 2]
+    mass = setup.spheres.masses_kg
+    return settling.Sums(0.0, 0.0, 0.0, float(z.sum()), float((mass * z).sum()))
+
+
+def settle_measure(lines: list, setup: Setup, where="stdout") -> "settling.Measure | None":
+    """The bed's measure over the last window of settling the deck printed (None: it printed none, a deck
+    without measures or a box without spheres)."""
+    if not lines:
+        return None
+    dt = setup.time.dt_s
+    sums = [settle_sums(fields, dt, where) for _, fields in lines]
+    before = sums[-2] if len(sums) > 1 else initial_sums(setup)
+    return settling.measure(before, sums[-1], bed_weight_N(setup), setup.primary.gravity_m_s2,
+                            setup.settle_drag_N_s_m, setup.drive.z0_m)
+
+
+def bed_weight_N(setup: Setup) -> float:
+    return float(setup.spheres.masses_kg.sum()) * setup.primary.gravity_m_s2
 
 
 def read_frames(run_dir: RunDir, recorder, last_step: int | None = None) -> None:

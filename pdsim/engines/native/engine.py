@@ -15,13 +15,14 @@ import logging
 import os
 import threading
 import time
+import dataclasses
 from dataclasses import dataclass
 from pathlib import Path
 
 import numba
 import numpy as np
 
-from pdsim.model import build
+from pdsim.model import build, settling, timestep
 from pdsim.version import __version__
 from pdsim.model.config import RunConfig
 from pdsim.engines.registry import EngineOutput, ProgressFn, code_digest
@@ -46,8 +47,8 @@ starts and the cut's bookkeeping outweighing the split work (benchmarks/bench_si
 CODE = ("kernels.py", "engine.py", "params.py", "mesh.py")
 """The modules whose code decides what the native engine computes (their digest ignores comments)."""
 
-_ready_s: dict[bool, float] = {}
-"""Seconds to ready the serial (False) and the blocked (True) kernels, once each per process."""
+_ready_s: dict[tuple[bool, bool], float] = {}
+"""Seconds to ready the kernels, once per process for each (blocked path, several classes of spheres)."""
 
 
 def _size_ratio(problem: params.Problem) -> float:
@@ -136,6 +137,16 @@ class State:
             return float(0.5 * (np.asarray(mass_kg)[self.active] * (v * v).sum(axis=1)).sum())
         return float(0.5 * mass_kg * (v * v).sum())
 
+    def settle_sums(self, problem, time_s: float) -> settling.Sums:
+        """The bed now, as :func:`pdsim.model.settling.measure` takes it."""
+        on = self.active
+        n = len(self.x)
+        mass = np.broadcast_to(np.asarray(problem.kinds.mass, dtype=float), (n,))[on]
+        inertia = np.broadcast_to(np.asarray(problem.kinds.inertia, dtype=float), (n,))[on]
+        v, w, z = self.v[on], self.w[on], self.x[on, 2]
+        kinetic = 0.5 * float((mass * (v * v).sum(axis=1)).sum() + (inertia * (w * w).sum(axis=1)).sum())
+        return settling.Sums(time_s, kinetic, float((mass * v[:, 2]).sum()), float(z.sum()), float((mass * z).sum()))
+
     def finite(self) -> bool:
         return bool(np.isfinite(self.x[self.active]).all() and np.isfinite(self.box).all())
 
@@ -172,55 +183,73 @@ def use_threads(threads: int | None) -> int:
 
 
 COMPILE_NOTE = "compiling the native kernels (first run only, about 15-30 s; later runs load them from numba's cache)"
+SEVERAL_NOTE = ("compiling the native kernels for spheres of several sizes or materials (first such run only, "
+                "about 60 s; later runs load them from numba's cache)")
 
 
 SERIAL_KERNELS = ("advance", "build_pairs", "compute_forces", "start_drive")
 BLOCKED_KERNELS = ("advance_blocked", "split_pairs", "_blocked_kick_drift", "_blocked_forces")
+KIND_TYPES = {False: "OneKind(", True: "Kinds("}
+"""How numba's index names the kernels' variant for one class of spheres (False) and for several (True):
+the helpers are specialised on it, so each is a compilation of its own."""
 
 
-def kernels_cached(blocked: bool = False) -> bool | None:
-    """Whether numba's on-disk cache holds the kernels (``blocked``: the blocked path's too) for this code
-    and this numba (None: cannot tell).
+def kernels_cached(blocked: bool = False, several: bool = False) -> bool | None:
+    """Whether numba's on-disk cache holds the kernels (``blocked``: the blocked path's too; ``several``: the
+    variant for spheres of several classes) for this code and this numba (None: cannot tell).
 
     Reads numba's own index of each entry kernel, which it empties when the source file changed."""
     try:
         names = SERIAL_KERNELS + (BLOCKED_KERNELS if blocked else ())
-        return all(bool(getattr(kernels, name)._cache._cache_file._load_index()) for name in names)
+        if not all(bool(getattr(kernels, name)._cache._cache_file._load_index()) for name in names):
+            return False
+        entry = ("advance_blocked",) if blocked else ("advance",)
+        return all(any(KIND_TYPES[several] in str(key[0])
+                       for key in getattr(kernels, name)._cache._cache_file._load_index()) for name in entry)
     except Exception:  # numba's internals moved: say nothing rather than something wrong
         return None
 
 
-def warm_up(say=None, blocked: bool = False) -> float:
-    """Compile the kernels (or load them) now; ``say`` is told first when they must be compiled.
-    ``blocked``: the blocked path's kernels too (a big bed on several threads)."""
-    pending = [b for b in (False, True)[:1 + blocked] if b not in _ready_s]
-    if say is not None and pending and kernels_cached(blocked) is False:
-        say(COMPILE_NOTE)
-    seconds = compile_seconds()
-    return seconds + (blocked_compile_seconds() if blocked else 0.0)
+def warm_up(say=None, blocked: bool = False, several: bool = False) -> float:
+    """Compile the kernels (or load them) now; ``say`` is told first when they must be compiled, with how
+    long that takes. ``blocked``: the blocked path's kernels too (a big bed on several threads);
+    ``several``: the variant for spheres of several classes (sizes or materials) too."""
+    seconds = 0.0
+    for b in (False, True)[:1 + blocked]:
+        for k in (False, True)[:1 + several]:
+            if (b, k) in _ready_s:
+                continue
+            if say is not None and kernels_cached(b, k) is False:
+                say(SEVERAL_NOTE if k else COMPILE_NOTE)
+            seconds += _ready(b, k)
+    return seconds
 
 
-def _tiny(confinement: str) -> params.Problem:
+def _tiny(confinement: str, several: bool = False) -> params.Problem:
+    grains = {"law": "uniform", "min_radius_m": 0.0025, "max_radius_m": 0.003, "classes": 2} if several else {}
     config = RunConfig(confinement=confinement, frequency_hz=160.0, accel_g=2.0, particles=2, periods=1,
-                       samples_per_period=8, settle_s=0.0)
+                       samples_per_period=8, settle_s=0.0, **({"grains": grains} if several else {}))
     return params.build(build.setup(config))
 
 
-def compile_seconds() -> float:
-    """Time to compile the kernels (or load them from numba's on-disk cache), once per process."""
-    return _ready(False)
+def compile_seconds(several: bool = False) -> float:
+    """Time to compile the kernels (or load them from numba's on-disk cache), once per process; ``several``:
+    those for spheres of several classes."""
+    return _ready(False, several)
 
 
-def blocked_compile_seconds() -> float:
+def blocked_compile_seconds(several: bool = False) -> float:
     """:func:`compile_seconds` for the blocked path's kernels."""
-    return _ready(True)
+    return _ready(True, several)
 
 
-def _ready(blocked: bool) -> float:
-    """Steps a two-sphere problem through the serial or the blocked kernels, once per process; the seconds."""
-    if blocked not in _ready_s:
+def _ready(blocked: bool, several: bool = False) -> float:
+    """Steps a two-sphere problem through the serial or the blocked kernels, of one class of spheres or of
+    two, once per process; the seconds."""
+    key = (blocked, several)
+    if key not in _ready_s:
         start = time.monotonic()
-        problem = _tiny("3d" if blocked else "q1d")
+        problem = _tiny("3d" if blocked or several else "q1d", several)
         state = State.at_rest(problem)
         if blocked:
             state.block(2)
@@ -228,10 +257,10 @@ def _ready(blocked: bool) -> float:
         state.advance(problem, 0, 2, False, samples, 0)
         state.start_drive(problem)
         state.advance(problem, 2, 2, True, samples, 0)
-        _ready_s[blocked] = time.monotonic() - start
-        log.info("native %skernels ready in %.2f s (compiled or loaded from numba's cache)",
-                 "blocked " if blocked else "", _ready_s[blocked])
-    return _ready_s[blocked]
+        _ready_s[key] = time.monotonic() - start
+        log.info("native %skernels%s ready in %.2f s (compiled or loaded from numba's cache)",
+                 "blocked " if blocked else "", " for several classes" if several else "", _ready_s[key])
+    return _ready_s[key]
 
 
 def _phase(state, problem, first_step, n_steps, driving, samples, progress, total, clock, chunk, run_dir, row=0,
@@ -290,8 +319,9 @@ class NativeEngine:
 
     def warm_up(self, say=None, load: bool = True, configs=()) -> None:
         blocked = any(self.blocked_for(c) for c in configs)
-        if load or not kernels_cached(blocked):
-            warm_up(say, blocked)
+        several = any(not c.grains.default for c in configs)
+        if load or not kernels_cached(blocked) or (several and not kernels_cached(blocked, several)):
+            warm_up(say, blocked, several)
 
     def blocked_for(self, config: RunConfig) -> bool:
         """Whether a run of ``config`` takes the blocked path here."""
@@ -316,6 +346,45 @@ class NativeEngine:
         return run(setup, run_dir, progress, stop, frames, self.threads)
 
 
+def _settle(state, problem, grid, setup, samples, progress, total, clock, chunk, run_dir, note):
+    """The settling phase: a fixed ``settle_s`` in one go, or ``auto`` in chunks of
+    :data:`pdsim.model.settling.CHECK_S` until measured settled or at its cap (:mod:`pdsim.model.settling`).
+    Returns the state, the problem and the time grid with the settling done, the bed's measure at its end
+    and the wall seconds it took."""
+    auto = setup.settle_auto and grid.settle_steps > 0
+    every = settling.check_steps(grid.steps_per_sample, grid.dt_s)
+    watch = settling.Watch(every * grid.dt_s)
+    note(f"settling until measured settled, at most {grid.settle_steps} steps, measured every {every}" if auto
+         else f"settling: {grid.settle_steps} steps")
+    done, wall_s = 0, 0.0
+    weight = float(np.broadcast_to(np.asarray(problem.kinds.mass, dtype=float), (len(state.x),)).sum()) \
+        * problem.spheres.gravity
+    while done < grid.settle_steps:
+        # a fixed settling in one piece but its last window, over which the bed's state is measured
+        n = min(every, grid.settle_steps - done) if auto else \
+            (grid.settle_steps - done - every if grid.settle_steps - done > every else grid.settle_steps - done)
+        before = state.settle_sums(problem, done * grid.dt_s)
+        _, seconds, _ = _phase(state, problem, done, n, False, samples, progress, total, clock, chunk, run_dir)
+        done += n
+        wall_s += seconds
+        bed = settling.measure(before, state.settle_sums(problem, done * grid.dt_s), weight, problem.spheres.gravity,
+                               problem.drive.settle_drag, problem.drive.z0) if weight > 0 else settling.EMPTY
+        if watch.add(bed) and auto:
+            break
+    bed = watch.last  # None: no settling (settle_s = 0), nothing measured
+    if auto and problem.walls.lid_gap > 0.0:
+        # a lid is placed in the last step of settling, after the measured one: one more sample's steps, as
+        # the LIGGGHTS deck takes them (its lid comes down in the last of them)
+        extra = grid.steps_per_sample
+        _, seconds, _ = _phase(state, problem, done, extra, False, samples, progress, total, clock, chunk, run_dir)
+        done += extra
+        wall_s += seconds
+    if auto:
+        grid = timestep.settled_grid(grid, done)
+        problem = dataclasses.replace(problem, drive=problem.drive._replace(settle_steps=int(done)))
+    return state, problem, grid, bed, wall_s
+
+
 def run(setup: build.Setup, run_dir: RunDir, progress: ProgressFn | None = None, stop=None,
         frames=None, threads: int | None = None) -> EngineOutput:
     """Settle, drive, and build the series from the kernel's samples; ``native.log`` says how it went.
@@ -326,7 +395,8 @@ def run(setup: build.Setup, run_dir: RunDir, progress: ProgressFn | None = None,
     ``threads``: see :func:`use_threads`; a big bed on several threads takes the blocked path.
     """
     run_dir.prepare({})
-    compile_s = compile_seconds()
+    setup = build.without_settling_if_empty(setup)
+    compile_s = compile_seconds(not setup.spheres.single)
     problem = params.build(setup)
     grid = setup.time
     n_samples = grid.drive_samples
@@ -349,19 +419,23 @@ def run(setup: build.Setup, run_dir: RunDir, progress: ProgressFn | None = None,
     state = State.at_rest(problem)
     threads = use_threads(threads)
     if takes_blocked_path(threads, problem.spheres.strict_1d, len(problem.positions)):
-        blocked_compile_seconds()
+        blocked_compile_seconds(not setup.spheres.single)
         state.block(threads)
         note(f"blocked path: the spheres' work in parallel loops on {threads} threads")
-    note(f"settling: {grid.settle_steps} steps")
-    _, settle_s, _ = _phase(state, problem, 0, grid.settle_steps, False, samples, progress, total, clock, chunk,
-                            run_dir)
-    settle_ke = state.kinetic_energy_J(problem.kinds.mass)  # one mass for all, or each sphere's
+    state, problem, grid, bed, settle_s = _settle(state, problem, grid, setup, samples, progress, total, clock,
+                                                  chunk, run_dir, note)
+    setup = dataclasses.replace(setup, time=grid)
+    total = grid.total_steps
+    if frames is not None:
+        frames.start_at(grid)
+    settle_ke = state.kinetic_energy_J(problem.kinds.mass)  # translation only, as LIGGGHTS's compute ke
     if problem.walls.lid_gap > 0.0:
         top = state.highest_m() + problem.spheres.radius
         problem = params.with_placed_lid(problem, top)
         note(f"lid placed {problem.walls.lid_gap!r} m above the settled bed, at {problem.walls.lid!r} m")
     state.start_drive(problem)
-    note(f"settled in {settle_s:.3g} s, kinetic energy {settle_ke:.6g} J; drive: "
+    note(f"settled in {settle_s:.3g} s ({grid.settle_steps} steps)" + (f", {bed.describe()}" if bed else "")
+         + "; drive: "
          + (f"{grid.drive_steps} steps" if stop is None else f"up to {grid.drive_steps} steps, stopping at a target error"))
     steps_per_period = grid.steps_per_period
     goal = grid.drive_periods if stop is None else min(stop.first_periods, grid.drive_periods)
@@ -391,5 +465,5 @@ def run(setup: build.Setup, run_dir: RunDir, progress: ProgressFn | None = None,
          + (f"; numba's {numba.threading_layer()} threading layer" if state.blocked else ""))
     columns = dict(zip(SAMPLE_FIELDS, samples.T))  # views: the series' frame copies them once
     timings = {"compile_s": compile_s, "loop_s": [settle_s, drive_s], "drive_cpu_s": drive_cpu_s}
-    meta = {"settle_ke_J": settle_ke, **timings}
+    meta = {"settle_ke_J": settle_ke, **settling.meta(bed, grid), **timings}
     return EngineOutput(from_samples(setup, columns, engine=NativeEngine.name, extra_meta=meta), wall, timings)
