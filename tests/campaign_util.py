@@ -20,6 +20,7 @@ transient = 1
 blocks = 2
 samples_per_period = 50
 settle_s = 0.002
+settle_check = false
 
 [sweep]
 accel_g = {accels}
@@ -52,6 +53,7 @@ periods = {periods}
 transient = {transient}
 samples_per_period = {samples}
 settle_s = {settle_s}
+settle_check = false
 
 [sweep]
 accel_g = {accels}

@@ -24,6 +24,7 @@ def small_config(**changes) -> RunConfig:
         blocks=2,
         samples_per_period=50,
         settle_s=0.002,
+        settle_check=False,  # 2 ms: the bed has not settled, on purpose (short)
     )
     base.update(changes)
     return RunConfig(**base)

@@ -87,6 +87,7 @@ periods = 20
 transient = 5
 samples_per_period = 50
 settle_s = 0.002
+settle_check = false
 max_periods = 60
 [sweep]
 accel_g = [3.0, 6.0]

@@ -19,6 +19,7 @@ periods = 30
 transient = 5
 samples_per_period = 50
 settle_s = 0.002
+settle_check = false
 seed = 4
 [sweep]
 accel_g = [2.0, 3.0]

@@ -245,7 +245,7 @@ transient = 2
 blocks = 2
 samples_per_period = 50
 settle_s = 0.002
-
+settle_check = false
 [base.primary]
 mass_kg = 1.0
 stiffness_N_m = 39500

@@ -49,7 +49,7 @@ def test_a_lid_is_its_own_mesh_coupled_like_the_walls():
 
 
 def test_a_lid_at_a_gap_waits_at_the_walls_top_and_comes_down_in_the_last_settling_step():
-    config = small_config(enclosure={"lid_gap_m": 3 * D}, settle_s=0.01)
+    config = small_config(enclosure={"lid_gap_m": 3 * D}, settle_s=0.01, settle_check=False)
     setup = model.setup(config)
     text = deck.render(setup)["in.pdsim"]
     steps = setup.time.settle_steps

@@ -83,7 +83,7 @@ def test_a_sphere_between_floor_and_lid_follows_the_impact_law_at_both(tmp_path,
 @pytest.mark.parametrize("engine", ENGINES)
 def test_a_lid_at_the_columns_top_makes_the_damper_a_rigid_mass(tmp_path, engine):
     base = dict(confinement="1d", frequency_hz=160.0, accel_g=6.0, periods=20, transient=5, blocks=5,
-                samples_per_period=100, settle_s=0.02, engine=engine)
+                samples_per_period=100, settle_s=0.02, settle_check=False, engine=engine)
     clamped = simulate(small_config(**base, enclosure={"lid_height_m": (15 + 1e-4) * D}), tmp_path / "clamped")
     free = simulate(small_config(**base), tmp_path / "open")
     assert free.m_over_mp < 0.3  # the open column at 6 g is mostly in flight
@@ -97,7 +97,7 @@ def test_what_a_clamped_column_adds_beyond_m_p_is_its_elasticity(tmp_path):
     excess = []
     for factor in (1, 4, 16):
         config = small_config(confinement="1d", frequency_hz=160.0, accel_g=6.0, periods=20, transient=5, blocks=5,
-                              samples_per_period=100, settle_s=0.02, engine="native",
+                              samples_per_period=100, settle_s=0.02, settle_check=False, engine="native",
                               enclosure={"lid_height_m": (15 + 1e-4) * D},
                               material={"youngs_modulus_pa": 2.03e11 * factor})
         excess.append(simulate(config, tmp_path / str(factor)).m_over_mp - 1.0)
@@ -108,7 +108,7 @@ def test_what_a_clamped_column_adds_beyond_m_p_is_its_elasticity(tmp_path):
 def test_a_lid_at_a_gap_is_placed_that_far_above_the_settled_bed(tmp_path, engine):
     gap = 1.2 * D
     config = small_config(frequency_hz=16.0, accel_g=4.0, periods=6, transient=0, blocks=3, samples_per_period=400,
-                          settle_s=0.02, engine=engine, enclosure={"lid_gap_m": gap})
+                          settle_s=0.02, settle_check=False, engine=engine, enclosure={"lid_gap_m": gap})
     result = simulate(config, tmp_path)
     series = TimeSeries.load(RunDir(tmp_path).timeseries)
     top = series.column("z_high_m") - series.column("z_m") + config.material.radius_m
@@ -208,8 +208,8 @@ def test_the_open_box_as_triangles_moves_the_spheres_as_its_analytic_walls_to_ro
     from pdsim import model
     from pdsim.engines.native import engine as native, params
 
-    analytic = small_config(confinement="3d", accel_g=4.0, settle_s=0.05)
-    meshed = small_config(confinement="3d", accel_g=4.0, settle_s=0.05, enclosure={"native_mesh_walls": True})
+    analytic = small_config(confinement="3d", accel_g=4.0, settle_s=0.05, settle_check=False)
+    meshed = small_config(confinement="3d", accel_g=4.0, settle_s=0.05, settle_check=False, enclosure={"native_mesh_walls": True})
     pa, pb = params.build(model.setup(analytic)), params.build(model.setup(meshed))
     assert len(pb.mesh.triangles) == 10 and not len(pa.mesh.triangles)
     grid = model.setup(analytic).time
@@ -240,7 +240,7 @@ def test_the_native_triangle_contact_follows_liggghts_step_for_step(tmp_path, en
     from tests.test_native import COLUMN, _raw
 
     config = small_config(confinement="3d", particles=40, accel_g=3.4, periods=6, transient=0, blocks=2,
-                          samples_per_period=100, settle_s=0.002, enclosure=enclosure)
+                          samples_per_period=100, settle_s=0.002, settle_check=False, enclosure=enclosure)
     native = _raw(config.replace(engine="native"), tmp_path / "native")
     reference = _raw(config, tmp_path / "liggghts")
     early = slice(0, 500)  # five of the six periods

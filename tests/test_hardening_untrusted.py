@@ -25,6 +25,7 @@ periods = 2
 transient = 0
 samples_per_period = 20
 settle_s = 0.002
+settle_check = false
 particles = 3
 
 [sweep]

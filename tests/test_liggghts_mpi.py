@@ -22,7 +22,7 @@ pytestmark = [needs_liggghts, pytest.mark.liggghts,
 
 def test_two_processes_give_the_serial_result(tmp_path):
     config = small_config(confinement="3d", particles=60, periods=10, transient=2, samples_per_period=50,
-                          settle_s=0.01)
+                          settle_s=0.01, settle_check=False)
     serial = simulate(config, tmp_path / "serial", engine=engines.get("liggghts", launcher=""))
     parallel = simulate(config, tmp_path / "np2", engine=engines.get("liggghts", launcher="mpirun -np 2"))
     stdout = (tmp_path / "np2" / "stdout.txt").read_text()

@@ -59,7 +59,7 @@ def test_trajectories_follow_liggghts_step_for_step(tmp_path, confinement, parti
     # limitForce (no attraction at the end of a contact) moves one sphere by ~1e-4 m in these periods
     config = small_config(
         confinement=confinement, particles=particles, drive=drive, accel_g=3.4, periods=6, transient=0,
-        blocks=2, samples_per_period=100, settle_s=0.002, limit_force=limit_force,
+        blocks=2, samples_per_period=100, settle_s=0.002, settle_check=False, limit_force=limit_force,
     )
     native = _raw(config.replace(engine="native"), tmp_path / "native")
     reference = _raw(config, tmp_path / "liggghts")
@@ -137,7 +137,7 @@ def _inelastic_ball(accel_g: float) -> RunConfig:
     # the 1d column's x10 damping times 10 more: e < 0.01 from 0.05 to 1 m/s
     material = Material(gamma_n=3.660e4, gamma_s=1.098e5)
     return RunConfig("1d", 8.0, accel_g=accel_g, particles=1, drive="kinematic", periods=10, transient=5,
-                     blocks=5, samples_per_period=400, settle_s=0.01, material=material, engine="native")
+                     blocks=5, samples_per_period=400, settle_s=0.01, settle_check=False, material=material, engine="native")
 
 
 def test_inelastic_ball_has_zero_restitution():

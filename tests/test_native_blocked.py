@@ -18,11 +18,11 @@ from pdsim.rundir.layout import RunDir
 from pdsim.rundir.timeseries import SAMPLE_FIELDS
 
 CASES = {
-    "3d coupled": dict(confinement="3d", frequency_hz=160.0, accel_g=3.4, periods=2, transient=1, settle_s=0.005,
+    "3d coupled": dict(confinement="3d", frequency_hz=160.0, accel_g=3.4, periods=2, transient=1, settle_s=0.005, settle_check=False,
                        particles=120),
     "q2d kinematic": dict(confinement="q2d", frequency_hz=160.0, accel_g=6.0, periods=2, transient=1,
-                          settle_s=0.005, particles=60, drive="kinematic"),
-    "closed cylinder": dict(confinement="3d", frequency_hz=20.0, accel_g=6.0, periods=1, transient=0, settle_s=0.05,
+                          settle_s=0.005, settle_check=False, particles=60, drive="kinematic"),
+    "closed cylinder": dict(confinement="3d", frequency_hz=20.0, accel_g=6.0, periods=1, transient=0, settle_s=0.05, settle_check=False,
                             particles=80, enclosure={"shape": "cylinder", "radius_m": 0.012, "lid_gap_m": 0.006}),
 }
 
@@ -52,7 +52,7 @@ def test_any_number_of_parts_steps_the_spheres_as_the_serial_kernel(parts):
     """More parts than threads, or one: the kernel's parts, not the threads, decide the cut, and no cut
     changes a number (spheres, box and samples after settling and driving)."""
     config = RunConfig(engine="native", confinement="3d", frequency_hz=160.0, accel_g=3.4, periods=1,
-                       transient=0, settle_s=0.004, particles=90)
+                       transient=0, settle_s=0.004, settle_check=False, particles=90)
     setup = model.setup(config)
     problem = params.build(setup)
     results = []

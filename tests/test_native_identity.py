@@ -19,19 +19,19 @@ from pdsim.engines.native import engine, identity
 from pdsim.rundir.layout import RunDir
 
 CASES = {
-    "q1d_160": (dict(confinement="q1d", frequency_hz=160.0, accel_g=4.0, periods=3, transient=1, settle_s=0.01),
+    "q1d_160": (dict(confinement="q1d", frequency_hz=160.0, accel_g=4.0, periods=3, transient=1, settle_s=0.01, settle_check=False),
                 800, "2f950361af0ea395"),
-    "3d_160": (dict(confinement="3d", frequency_hz=160.0, accel_g=3.4, periods=2, transient=1, settle_s=0.005,
+    "3d_160": (dict(confinement="3d", frequency_hz=160.0, accel_g=3.4, periods=2, transient=1, settle_s=0.005, settle_check=False,
                     particles=40), 600, "552e3eeddd6edb71"),
     "1d_kinematic": (dict(confinement="1d", frequency_hz=160.0, accel_g=8.0, periods=3, transient=1,
-                          settle_s=0.01, drive="kinematic"), 800, "d2130f244bdc282b"),
+                          settle_s=0.01, settle_check=False, drive="kinematic"), 800, "d2130f244bdc282b"),
     "q2d_adaptive": (dict(confinement="q2d", frequency_hz=160.0, accel_g=3.4, periods=3, transient=1,
-                          settle_s=0.005, particles=30, target_error=0.001, max_periods=6), 1400, "9e91b97019f840d6"),
-    "3d_lid_gap_8": (dict(confinement="3d", frequency_hz=8.0, accel_g=4.0, periods=1, transient=0, settle_s=0.01,
+                          settle_s=0.005, settle_check=False, particles=30, target_error=0.001, max_periods=6), 1400, "9e91b97019f840d6"),
+    "3d_lid_gap_8": (dict(confinement="3d", frequency_hz=8.0, accel_g=4.0, periods=1, transient=0, settle_s=0.01, settle_check=False,
                           particles=40, samples_per_period=60, enclosure={"lid_gap_m": 0.012}), 60, "4a0467b92656c77c"),
-    "1d_lid_height": (dict(confinement="1d", frequency_hz=160.0, accel_g=6.0, periods=3, transient=1, settle_s=0.01,
+    "1d_lid_height": (dict(confinement="1d", frequency_hz=160.0, accel_g=6.0, periods=3, transient=1, settle_s=0.01, settle_check=False,
                            enclosure={"lid_height_m": 0.09001}), 800, "8e5a0fc7a13b40f2"),
-    "cylinder_160": (dict(confinement="3d", frequency_hz=160.0, accel_g=3.4, periods=2, transient=1, settle_s=0.005,
+    "cylinder_160": (dict(confinement="3d", frequency_hz=160.0, accel_g=3.4, periods=2, transient=1, settle_s=0.005, settle_check=False,
                           particles=40, enclosure={"shape": "cylinder", "radius_m": 0.012, "lid_height_m": 0.05}),
                      600, "403b5114a2468632"),
 }

@@ -19,6 +19,7 @@ transient = 1
 blocks = 2
 samples_per_period = 50
 settle_s = 0.002
+settle_check = false
 """
 """A tiny damper: a few spheres, a few periods."""
 

@@ -46,6 +46,11 @@ class Fundamentals:
         return float(np.angle(self.accel) + math.pi)
 
 
+ENVELOPE_DRIFT_SIGMAS = 3.0
+"""A run's envelope drifts when its straight-line change over the analysed periods exceeds this many of its
+errors (:func:`pdsim.analysis.statistics.drift`); such a run is valid but not ``converged``, and says so."""
+
+
 def analysed_indices(series: TimeSeries, transient: int, periods: int) -> slice:
     """Rows of the ``periods`` whole periods after the first ``transient`` periods.
 
@@ -85,7 +90,7 @@ def _check_valid(series: TimeSeries, config: RunConfig) -> str:
         if not np.isfinite(series.column(name)).all():
             return f"the engine's {name} holds non-finite values"
     bed = settling.from_meta(series.meta)
-    if bed is not None and config.n_particles:
+    if bed is not None and config.n_particles and config.settle_check:
         reason = settling.verdict(bed, config.settle_auto, config.settle_cap_s)
         if reason:
             return reason
@@ -196,7 +201,8 @@ def analyse(
         n_periods=config.periods,
         transient_periods=config.transient,
         blocks=config.n_blocks,
-        steps=int(timestep.total_steps_for(config, config.periods) if steps is None else steps),
+        steps=int(timestep.total_steps_for(config, config.periods, series.meta.get("settle_steps"))
+                  if steps is None else steps),
         dt_s=timestep.time_grid(config).dt_s,
         wall_s=float(wall_s),
         workdir=str(workdir),
@@ -238,10 +244,16 @@ def analyse(
     # A_gamma/g = 2 |G| / g: its per-period influence is 2 Re(conj(G) dG_k) / (|G| g)
     est_accel = statistics.estimate(2 * abs(Gm) / g, 2 * np.real(np.conj(Gm) * (G_all - Gm)) / (abs(Gm) * g),
                                     config.transient)
-    start = max(est_m.equilibration_period, est_eta.equilibration_period)
+    # steady means the envelope too: A_gamma's per-period amplitude equilibrated, and not drifting at the end
+    start = max(est_m.equilibration_period, est_eta.equilibration_period, est_accel.equilibration_period)
     notes = []
     if start > config.transient:
         notes.append(f"the steady state starts at period {start}, after the {config.transient} discarded")
+    envelope_g = 2.0 * np.abs(G_all[analysed]) / g
+    envelope_drift, envelope_drift_err = statistics.drift(envelope_g)
+    if abs(envelope_drift) > ENVELOPE_DRIFT_SIGMAS * envelope_drift_err:
+        notes.append(f"the envelope of A_gamma/g still drifts by {envelope_drift:+.3g} ± {envelope_drift_err:.2g} "
+                     "over the analysed periods: discard more (transient = \"auto\") or run longer")
     for name, est in (("m", est_m), ("eta", est_eta)):
         if not est.n_eff >= statistics.N_EFF_MIN:
             notes.append(f"n_eff of {name} is {est.n_eff:.1f} < {statistics.N_EFF_MIN:g}")
@@ -278,6 +290,8 @@ def analyse(
         n_eff_m=est_m.n_eff,
         n_eff_eta=est_eta.n_eff,
         equilibration_period=start,
+        envelope_drift_g=envelope_drift,
+        envelope_drift_err_g=envelope_drift_err,
         converged=not notes,
         convergence_note="; ".join(notes),
     )

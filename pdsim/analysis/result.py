@@ -68,10 +68,15 @@ class Result:
     """Effectively independent periods behind m: n_periods / g_m."""
     n_eff_eta: float = float("nan")
     equilibration_period: int = -1
-    """First period of the steady state detected in the whole drive (m and eta, the later one)."""
+    """First period of the steady state detected in the whole drive (m, eta and the envelope of A_gamma,
+    the latest)."""
+    envelope_drift_g: float = float("nan")
+    """Change of the per-period amplitude A_gamma/g along a straight line over the analysed periods."""
+    envelope_drift_err_g: float = float("nan")
+    """Its error (correlation-aware); a drift beyond three of them leaves the run not ``converged``."""
     converged: bool = False
-    """n_eff of m and eta at least statistics.N_EFF_MIN and the detected steady state starts within
-    the discarded transient."""
+    """n_eff of m and eta at least statistics.N_EFF_MIN, the detected steady state starts within the
+    discarded transient, and the envelope of A_gamma does not drift."""
     convergence_note: str = ""
     stop_reason: str = ""
     """Why a ``target_error`` run ended (:mod:`pdsim.analysis.adaptive`); empty for a fixed-length run."""

@@ -108,6 +108,23 @@ def estimate(value: float, influence_all: np.ndarray, first: int) -> Estimate:
                     equilibration_start(influence_all))
 
 
+def drift(values: np.ndarray) -> tuple[float, float]:
+    """(change, its error) of the straight line through ``values`` (one per period) over their span: how much
+    a per-period quantity (the envelope of A_gamma) still moves across the analysed periods. The error is
+    the least-squares slope's, widened by the residuals' statistical inefficiency (periods are correlated)."""
+    y = np.asarray(values, dtype=float)
+    n = y.size
+    if n < 3:
+        return math.nan, math.nan
+    x = np.arange(n, dtype=float) - 0.5 * (n - 1)
+    sxx = float((x * x).sum())
+    slope = float((x * (y - y.mean())).sum()) / sxx
+    residual = y - y.mean() - slope * x
+    variance = float((residual * residual).sum()) / (n - 2)
+    g = statistical_inefficiency(residual) if n > 3 else 1.0
+    return slope * (n - 1), math.sqrt(g * variance / sxx) * (n - 1)
+
+
 ESTIMATORS = {
     "blocks10": (-10, False),
     "periods+g": (1, True),

@@ -167,6 +167,13 @@ def summary(result) -> str:
         + ("converged" if result.converged else f"NOT converged: {result.convergence_note}"),
         f"  {result.steps} steps of {result.dt_s:.4g} s in {result.wall_s:.1f} s; run directory {result.workdir}",
     ]
+    if math.isfinite(result.settle_weight_carried):
+        lines.insert(-2, f"  settled              : {result.settle_time_s:.3g} s, the box carrying "
+                     f"{100 * result.settle_weight_carried:.1f} % of the bed's weight, kinetic/potential energy "
+                     f"{result.settle_ke_over_pe:.2g}")
+    if math.isfinite(result.envelope_drift_g):
+        lines.insert(-2, f"  envelope of A_gamma/g: drifts {result.envelope_drift_g:+.3g} ± "
+                     f"{result.envelope_drift_err_g:.2g} over the analysed periods")
     if math.isfinite(result.lid_gap_at_start_m):
         lines.insert(-2, f"  lid gap              = {result.lid_gap_at_start_m:.4g} m above the settled bed at the "
                      "drive's start")

@@ -74,7 +74,11 @@ class RunConfig(Schema):
     max_periods: Count | None = Field(None, description="cap on the analysed periods of a target_error run "
                                       f"(default: the paper's {PAPER_DURATION_S} s minus the transient, at least "
                                       "periods)", json_schema_extra=flag("max-periods"))
-    transient: CountOrZero = Field(20, description="periods run and discarded before the analysed ones")
+    transient: CountOrZero | str = Field(20, description="periods run and discarded before the analysed ones, or "
+                                         "'auto': three time constants 2(M + m_p)/C of the loaded primary's "
+                                         "envelope, at least 20 (a run near a sharp resonance)")
+    """``auto`` is replaced by its number when the configuration is made (:func:`auto_transient`): a run's
+    record and key hold the periods it discarded."""
     particles: CountOrZero | None = Field(None, description="number of spheres (default: the confinement's, 15 or 250)")
     drive: str = Field("coupled", description=f"one of {', '.join(DRIVES)}")
     dt: str | float = Field("auto", description="'paper' (8.75e-8 s, Table 1), 'auto' (1/20 of the Hertz contact "
@@ -91,6 +95,9 @@ class RunConfig(Schema):
     campaigns give that value, and their runs keep their keys."""
     settle_max_s: float = Field(1.0, gt=0, description="cap on an automatic settling (settle_s = auto), s",
                                 json_schema_extra=added_later())
+    settle_check: bool = Field(True, description="a bed not measured settled at the drive's start makes the run "
+                               "invalid; false: measured and recorded only (a drop on purpose, a short test)",
+                               json_schema_extra=added_later())
     settle_drag_s: float = Field(0.02, ge=0, description="time constant m/c of a viscous drag on every sphere while "
                                  "it settles, s; 0 for none", json_schema_extra=flag("settle-drag"))
     """Without it a bed with no static friction takes far longer than settle_s to stop sloshing."""
@@ -163,8 +170,18 @@ class RunConfig(Schema):
             raise ConfigError("dt", f"must be positive, got {value!r}")
         return value
 
+    @field_validator("transient")
+    @classmethod
+    def _transient_kind(cls, value):
+        if isinstance(value, str) and value != "auto":
+            raise ConfigError("transient", f"must be a whole number of periods or 'auto', got {value!r}")
+        return value
+
     @model_validator(mode="after")
     def _consistent(self):
+        if self.transient == "auto":
+            # frozen: set once here, before anything reads it
+            object.__setattr__(self, "transient", auto_transient(self))
         if (self.accel_g is None) == (self.amplitude_m is None):
             raise ConfigError("accel_g/amplitude_m", "give exactly one of accel_g (in g) and amplitude_m (in m)")
         if self.samples_per_period < 8:
@@ -354,6 +371,30 @@ class RunConfig(Schema):
     def drive_periods(self) -> int:
         """Drive periods the run is set up for (an adaptive run may stop sooner)."""
         return self.transient + self.planned_periods
+
+
+AUTO_TRANSIENT_TAUS = 3.0
+"""``transient = "auto"`` discards this many envelope time constants: a transient then keeps e^-3 = 5 % of its
+amplitude (the envelope test of every run, :mod:`pdsim.analysis.apparent`, says whether that was enough)."""
+MIN_TRANSIENT = 20
+"""The fewest periods ``transient = "auto"`` discards: the fixed default, enough off resonance."""
+
+
+def auto_transient(config: "RunConfig") -> int:
+    """Periods ``transient = "auto"`` discards: :data:`AUTO_TRANSIENT_TAUS` time constants of the primary's
+    envelope, tau = 2 (M + m_p) / C = Q / (pi f_n) (the load taken as rigid), in drive periods, at least
+    :data:`MIN_TRANSIENT`. The kinematic drive has no primary: the minimum."""
+    c = config.primary.damping_N_s_m
+    if config.drive != "coupled":
+        return MIN_TRANSIENT
+    if not c > 0:
+        raise ConfigError("transient", "auto needs a damped primary (primary.damping_N_s_m > 0): an undamped "
+                          "envelope never settles; give a number of periods")
+    tau_s = 2.0 * (config.primary.mass_kg + config.particles_mass_kg) / c
+    periods = AUTO_TRANSIENT_TAUS * tau_s * config.frequency_hz
+    if not math.isfinite(periods) or periods > 1e9:
+        raise ConfigError("transient", f"auto would discard {periods:.3g} periods; give a number of periods")
+    return max(MIN_TRANSIENT, math.ceil(periods - 1e-9))
 
 
 def read_toml_table(path) -> dict:

@@ -85,10 +85,12 @@ def time_grid(config) -> TimeGrid:
     return TimeGrid(dt_s, settle_steps, steps_per_sample, config.samples_per_period, config.drive_periods)
 
 
-def total_steps_for(config, periods: int) -> int:
-    """Steps of a run that analysed ``periods`` periods (an adaptive run's actual length)."""
+def total_steps_for(config, periods: int, settle_steps: int | None = None) -> int:
+    """Steps of a run that analysed ``periods`` periods (an adaptive run's actual length); ``settle_steps``:
+    the settling its engine measured (``settle_s = "auto"``), else the planned one."""
     grid = time_grid(config)
-    return grid.settle_steps + (config.transient + periods) * grid.steps_per_period
+    settle = grid.settle_steps if settle_steps is None else int(settle_steps)
+    return settle + (config.transient + periods) * grid.steps_per_period
 
 
 def check(config) -> None:
