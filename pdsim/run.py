@@ -231,17 +231,11 @@ def _finite(values: dict) -> dict:
 
 
 def pooled(results: list, decision=None) -> Ensemble:
-    """The seeds ``results`` of one state point pooled (valid runs only; :func:`statistics.pool_runs`); of an
-    adaptive ensemble (``decision``), the runs its stop rule pooled (:func:`~pdsim.analysis.ensemble.pooled_runs`)."""
-    from pdsim.analysis import statistics
+    """The seeds ``results`` of one state point pooled by the one rule (:func:`pdsim.analysis.pooling.point`),
+    fixed seeds and an adaptive ensemble (``decision``) alike."""
+    from pdsim.analysis import pooling
 
-    if decision is not None:
-        from pdsim.analysis import ensemble
-
-        return Ensemble(list(results), {**ensemble.pool(results), **{
-            k: v for k, v in statistics.pool_runs(ensemble.pooled_runs(results), POOLED).items()
-            if k not in ensemble.QUANTITIES}}, decision)
-    return Ensemble(list(results), statistics.pool_runs([r for r in results if r.valid], POOLED))
+    return Ensemble(list(results), pooling.point(results, POOLED), decision)
 
 
 def replicas(config: RunConfig, workdir: Path, seeds: int) -> list[tuple[RunConfig, Path]]:

@@ -144,7 +144,7 @@ def _comment_everywhere(package: Path) -> None:
 
 def _change_a_default(package: Path) -> None:
     path = package / "model" / "config.py"
-    path.write_text(path.read_text().replace('settle_s: float = Field(0.1,', 'settle_s: float = Field(0.12,'))
+    path.write_text(path.read_text().replace('settle_drag_s: float = Field(0.02,', 'settle_drag_s: float = Field(0.021,'))
 
 
 def _change_the_kernel(package: Path) -> None:

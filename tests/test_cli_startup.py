@@ -74,7 +74,7 @@ def test_the_names_the_command_line_keeps_are_those_of_the_code():
 def test_json_goes_alone_to_stdout_and_the_summary_to_stderr(tmp_path):
     out = subprocess.run([sys.executable, "-m", "pdsim.cli", "run", "--confinement", "q1d", "--frequency", "160",
                           "--accel", "3", "--periods", "2", "--transient", "0", "--samples-per-period", "50",
-                          "--settle", "0.002", "--engine", "native", "--workdir", str(tmp_path / "r"), "--json"],
+                          "--settle", "0.002", "--set", "settle_check=false", "--engine", "native", "--workdir", str(tmp_path / "r"), "--json"],
                          capture_output=True, text=True, timeout=300)
     assert out.returncode == 0, out.stderr
     assert json.loads(out.stdout)["engine"] == "native"  # what `| python -m json.tool` reads

@@ -37,7 +37,8 @@ def test_agreement_floors_apply_where_the_block_errors_vanish():
 
 def _run(accel_g, m, m_err, eta, eta_err):
     return SimpleNamespace(measured_accel_g=accel_g, m_over_mp=m, m_over_mp_err=m_err, eta_over_mass_ratio=eta,
-                           eta_over_mass_ratio_err=eta_err)
+                           eta_over_mass_ratio_err=eta_err, valid=True, converged=True, equilibration_period=0,
+                           transient_periods=20)
 
 
 def test_one_seed_keeps_its_block_errors():
@@ -50,7 +51,10 @@ def test_the_spread_between_seeds_enters_the_error_when_it_exceeds_the_block_err
     runs = [_run(3.67, m, 0.002, 0.44, 0.02) for m in (0.124, 0.135, 0.143, 0.146)]
     est = crossval.estimates(runs, [0.002] * 4)
     assert est["m/m_p"][0] == pytest.approx(0.137)
-    assert est["m/m_p"][1] == pytest.approx(np.std([0.124, 0.135, 0.143, 0.146], ddof=1) / 2)
+    # the one pooling rule: the seed spread's standard error widened by Student's t for four seeds
+    from pdsim.analysis.pooling import small_sample_factor
+
+    assert est["m/m_p"][1] == pytest.approx(np.std([0.124, 0.135, 0.143, 0.146], ddof=1) / 2 * small_sample_factor(4))
     # eta: the seeds agree exactly, so the block errors (over 4 runs) remain
     assert est["eta/(m_p/M)"] == (pytest.approx(0.44), pytest.approx(0.02 / 2))
 

@@ -19,9 +19,9 @@ from pdsim.model import contact
 
 GOLDEN = Path(__file__).parent / "golden"
 CASES = {
-    "q1d_coupled": RunConfig("q1d", 160.0, accel_g=3.0, periods=4, transient=1, blocks=2, particles=3),
-    "3d_kinematic": RunConfig("3d", 8.0, accel_g=4.6, periods=4, transient=1, blocks=2, particles=5, drive="kinematic"),
-    "1d_coupled_paper_dt": RunConfig("1d", 8.0, amplitude_m=0.02, periods=2, transient=0, blocks=2, particles=2, dt="paper"),
+    "q1d_coupled": RunConfig("q1d", 160.0, accel_g=3.0, periods=4, transient=1, blocks=2, settle_s=0.1, particles=3),
+    "3d_kinematic": RunConfig("3d", 8.0, accel_g=4.6, periods=4, transient=1, blocks=2, settle_s=0.1, particles=5, drive="kinematic"),
+    "1d_coupled_paper_dt": RunConfig("1d", 8.0, amplitude_m=0.02, periods=2, transient=0, blocks=2, settle_s=0.1, particles=2, dt="paper"),
 }
 
 

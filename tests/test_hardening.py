@@ -26,7 +26,7 @@ from pdsim.cli import main as cli
 from pdsim.rundir import layout as rundir
 
 SHORT = ["--confinement", "q1d", "--frequency", "160", "--accel", "3", "--periods", "2", "--transient", "0",
-         "--samples-per-period", "50", "--settle", "0.002"]
+         "--samples-per-period", "50", "--settle", "0.002", "--set", "settle_check=false"]
 NATIVE = [*SHORT, "--engine", "native"]
 
 
@@ -88,7 +88,7 @@ def test_a_workdir_that_cannot_be_created_is_a_clear_io_error(capsys):
 @pytest.mark.liggghts
 def test_crossval_into_a_finished_crossval_is_refused(tmp_path, capsys):
     args = ["crossval", "--confinement", "1d", "--periods", "2", "--transient", "0", "--samples-per-period", "50",
-            "--settle", "0.002", "--workdir", str(tmp_path / "x")]
+            "--settle", "0.002", "--set", "settle_check=false", "--workdir", str(tmp_path / "x")]
     assert cli.main(["-q", *args]) in (0, 6)
     record = (tmp_path / "x" / "crossval.json").read_text()
     capsys.readouterr()

@@ -66,7 +66,7 @@ def test_a_damaged_run_is_damaged_to_every_command_and_the_others_go_on(finished
 def test_animating_a_damaged_run_is_a_message(tmp_path):
     run = tmp_path / "r"
     out = _pdsim(["-q", "run", "--engine", "native", "--confinement", "q1d", "--frequency", "160", "--accel", "3",
-                  "--periods", "2", "--transient", "0", "--samples-per-period", "20", "--settle", "0.002",
+                  "--periods", "2", "--transient", "0", "--samples-per-period", "20", "--settle", "0.002", "--set", "settle_check=false",
                   "--dump-every", "2", "--workdir", str(run)], tmp_path)
     assert out.returncode == 0, out.stderr
     (run / "timeseries.npz").write_bytes((run / "timeseries.npz").read_bytes()[:1000])

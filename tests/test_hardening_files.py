@@ -17,7 +17,7 @@ from pdsim.cli import main as cli
 from pdsim.rundir import layout
 
 NATIVE = ["run", "--engine", "native", "--confinement", "q1d", "--frequency", "160", "--accel", "3",
-          "--periods", "2", "--transient", "0", "--samples-per-period", "20", "--settle", "0.002"]
+          "--periods", "2", "--transient", "0", "--samples-per-period", "20", "--settle", "0.002", "--set", "settle_check=false"]
 CAMPAIGN = native_campaign(output="OUTPUT")
 
 

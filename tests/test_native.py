@@ -200,7 +200,7 @@ def test_cli_runs_the_native_engine(tmp_path, capsys):
     from pdsim.cli.main import main
 
     code = main(["run", "--confinement", "q1d", "--frequency", "160", "--accel", "3", "--periods", "2",
-                 "--transient", "0", "--blocks", "2", "--samples-per-period", "50", "--settle", "0.002",
+                 "--transient", "0", "--blocks", "2", "--samples-per-period", "50", "--settle", "0.002", "--set", "settle_check=false",
                  "--engine", "native", "--workdir", str(tmp_path), "--json"])
     assert code == 0
     assert '"engine": "native"' in capsys.readouterr().out

@@ -33,7 +33,7 @@ def test_flags_give_the_same_config_as_the_api():
 # a value for every settable field, each different from its default, all compatible with one another
 VALUES = {
     "confinement": "3d", "frequency_hz": 80.0, "accel_g": 2.5, "periods": 12, "transient": 3, "particles": 40,
-    "drive": "kinematic", "dt": 2e-7, "samples_per_period": 64, "settle_s": 0.05, "settle_drag_s": 0.01,
+    "drive": "kinematic", "dt": 2e-7, "samples_per_period": 64, "settle_s": 0.05, "settle_max_s": 0.5, "settle_check": False, "settle_drag_s": 0.01,
     "blocks": 4, "drop_height_m": 0.001, "seed": 9, "box_m": (0.03, 0.04), "limit_force": True,
     "damping_factor": 2.0, "engine": "native", "target_error": 0.01, "max_periods": 40,
     "material.youngs_modulus_pa": 1e11, "material.poisson_ratio": 0.3, "material.density_kg_m3": 7800.0,
@@ -191,7 +191,7 @@ def test_pdsim_run_with_set_exits_2_naming_the_field(tmp_path, capsys):
 
 def test_pdsim_run_sets_nested_fields_and_the_damping_factor(tmp_path, capsys):
     code = cli.main(["-q", "run", *REQUIRED, "--periods", "2", "--transient", "0", "--samples-per-period", "50",
-                     "--settle", "0.002", "--engine", "native", "--set", "damping_factor=1",
+                     "--settle", "0.002", "--set", "settle_check=false", "--engine", "native", "--set", "damping_factor=1",
                      "--set", "primary.mass_kg=3", "--set", "material.radius_m=0.0025",
                      "--workdir", str(tmp_path), "--json"])
     assert code == 0
@@ -204,7 +204,7 @@ def test_pdsim_run_sets_nested_fields_and_the_damping_factor(tmp_path, capsys):
 
 def test_verbose_says_what_is_launched_and_quiet_says_nothing(tmp_path, capsys):
     args = ["run", *REQUIRED, "--periods", "2", "--transient", "0", "--samples-per-period", "50",
-            "--settle", "0.002", "--engine", "native"]
+            "--settle", "0.002", "--set", "settle_check=false", "--engine", "native"]
     assert cli.main(["-v", *args, "--workdir", str(tmp_path / "v")]) == 0
     assert "native: " in capsys.readouterr().err
     assert cli.main(["-q", *args, "--workdir", str(tmp_path / "q")]) == 0
@@ -213,7 +213,7 @@ def test_verbose_says_what_is_launched_and_quiet_says_nothing(tmp_path, capsys):
 
 def test_pdsim_run_with_seeds_runs_replicas_and_pools_them(tmp_path, capsys):
     code = cli.main(["-q", "run", *REQUIRED, "--periods", "20", "--transient", "2", "--samples-per-period", "50",
-                     "--settle", "0.002", "--engine", "native", "--seeds", "3", "--seed", "7",
+                     "--settle", "0.002", "--set", "settle_check=false", "--engine", "native", "--seeds", "3", "--seed", "7",
                      "--workdir", str(tmp_path), "--json"])
     assert code == 0
     captured = capsys.readouterr()

@@ -44,7 +44,7 @@ def test_a_wheel_installed_elsewhere_renders_and_runs_a_deck(tmp_path):
     assert all(line.startswith(str(site)) for line in where.stdout.split()), where.stdout
     run = subprocess.run([sys.executable, "-m", "pdsim.cli", "-q", "run", "--confinement", "q1d",
                           "--frequency", "160", "--accel", "3", "--periods", "2", "--transient", "0",
-                          "--samples-per-period", "50", "--settle", "0.002", "--particles", "3",
+                          "--samples-per-period", "50", "--settle", "0.002", "--set", "settle_check=false", "--particles", "3",
                           "--workdir", "run", "--json"],
                          cwd=elsewhere, env=env, capture_output=True, text=True, timeout=300)
     assert run.returncode == 0, run.stdout + run.stderr

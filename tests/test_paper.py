@@ -116,7 +116,9 @@ def test_the_committed_tables_load_with_their_variants():
     assert set(loaded.runs["variant"]) == {"", "kinematic"}
     points = loaded.points()
     assert len(points) == 11 and set(points[points["frequency_hz"] == 160.0]["seeds"]) == {2}
-    assert points["m_over_mp_err"].gt(0).all()
+    # the one pooling rule: fewer than four steady seeds are pooled only where their own errors can be
+    # trusted (converged), and these short runs' cannot, so no point has a number to quote
+    assert not loaded.runs["converged"].any() and points["m_over_mp_err"].isna().all()
 
 
 def test_a_variant_label_names_what_departs_from_the_paper():

@@ -8,7 +8,7 @@ import pytest
 from pdsim.cli import main as cli
 
 ARGS = ["run", "--confinement", "q1d", "--frequency", "160", "--accel", "3", "--periods", "2",
-        "--transient", "0", "--blocks", "2", "--samples-per-period", "50", "--settle", "0.001"]
+        "--transient", "0", "--blocks", "2", "--samples-per-period", "50", "--settle", "0.001", "--set", "settle_check=false"]
 
 
 def fake_binary(tmp_path, body: str):

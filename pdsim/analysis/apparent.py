@@ -16,7 +16,7 @@ from dataclasses import dataclass
 
 import numpy as np
 
-from pdsim.analysis import fourier, ibbm, statistics, stopping
+from pdsim.analysis import energy, fourier, ibbm, statistics, stopping
 from pdsim.analysis.result import Result
 from pdsim.model import primary
 from pdsim.model.config import RunConfig
@@ -259,6 +259,15 @@ def analyse(
             notes.append(f"n_eff of {name} is {est.n_eff:.1f} < {statistics.N_EFF_MIN:g}")
     ratio = config.mass_ratio
     accel_g = fourier.amplitude(fund.accel) / g
+    audited = energy.audit(series.meta, config.periods, omega, M + m, accel_g * g)
+    why = energy.verdict(audited, accel_g)
+    if why:
+        return Result(
+            **common, measured_accel_g=accel_g, m_kg=nan, m_err_kg=nan, m_over_mp=nan, m_over_mp_err=nan, eta=nan,
+            eta_err=nan, eta_over_mass_ratio=nan, eta_over_mass_ratio_err=nan,
+            mean_z_m=float(series.column("z_m")[rows].mean()), mean_fp_N=float(series.fp_N[rows].mean()),
+            valid=False, invalid_reason=why, stop_reason=stopping.INVALID if asked.adaptive else "", **audited,
+        )
     quarters = _quarter_impulses(series, rows, omega, fund.displacement_phase, config.periods)
     total = sum(quarters)
 
@@ -292,6 +301,7 @@ def analyse(
         equilibration_period=start,
         envelope_drift_g=envelope_drift,
         envelope_drift_err_g=envelope_drift_err,
+        **audited,
         converged=not notes,
         convergence_note="; ".join(notes),
     )

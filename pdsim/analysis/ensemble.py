@@ -18,16 +18,12 @@ stopped and started again makes the same decisions, and no run's key depends on 
 
 from __future__ import annotations
 
-import dataclasses
-import functools
 import math
 from dataclasses import dataclass, field
 
-from pdsim.analysis import statistics
+from pdsim.analysis import pooling
+from pdsim.analysis.pooling import MIN_SEEDS, pooled_runs, small_sample_factor, steady  # noqa: F401
 
-MIN_SEEDS = 4
-"""Fewer seeds make the seed spread itself too rough an estimate to stop on (its relative error is
-1/sqrt(2(n-1)): 41 % at 4 seeds)."""
 MAX_SEEDS = 16
 """The default cap on the seeds of one state point."""
 
@@ -85,64 +81,10 @@ class Decision:
 QUANTITIES = {"m_over_mp": "error", "eta_over_mass_ratio": "eta_error"}
 
 
-def _get(run, name: str):
-    return run.get(name) if isinstance(run, dict) else getattr(run, name, None)
-
-
-def steady(run) -> bool:
-    """The run is valid and samples the steady state: it began within the discarded transient (runs from
-    before equilibration periods were recorded count as steady)."""
-    if not _truthy(_get(run, "valid")):
-        return False
-    start, transient = _get(run, "equilibration_period"), _get(run, "transient_periods")
-    if _missing(start) or _missing(transient) or float(start) < 0:
-        converged = _get(run, "converged")
-        return _missing(converged) or _truthy(converged)
-    return float(start) <= float(transient)
-
-
-def pooled_runs(runs: list) -> list:
-    """The one rule for which seeds of a state point are pooled (ensembles, campaign tables, ``pdsim run``,
-    the report's verdicts): the steady ones (:func:`steady`), and, unless at least :data:`MIN_SEEDS` of
-    them are steady, only those whose own error can be trusted (``converged``: n_eff >= 20 besides). With
-    :data:`MIN_SEEDS` or more steady seeds the seed spread sets the error's floor, so a seed whose own
-    error is rough (few independent periods) still counts: its mean is a sample of the steady state."""
-    kept = [r for r in runs if steady(r)]
-    if len(kept) >= MIN_SEEDS:
-        return kept
-    return [r for r in kept if _missing(_get(r, "converged")) or _truthy(_get(r, "converged"))]
-
-
-def _missing(value) -> bool:
-    return value is None or (isinstance(value, float) and math.isnan(value))
-
-
-def _truthy(value) -> bool:
-    return value is True or value == 1 or (isinstance(value, str) and value.lower() == "true") or (
-        not isinstance(value, (str, float, int)) and bool(value))
-
-
-@functools.lru_cache(maxsize=None)
-def small_sample_factor(n: int) -> float:
-    """How much wider than its standard error a mean of ``n`` seeds must be quoted for its ±1 to cover
-    what a normal ±1 does (68.3 %): Student's t of n - 1 degrees of freedom (1.20 at 4 seeds, 1.03 at 16)."""
-    from scipy import stats
-
-    return float(stats.t.ppf(0.8413, n - 1)) if n >= 2 else math.nan
-
-
 def pool(runs: list) -> dict:
-    """The pooled quantities of an ensemble's runs (:func:`pooled_runs`), the seed spread's standard
-    error widened by :func:`small_sample_factor`: the errors the stop rule judges, and the errors quoted.
-
-    Measured on synthetic seeds whose own errors are 10x too small (tests/test_ensemble.py): with the
-    factor, a rule stopping at 0.01 on seeds of spread 0.03 misses the truth by more than 3 quoted errors
-    4-5 % of the time (0.3 % for a fixed number of seeds); without it, 6 %. Stopping when the sampled
-    spread happens to be low is what costs the rest."""
-    used = pooled_runs(runs)
-    pooled = statistics.pool_runs(used, QUANTITIES) if used else {}
-    factor = small_sample_factor(len(used))
-    return {name: dataclasses.replace(p, seed_error=p.seed_error * factor) for name, p in pooled.items()}
+    """The pooled m/m_p and eta/(m_p/M) of an ensemble's runs, by the one pooling rule
+    (:func:`pdsim.analysis.pooling.point`): the errors the stop rule judges, and the errors quoted."""
+    return pooling.point(runs, QUANTITIES)
 
 
 def decide(target: Target, runs: list) -> Decision:

@@ -82,6 +82,15 @@ class Result:
     """Why a ``target_error`` run ended (:mod:`pdsim.analysis.adaptive`); empty for a fixed-length run."""
     lid_gap_at_start_m: float = float("nan")
     """A closed box's gap between the bed's top and the lid at the drive's start (nan: open box)."""
+    energy_in_J: float = float("nan")
+    """The box's work on the spheres over the analysed periods, J (:mod:`pdsim.analysis.energy`; the native
+    engine's: LIGGGHTS reports no dissipation, nan)."""
+    energy_dissipated_J: float = float("nan")
+    """What the contacts' damping and friction (Eqs. 6-7) dissipated over the analysed periods, J."""
+    energy_residual: float = float("nan")
+    """(work - dissipated - change of the spheres' kinetic and potential energy) / work."""
+    eta_from_energy: float = float("nan")
+    """eta from the dissipated energy per cycle, on Eq. (8)'s definition (docs/model.md)."""
     settle_time_s: float = float("nan")
     """How long the bed settled before the drive (``settle_s``, or where ``auto`` found it settled), s."""
     settle_ke_over_pe: float = float("nan")

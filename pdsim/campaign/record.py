@@ -135,6 +135,19 @@ def config_of(record: RunRecord, state: dict) -> RunConfig:
         raise RecordMismatch(record.path, f"state.json's config is not a valid RunConfig ({err})") from err
 
 
+def measured_settle_steps(result: Result, config: RunConfig) -> int | None:
+    """The settling an automatic run measured (``settle_s = "auto"`` ends where the bed settled), if it is
+    one the time grid allows: whole samples, at most the cap and one sample more (a lid's last step); else
+    None (the planned settling, which then will not match)."""
+    if not config.settle_auto or not math.isfinite(result.settle_time_s):
+        return None
+    grid = timestep.time_grid(config)
+    steps = round(result.settle_time_s / grid.dt_s)
+    if steps % grid.steps_per_sample or not 0 <= steps <= grid.settle_steps + grid.steps_per_sample:
+        return None
+    return steps
+
+
 def check_result(record: RunRecord, state: dict, config: RunConfig) -> Result:
     """The run's result if it is complete and consistent; RecordMismatch otherwise."""
     run_dir = record.run_dir
@@ -151,7 +164,8 @@ def check_result(record: RunRecord, state: dict, config: RunConfig) -> Result:
         raise RecordMismatch(record.path, f"result.json is not a pdsim result ({err})") from err
     periods = result.n_periods if config.adaptive and config.periods <= result.n_periods <= config.planned_periods \
         else config.periods
-    expected = (config.confinement, timestep.total_steps_for(config, periods), periods, config.transient)
+    settle_steps = measured_settle_steps(result, config)
+    expected = (config.confinement, timestep.total_steps_for(config, periods, settle_steps), periods, config.transient)
     found = (result.confinement, result.steps, result.n_periods, result.transient_periods)
     if found != expected or not math.isclose(result.dt_s, timestep.time_grid(config).dt_s, rel_tol=1e-9):
         raise RecordMismatch(

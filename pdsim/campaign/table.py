@@ -69,11 +69,11 @@ def table(planned: list[Planned], inspections: dict[str, Inspection], ensemble=N
 
 
 def pooled_rows(rows: list[dict], target=None) -> list[dict]:
-    """One ``pooled`` row per state point (:func:`~pdsim.campaign.keys.point_key`) with several seeds:
-    the seeds' mean, the standard error of their spread, the pooled correlation-aware error and the
-    larger of the two (``*_err``); with an ensemble ``target``, of the seeds its rule pools, as
-    :func:`pdsim.analysis.ensemble.pool`, with ``ensemble`` (why it stopped) and ``seeds_pooled``."""
-    from pdsim.analysis import ensemble, statistics
+    """One ``pooled`` row per state point (:func:`~pdsim.campaign.keys.point_key`) with several seeds, by the
+    one pooling rule (:func:`pdsim.analysis.pooling.point`): the pooled seeds' mean, the standard error of
+    their spread (widened for few seeds), the pooled correlation-aware error and the larger of the two
+    (``*_err``); with an ensemble ``target``, also ``ensemble`` (why it stopped) and ``seeds_pooled``."""
+    from pdsim.analysis import ensemble, pooling
 
     groups: dict[str, list[dict]] = {}
     for row in rows:
@@ -95,15 +95,14 @@ def pooled_rows(rows: list[dict], target=None) -> list[dict]:
         if target is not None:
             decision = ensemble.decide(target, done)
             row.update(ensemble=decision.reason, seeds_pooled=decision.pooled_seeds)
-            by_rule = ensemble.pool(done)
-            done = ensemble.pooled_runs(done)
+        by_rule = pooling.point(done, POOLED)
+        done = pooling.pooled_runs(done)
         for name in POOLED:
             if not done:
                 row.update({name: None, f"{name}_err": None, f"{name}_seed_err": None, f"{name}_pooled_err": None,
                             f"{name}_scatter": None})
                 continue
-            pooled = (by_rule[name] if target is not None and name in by_rule
-                      else statistics.pool_runs(done, (name,))[name])
+            pooled = by_rule[name]
             row[name] = pooled.mean
             row[f"{name}_err"] = pooled.error
             row[f"{name}_seed_err"] = pooled.seed_error if len(done) > 1 else None

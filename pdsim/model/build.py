@@ -138,6 +138,8 @@ class Setup:
     """Of several classes of spheres: Eqs. (6)-(7) between each two classes (K x K), and"""
     wall_table: tuple = ()
     """between each class and a wall (K); empty for the paper's grains (``pair``, ``wall``)."""
+    transient_periods: int = 0
+    """Drive periods discarded before the analysed ones (where the energy audit starts)."""
     settle_auto: bool = False
     """Settle until measured settled (``settle_s = "auto"``, :mod:`pdsim.model.settling`): ``time`` then
     holds the cap, and the engine ends the settling where the bed has settled."""
@@ -193,6 +195,7 @@ def setup(config: RunConfig) -> Setup:
         domain=domain,
         skin_m=SKIN_DIAMETERS * d,
         settle_auto=config.settle_auto,
+        transient_periods=int(config.transient),
     )
 
 

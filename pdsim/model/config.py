@@ -86,9 +86,9 @@ class RunConfig(Schema):
                             "number of steps and samples")
     samples_per_period: Count = Field(200, description="samples per drive period (at least 8)",
                                       json_schema_extra=flag("samples-per-period"))
-    settle_s: str | float = Field("auto", description="how long the bed settles in the resting box before the drive: "
+    settle_s: float | str = Field("auto", description="how long the bed settles in the resting box before the drive: "
                                   "'auto' (until measured settled: kinetic over potential energy at most 1e-4 and "
-                                  "the box carrying at least 95 % of the weight, over 10 ms; at most settle_max_s) "
+                                  "the box carrying at least 95 percent of the weight, over 10 ms; at most settle_max_s) "
                                   "or seconds (measured at its end)", json_schema_extra=flag("settle"))
     """A bed that has not settled at the drive's start gives an invalid run (:mod:`pdsim.model.settling`).
     The paper's runs settled for 0.1 s, with the default drag enough for its equal spheres; shipped

@@ -142,6 +142,8 @@ def config_error(err: pydantic.ValidationError) -> ConfigError:
     and it is handed back unchanged.
     """
     first = err.errors()[0]
+    # a union field's errors name the member tried (``function-after[...]``, ``str``): not a field
+    first = {**first, "loc": tuple(part for part in first["loc"] if isinstance(part, int) or _field_name(part))}
     path = ".".join(str(part) for part in first["loc"] if not isinstance(part, int))
     original = first.get("ctx", {}).get("error")
     if isinstance(original, ConfigError):
@@ -156,6 +158,13 @@ def config_error(err: pydantic.ValidationError) -> ConfigError:
         return ConfigError(path, f"must be a list of two numbers, got {first.get('input')!r}"
                            if first["type"] == "missing" else f"item {first['loc'][-1]}: {_describe(first)}")
     return ConfigError(path or "(configuration)", _describe(first))
+
+
+_UNION_TAGS = frozenset({"str", "int", "float", "bool"})
+
+
+def _field_name(part) -> bool:
+    return isinstance(part, str) and part.isidentifier() and part not in _UNION_TAGS
 
 
 def finite(name: str, value: float) -> float:

@@ -25,7 +25,7 @@ from dataclasses import asdict, dataclass
 from pathlib import Path
 
 from pdsim import engines
-from pdsim.analysis import statistics
+from pdsim.analysis import pooling
 from pdsim.model.config import RunConfig
 from pdsim.errors import ConfigError
 from pdsim.run import replicas
@@ -86,17 +86,19 @@ QUANTITIES = ("A_gamma/g", "m/m_p", "eta/(m_p/M)")
 def estimates(results: list, accel_errors: list) -> dict:
     """{quantity: (value, standard error)} of one engine over its runs (one per seed).
 
-    One run: its value and block error. Several: the mean, and the larger of
-    the error from the block errors and the standard error of the spread
-    between the runs; in a 250-sphere bed that spread can be several block
+    By the one pooling rule (:func:`pdsim.analysis.pooling.point`): one run, its value and error; several,
+    the pooled seeds' mean and the larger of the pooled errors and the (widened) standard error of their
+    spread; in a 250-sphere bed that spread can be several block
     errors (slow changes of the bed outlast a block of periods).
     """
     records = [{"A_gamma/g": r.measured_accel_g, "A_gamma/g_err": accel_err,
                 "m/m_p": r.m_over_mp, "m/m_p_err": r.m_over_mp_err,
-                "eta/(m_p/M)": r.eta_over_mass_ratio, "eta/(m_p/M)_err": r.eta_over_mass_ratio_err}
+                "eta/(m_p/M)": r.eta_over_mass_ratio, "eta/(m_p/M)_err": r.eta_over_mass_ratio_err,
+                **{k: getattr(r, k) for k in ("valid", "converged", "equilibration_period", "transient_periods")}}
                for r, accel_err in zip(results, accel_errors)]
-    pooled = statistics.pool_runs(records, QUANTITIES)
-    return {name: (p.mean, p.error) for name, p in pooled.items()}
+    pooled = pooling.point(records, QUANTITIES)  # the one pooling rule
+    nan = float("nan")
+    return {name: (pooled[name].mean, pooled[name].error) if name in pooled else (nan, nan) for name in QUANTITIES}
 
 
 def compare(results: dict, accel_errors: dict, names: tuple[str, str] = DEFAULT_PAIR) -> list[Row]:

@@ -274,7 +274,7 @@ def render(setup: Setup, dump=None, first_chunk_steps: int | None = None, *, mea
     """
     ctx = context(setup)
     every = settling.check_steps(setup.time.steps_per_sample, setup.time.dt_s)
-    measure = (measure or part != "all") and setup.spheres.count > 0
+    measure = (measure or part != "all") and setup.spheres.count > 0 and setup.time.settle_steps > 0
     ctx["measure"] = measure
     ctx["part"] = part
     ctx["settle"] = {"every": every, "line": settle_line(), "before_line": settle_line(SETTLE_BEFORE),

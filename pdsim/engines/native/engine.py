@@ -147,6 +147,14 @@ class State:
         kinetic = 0.5 * float((mass * (v * v).sum(axis=1)).sum() + (inertia * (w * w).sum(axis=1)).sum())
         return settling.Sums(time_s, kinetic, float((mass * v[:, 2]).sum()), float(z.sum()), float((mass * z).sum()))
 
+    def audit(self, problem) -> tuple[float, float, float, float]:
+        """The energy audit's state now: the spheres' kinetic energy (translation and rotation) and their
+        potential energy sum m g z (lab frame), and the contacts' dissipation and the box's work since the
+        drive started, J (:mod:`pdsim.analysis.energy`)."""
+        sums = self.settle_sums(problem, 0.0)
+        return (sums.kinetic_J, problem.spheres.gravity * sums.mass_heights, float(self.box[kernels.DISSIPATED]),
+                float(self.box[kernels.WORK]))
+
     def finite(self) -> bool:
         return bool(np.isfinite(self.x[self.active]).all() and np.isfinite(self.box).all())
 
@@ -440,13 +448,24 @@ def run(setup: build.Setup, run_dir: RunDir, progress: ProgressFn | None = None,
     steps_per_period = grid.steps_per_period
     goal = grid.drive_periods if stop is None else min(stop.first_periods, grid.drive_periods)
     rows, done, drive_s, drive_cpu_s = 0, 0, 0.0, 0.0
+    # the energy audit's start: the end of the discarded periods (a call ends there: calls ending on samples
+    # give the trajectory of one call, bit for bit)
+    audit_step = setup.transient_periods * steps_per_period
+    audit = {"audit_start": state.audit(problem)} if audit_step == 0 else {}
     while True:
         n = goal * steps_per_period - done
+        if not audit and done < audit_step < done + n:
+            n = audit_step - done
         rows, wall_s, cpu_s = _phase(state, problem, grid.settle_steps + done, n, True, samples, progress, total,
                                      clock, chunk, run_dir, rows, frames)
         done += n
         drive_s += wall_s
         drive_cpu_s += cpu_s
+        if done == audit_step and not audit:
+            audit["audit_start"] = state.audit(problem)
+        if done < goal * steps_per_period:
+            continue
+        audit["audit_end"] = state.audit(problem)
         if stop is None or goal >= grid.drive_periods:
             break
         series = from_samples(setup, dict(zip(SAMPLE_FIELDS, samples[:rows].T)), engine=NativeEngine.name)
@@ -465,5 +484,6 @@ def run(setup: build.Setup, run_dir: RunDir, progress: ProgressFn | None = None,
          + (f"; numba's {numba.threading_layer()} threading layer" if state.blocked else ""))
     columns = dict(zip(SAMPLE_FIELDS, samples.T))  # views: the series' frame copies them once
     timings = {"compile_s": compile_s, "loop_s": [settle_s, drive_s], "drive_cpu_s": drive_cpu_s}
-    meta = {"settle_ke_J": settle_ke, **settling.meta(bed, grid), **timings}
+    meta = {"settle_ke_J": settle_ke, **settling.meta(bed, grid), **timings,
+            **({k: list(v) for k, v in audit.items()} if len(audit) == 2 else {})}
     return EngineOutput(from_samples(setup, columns, engine=NativeEngine.name, extra_meta=meta), wall, timings)

@@ -113,8 +113,10 @@ def _same_size_typed(kinds, ri, rj):
     return (lambda kinds, ri, rj: True) if _one(kinds) else (lambda kinds, ri, rj: ri == rj)
 
 # indices into the ``box`` state array (layout only)
-Z_BOX, V_BOX, Z_MASS, V_MASS, F_MASS, FP_PREV, WIN_FLOOR, WIN_WALL, REBUILDS, N_PAIRS = range(10)
-BOX_STATE_SIZE = 10
+Z_BOX, V_BOX, Z_MASS, V_MASS, F_MASS, FP_PREV, WIN_FLOOR, WIN_WALL, REBUILDS, N_PAIRS, DISSIPATED, WORK = range(12)
+BOX_STATE_SIZE = 12
+"""``DISSIPATED``: the energy the contacts' damping and friction took since the drive started, J;
+``WORK``: the work the box did on the spheres since then, J (the energy audit, :mod:`pdsim.analysis.energy`)."""
 
 MAX_CELLS_PER_AXIS = 64
 """Caps the cell grid when a sphere flies far from the others; cells only grow, so no pair is missed."""
@@ -188,8 +190,14 @@ def _contact(ex, ey, ez, overlap, vrx, vry, vrz, sx, sy, sz, contact):
         if friction < gammat * vrel:
             gamma = friction / vrel
     ftx, fty, ftz = -gamma * tx, -gamma * ty, -gamma * tz
+    # the power the damping and friction take: gamma_n sqrt(a) v_n^2 + gamma |v_t|^2 (Eqs. 6-7), the
+    # normal part only where the force is not clipped (limitForce)
+    taken = gamma * vrel2
+    if fn != 0.0 or not contact.limit_force:
+        taken += contact.gamma_n * root * vn * vn
     # the contact point is at -arm e: torque -arm (e x F_t); arm is folded into s, so use it here
-    return (fn * ex + ftx, fn * ey + fty, fn * ez + ftz, ey * ftz - ez * fty, ez * ftx - ex * ftz, ex * fty - ey * ftx)
+    return (fn * ex + ftx, fn * ey + fty, fn * ez + ftz, ey * ftz - ez * fty, ez * ftx - ex * ftz, ex * fty - ey * ftx,
+            taken)
 
 
 @njit(cache=True, error_model="numpy", _nrt=False, inline="always")
@@ -204,7 +212,8 @@ def _law(kinds, a, b, limit_force):
 @njit(cache=True, error_model="numpy", _nrt=False, inline="always")
 def _pair(i, j, x, v, w, kinds, pp):
     """Eqs. (6)-(7) between spheres i and j: whether they touch, the force on i (on j the opposite) and
-    the torque each takes from it (the same for two equal spheres); normal from j to i."""
+    the torque each takes from it (the same for two equal spheres), and the power the contact's damping and
+    friction take; normal from j to i."""
     ri = _radius_of(kinds, i)
     rj = _radius_of(kinds, j)
     radsum = ri + rj
@@ -213,7 +222,7 @@ def _pair(i, j, x, v, w, kinds, pp):
     dz = x[i, 2] - x[j, 2]
     rsq = dx * dx + dy * dy + dz * dz
     if rsq >= radsum * radsum:
-        return False, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0
+        return False, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0
     r = math.sqrt(rsq)
     rinv = 1.0 / r  # as LIGGGHTS: the normal is delta * (1/r)
     overlap = radsum - r
@@ -227,12 +236,12 @@ def _pair(i, j, x, v, w, kinds, pp):
         sx = arm * w[i, 0] + other * w[j, 0]
         sy = arm * w[i, 1] + other * w[j, 1]
         sz = arm * w[i, 2] + other * w[j, 2]
-    fx, fy, fz, cx, cy, cz = _contact(
+    fx, fy, fz, cx, cy, cz, taken = _contact(
         dx * rinv, dy * rinv, dz * rinv, overlap,
         v[i, 0] - v[j, 0], v[i, 1] - v[j, 1], v[i, 2] - v[j, 2], sx, sy, sz, contact,
     )
     # i's contact point is at -arm_i e with F_t, j's at +arm_j e with -F_t: the same torque for equal arms
-    return True, fx, fy, fz, -arm * cx, -arm * cy, -arm * cz, -other * cx, -other * cy, -other * cz
+    return True, fx, fy, fz, -arm * cx, -arm * cy, -arm * cz, -other * cx, -other * cy, -other * cz, taken
 
 
 @njit(cache=True, error_model="numpy", _nrt=False, inline="always")
@@ -262,15 +271,19 @@ def _pair_forces(x, v, w, f, tq, active, pairs, n_pairs, kinds, pp):
     """Eqs. (6)-(7) for every listed pair in contact, summed onto both spheres in list order.
 
     The list holds active spheres only: it is rebuilt in the step a sphere is deleted, before the forces.
+    Returns the power their damping and friction take.
     """
+    taken = 0.0
     for p in range(n_pairs):
         i = pairs[p, 0]
         j = pairs[p, 1]
-        touch, fx, fy, fz, tx, ty, tz, ux, uy, uz = _pair(i, j, x, v, w, kinds, pp)
+        touch, fx, fy, fz, tx, ty, tz, ux, uy, uz, q = _pair(i, j, x, v, w, kinds, pp)
         if not touch:
             continue
         _onto_first(f, tq, i, fx, fy, fz, tx, ty, tz)
         _onto_second(f, tq, j, fx, fy, fz, ux, uy, uz)
+        taken += q
+    return taken
 
 
 @njit(cache=True, error_model="numpy", _nrt=False)
@@ -279,11 +292,11 @@ def _wall(axis, distance, radius, vx, vy, vz, wx, wy, wz, contact):
 
     ``distance`` is the centre minus the wall along the axis, so the normal
     points from the wall to the sphere; ``v`` is the sphere's velocity relative
-    to the wall. Returns (force, torque) on the sphere, zero without overlap.
+    to the wall. Returns (force, torque) on the sphere and the power taken, zero without overlap.
     """
     overlap = radius - abs(distance)
     if overlap <= 0.0:
-        return 0.0, 0.0, 0.0, 0.0, 0.0, 0.0
+        return 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0
     sign = 1.0 if distance >= 0.0 else -1.0
     ex = sign if axis == 0 else 0.0
     ey = sign if axis == 1 else 0.0
@@ -294,10 +307,10 @@ def _wall(axis, distance, radius, vx, vy, vz, wx, wy, wz, contact):
 @njit(cache=True, error_model="numpy", _nrt=False, inline="always")
 def _surface(ex, ey, ez, overlap, radius, vx, vy, vz, wx, wy, wz, contact):
     """Eqs. (6)-(7) between a sphere and a wall it overlaps by ``overlap`` along the unit normal ``e``
-    (from the wall to the sphere): (force, torque) on the sphere."""
+    (from the wall to the sphere): (force, torque) on the sphere, and the power the contact takes."""
     arm = radius - 0.5 * overlap  # LIGGGHTS's lever arm for a wall contact is also R - a/2
-    fx, fy, fz, cx, cy, cz = _contact(ex, ey, ez, overlap, vx, vy, vz, arm * wx, arm * wy, arm * wz, contact)
-    return fx, fy, fz, -arm * cx, -arm * cy, -arm * cz
+    fx, fy, fz, cx, cy, cz, taken = _contact(ex, ey, ez, overlap, vx, vy, vz, arm * wx, arm * wy, arm * wz, contact)
+    return fx, fy, fz, -arm * cx, -arm * cy, -arm * cz, taken
 
 
 @njit(cache=True, error_model="numpy", _nrt=False)
@@ -308,7 +321,7 @@ def _ring(ox, oy, rho2, radius_wall, radius, vx, vy, vz, wx, wy, wz, contact):
     rho = math.sqrt(rho2)
     overlap = radius - (radius_wall - rho)
     if overlap <= 0.0 or rho == 0.0:
-        return 0.0, 0.0, 0.0, 0.0, 0.0, 0.0
+        return 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0
     return _surface(-ox / rho, -oy / rho, 0.0, overlap, radius, vx, vy, vz, wx, wy, wz, contact)
 
 
@@ -356,14 +369,14 @@ def _cavity(px, py, pz, radius, vx, vy, vz, wx, wy, wz, contact, mesh):
     """Eqs. (6)-(7) between a sphere at p (box frame) and the triangles of a mesh cavity it overlaps:
     one contact per triangle whose closest point is within ``radius``, at its face, or at an edge or
     corner that takes contacts (:mod:`pdsim.engines.native.mesh`); the normal points from that point
-    to the centre. Returns whether it touches and the summed (force, torque) on the sphere."""
-    fx = fy = fz = tx = ty = tz = 0.0
+    to the centre. Returns whether it touches, the summed (force, torque) on the sphere and the power taken."""
+    fx = fy = fz = tx = ty = tz = taken = 0.0
     touches = False
     ix = int(math.floor((px - mesh.origin[0]) / mesh.cell[0]))
     iy = int(math.floor((py - mesh.origin[1]) / mesh.cell[1]))
     iz = int(math.floor((pz - mesh.origin[2]) / mesh.cell[2]))
     if not (0 <= ix < mesh.dims[0] and 0 <= iy < mesh.dims[1] and 0 <= iz < mesh.dims[2]):
-        return touches, fx, fy, fz, tx, ty, tz
+        return touches, fx, fy, fz, tx, ty, tz, taken
     c = (ix * mesh.dims[1] + iy) * mesh.dims[2] + iz
     r2 = radius * radius
     for slot in range(mesh.start[c], mesh.start[c + 1]):
@@ -375,8 +388,9 @@ def _cavity(px, py, pz, radius, vx, vy, vz, wx, wy, wz, contact, mesh):
             continue
         dist = math.sqrt(d2)
         inv = 1.0 / dist
-        ax, ay, az, bx, by, bz = _surface(dx * inv, dy * inv, dz * inv, radius - dist, radius, vx, vy, vz,
-                                          wx, wy, wz, contact)
+        ax, ay, az, bx, by, bz, q = _surface(dx * inv, dy * inv, dz * inv, radius - dist, radius, vx, vy, vz,
+                                             wx, wy, wz, contact)
+        taken += q
         fx += ax
         fy += ay
         fz += az
@@ -384,7 +398,7 @@ def _cavity(px, py, pz, radius, vx, vy, vz, wx, wy, wz, contact, mesh):
         ty += by
         tz += bz
         touches = True
-    return touches, fx, fy, fz, tx, ty, tz
+    return touches, fx, fy, fz, tx, ty, tz, taken
 
 
 @njit(cache=True, error_model="numpy", _nrt=False)
@@ -399,6 +413,7 @@ def _forces_1d(x, v, f, active, pairs, n_pairs, z_box, v_box, drag, spheres, pp,
     n = x.shape[0]
     r = spheres.radius
     radsum = 2.0 * r
+    taken = 0.0
     for i in range(n):
         for k in range(3):
             f[i, k] = 0.0
@@ -411,9 +426,12 @@ def _forces_1d(x, v, f, active, pairs, n_pairs, z_box, v_box, drag, spheres, pp,
             continue
         dist = math.sqrt(rsq)
         ez = dz * (1.0 / dist)
-        fn, _ = _normal_force(pp, radsum - dist, (v[i, 2] - v[j, 2]) * ez)
+        vn = (v[i, 2] - v[j, 2]) * ez
+        fn, root = _normal_force(pp, radsum - dist, vn)
         f[i, 2] += fn * ez
         f[j, 2] -= fn * ez
+        if fn != 0.0 or not pp.limit_force:
+            taken += pp.gamma_n * root * vn * vn
     fp_floor = 0.0
     fp_lid = 0.0
     weight = spheres.mass * spheres.gravity
@@ -424,19 +442,25 @@ def _forces_1d(x, v, f, active, pairs, n_pairs, z_box, v_box, drag, spheres, pp,
         fz = f[i, 2]
         if abs(pz) < r:
             ez = 1.0 if pz >= 0.0 else -1.0
-            fn, _ = _normal_force(pw, r - abs(pz), (v[i, 2] - v_box) * ez)
+            vn = (v[i, 2] - v_box) * ez
+            fn, root = _normal_force(pw, r - abs(pz), vn)
             fz += fn * ez
             fp_floor -= fn * ez
+            if fn != 0.0 or not pw.limit_force:
+                taken += pw.gamma_n * root * vn * vn
         if walls.lid > 0.0 and abs(pz - walls.lid) < r:
             ez = 1.0 if pz - walls.lid >= 0.0 else -1.0
-            fn, _ = _normal_force(pw, r - abs(pz - walls.lid), (v[i, 2] - v_box) * ez)
+            vn = (v[i, 2] - v_box) * ez
+            fn, root = _normal_force(pw, r - abs(pz - walls.lid), vn)
             fz += fn * ez
             fp_lid -= fn * ez
+            if fn != 0.0 or not pw.limit_force:
+                taken += pw.gamma_n * root * vn * vn
         fz -= weight
         if drag != 0.0:
             fz -= drag * v[i, 2]
         f[i, 2] = fz
-    return fp_floor, fp_lid
+    return fp_floor, fp_lid, taken
 
 
 @njit(cache=True, error_model="numpy", _nrt=False, inline="always")
@@ -445,15 +469,16 @@ def _sphere_walls(i, x, v, w, f, tq, z_box, v_box, drag, spheres, kinds, pw, wal
 
     Returns which faces it touches (bit k: face k; 0 the floor, 1-4 the lateral walls in LIGGGHTS's
     mesh order, or 1 a cylinder's wall; 5 the lid; 0 a mesh cavity, which replaces them all) and each
-    face's vertical force on the sphere, which the box feels with the other sign.
+    face's vertical force on the sphere, which the box feels with the other sign, and the power the walls'
+    contacts take.
     """
     r = _radius_of(kinds, i)
     pw = _wall_law(kinds, i, pw)
     mask = 0
-    a0 = a1 = a2 = a3 = a4 = a5 = 0.0
+    a0 = a1 = a2 = a3 = a4 = a5 = taken = 0.0
     px, py, pz = x[i, 0], x[i, 1], x[i, 2] - z_box
     if mesh.triangles.shape[0] > 0:
-        touches, fx, fy, fz, cx, cy, cz = _cavity(px, py, pz, r, v[i, 0], v[i, 1], v[i, 2] - v_box, w[i, 0],
+        touches, fx, fy, fz, cx, cy, cz, taken = _cavity(px, py, pz, r, v[i, 0], v[i, 1], v[i, 2] - v_box, w[i, 0],
                                                   w[i, 1], w[i, 2], pw, mesh)
         if touches:
             f[i, 0] += fx
@@ -465,14 +490,14 @@ def _sphere_walls(i, x, v, w, f, tq, z_box, v_box, drag, spheres, kinds, pw, wal
             mask = 1
             a0 = fz
     else:
-        mask, a0, a1, a2, a3, a4, a5 = _box_walls(i, x, v, w, f, tq, px, py, pz, v_box, r, pw, walls)
+        mask, a0, a1, a2, a3, a4, a5, taken = _box_walls(i, x, v, w, f, tq, px, py, pz, v_box, r, pw, walls)
     f[i, 2] -= _mass_of(kinds, i) * spheres.gravity
     if drag != 0.0:
         # the settling drag comes last in the deck, on the lab velocity
         f[i, 0] -= drag * v[i, 0]
         f[i, 1] -= drag * v[i, 1]
         f[i, 2] -= drag * v[i, 2]
-    return mask, a0, a1, a2, a3, a4, a5
+    return mask, a0, a1, a2, a3, a4, a5, taken
 
 
 @njit(cache=True, error_model="numpy", _nrt=False, inline="always")
@@ -482,7 +507,7 @@ def _box_walls(i, x, v, w, f, tq, px, py, pz, v_box, r, pw, walls):
     faces it touches and each one's vertical force on the sphere."""
     width_x, width_y, height = walls.width_x, walls.width_y, walls.height
     mask = 0
-    a0 = a1 = a2 = a3 = a4 = a5 = 0.0
+    a0 = a1 = a2 = a3 = a4 = a5 = taken = 0.0
     ring = False
     ox = oy = rho2 = 0.0
     if walls.cylinder > 0.0:
@@ -506,7 +531,7 @@ def _box_walls(i, x, v, w, f, tq, px, py, pz, v_box, r, pw, walls):
         fx, fy, fz, cx, cy, cz = f[i, 0], f[i, 1], f[i, 2], tq[i, 0], tq[i, 1], tq[i, 2]
         for face in range(6 if top else (5 if lateral or ring else 1)):
             if face == 1 and ring:
-                ax, ay, az, bx, by, bz = _ring(ox, oy, rho2, walls.cylinder, r, vx, vy, vz, wx, wy, wz, pw)
+                ax, ay, az, bx, by, bz, q = _ring(ox, oy, rho2, walls.cylinder, r, vx, vy, vz, wx, wy, wz, pw)
             else:
                 if face == 0:
                     axis, dist, reach = 2, pz, inside_x and inside_y
@@ -518,7 +543,8 @@ def _box_walls(i, x, v, w, f, tq, px, py, pz, v_box, r, pw, walls):
                     axis, dist, reach = 2, pz - walls.lid, inside_x and inside_y
                 if not (reach and abs(dist) < r):
                     continue
-                ax, ay, az, bx, by, bz = _wall(axis, dist, r, vx, vy, vz, wx, wy, wz, pw)
+                ax, ay, az, bx, by, bz, q = _wall(axis, dist, r, vx, vy, vz, wx, wy, wz, pw)
+            taken += q
             fx += ax
             fy += ay
             fz += az
@@ -544,7 +570,7 @@ def _box_walls(i, x, v, w, f, tq, px, py, pz, v_box, r, pw, walls):
         tq[i, 0] = cx
         tq[i, 1] = cy
         tq[i, 2] = cz
-    return mask, a0, a1, a2, a3, a4, a5
+    return mask, a0, a1, a2, a3, a4, a5, taken
 
 
 @njit(cache=True, error_model="numpy", _nrt=False, inline="always")
@@ -569,7 +595,8 @@ def _box_share(fp_floor, fp_wall, mask, a0, a1, a2, a3, a4, a5):
 @njit(cache=True, error_model="numpy", _nrt=False, inline="always")
 def compute_forces(x, v, w, f, tq, active, pairs, n_pairs, z_box, v_box, drag, spheres, kinds, pp, pw, walls, mesh):
     """All forces and torques on the spheres; returns (F_p floor, F_p walls), the vertical
-    forces *on the box by the spheres* (negative when the spheres push down).
+    forces *on the box by the spheres* (negative when the spheres push down), and the power the contacts'
+    damping and friction take (W; for the energy audit).
 
     Walls are the faces of the box (floor at z_box, lateral walls at
     x = 0, W_x and y = 0, W_y up to the wall height, the lid of a closed box
@@ -586,16 +613,17 @@ def compute_forces(x, v, w, f, tq, active, pairs, n_pairs, z_box, v_box, drag, s
         for k in range(3):
             f[i, k] = 0.0
             tq[i, k] = 0.0
-    _pair_forces(x, v, w, f, tq, active, pairs, n_pairs, kinds, pp)
+    taken = _pair_forces(x, v, w, f, tq, active, pairs, n_pairs, kinds, pp)
     fp_floor = 0.0
     fp_wall = 0.0
     for i in range(n):
         if not active[i]:
             continue
-        mask, a0, a1, a2, a3, a4, a5 = _sphere_walls(i, x, v, w, f, tq, z_box, v_box, drag, spheres, kinds, pw,
-                                                     walls, mesh)
+        mask, a0, a1, a2, a3, a4, a5, q = _sphere_walls(i, x, v, w, f, tq, z_box, v_box, drag, spheres, kinds, pw,
+                                                        walls, mesh)
         fp_floor, fp_wall = _box_share(fp_floor, fp_wall, mask, a0, a1, a2, a3, a4, a5)
-    return fp_floor, fp_wall
+        taken += q
+    return fp_floor, fp_wall, taken
 
 
 # -- neighbour list ---------------------------------------------------------------
@@ -705,12 +733,14 @@ def start_drive(x, v, w, f, tq, active, pairs, box, spheres, kinds, pp, pw, wall
     box[V_BOX] = drive.v0
     box[Z_MASS] = drive.z0
     box[V_MASS] = drive.v0
-    fp_floor, fp_wall = compute_forces(x, v, w, f, tq, active, pairs, int(box[N_PAIRS]), drive.z0, 0.0, 0.0,
-                                       spheres, kinds, pp, pw, walls, mesh)
+    fp_floor, fp_wall, _ = compute_forces(x, v, w, f, tq, active, pairs, int(box[N_PAIRS]), drive.z0, 0.0, 0.0,
+                                          spheres, kinds, pp, pw, walls, mesh)
     box[FP_PREV] = fp_floor + fp_wall
     box[F_MASS] = spring_force(1.0, 0.0, drive.z0, drive.v0, drive) + box[FP_PREV] - drive.mass * drive.gravity
     box[WIN_FLOOR] = 0.0
     box[WIN_WALL] = 0.0
+    box[DISSIPATED] = 0.0
+    box[WORK] = 0.0
 
 
 @njit(cache=True, error_model="numpy", _nrt=False)
@@ -917,6 +947,15 @@ def _end_step(box, fp_floor, fp_wall, coupled, driving, in_sample, row, step, co
 
 
 @njit(cache=True, error_model="numpy", _nrt=False, inline="always")
+def _audit(box, fp, taken, dt, driving):
+    """The energy audit's sums over the drive: the contacts' dissipation, and the box's work on the spheres,
+    -F_p v_box dt (the walls push the spheres with -F_p while moving at the box's velocity)."""
+    if driving:
+        box[DISSIPATED] += taken * dt
+        box[WORK] -= fp * box[V_BOX] * dt
+
+
+@njit(cache=True, error_model="numpy", _nrt=False, inline="always")
 def _rebuild(x, active, x_ref, cutoff, pairs, head, after, cell_of, box):
     """A new neighbour list from the current positions; returns the pair count (-1: the list overflowed)."""
     n_pairs = build_pairs(x, active, cutoff, pairs, head, after, cell_of)
@@ -977,8 +1016,9 @@ def advance(first_step, n_steps, driving, x, v, w, f, tq, active, x_ref, pairs, 
             n_pairs = _rebuild(x, active, x_ref, cutoff, pairs, head, after, cell_of, box)
             if n_pairs < 0:
                 return -1
-        fp_floor, fp_wall = compute_forces(x, v, w, f, tq, active, pairs, n_pairs, box[Z_BOX], box[V_BOX], drag,
-                                           spheres, kinds, pp, pw, walls, mesh)
+        fp_floor, fp_wall, taken = compute_forces(x, v, w, f, tq, active, pairs, n_pairs, box[Z_BOX], box[V_BOX],
+                                                  drag, spheres, kinds, pp, pw, walls, mesh)
+        _audit(box, fp_floor + fp_wall, taken, dt, driving)
         _push_box(box, fp_floor, fp_wall, coupled, cos_wt, sin_wt, kick_mass, drive)
         _kick(v, w, f, tq, active, kick, spin, uniform, vertical)
         row = _end_step(box, fp_floor, fp_wall, coupled, driving, in_sample, row, step, cos_wt, sin_wt, kick_mass,
@@ -996,8 +1036,9 @@ def advance(first_step, n_steps, driving, x, v, w, f, tq, active, x_ref, pairs, 
 # box's share is summed serially sphere by sphere. So the blocked path computes the serial path's
 # numbers bit for bit, whatever the number of threads, and a run keeps its key whichever path ran it.
 
-EXTENT_SIZE = 7
-"""Per part: the largest squared displacement since the last build and the bed's extent (lo, hi)."""
+EXTENT_SIZE = 8
+"""Per part: the largest squared displacement since the last build and the bed's extent (lo, hi); and the
+power its spheres' contacts take (pairs it owns, its spheres' walls)."""
 
 
 @njit(cache=True, error_model="numpy", _nrt=False, inline="always")
@@ -1114,23 +1155,26 @@ def _part_forces(b, x, v, w, f, tq, active, pairs, edges, own, cross, cross_star
     for c in range(cross_start[b], cross_start[b + 1]):
         p = cross[c]
         j = pairs[p, 1]
-        touch, fx, fy, fz, tx, ty, tz, ux, uy, uz = _pair(pairs[p, 0], j, x, v, w, kinds, pp)
+        touch, fx, fy, fz, tx, ty, tz, ux, uy, uz, _ = _pair(pairs[p, 0], j, x, v, w, kinds, pp)
         if touch:
             _onto_second(f, tq, j, fx, fy, fz, ux, uy, uz)
+    taken = 0.0
     for p in range(own[b], own[b + 1]):
         i = pairs[p, 0]
         j = pairs[p, 1]
-        touch, fx, fy, fz, tx, ty, tz, ux, uy, uz = _pair(i, j, x, v, w, kinds, pp)
+        touch, fx, fy, fz, tx, ty, tz, ux, uy, uz, q = _pair(i, j, x, v, w, kinds, pp)
         if touch:
             _onto_first(f, tq, i, fx, fy, fz, tx, ty, tz)
+            taken += q  # a pair's power once, in the part of its first sphere
             if j < hi:
                 _onto_second(f, tq, j, fx, fy, fz, ux, uy, uz)
     touches = False
     for i in range(lo, hi):
         mask = 0
         if active[i]:
-            mask, a0, a1, a2, a3, a4, a5 = _sphere_walls(i, x, v, w, f, tq, z_box, v_box, drag, spheres, kinds,
-                                                         pw, walls, mesh)
+            mask, a0, a1, a2, a3, a4, a5, q = _sphere_walls(i, x, v, w, f, tq, z_box, v_box, drag, spheres, kinds,
+                                                            pw, walls, mesh)
+            taken += q
             share[i, 0] = a0
             share[i, 1] = a1
             share[i, 2] = a2
@@ -1140,15 +1184,16 @@ def _part_forces(b, x, v, w, f, tq, active, pairs, edges, own, cross, cross_star
         faces[i] = mask
         touches = touches or mask != 0
     part_touches[b] = touches
+    return taken
 
 
 @njit(cache=True, error_model="numpy", parallel=True, _nrt=False)
 def _blocked_forces(x, v, w, f, tq, active, pairs, edges, own, cross, cross_start, z_box, v_box, drag, spheres,
-                    kinds, pp, pw, walls, mesh, faces, share, part_touches):
+                    kinds, pp, pw, walls, mesh, faces, share, part_touches, extent):
     """:func:`_part_forces` of every part, in parallel."""
     for b in prange(edges.shape[0] - 1):
-        _part_forces(b, x, v, w, f, tq, active, pairs, edges, own, cross, cross_start, z_box, v_box, drag, spheres,
-                     kinds, pp, pw, walls, mesh, faces, share, part_touches)
+        extent[b, 7] = _part_forces(b, x, v, w, f, tq, active, pairs, edges, own, cross, cross_start, z_box, v_box,
+                                    drag, spheres, kinds, pp, pw, walls, mesh, faces, share, part_touches)
 
 
 @njit(cache=True, error_model="numpy", _nrt=False, inline="always")
@@ -1203,8 +1248,12 @@ def advance_blocked(first_step, n_steps, driving, x, v, w, f, tq, active, x_ref,
                 return -1
             split_pairs(pairs, n_pairs, n, edges, own, cross, cross_start, part_of)
         _blocked_forces(x, v, w, f, tq, active, pairs, edges, own, cross, cross_start, box[Z_BOX], box[V_BOX], drag,
-                        spheres, kinds, pp, pw, walls, mesh, faces, share, part_touches)
+                        spheres, kinds, pp, pw, walls, mesh, faces, share, part_touches, extent)
         fp_floor, fp_wall = _blocked_share(edges, faces, share, part_touches)
+        taken = 0.0
+        for b in range(parts):
+            taken += extent[b, 7]
+        _audit(box, fp_floor + fp_wall, taken, dt, driving)
         _push_box(box, fp_floor, fp_wall, coupled, cos_wt, sin_wt, kick_mass, drive)
         row = _end_step(box, fp_floor, fp_wall, coupled, driving, in_sample, row, step, cos_wt, sin_wt, kick_mass,
                         x, active, drive, samples)

@@ -15,7 +15,8 @@ import math
 
 import pandas as pd
 
-from pdsim.analysis import ensemble, statistics
+from pdsim.analysis import pooling
+from pdsim.analysis import ensemble
 from pdsim.studies.paper.study import POINT_KEYS, Study, seed_groups
 from pdsim.studies.paper.verdicts import p_text
 
@@ -37,7 +38,7 @@ def table(study: Study) -> pd.DataFrame:
         source, conf, freq, engine = key[0], key[1], key[2], key[3]
         g = groups.setdefault((source, conf, freq, engine), {q: {"chi2": 0.0, "dof": 0, "points": 0, "pass": 0}
                                                              for q in QUANTITIES})
-        for name, pooled in statistics.pool_runs(used, QUANTITIES).items():
+        for name, pooled in pooling.point(records, QUANTITIES).items():
             if math.isnan(pooled.scatter):
                 continue
             acc = g[name]

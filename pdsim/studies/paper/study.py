@@ -19,7 +19,7 @@ from pathlib import Path
 import numpy as np
 import pandas as pd
 
-from pdsim.analysis import statistics
+from pdsim.analysis import pooling
 from pdsim.campaign.table import IDENTITY
 from pdsim.model.config import RunConfig
 from pdsim.model.confinements import CONFINEMENTS
@@ -346,9 +346,9 @@ def seed_groups(runs: pd.DataFrame, by=POINT_KEYS):
 
 
 def pooled(runs: pd.DataFrame) -> pd.DataFrame:
-    """Seed means of :data:`QUANTITIES` per state point, with ``*_err`` (the larger of the seed spread's
-    standard error and the pooled run errors, :func:`pdsim.analysis.statistics.pool`) and ``seeds`` (distinct
-    seeds: of one seed run in several campaigns, the longest run)."""
+    """Seed means of :data:`QUANTITIES` per state point by the one pooling rule
+    (:func:`pdsim.analysis.pooling.point`), with ``*_err`` and ``seeds`` (distinct seeds: of one seed run in
+    several campaigns, the longest run)."""
     out = []
     for key, _, records in seed_groups(runs):
         row = dict(zip(POINT_KEYS, key))
@@ -357,9 +357,11 @@ def pooled(runs: pd.DataFrame) -> pd.DataFrame:
         row["mass_ratio"] = float(pd.Series([r["mass_ratio"] for r in records], dtype=float).mean())
         row["n_periods"] = float(pd.Series([r["n_periods"] for r in records], dtype=float).mean())
         row["sources"] = ", ".join(sorted({r["source"] for r in records}))
-        for name, p in statistics.pool_runs(records, QUANTITIES).items():
-            row[name] = p.mean
-            row[f"{name}_err"] = p.error  # the seed spread's alone where the runs carry no errors
+        pooled_records = pooling.point(records, QUANTITIES)  # the one pooling rule
+        for name in QUANTITIES:
+            p = pooled_records.get(name)
+            row[name] = p.mean if p else float("nan")
+            row[f"{name}_err"] = p.error if p else float("nan")  # the seed spread's alone where runs carry no errors
         out.append(row)
     columns = [*POINT_KEYS, "seeds", "mass_ratio", "n_periods", "sources",
                *(c for name in QUANTITIES for c in (name, f"{name}_err"))]

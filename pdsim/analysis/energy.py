@@ -1,0 +1,54 @@
+"""The energy audit of one run (issue 35): over the analysed whole periods, the box's work on the spheres
+against the energy their contacts dissipate and the change of their kinetic and potential energy.
+
+    W_box = D + dKE + dPE (+ the contacts' elastic energy, which changes by far less)
+
+``W_box`` = -sum F_p v_box dt and ``D`` = sum over contacts of (gamma_n sqrt(delta) v_n^2 + gamma |v_t|^2) dt,
+Eqs. (6)-(7)'s damping and friction, are summed at every step by the native kernels
+(:func:`pdsim.engines.native.kernels._audit`); the spheres' energies are read at the start and the end of
+the analysed periods. The residual (W_box - D - dKE - dPE) / W_box is zero but for the integration's
+error: one that grows beyond :data:`RESIDUAL_MAX` says the time step is too coarse for the stiffest
+contact, and the run is invalid. LIGGGHTS 3.8.0 reports no contact's dissipation, so its runs have no
+audit (the fields are null).
+
+eta from the dissipated energy, on Eq. (8)'s definition (docs/model.md, "The energy audit"): with the
+fundamentals, F = -(M + m) e^{-i theta} Gamma, tan(theta) = eta, and over a cycle the spring delivers
+(pi / omega^2) (M + m) A_gamma^2 sin(theta), all of which the bed dissipates in the steady state (M is
+rigid). So sin(theta) = D_cycle omega^2 / (pi (M + m) A_gamma^2), A_gamma the physical amplitude.
+"""
+
+from __future__ import annotations
+
+import math
+
+RESIDUAL_MAX = 0.05
+"""Largest relative energy residual of a valid run. Measured on the paper's boxes at dt auto (1/20 of the
+Hertz contact time) it is below 1 % (docs/validation.md, "Run health"); a residual of 5 % is an error of the
+integration five times that, which a time step about twice as coarse gives."""
+
+
+def audit(meta: dict, periods: int, omega_rad_s: float, total_mass_kg: float, accel_m_s2: float) -> dict:
+    """The result's energy fields from an engine's ``audit_start`` and ``audit_end`` (kinetic, potential,
+    dissipated, work; J): empty where the engine has no audit."""
+    start, end = meta.get("audit_start"), meta.get("audit_end")
+    if start is None or end is None or periods < 1:
+        return {}
+    kinetic, potential, dissipated, work = (float(b) - float(a) for a, b in zip(start, end))
+    out = {"energy_in_J": work, "energy_dissipated_J": dissipated}
+    scale = max(abs(work), abs(dissipated))
+    out["energy_residual"] = (work - dissipated - kinetic - potential) / scale if scale > 0 else math.nan
+    per_cycle = dissipated / periods
+    sine = per_cycle * omega_rad_s**2 / (math.pi * total_mass_kg * accel_m_s2**2) if accel_m_s2 > 0 else math.nan
+    out["eta_from_energy"] = math.tan(math.asin(sine)) if abs(sine) < 1 else math.nan
+    return out
+
+
+def verdict(fields: dict, accel_g: float) -> str:
+    """Why a run whose audit is ``fields`` is invalid: empty if the energy closes (or there is no audit, or
+    the bed moves with the box, A_gamma < g, where both sides are next to nothing)."""
+    residual = fields.get("energy_residual", math.nan)
+    if not math.isfinite(residual) or accel_g < 1.0 or abs(residual) <= RESIDUAL_MAX:
+        return ""
+    return (f"the energy does not close: the box's work on the spheres and what they dissipated and gained "
+            f"differ by {100 * residual:+.1f} % (at most {100 * RESIDUAL_MAX:g} %): the time step is too coarse "
+            "for the stiffest contact; give a smaller dt (for example dt = \"contact/40\")")
