@@ -208,14 +208,23 @@ class Ensemble:
             return quantities[name].mean
         if name.endswith("_err") and name[:-4] in quantities:
             return quantities[name[:-4]].error
+        if name in POOLED or (name.endswith("_err") and name[:-4] in POOLED):
+            return math.nan  # no seed pooled (pdsim.analysis.pooling): no number
         raise AttributeError(f"{type(self).__name__!r} has no attribute {name!r}")
 
     @property
     def stop_reason(self) -> str:
         return self.decision.reason if self.decision is not None else ""
 
+    @property
+    def pooled_seeds(self) -> int:
+        """How many seeds the pooling rule pooled (:func:`pdsim.analysis.pooling.pooled_runs`)."""
+        from pdsim.analysis import pooling
+
+        return len(pooling.pooled_runs(self.runs))
+
     def to_dict(self) -> dict:
-        out = {"seeds": self.seeds, "valid": self.valid}
+        out = {"seeds": self.seeds, "valid": self.valid, "pooled_seeds": self.pooled_seeds}
         if self.decision is not None:
             out.update(stop_reason=self.decision.reason, seeds_pooled=self.decision.pooled_seeds,
                        decision=self.decision.describe())

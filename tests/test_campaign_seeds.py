@@ -51,15 +51,22 @@ def test_collect_writes_per_seed_and_pooled_rows(tmp_path):
     assert len(runs) == 6 and len(pooled) == 2
     for col in ("n_eff_m", "n_eff_eta", "converged", "equilibration_period"):
         assert col in frame.columns
+    from pdsim.analysis.pooling import pooled_runs, small_sample_factor
+
     for accel, row in pooled.set_index("accel_g").iterrows():
-        seeds = runs[runs["accel_g"] == accel]
-        assert row["seeds"] == 3 and row["m_over_mp"] == pytest.approx(seeds["m_over_mp"].mean())
-        assert row["m_over_mp_seed_err"] == pytest.approx(seeds["m_over_mp"].std(ddof=1) / np.sqrt(3))
-        assert row["m_over_mp_pooled_err"] == pytest.approx(np.sqrt((seeds["m_over_mp_err"] ** 2).sum()) / 3)
-        assert row["m_over_mp_err"] == max(row["m_over_mp_seed_err"], row["m_over_mp_pooled_err"])
-        z = (seeds["m_over_mp"] - seeds["m_over_mp"].mean()) / seeds["m_over_mp_err"]
-        assert row["m_over_mp_scatter"] == pytest.approx(np.sqrt((z**2).sum() / 2))
-        assert row["run_errors_honest"] in (True, False)
+        # the one pooling rule: the steady seeds (all of them from four on; fewer only if converged)
+        seeds = pd.DataFrame(pooled_runs(runs[runs["accel_g"] == accel].to_dict("records")))
+        assert row["seeds"] == 3
+        if seeds.empty:
+            assert pd.isna(row["m_over_mp"])
+            continue
+        n = len(seeds)
+        assert row["m_over_mp"] == pytest.approx(seeds["m_over_mp"].mean())
+        if n > 1:
+            assert row["m_over_mp_seed_err"] == pytest.approx(seeds["m_over_mp"].std(ddof=1) / np.sqrt(n)
+                                                              * small_sample_factor(n))
+        assert row["m_over_mp_pooled_err"] == pytest.approx(np.sqrt((seeds["m_over_mp_err"] ** 2).sum()) / n)
+        assert row["m_over_mp_err"] == pytest.approx(np.nanmax([row["m_over_mp_seed_err"], row["m_over_mp_pooled_err"]]))
     status = cli("campaign", "status", str(path))
     assert "not converged" in status.stdout  # 30-period runs: too few independent periods
 

@@ -254,7 +254,7 @@ damping_N_s_m = 2.0
 [sweep]
 amplitude_m = [5e-5]
 frequency_hz = [28.0, 31.0, 34.0]
-seeds = 2
+seeds = 4
 """)
     assert main(["-q", "campaign", "run", str(direct), "--workers", "1"]) == 0
     out = tmp_path / "check"

@@ -26,7 +26,7 @@ settle_check = false
 TINY = """description = "tiny"
 output = "tiny.opt"
 trials = {trials}
-seeds = 2
+seeds = 4
 """ + BASE + """
 [space]
 particles = [5, 15]
@@ -56,14 +56,14 @@ def test_a_small_budget_runs_end_to_end_and_resumes_without_running_a_design_aga
     assert len(first) == 2 and first["eta_per_mass_ratio"].gt(0).all() and first["eta_per_mass_ratio_err"].gt(0).all()
     assert (out / "tradeoff.png").stat().st_size > 1000
     before = runs_in(out)
-    assert len(before) == 4  # two designs, two seeds each
+    assert len(before) == 8  # two designs, four seeds each (the one pooling rule pools short runs from four on)
     capsys.readouterr()
     path.write_text(path.read_text().replace("trials = 2", "trials = 3"))
     assert main(["-q", "design", "optimize", str(path), "--workers", "1"]) == 0
     again = pd.read_csv(out / "designs.csv")
     assert len(again) == 3
     pd.testing.assert_frame_equal(again.iloc[:2], first)  # the first two designs are the ones already run
-    assert before <= runs_in(out) and len(runs_in(out)) <= 6  # a design proposed again runs nothing
+    assert before <= runs_in(out) and len(runs_in(out)) <= 12  # a design proposed again runs nothing
     assert "best of 3 designs" in capsys.readouterr().err
 
 
@@ -126,7 +126,7 @@ def test_the_design_guides_design_file_reads():
 RESPONSE = """description = "tiny response"
 output = "tiny.opt"
 trials = {trials}
-seeds = 2
+seeds = 4
 """ + BASE + """
 [base.primary]
 mass_kg = 0.05
@@ -161,7 +161,7 @@ def test_a_response_objective_fits_each_designs_surfaces_and_finds_its_peak(tmp_
     table = pd.read_csv(out / "designs.csv")
     assert len(table) == 2 and table["note"].isna().all()
     # each design's 3 x 3 grid with its seeds, and its surfaces beside its campaign file
-    assert len(runs_in(out)) == 2 * 18 and len(list((out / "trials").glob("*.surface.json"))) == 2
+    assert len(runs_in(out)) == 2 * 36 and len(list((out / "trials").glob("*.surface.json"))) == 2
     alone = 2.7e-6 / (2 * 0.02)  # the primary alone at resonance: U / (2 zeta), zeta = C / (2 sqrt(K M))
     assert table["alone_peak_z_m"].to_numpy() == pytest.approx(alone, rel=0.01)
     assert (table["peak_z_m"] < table["alone_peak_z_m"]).all() and (table["peak_z_err_m"] > 0).all()

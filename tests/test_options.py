@@ -219,7 +219,14 @@ def test_pdsim_run_with_seeds_runs_replicas_and_pools_them(tmp_path, capsys):
     captured = capsys.readouterr()
     record = json.loads(captured.out)  # with --json, stdout is the record and nothing else
     assert [r["workdir"] for r in record["runs"]] == [str((tmp_path / f"seed{s}").resolve()) for s in (7, 8, 9)]
-    m = [r["m_over_mp"] for r in record["runs"]]
-    assert record["pooled"]["m_over_mp"]["mean"] == pytest.approx(sum(m) / 3)
-    assert "3 seeds (3 valid)" in captured.err
+    # the one pooling rule (pdsim.analysis.pooling) decides which seeds count: the mean is theirs
+    from pdsim.analysis.pooling import pooled_runs
+
+    used = pooled_runs(record["runs"])
+    assert record["pooled"]["pooled_seeds"] == len(used)
+    if used:
+        assert record["pooled"]["m_over_mp"]["mean"] == pytest.approx(sum(r["m_over_mp"] for r in used) / len(used))
+    else:
+        assert "no seed pooled" in captured.err
+    assert f"3 seeds (3 valid, {len(used)} pooled)" in captured.err
     assert cli.main(["-q", "run", *REQUIRED, "--seeds", "0", "--workdir", str(tmp_path / "x")]) == 2

@@ -49,7 +49,8 @@ def main() -> int:
             for engine in ("native", "liggghts"):
                 for settle in ("auto", 0.1):
                     start = time.monotonic()
-                    r = simulate(config_of(spec, settle, engine), Path(tmp) / f"{len(rows)}")
+                    config = config_of(spec, settle, engine)
+                    r = simulate(config, Path(tmp) / f"{len(rows)}")
                     from pdsim.model import settling
 
                     rows.append(dict(damper=name, engine=engine, settle_s=settle, settle_time_s=r.settle_time_s,
@@ -59,6 +60,11 @@ def main() -> int:
                                      m_over_mp=r.m_over_mp, m_over_mp_err=r.m_over_mp_err,
                                      envelope_drift_g=r.envelope_drift_g, envelope_drift_err_g=r.envelope_drift_err_g,
                                      equilibration_period=r.equilibration_period, converged=r.converged,
+                                     valid=r.valid, invalid_reason=r.invalid_reason,
+                                     eta_over_mass_ratio=r.eta_over_mass_ratio,
+                                     eta_over_mass_ratio_err=r.eta_over_mass_ratio_err,
+                                     eta_from_energy_over_mass_ratio=r.eta_from_energy / (r.mp_kg / config.primary.mass_kg),
+                                     energy_residual=r.energy_residual,
                                      wall_s=round(time.monotonic() - start, 1)))
                     print(json.dumps(rows[-1]), file=sys.stderr, flush=True)
     OUT.write_text(json.dumps({"date": time.strftime("%Y-%m-%d"), "rows": rows}, indent=1) + "\n")

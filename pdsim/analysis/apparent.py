@@ -259,7 +259,7 @@ def analyse(
             notes.append(f"n_eff of {name} is {est.n_eff:.1f} < {statistics.N_EFF_MIN:g}")
     ratio = config.mass_ratio
     accel_g = fourier.amplitude(fund.accel) / g
-    audited = energy.audit(series.meta, config.periods, omega, M + m, accel_g * g)
+    audited = energy.audit(series.meta, config.periods, omega, M + m, accel_g * g, mp)
     why = energy.verdict(audited, accel_g)
     if why:
         return Result(

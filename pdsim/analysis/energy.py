@@ -8,7 +8,7 @@ Eqs. (6)-(7)'s damping and friction, are summed at every step by the native kern
 (:func:`pdsim.engines.native.kernels._audit`); the spheres' energies are read at the start and the end of
 the analysed periods. The residual (W_box - D - dKE - dPE) / W_box is zero but for the integration's
 error: one that grows beyond :data:`RESIDUAL_MAX` says the time step is too coarse for the stiffest
-contact, and the run is invalid. LIGGGHTS 3.8.0 reports no contact's dissipation, so its runs have no
+contact (its damping time m/c), and the run is invalid. LIGGGHTS 3.8.0 reports no contact's dissipation, so its runs have no
 audit (the fields are null).
 
 eta from the dissipated energy, on Eq. (8)'s definition (docs/model.md, "The energy audit"): with the
@@ -22,20 +22,27 @@ from __future__ import annotations
 import math
 
 RESIDUAL_MAX = 0.05
-"""Largest relative energy residual of a valid run. Measured on the paper's boxes at dt auto (1/20 of the
-Hertz contact time) it is below 1 % (docs/validation.md, "Run health"); a residual of 5 % is an error of the
-integration five times that, which a time step about twice as coarse gives."""
+"""Largest relative energy residual of a valid run. The residual is first order in the time step: the
+damping acts with the half-step velocity, so the dissipation is counted high by about c dt / 2m, the step over
+a contact's damping time m/c. The paper's 3d box at 160 Hz, 4 g: -3.6, -1.8, -0.9, -0.4 % at 1/10, 1/20
+(dt auto), 1/40 and 1/80 of the Hertz contact time; a ball damped 100 times Table 1's: -16 % at dt auto,
+-4 % at 1/80. Beyond 5 % the time step does not resolve the contacts' damping."""
 
 
-def audit(meta: dict, periods: int, omega_rad_s: float, total_mass_kg: float, accel_m_s2: float) -> dict:
+def audit(meta: dict, periods: int, omega_rad_s: float, total_mass_kg: float, accel_m_s2: float,
+          bed_mass_kg: float) -> dict:
     """The result's energy fields from an engine's ``audit_start`` and ``audit_end`` (kinetic, potential,
-    dissipated, work; J): empty where the engine has no audit."""
+    dissipated, work; J): empty where the engine has no audit.
+
+    The residual is relative to the larger of the work, the dissipation and the bed's kinetic energy at the
+    box's velocity amplitude, once a period (periods m_p (A_gamma/omega)^2 / 2): a bed that hardly
+    dissipates (a column clamped by its lid) is then not judged on the noise of next to nothing."""
     start, end = meta.get("audit_start"), meta.get("audit_end")
     if start is None or end is None or periods < 1:
         return {}
     kinetic, potential, dissipated, work = (float(b) - float(a) for a, b in zip(start, end))
     out = {"energy_in_J": work, "energy_dissipated_J": dissipated}
-    scale = max(abs(work), abs(dissipated))
+    scale = max(abs(work), abs(dissipated), periods * 0.5 * bed_mass_kg * (accel_m_s2 / omega_rad_s) ** 2)
     out["energy_residual"] = (work - dissipated - kinetic - potential) / scale if scale > 0 else math.nan
     per_cycle = dissipated / periods
     sine = per_cycle * omega_rad_s**2 / (math.pi * total_mass_kg * accel_m_s2**2) if accel_m_s2 > 0 else math.nan

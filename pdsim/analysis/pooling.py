@@ -4,7 +4,8 @@ ensembles alike, in ``pdsim run --seeds``, campaign tables, the cross-validation
 
 1. Which runs: the steady ones (:func:`steady`: valid, their steady state began within the discarded
    transient), and, unless at least :data:`MIN_SEEDS` are steady, only those whose own error can be
-   trusted too (``converged``) (:func:`pooled_runs`).
+   trusted too (``converged``) (:func:`pooled_runs`). Before 2026-12-24 this was the ensembles' rule, and
+   fixed seeds pooled every valid run: one rule replaces both.
 2. Each quantity's mean over them, and its error: the larger of the seed spread's standard error, widened
    by Student's t for few seeds (:func:`small_sample_factor`), and the pooled run errors
    (:class:`pdsim.analysis.statistics.Pooled`).
@@ -44,11 +45,11 @@ def steady(run) -> bool:
 
 
 def pooled_runs(runs: list) -> list:
-    """The one rule for which seeds of a state point are pooled (ensembles, campaign tables, ``pdsim run``,
-    the report's verdicts): the steady ones (:func:`steady`), and, unless at least :data:`MIN_SEEDS` of
-    them are steady, only those whose own error can be trusted (``converged``: n_eff >= 20 besides). With
-    :data:`MIN_SEEDS` or more steady seeds the seed spread sets the error's floor, so a seed whose own
-    error is rough (few independent periods) still counts: its mean is a sample of the steady state."""
+    """Which seeds of a state point are pooled: the steady ones (:func:`steady`), and, unless at least
+    :data:`MIN_SEEDS` of them are steady, only those whose own error can be trusted (``converged``: n_eff >=
+    20, and no drifting envelope, besides). With :data:`MIN_SEEDS` or more steady seeds the seed spread sets
+    the error's floor, so a seed whose own error is rough (few independent periods) still counts: its mean
+    is a sample of the steady state. Fewer seeds of rough errors give no number: run more, or longer."""
     kept = [r for r in runs if steady(r)]
     if len(kept) >= MIN_SEEDS:
         return kept

@@ -186,12 +186,17 @@ def pooled_summary(results, decision=None) -> str:
     from pdsim.run import pooled
 
     ensemble = pooled(results, decision)
-    lines = [f"{ensemble.seeds} seeds ({ensemble.valid} valid), mean ± the larger of the seed spread's "
-             "standard error and the pooled errors:"]
+    lines = [f"{ensemble.seeds} seeds ({ensemble.valid} valid, {ensemble.pooled_seeds} pooled), mean ± the larger of "
+             "the seed spread's standard error (widened for few seeds) and the pooled errors:"]
     if decision is not None:
         lines = [f"ensemble: {decision.describe()}",
                  f"{decision.pooled_seeds} seeds pooled of {decision.seeds}, mean ± the larger of the seed "
                  "spread's standard error and the pooled errors:"]
+    if not ensemble.quantities:
+        lines.append(f"  no seed pooled: of {ensemble.seeds} seeds none is steady with an error of its own to trust, "
+                     f"and fewer than 4 are steady (docs/statistics.md, 'One pooling rule'); run more seeds, or "
+                     "longer ones")
+        return "\n".join(lines)
     for name, label in (("m_over_mp", "m/m_p"), ("eta_over_mass_ratio", "eta/(m_p/M)")):
         p = ensemble.quantities[name]
         lines.append(f"  {label:<20} = {p.mean:.4f} ± {p.error:.4f}   (seed spread ± {p.seed_error:.4f}, "

@@ -145,3 +145,67 @@ def peaks(surface, primary, compared, draws: int = 48):
                        between_peak_z_m=top.z_m, between_peak_z_err_m=top.z_err_m, between_note="")
         out.append(row)
     return pd.DataFrame(out)
+
+
+CURVE_POINTS = 81
+"""Frequencies the check's figure draws the prediction at."""
+
+
+def peak_line(top) -> str:
+    """One amplitude's peaks, measured against predicted, in words."""
+    import math
+
+    line = (f"U = {top['amplitude_m'] * 1e3:.3g} mm: peak measured Z = {top['measured_peak_z_m'] * 1e3:.4g} ± "
+            f"{top['measured_peak_z_err_m'] * 1e3:.2g} mm at {top['measured_peak_hz']:.4g} Hz")
+    if math.isfinite(top.get("predicted_peak_z_m", math.nan)):
+        verdict = "agree" if top["peak_z_agree"] and top["peak_hz_agree"] else "disagree"
+        line += (f", predicted {top['predicted_peak_z_m'] * 1e3:.4g} ± {top['predicted_peak_z_err_m'] * 1e3:.2g} mm "
+                 f"at {top['predicted_peak_hz']:.4g} Hz ({verdict})")
+    elif isinstance(top.get("peak_note"), str) and top["peak_note"]:
+        line += f"; {top['peak_note']}"
+    if math.isfinite(top.get("between_peak_z_m", math.nan)):
+        line += (f"; between the sampled frequencies the prediction peaks at {top['between_peak_z_m'] * 1e3:.4g} ± "
+                 f"{top['between_peak_z_err_m'] * 1e3:.2g} mm, {top['between_peak_hz']:.4g} ± "
+                 f"{top['between_peak_hz_err']:.2g} Hz")
+    elif top.get("between_note"):
+        line += f"; between the sampled frequencies: {top['between_note']}"
+    return line
+
+
+def write(surface, measured, out, say) -> None:
+    """``design check``'s outputs in ``out`` from the measured points (:func:`direct`): check.csv, peaks.csv
+    and check.png, each said as it is made. A shipped check is redone from its own check.csv's measured
+    columns the same way when its surface is refitted (docs/studies/surfaces_refit.py)."""
+    from pathlib import Path
+
+    from pdsim.design import figure, response
+    from pdsim.rundir.layout import atomic_write_text
+
+    out = Path(out)
+    primary = response.primary_of(surface.damper["primary"])
+    say(f"predicting the response at {len(measured)} measured points (about a second each)")
+    table = compare(surface, primary, measured)
+    out.mkdir(parents=True, exist_ok=True)
+    atomic_write_text(out / "check.csv", table.to_csv(index=False))
+    say("finding the peaks, measured and predicted")
+    tops = peaks(surface, primary, table)
+    atomic_write_text(out / "peaks.csv", tops.to_csv(index=False))
+    lo, hi = surface.frequency_hz.min(), surface.frequency_hz.max()
+    f = np.linspace(max(lo, measured["frequency_hz"].min()), min(hi, measured["frequency_hz"].max()), CURVE_POINTS)
+    curves = {}
+    say(f"drawing the predicted response at {CURVE_POINTS} frequencies")
+    for u in sorted(measured["amplitude_m"].unique()):
+        curves[u] = response.predict(surface, primary, f, float(u), "base")
+    figure.draw_check(curves, table, primary, out / "check.png", tops)
+    agree = int(table["agree"].sum())
+    late = table["steady_note"].fillna("").astype(bool)
+    if late.any():
+        say(f"{int(late.sum())} points have runs whose steady state starts after their discarded periods "
+            f"({int(table.loc[late, 'agree'].sum())} of them agree): see steady_note in check.csv")
+    say(f"{agree} of {len(table)} points agree within {AGREE_SIGMAS:g} combined errors; higher harmonics "
+        f"{np.nanmin(table['harmonics_share']):.2g}-{np.nanmax(table['harmonics_share']):.2g} of the fundamental "
+        f"-> {out / 'check.csv'}, {out / 'check.png'}")
+    for _, top in tops.iterrows():
+        say(peak_line(top))
+    say(f"peaks -> {out / 'peaks.csv'}")
+

@@ -11,6 +11,14 @@ the inputs scaled to [0, 1], the outputs normalised.
 A surface is saved as JSON beside the campaign's table: the training points, their errors and the
 fitted kernel's hyperparameters, so that reloading it refits nothing and predicts the same numbers.
 It refuses a point outside the sampled region: the convex hull of the points in (ln A_gamma/g, ln f).
+
+A loss factor is never negative (a damper that created energy), so eta is fitted through the inverse of
+the softplus, y = ln(exp(eta/s) - 1), and predicted as s ln(1 + exp(y)) (format 2, :data:`TRANSFORMS`; s is
+:data:`SOFTPLUS_SCALE` of the largest eta): its surface, its draws and every response predicted from them keep
+eta > 0. Well above s the warp is linear, so where the damper works the surface is the linear fit it was;
+between a rigid bed's eta ~ 1e-4 and s it is logarithmic, so it cannot dip below zero there (the linear fit
+of the paper's 3d damper reached -0.089 at 11 Hz). m/m_p stays linear (it may be negative: the paper's negative mass). A surface of format 1 (fitted
+linearly before 2026-12-24) still loads, its eta clipped at zero.
 """
 
 from __future__ import annotations
@@ -26,7 +34,21 @@ from pdsim.errors import ConfigError
 
 QUANTITIES = {"m_over_mp": "m/m_p", "eta_over_mass_ratio": "eta/(m_p/M)"}
 """The two surfaces: the table columns they are fitted to, and how they are named."""
-FORMAT = "pdsim-surface-1"
+FORMAT = "pdsim-surface-2"
+FORMATS = ("pdsim-surface-1", FORMAT)
+"""What :func:`load` reads: format 1 had no transforms."""
+SOFTPLUS_SCALE = 0.01
+"""s of the warp, as a fraction of the quantity's largest sampled value: below it logarithmic, above linear.
+At 0.01 the shipped checks agree point for point as with the linear fit (14 of 16, 9 of 10); at 0.05 the
+glass damper's steep flank moved out of agreement at one point (docs/design.md)."""
+TRANSFORMS = {"eta_over_mass_ratio": f"softplus/{SOFTPLUS_SCALE:g}"}
+"""The quantities fitted through the inverse softplus (format 2): positive by construction. The warp's s is
+written with it, so a saved surface predicts with the warp it was fitted in."""
+LOG_FLOOR = 1e-3
+"""Values below this fraction of the largest are fitted at it (a measured eta of zero or below, within its
+error, is a rigid bed's: the warp's logarithm would be -inf)."""
+MIN_WARPED_ERROR = 0.01
+"""The least error a warped point is given, in the warp's units (keeps the fit well conditioned)."""
 MIN_POINTS = 6
 HULL_TOLERANCE = 1e-9
 
@@ -44,6 +66,8 @@ class Surface:
     """quantity -> the fitted kernel's log-hyperparameters (scikit-learn's ``theta``)."""
     damper: dict
     """What the surfaces are of: the campaign, its primary (M, K, C), m_p and the damper's fields."""
+    transforms: dict = field(default_factory=dict)
+    """quantity -> ``"log"`` for those fitted on a log scale (:data:`TRANSFORMS`); empty for format 1."""
 
     @property
     def mass_ratio(self) -> float:
@@ -77,35 +101,76 @@ class Surface:
                               "surface does not extrapolate")
         gp = self._model(quantity)
         mean, sd = gp.predict(self._inputs(a, f), return_std=True)
+        if _is_warp(self.transforms.get(quantity)):
+            # the posterior's median through the warp, and its standard deviation to first order
+            scale = self._scale(quantity)
+            sd = scale * _sigmoid(mean) * sd
+            mean = scale * np.logaddexp(0.0, mean)
+        elif quantity in TRANSFORMS:
+            mean = np.maximum(mean, 0.0)  # a format-1 surface: eta clipped at zero
         return (mean.reshape(a.shape), sd.reshape(a.shape)) if std else mean.reshape(a.shape)
 
     def sample(self, quantity: str, accel_g, frequency_hz, n: int, seed: int = 0) -> np.ndarray:
         """``n`` draws (n, points) of the surface's posterior at the points, jointly (for bands)."""
         gp = self._model(quantity)
         x = self._inputs(accel_g, frequency_hz)
-        return gp.sample_y(x, n_samples=n, random_state=seed).T
+        draws = gp.sample_y(x, n_samples=n, random_state=seed).T
+        if _is_warp(self.transforms.get(quantity)):
+            return self._scale(quantity) * np.logaddexp(0.0, draws)
+        return np.maximum(draws, 0.0) if quantity in TRANSFORMS else draws
+
+    def _scale(self, quantity: str) -> float:
+        return warp_scale(self.values[quantity][0], self.transforms[quantity])
 
     def _model(self, quantity: str):
         cache = self.__dict__.setdefault("_models", {})
         if quantity not in cache:
-            mean, err = self.values[quantity]
+            mean, err = _fitted_values(self.values[quantity], self.transforms.get(quantity))
             cache[quantity] = _regressor(self._inputs(self.accel_g, self.frequency_hz), mean, err,
                                          np.asarray(self.kernels[quantity]))
         return cache[quantity]
 
     def save(self, path: Path) -> Path:
         data = {
-            "format": FORMAT,
+            "format": FORMAT if self.transforms else FORMATS[0],
             "damper": self.damper,
             "accel_g": self.accel_g.tolist(),
             "frequency_hz": self.frequency_hz.tolist(),
             "values": {q: [m.tolist(), e.tolist()] for q, (m, e) in self.values.items()},
             "kernels": {q: list(map(float, k)) for q, k in self.kernels.items()},
+            "transforms": dict(self.transforms),
         }
         from pdsim.rundir.layout import atomic_write_text
 
         atomic_write_text(Path(path), json.dumps(data, indent=1) + "\n")
         return Path(path)
+
+
+def _is_warp(transform) -> bool:
+    return isinstance(transform, str) and transform.startswith("softplus/")
+
+
+def warp_scale(values, transform: str) -> float:
+    """s of the softplus warp ``transform`` (``softplus/FRACTION``) of a quantity sampled at ``values``:
+    that fraction of the largest."""
+    return float(transform.partition("/")[2]) * max(float(np.max(values)), 0.0) or 1e-12
+
+
+def _sigmoid(y):
+    return 0.5 * (1.0 + np.tanh(0.5 * np.asarray(y, dtype=float)))
+
+
+def _fitted_values(values, transform: str | None):
+    """(mean, error) as the regressor fits them: as measured, or warped (:data:`TRANSFORMS`), y = ln(exp(v/s)
+    - 1) with its error through dy/dv = 1 / (s (1 - exp(-v/s)))."""
+    mean, err = (np.asarray(v, dtype=float) for v in values)
+    if not _is_warp(transform):
+        return mean, err
+    scale = warp_scale(mean, transform)
+    x = np.maximum(mean, LOG_FLOOR * max(float(np.max(mean)), 0.0)) / scale
+    warped = x + np.log(-np.expm1(-x))  # ln(exp(x) - 1), without overflow
+    slope = 1.0 / (scale * -np.expm1(-x))
+    return warped, np.maximum(np.maximum(err, 0.0) * slope, MIN_WARPED_ERROR)
 
 
 def _kernel():
@@ -158,10 +223,16 @@ def fit(table, damper: dict) -> Surface:
     a = rows["measured_accel_g"].to_numpy(float)
     f = rows["frequency_hz"].to_numpy(float)
     values = {q: (rows[q].to_numpy(float), rows[q + "_err"].to_numpy(float)) for q in QUANTITIES}
-    surface = Surface(a, f, values, {}, damper)
-    x = surface._inputs(a, f)
-    kernels = {q: _regressor(x, m, e, None).kernel_.theta.tolist() for q, (m, e) in values.items()}
-    return Surface(a, f, values, kernels, damper)
+    return refit(Surface(a, f, values, {}, damper))
+
+
+def refit(surface: Surface) -> Surface:
+    """``surface``'s points fitted anew, by this code's rule (:data:`TRANSFORMS`): how a shipped surface of
+    an older format is brought up to date without its runs (its points, errors and damper are kept)."""
+    x = surface._inputs(surface.accel_g, surface.frequency_hz)
+    kernels = {q: _regressor(x, *_fitted_values(v, TRANSFORMS.get(q)), None).kernel_.theta.tolist()
+               for q, v in surface.values.items()}
+    return Surface(surface.accel_g, surface.frequency_hz, surface.values, kernels, surface.damper, dict(TRANSFORMS))
 
 
 def of_campaign(campaign) -> Surface:
@@ -173,17 +244,28 @@ def of_campaign(campaign) -> Surface:
     return fit(campaign.table(pooled=True), damper)
 
 
+def _transforms(data) -> dict:
+    """A file's transforms, checked: each a warp this code knows (a damaged value raises ValueError)."""
+    if not isinstance(data, dict) or not all(isinstance(t, str) and _is_warp(t) for t in data.values()):
+        raise ValueError(f"unknown transforms {data!r}")
+    for t in data.values():
+        if not float(t.partition("/")[2]) > 0:
+            raise ValueError(f"a warp's scale must be positive, got {t!r}")
+    return dict(data)
+
+
 def load(path: Path) -> Surface:
     """A saved surface; a ConfigError naming the file if it is not one."""
     try:
         data = json.loads(Path(path).read_text())
     except (OSError, ValueError) as err:
         raise ConfigError(str(path), f"cannot read a surface from it ({err})") from None
-    if not isinstance(data, dict) or data.get("format") != FORMAT:
+    if not isinstance(data, dict) or data.get("format") not in FORMATS:
         raise ConfigError(str(path), f"is not a pdsim surface (format {FORMAT})")
     try:
         return Surface(np.asarray(data["accel_g"], float), np.asarray(data["frequency_hz"], float),
                        {q: (np.asarray(m, float), np.asarray(e, float)) for q, (m, e) in data["values"].items()},
-                       {q: list(k) for q, k in data["kernels"].items()}, dict(data["damper"]))
+                       {q: list(k) for q, k in data["kernels"].items()}, dict(data["damper"]),
+                       _transforms(data.get("transforms", {})))
     except (KeyError, TypeError, ValueError) as err:
         raise ConfigError(str(path), f"is a damaged surface ({err})") from None

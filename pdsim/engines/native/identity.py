@@ -50,10 +50,12 @@ EQUIVALENT = {
     # on which kind of classes the kernels get), several to the lookups: the same numbers either way
     # (test_native_identity, test_native_blocked, the grains' crossval keys)
     "e2c871e745018a38": "cef186e6113262e2",
-    # the settling measured (issue 35): a fixed settling runs its last window apart, which the kernels
-    # integrate step for step as one call (the clock is not read while settling), and the bed's state is
-    # read from copies; the kernels are unchanged, the series the same (test_native_identity)
-    "5d2eca5e4580fa23": "e2c871e745018a38",
+    # run health (issue 35): a fixed settling runs its last window apart and the drive stops a call at the end
+    # of the transient, both step for step one call (calls ending on samples; the clock is not read while
+    # settling); the bed's state is read from copies; the kernels also sum the contacts' dissipation and the
+    # box's work, beside forces computed as before: the series are the same (test_native_identity,
+    # test_native_blocked)
+    "85319e3a4ec90d42": "e2c871e745018a38",
 }
 """digest -> the earlier digest whose numbers it reproduces (the key a run keeps)."""
 
