@@ -30,6 +30,9 @@ RESULT_COLUMNS = (
     "particles", "valid", "invalid_reason", "n_periods", "transient_periods", "steps", "dt_s",
     "n_eff_m", "n_eff_eta", "equilibration_period", "converged", "convergence_note", "stop_reason",
     "impulse_fraction_12",
+    # run health (docs/validation.md): the settling, the envelope, the energy audit (native)
+    "settle_time_s", "settle_ke_over_pe", "settle_weight_carried", "envelope_drift_g", "envelope_drift_err_g",
+    "energy_residual", "eta_from_energy",
 )
 POOLED = ("measured_accel_g", "m_over_mp", "eta_over_mass_ratio")
 """Quantities combined over the seeds of a state point in the ``pooled`` rows."""
