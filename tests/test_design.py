@@ -275,3 +275,27 @@ def test_a_band_that_does_not_hold_its_fixed_point_is_still_drawn(tmp_path):
                           "accel_g": [2.0, 3.0], "accel_lo_g": [2.1, 2.5], "accel_hi_g": [2.4, 3.5], "stable": True})
     out = figure.draw(frame, response.Primary(**PRIMARY), "base", 1e-4, tmp_path / "frf.png")
     assert out.stat().st_size > 1000
+
+
+def test_a_surface_never_predicts_a_negative_loss_factor():
+    """Issue 35: the shipped 3d surface's linear fit reached eta/(m_p/M) = -0.089 near 11 Hz at U = 0.2 mm;
+    fitted through the softplus warp, neither the surface nor its draws nor the response go below zero."""
+    from pathlib import Path
+
+    shipped = Path(__file__).resolve().parents[1] / "docs" / "results" / "design" / "paper3d_surface.json"
+    surface = surrogate.load(shipped)
+    assert surface.transforms == surrogate.TRANSFORMS
+    a, f = np.meshgrid(np.linspace(0.2, 14.8, 60), np.linspace(10.6, 19.0, 40))
+    inside = surface.inside(a.ravel(), f.ravel())
+    eta = surface.predict("eta_over_mass_ratio", a.ravel()[inside], f.ravel()[inside], std=False)
+    assert eta.min() > 0
+    assert surface.sample("eta_over_mass_ratio", a.ravel()[inside][:200], f.ravel()[inside][:200], 8).min() > 0
+    primary = response.primary_of(surface.damper["primary"])
+    curve = response.predict(surface, primary, np.linspace(10.6, 19.0, 12), 2e-4, "base", draws=4)
+    assert curve["eta_over_mass_ratio"].dropna().min() > 0
+    # the rigid limit on its sampled points: m/m_p = 1 and eta next to nothing at 0.2 g
+    assert surface.predict("m_over_mp", 0.2, 15.0, std=False) == pytest.approx(1.0, abs=0.01)
+    assert surface.predict("eta_over_mass_ratio", 0.2, 15.0, std=False) < 0.002
+    # a surface of the old format, fitted linearly, has its eta clipped at zero
+    old = surrogate.Surface(surface.accel_g, surface.frequency_hz, surface.values, surface.kernels, surface.damper)
+    assert old.predict("eta_over_mass_ratio", a.ravel()[inside], f.ravel()[inside], std=False).min() >= 0.0

@@ -107,3 +107,17 @@ def test_a_campaign_runner_leaves_compiled_kernels_to_its_workers():
     for load, untouched in ((False, "True"), (True, "False")):
         out = subprocess.run([sys.executable, "-c", probe.format(load)], capture_output=True, text=True, check=True)
         assert out.stdout.strip() == untouched
+
+
+def test_a_compile_still_needed_says_so_with_its_duration_before_it_starts(monkeypatch):
+    """Issue 35: the first run of spheres of several classes compiles a variant of its own (about a minute):
+    it is announced before, never done in silence."""
+    from pdsim.engines.native import engine as native
+
+    said, order = [], []
+    monkeypatch.setattr(native, "kernels_cached", lambda blocked=False, several=False: not several)
+    monkeypatch.setattr(native, "_ready", lambda blocked, several=False: order.append((blocked, several)) or 0.0)
+    monkeypatch.setattr(native, "_ready_s", {})
+    native.warm_up(lambda text: (said.append(text), order.append("said")), several=True)
+    assert said == [native.SEVERAL_NOTE] and "about 60 s" in said[0]
+    assert order == [(False, False), "said", (False, True)]  # said before the compile it announces

@@ -124,3 +124,56 @@ def test_transient_auto_counts_the_primary_time_constant():
     with pytest.raises(ConfigError, match="transient"):
         RunConfig(confinement="q1d", frequency_hz=160.0, accel_g=3.0, transient="auto",
                   primary={"damping_N_s_m": 0.0})
+
+
+def test_energy_closes_on_the_paper_3d_box_and_eta_from_energy_matches_eq8():
+    """The paper's 3d box at 160 Hz, 4 g, dt auto: the audit's residual below 2 %, eta from the dissipated
+    energy within 10 % of Eq. (8)'s (docs/validation.md, Run health: -1.8 %, 6 %)."""
+    import tempfile
+
+    config = RunConfig(confinement="3d", frequency_hz=160.0, accel_g=4.0, periods=40, engine="native")
+    with tempfile.TemporaryDirectory() as tmp:
+        r = simulate(config, tmp, overwrite=True)
+    assert r.valid and r.energy_in_J > 0 and r.energy_dissipated_J > 0
+    assert abs(r.energy_residual) < 0.02
+    assert r.eta_from_energy == pytest.approx(r.eta, rel=0.10)
+
+
+def test_a_time_step_too_coarse_for_the_damping_leaves_the_energy_open_and_the_run_invalid(tmp_path):
+    from pdsim.model.material import Material
+
+    material = Material(gamma_n=3.660e4, gamma_s=1.098e5)  # a hundred times Table 1's damping
+    base = dict(confinement="1d", frequency_hz=8.0, accel_g=3.0, particles=1, drive="kinematic", periods=10,
+                transient=5, samples_per_period=400, settle_s=0.01, settle_check=False, material=material,
+                engine="native")
+    coarse = simulate(RunConfig(**base), tmp_path / "coarse")
+    assert not coarse.valid and "energy does not close" in coarse.invalid_reason and "dt" in coarse.invalid_reason
+    fine = simulate(RunConfig(**base, dt="contact/80"), tmp_path / "fine")
+    assert fine.valid and abs(fine.energy_residual) < abs(coarse.energy_residual) / 3
+
+
+def test_the_energy_audit_and_its_eta():
+    from pdsim.analysis import energy
+
+    # a cycle of a system whose F = -(M + m) e^{-i theta} Gamma: D per cycle = pi (M + m) A^2 sin(theta) / w^2
+    total, accel, omega, theta = 2.5, 40.0, 1000.0, 0.3
+    per_cycle = math.pi * total * accel**2 * math.sin(theta) / omega**2
+    meta = {"audit_start": [1.0, 2.0, 0.0, 0.0], "audit_end": [1.0, 2.0, 10 * per_cycle, 10 * per_cycle]}
+    out = energy.audit(meta, 10, omega, total, accel, 0.2)
+    assert out["energy_residual"] == pytest.approx(0.0, abs=1e-12)
+    assert out["eta_from_energy"] == pytest.approx(math.tan(theta))
+    assert energy.audit({}, 10, omega, total, accel, 0.2) == {}  # LIGGGHTS: no audit
+    assert energy.verdict({"energy_residual": 0.2}, 3.0) and not energy.verdict({"energy_residual": 0.2}, 0.5)
+
+
+def test_an_envelope_still_moving_is_not_converged():
+    import numpy as np
+
+    from pdsim.analysis import statistics
+
+    rng = np.random.default_rng(1)
+    flat = 1.0 + 0.01 * rng.standard_normal(200)
+    change, error = statistics.drift(flat)
+    assert abs(change) < 3 * error
+    change, error = statistics.drift(flat + np.linspace(0.0, 0.05, 200))
+    assert change == pytest.approx(0.05, abs=0.01) and change > 3 * error

@@ -120,7 +120,7 @@ class Surface:
         return np.maximum(draws, 0.0) if quantity in TRANSFORMS else draws
 
     def _scale(self, quantity: str) -> float:
-        return warp_scale(self.values[quantity][0], self.transforms[quantity])
+        return warp_scale(self.values[quantity], self.transforms[quantity])
 
     def _model(self, quantity: str):
         cache = self.__dict__.setdefault("_models", {})
@@ -150,10 +150,17 @@ def _is_warp(transform) -> bool:
     return isinstance(transform, str) and transform.startswith("softplus/")
 
 
+def _top(values) -> float:
+    """The largest of a quantity's sampled values and errors (a surface of eta = 0 everywhere, a rigid damper,
+    still has its errors), or a tiny positive number."""
+    mean, err = (np.asarray(v, dtype=float) for v in values)
+    return max(float(np.max(mean)), float(np.max(err)), 1e-12)
+
+
 def warp_scale(values, transform: str) -> float:
-    """s of the softplus warp ``transform`` (``softplus/FRACTION``) of a quantity sampled at ``values``:
-    that fraction of the largest."""
-    return float(transform.partition("/")[2]) * max(float(np.max(values)), 0.0) or 1e-12
+    """s of the softplus warp ``transform`` (``softplus/FRACTION``) of a quantity sampled at ``values``
+    ((mean, error)): that fraction of the largest value (or error)."""
+    return float(transform.partition("/")[2]) * _top(values)
 
 
 def _sigmoid(y):
@@ -166,8 +173,8 @@ def _fitted_values(values, transform: str | None):
     mean, err = (np.asarray(v, dtype=float) for v in values)
     if not _is_warp(transform):
         return mean, err
-    scale = warp_scale(mean, transform)
-    x = np.maximum(mean, LOG_FLOOR * max(float(np.max(mean)), 0.0)) / scale
+    scale = warp_scale(values, transform)
+    x = np.maximum(mean, LOG_FLOOR * _top(values)) / scale
     warped = x + np.log(-np.expm1(-x))  # ln(exp(x) - 1), without overflow
     slope = 1.0 / (scale * -np.expm1(-x))
     return warped, np.maximum(np.maximum(err, 0.0) * slope, MIN_WARPED_ERROR)
