@@ -8,8 +8,9 @@ Eqs. (6)-(7)'s damping and friction, are summed at every step by the native kern
 (:func:`pdsim.engines.native.kernels._audit`); the spheres' energies are read at the start and the end of
 the analysed periods. The residual (W_box - D - dKE - dPE) / W_box is zero but for the integration's
 error: one that grows beyond :data:`RESIDUAL_MAX` says the time step is too coarse for the stiffest
-contact (its damping time m/c), and the run is invalid. LIGGGHTS 3.8.0 reports no contact's dissipation, so its runs have no
-audit (the fields are null).
+contact (its damping time m/c), and the run is invalid. LIGGGHTS 3.8.0 reports no contact's dissipation:
+its deck sums the box's work at every step and prints the spheres' energies, so its runs carry ``energy_in_J``
+and eta from the energy the balance says they dissipated (W - dKE - dPE), with no residual.
 
 eta from the dissipated energy, on Eq. (8)'s definition (docs/model.md, "The energy audit"): with the
 fundamentals, F = -(M + m) e^{-i theta} Gamma, tan(theta) = eta, and over a cycle the spring delivers
@@ -44,7 +45,9 @@ def audit(meta: dict, periods: int, omega_rad_s: float, total_mass_kg: float, ac
     out = {"energy_in_J": work, "energy_dissipated_J": dissipated}
     scale = max(abs(work), abs(dissipated), periods * 0.5 * bed_mass_kg * (accel_m_s2 / omega_rad_s) ** 2)
     out["energy_residual"] = (work - dissipated - kinetic - potential) / scale if scale > 0 else math.nan
-    per_cycle = dissipated / periods
+    # an engine that reports no dissipation (LIGGGHTS): what the balance says the bed dissipated
+    taken = dissipated if math.isfinite(dissipated) else work - kinetic - potential
+    per_cycle = taken / periods
     sine = per_cycle * omega_rad_s**2 / (math.pi * total_mass_kg * accel_m_s2**2) if accel_m_s2 > 0 else math.nan
     out["eta_from_energy"] = math.tan(math.asin(sine)) if abs(sine) < 1 else math.nan
     return out

@@ -246,14 +246,36 @@ def settle_line(marker: str = SETTLE_MARKER) -> str:
             '${settle_mzsum}"')
 
 
+AUDIT_MARKER = "PDSIM_AUDIT"
+"""Printed with the spheres' energies and the box's work so far (:func:`audit_line`) for the energy audit."""
+
+
+def audit_line() -> str:
+    """The deck's print for the energy audit: step, translational and rotational energy, sum m z, the box's
+    work on the spheres since the drive started."""
+    return (f'print           "{AUDIT_MARKER} ${{stepnow}} ${{settle_ke}} ${{settle_rot}} ${{settle_mzsum}} '
+            '${audit_work}"')
+
+
 def next_settle_chunk(steps: int) -> str:
     """What pdsim sends an automatic settling for its next window of ``steps``."""
     return f"run {steps} pre no post no\n{settle_line()}\n"
 
 
-def next_chunk(steps: int) -> str:
-    """What pdsim sends an adaptive deck for its next chunk of ``steps`` (whole periods)."""
-    return f'run {steps} pre no post no\nprint "{CHUNK_MARKER} ${{stepnow}}"\n'
+def next_chunk(steps: int, audit: bool = False) -> str:
+    """What pdsim sends an adaptive deck for its next chunk of ``steps`` (whole periods); ``audit``: with the
+    energy audit's print at its end."""
+    return f'run {steps} pre no post no\n' + (audit_line() + "\n" if audit else "") + \
+        f'print "{CHUNK_MARKER} ${{stepnow}}"\n'
+
+
+def auditing(setup: Setup, measure: bool) -> dict | None:
+    """The energy audit's part of a run deck: it reads the spheres at the end of the discarded periods, so
+    a drive without any has none (a ``run 0`` there would set the run up anew)."""
+    first = setup.transient_periods * setup.time.steps_per_period
+    if not measure or first <= 0 or first >= setup.time.drive_steps:
+        return None
+    return {"first": first, "line": audit_line()}
 
 
 def render(setup: Setup, dump=None, first_chunk_steps: int | None = None, *, measure: bool = False,
@@ -280,6 +302,7 @@ def render(setup: Setup, dump=None, first_chunk_steps: int | None = None, *, mea
     ctx["settle"] = {"every": every, "line": settle_line(), "before_line": settle_line(SETTLE_BEFORE),
                      "split": setup.time.settle_steps - every if measure and setup.time.settle_steps > every else 0,
                      "extra": setup.time.steps_per_sample if ctx["lid"] and ctx["lid"]["gap_m"] is not None else 0}
+    ctx["audit"] = auditing(setup, measure)
     ctx["dump"] = None if dump is None else {"first_step": dump.first_step, "every_steps": dump.every_steps,
                                              "file": layout.RAW_DUMP}
     ctx["chunk"] = None if first_chunk_steps is None else {"first_steps": first_chunk_steps,

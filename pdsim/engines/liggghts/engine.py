@@ -290,7 +290,8 @@ class Chunks:
         if asked is None:
             return None
         self.goal = min(max(asked, self.goal + 1), grid.drive_periods)
-        return deck.next_chunk((self.goal - self.done) * grid.steps_per_period)
+        return deck.next_chunk((self.goal - self.done) * grid.steps_per_period,
+                               audit=deck.auditing(self.setup, True) is not None)
 
     def note(self, answer: str | None) -> str:
         return f"pdsim: {self.done} drive periods: " + ("stop" if answer is None else f"on to {self.goal}")

@@ -102,7 +102,31 @@ def read_series(run_dir: RunDir, setup: Setup, samples: int | None = None) -> Ti
     settle_ke = float(markers["PDSIM_SETTLED"][0])
     bed = settle_measure(settle_lines(run_dir), setup)
     return from_samples(setup, dict(zip(SAMPLE_FIELDS, raw.T)), engine=ENGINE_NAME,
-                        extra_meta={"settle_ke_J": settle_ke, **settling.meta(bed, setup.time)})
+                        extra_meta={"settle_ke_J": settle_ke, **settling.meta(bed, setup.time),
+                                    **audit_meta(run_dir, setup, int(expected[-1]) if n else step0)})
+
+
+def audit_meta(run_dir: RunDir, setup: Setup, last_step: int) -> dict:
+    """The energy audit's ``audit_start`` and ``audit_end`` (kinetic, potential, dissipated, work; J) from the
+    deck's prints at the end of the discarded periods and at ``last_step``, where the samples read end; the
+    dissipation is nan (LIGGGHTS reports none). Empty where the deck printed no audit."""
+    from pdsim.engines.liggghts.deck import AUDIT_MARKER
+
+    at = {}
+    g = setup.primary.gravity_m_s2
+    for line in run_dir.stdout.read_text(errors="replace").splitlines():
+        name, _, rest = line.partition(" ")
+        if name != AUDIT_MARKER:
+            continue
+        try:
+            step, ke, rot, mz, work = (float(f) for f in rest.split())
+        except ValueError as err:
+            raise ReadError(run_dir.stdout, f"malformed energy audit line {line!r}") from err
+        at[int(step)] = [ke + rot, g * mz, math.nan, work]
+    start = setup.time.settle_steps + setup.transient_periods * setup.time.steps_per_period
+    if start not in at or last_step not in at or last_step <= start:
+        return {}
+    return {"audit_start": at[start], "audit_end": at[last_step]}
 
 
 def settle_lines(run_dir: RunDir) -> list[tuple[str, list[str]]]:
