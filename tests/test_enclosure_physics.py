@@ -107,10 +107,8 @@ def test_what_a_clamped_column_adds_beyond_m_p_is_its_elasticity(tmp_path):
 @pytest.mark.parametrize("engine", ENGINES)
 def test_a_lid_at_a_gap_is_placed_that_far_above_the_settled_bed(tmp_path, engine):
     gap = 1.2 * D
-    # contact/40: with q1d's tenfold damping, dt auto leaves the energy 15 % open here (the audit refuses it)
     config = small_config(frequency_hz=16.0, accel_g=4.0, periods=6, transient=0, blocks=3, samples_per_period=400,
-                          settle_s=0.02, settle_check=False, engine=engine, enclosure={"lid_gap_m": gap},
-                          dt="contact/40")
+                          settle_s=0.02, settle_check=False, engine=engine, enclosure={"lid_gap_m": gap})
     result = simulate(config, tmp_path)
     series = TimeSeries.load(RunDir(tmp_path).timeseries)
     top = series.column("z_high_m") - series.column("z_m") + config.material.radius_m
@@ -138,7 +136,7 @@ def test_the_native_walls_push_a_resting_overlap_back_with_the_hertz_force(wall)
     else:
         x = np.array([[R, R, z_box + 10 * D - r + overlap]])
     f, tq, v, w = np.zeros((1, 3)), np.zeros((1, 3)), np.zeros((1, 3)), np.zeros((1, 3))
-    fp_floor, fp_wall, _ = kernels.compute_forces(x, v, w, f, tq, np.ones(1, dtype=np.bool_), np.zeros((1, 2), np.int64),
+    fp_floor, fp_wall, _ = kernels.compute_forces(x, v, w, f, tq, np.zeros_like(f), np.ones(1, dtype=np.bool_), np.zeros((1, 2), np.int64),
                                                0, z_box, 0.0, 0.0, problem.spheres, problem.kinds, problem.pair, problem.wall,
                                                problem.walls, problem.mesh)
     push = contact.wall_pair(config).k_n_N_m32 * overlap**1.5

@@ -159,7 +159,7 @@ def test_two_unequal_spheres_push_each_other_back_with_their_pairs_hertz_force_a
     w[low, 1] = 10.0
     f, tq, v = np.zeros((2, 3)), np.zeros((2, 3)), np.zeros((2, 3))
     pairs = np.array([[0, 1]], dtype=np.int64)
-    kernels.compute_forces(x, v, w, f, tq, np.ones(2, dtype=np.bool_), pairs, 1, problem.drive.z0, 0.0, 0.0,
+    kernels.compute_forces(x, v, w, f, tq, np.zeros_like(f), np.ones(2, dtype=np.bool_), pairs, 1, problem.drive.z0, 0.0, 0.0,
                            problem.spheres, problem.kinds, problem.pair, problem.wall, problem.walls, problem.mesh)
     k = problem.kinds.kind
     push = problem.kinds.k_n[k[0], k[1]] * overlap**1.5

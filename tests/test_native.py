@@ -136,11 +136,8 @@ def test_native_static_deflection_carries_the_weight_of_the_spheres(tmp_path, co
 def _inelastic_ball(accel_g: float) -> RunConfig:
     # the 1d column's x10 damping times 10 more: e < 0.01 from 0.05 to 1 m/s
     material = Material(gamma_n=3.660e4, gamma_s=1.098e5)
-    # contact/80: a contact this damped needs its damping time resolved too, or the energy audit (which finds
-    # the dissipation 16 % off at dt auto, 4 % here) refuses the run
     return RunConfig("1d", 8.0, accel_g=accel_g, particles=1, drive="kinematic", periods=10, transient=5,
-                     blocks=5, samples_per_period=400, settle_s=0.01, settle_check=False, material=material, engine="native",
-                     dt="contact/80")
+                     blocks=5, samples_per_period=400, settle_s=0.01, settle_check=False, material=material, engine="native")
 
 
 def test_inelastic_ball_has_zero_restitution():

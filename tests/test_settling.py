@@ -128,28 +128,30 @@ def test_transient_auto_counts_the_primary_time_constant():
 
 def test_energy_closes_on_the_paper_3d_box_and_eta_from_energy_matches_eq8():
     """The paper's 3d box at 160 Hz, 4 g, dt auto: the audit's residual below 2 %, eta from the dissipated
-    energy within 10 % of Eq. (8)'s (docs/validation.md, Run health: -1.8 %, 6 %)."""
+    energy within 10 % of Eq. (8)'s (docs/validation.md, Run health: 0.09 %, 3 %)."""
     import tempfile
 
     config = RunConfig(confinement="3d", frequency_hz=160.0, accel_g=4.0, periods=40, engine="native")
     with tempfile.TemporaryDirectory() as tmp:
         r = simulate(config, tmp, overwrite=True)
     assert r.valid and r.energy_in_J > 0 and r.energy_dissipated_J > 0
-    assert abs(r.energy_residual) < 0.02
+    assert abs(r.energy_residual) < 0.005
     assert r.eta_from_energy == pytest.approx(r.eta, rel=0.10)
 
 
-def test_a_time_step_too_coarse_for_the_damping_leaves_the_energy_open_and_the_run_invalid(tmp_path):
+def test_the_energy_residual_is_the_integrations_error_second_order_in_the_time_step(tmp_path):
+    """The audit counts each force's work as velocity Verlet does (F . v_{n+1} dt): what is left open is the
+    contacts' elastic energy integrated with a finite step, which falls as dt^2 (docs/model.md)."""
     from pdsim.model.material import Material
 
     material = Material(gamma_n=3.660e4, gamma_s=1.098e5)  # a hundred times Table 1's damping
     base = dict(confinement="1d", frequency_hz=8.0, accel_g=3.0, particles=1, drive="kinematic", periods=10,
                 transient=5, samples_per_period=400, settle_s=0.01, settle_check=False, material=material,
                 engine="native")
-    coarse = simulate(RunConfig(**base), tmp_path / "coarse")
-    assert not coarse.valid and "energy does not close" in coarse.invalid_reason and "dt" in coarse.invalid_reason
-    fine = simulate(RunConfig(**base, dt="contact/80"), tmp_path / "fine")
-    assert fine.valid and abs(fine.energy_residual) < abs(coarse.energy_residual) / 3
+    coarse = simulate(RunConfig(**base, dt="contact/10"), tmp_path / "coarse")
+    fine = simulate(RunConfig(**base, dt="contact/40"), tmp_path / "fine")
+    assert coarse.valid and fine.valid
+    assert abs(coarse.energy_residual) < 0.02 and abs(fine.energy_residual) < abs(coarse.energy_residual) / 8
 
 
 def test_the_energy_audit_and_its_eta():
@@ -164,6 +166,7 @@ def test_the_energy_audit_and_its_eta():
     assert out["eta_from_energy"] == pytest.approx(math.tan(theta))
     assert energy.audit({}, 10, omega, total, accel, 0.2) == {}  # LIGGGHTS: no audit
     assert energy.verdict({"energy_residual": 0.2}, 3.0) and not energy.verdict({"energy_residual": 0.2}, 0.5)
+    assert not energy.verdict({"energy_residual": 0.5 * energy.RESIDUAL_MAX}, 3.0)
 
 
 def test_an_envelope_still_moving_is_not_converged():

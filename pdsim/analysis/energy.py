@@ -3,12 +3,12 @@ against the energy their contacts dissipate and the change of their kinetic and 
 
     W_box = D + dKE + dPE (+ the contacts' elastic energy, which changes by far less)
 
-``W_box`` = -sum F_p v_box dt and ``D`` = sum over contacts of (gamma_n sqrt(delta) v_n^2 + gamma |v_t|^2) dt,
-Eqs. (6)-(7)'s damping and friction, are summed at every step by the native kernels
-(:func:`pdsim.engines.native.kernels._audit`); the spheres' energies are read at the start and the end of
+``W_box`` = -sum F_p v_box dt and ``D`` = -sum over contacts of F_d . v_rel dt, F_d the contact force's
+dissipative part (Eq. 6's damping, Eq. 7's friction) and v_rel at the step's full velocity, are summed at
+every step by the native kernels (:func:`pdsim.engines.native.kernels._dissipation`); the spheres' energies are read at the start and the end of
 the analysed periods. The residual (W_box - D - dKE - dPE) / W_box is zero but for the integration's
 error: one that grows beyond :data:`RESIDUAL_MAX` says the time step is too coarse for the stiffest
-contact (its damping time m/c), and the run is invalid. LIGGGHTS 3.8.0 reports no contact's dissipation:
+contact, and the run is invalid. LIGGGHTS 3.8.0 reports no contact's dissipation:
 its deck sums the box's work at every step and prints the spheres' energies, so its runs carry ``energy_in_J``
 and eta from the energy the balance says they dissipated (W - dKE - dPE), with no residual.
 
@@ -22,12 +22,14 @@ from __future__ import annotations
 
 import math
 
-RESIDUAL_MAX = 0.05
-"""Largest relative energy residual of a valid run. The residual is first order in the time step: the
-damping acts with the half-step velocity, so the dissipation is counted high by about c dt / 2m, the step over
-a contact's damping time m/c. The paper's 3d box at 160 Hz, 4 g: -3.6, -1.8, -0.9, -0.4 % at 1/10, 1/20
-(dt auto), 1/40 and 1/80 of the Hertz contact time; a ball damped 100 times Table 1's: -16 % at dt auto,
--4 % at 1/80. Beyond 5 % the time step does not resolve the contacts' damping."""
+RESIDUAL_MAX = 0.02
+"""Largest relative energy residual of a valid run. Each force's work is counted as velocity Verlet does it,
+F . v_{n+1} dt over its two half kicks, so what is left open is the error of the contacts' elastic energy
+integrated with a finite step, second order in it. The paper's 3d box at 160 Hz, 4 g: 0.40, 0.085, 0.020 and
+0.00 % at 1/10, 1/20 (dt auto), 1/40 and 1/80 of the Hertz contact time; a q1d bed under a lid 0.2 d above
+it, 0.9 % at 1/10, 0.18 % at dt auto; a ball damped 100 times Table 1's, 0.46 % at 1/10. 2 % is twice the
+largest residual seen at the coarsest time step pdsim accepts (1/10): beyond it the contacts are not
+resolved, whatever the estimate of the impact speed said."""
 
 
 def audit(meta: dict, periods: int, omega_rad_s: float, total_mass_kg: float, accel_m_s2: float,

@@ -66,6 +66,8 @@ class State:
     w: np.ndarray
     f: np.ndarray
     tq: np.ndarray
+    fd: np.ndarray
+    """Each sphere's dissipative contact force (the energy audit)."""
     active: np.ndarray
     x_ref: np.ndarray
     pairs: np.ndarray
@@ -86,7 +88,7 @@ class State:
         zeros = lambda: np.zeros((n, 3))  # noqa: E731
         drive = problem.drive
         state = cls(
-            x=x.copy(), v=zeros(), w=zeros(), f=zeros(), tq=zeros(), active=np.ones(n, dtype=np.bool_),
+            x=x.copy(), v=zeros(), w=zeros(), f=zeros(), tq=zeros(), fd=zeros(), active=np.ones(n, dtype=np.bool_),
             x_ref=x.copy(), pairs=np.zeros((kernels.pair_capacity(n, _size_ratio(problem)), 2), dtype=np.int64),
             head=np.zeros(kernels.CELL_SLOTS, dtype=np.int64), after=np.zeros(n, dtype=np.int64),
             cell_of=np.zeros(n, dtype=np.int64), box=np.zeros(kernels.BOX_STATE_SIZE),
@@ -98,7 +100,7 @@ class State:
         state.box[kernels.N_PAIRS] = count
         state.box[kernels.Z_BOX] = drive.z0
         state.box[kernels.Z_MASS] = drive.z0
-        kernels.compute_forces(state.x, state.v, state.w, state.f, state.tq, state.active, state.pairs, count,
+        kernels.compute_forces(state.x, state.v, state.w, state.f, state.tq, state.fd, state.active, state.pairs, count,
                                drive.z0, 0.0, 0.0, problem.spheres, problem.kinds, problem.pair, problem.wall,
                                problem.walls, problem.mesh)
         return state
@@ -113,7 +115,7 @@ class State:
 
     def advance(self, problem, first_step, n_steps, driving, samples, row) -> int:
         """Run the kernel; returns the next sample row (-1: the pair list overflowed)."""
-        arrays = (self.x, self.v, self.w, self.f, self.tq, self.active, self.x_ref, self.pairs, self.head,
+        arrays = (self.x, self.v, self.w, self.f, self.tq, self.fd, self.active, self.x_ref, self.pairs, self.head,
                   self.after, self.cell_of, self.box, samples, row)
         if not self.blocked:
             return kernels.advance(first_step, n_steps, driving, *arrays, *problem.arguments)
@@ -121,7 +123,7 @@ class State:
             return kernels.advance_blocked(first_step, n_steps, driving, *arrays, *self.blocked, *problem.arguments)
 
     def start_drive(self, problem) -> None:
-        kernels.start_drive(self.x, self.v, self.w, self.f, self.tq, self.active, self.pairs, self.box,
+        kernels.start_drive(self.x, self.v, self.w, self.f, self.tq, self.fd, self.active, self.pairs, self.box,
                             *problem.arguments[:6], problem.drive)
 
     def highest_m(self) -> float:
@@ -192,7 +194,7 @@ def use_threads(threads: int | None) -> int:
 
 COMPILE_NOTE = "compiling the native kernels (first run only, about 15-30 s; later runs load them from numba's cache)"
 SEVERAL_NOTE = ("compiling the native kernels for spheres of several sizes or materials (first such run only, "
-                "about 60 s; later runs load them from numba's cache)")
+                "about 20-70 s; later runs load them from numba's cache)")
 
 
 SERIAL_KERNELS = ("advance", "build_pairs", "compute_forces", "start_drive")

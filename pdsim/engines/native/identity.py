@@ -52,10 +52,11 @@ EQUIVALENT = {
     "e2c871e745018a38": "cef186e6113262e2",
     # run health (issue 35): a fixed settling runs its last window apart and the drive stops a call at the end
     # of the transient, both step for step one call (calls ending on samples; the clock is not read while
-    # settling); the bed's state is read from copies; the kernels also sum the contacts' dissipation and the
+    # settling); the bed's state is read from copies; the kernels also sum the contacts' dissipation (each
+    # sphere's dissipative force, in a workspace of its own, times its full-step velocity) and the
     # box's work, beside forces computed as before: the series are the same (test_native_identity,
     # test_native_blocked)
-    "85319e3a4ec90d42": "e2c871e745018a38",
+    "b13057e5edbf753a": "e2c871e745018a38",
 }
 """digest -> the earlier digest whose numbers it reproduces (the key a run keeps)."""
 

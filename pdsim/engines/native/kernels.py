@@ -190,14 +190,12 @@ def _contact(ex, ey, ez, overlap, vrx, vry, vrz, sx, sy, sz, contact):
         if friction < gammat * vrel:
             gamma = friction / vrel
     ftx, fty, ftz = -gamma * tx, -gamma * ty, -gamma * tz
-    # the power the damping and friction take: gamma_n sqrt(a) v_n^2 + gamma |v_t|^2 (Eqs. 6-7), the
-    # normal part only where the force is not clipped (limitForce)
-    taken = gamma * vrel2
-    if fn != 0.0 or not contact.limit_force:
-        taken += contact.gamma_n * root * vn * vn
+    # the force's dissipative part (the energy audit): all but the elastic k_n a^3/2, that is the damping of
+    # Eq. (6) (or, clipped, the elastic force the clipping removed) and the friction of Eq. (7)
+    dn = fn - contact.k_n * overlap * root
     # the contact point is at -arm e: torque -arm (e x F_t); arm is folded into s, so use it here
     return (fn * ex + ftx, fn * ey + fty, fn * ez + ftz, ey * ftz - ez * fty, ez * ftx - ex * ftz, ex * fty - ey * ftx,
-            taken)
+            dn * ex + ftx, dn * ey + fty, dn * ez + ftz)
 
 
 @njit(cache=True, error_model="numpy", _nrt=False, inline="always")
@@ -212,8 +210,8 @@ def _law(kinds, a, b, limit_force):
 @njit(cache=True, error_model="numpy", _nrt=False, inline="always")
 def _pair(i, j, x, v, w, kinds, pp):
     """Eqs. (6)-(7) between spheres i and j: whether they touch, the force on i (on j the opposite) and
-    the torque each takes from it (the same for two equal spheres), and the power the contact's damping and
-    friction take; normal from j to i."""
+    the torque each takes from it (the same for two equal spheres), and the force's dissipative part on i;
+    normal from j to i."""
     ri = _radius_of(kinds, i)
     rj = _radius_of(kinds, j)
     radsum = ri + rj
@@ -222,7 +220,7 @@ def _pair(i, j, x, v, w, kinds, pp):
     dz = x[i, 2] - x[j, 2]
     rsq = dx * dx + dy * dy + dz * dz
     if rsq >= radsum * radsum:
-        return False, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0
+        return False, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0
     r = math.sqrt(rsq)
     rinv = 1.0 / r  # as LIGGGHTS: the normal is delta * (1/r)
     overlap = radsum - r
@@ -236,12 +234,12 @@ def _pair(i, j, x, v, w, kinds, pp):
         sx = arm * w[i, 0] + other * w[j, 0]
         sy = arm * w[i, 1] + other * w[j, 1]
         sz = arm * w[i, 2] + other * w[j, 2]
-    fx, fy, fz, cx, cy, cz, taken = _contact(
+    fx, fy, fz, cx, cy, cz, dx_, dy_, dz_ = _contact(
         dx * rinv, dy * rinv, dz * rinv, overlap,
         v[i, 0] - v[j, 0], v[i, 1] - v[j, 1], v[i, 2] - v[j, 2], sx, sy, sz, contact,
     )
     # i's contact point is at -arm_i e with F_t, j's at +arm_j e with -F_t: the same torque for equal arms
-    return True, fx, fy, fz, -arm * cx, -arm * cy, -arm * cz, -other * cx, -other * cy, -other * cz, taken
+    return True, fx, fy, fz, -arm * cx, -arm * cy, -arm * cz, -other * cx, -other * cy, -other * cz, dx_, dy_, dz_
 
 
 @njit(cache=True, error_model="numpy", _nrt=False, inline="always")
@@ -266,24 +264,34 @@ def _onto_second(f, tq, j, fx, fy, fz, tx, ty, tz):
     tq[j, 2] += tz
 
 
+@njit(cache=True, error_model="numpy", _nrt=False, inline="always")
+def _dissipative(fd, i, j, gx, gy, gz):
+    """A pair's dissipative force onto both spheres (``j`` < 0: a wall's, onto i only)."""
+    fd[i, 0] += gx
+    fd[i, 1] += gy
+    fd[i, 2] += gz
+    if j >= 0:
+        fd[j, 0] -= gx
+        fd[j, 1] -= gy
+        fd[j, 2] -= gz
+
+
 @njit(cache=True, error_model="numpy", _nrt=False)
-def _pair_forces(x, v, w, f, tq, active, pairs, n_pairs, kinds, pp):
+def _pair_forces(x, v, w, f, tq, fd, active, pairs, n_pairs, kinds, pp):
     """Eqs. (6)-(7) for every listed pair in contact, summed onto both spheres in list order.
 
     The list holds active spheres only: it is rebuilt in the step a sphere is deleted, before the forces.
-    Returns the power their damping and friction take.
+    Their forces' dissipative parts go into ``fd`` (the energy audit).
     """
-    taken = 0.0
     for p in range(n_pairs):
         i = pairs[p, 0]
         j = pairs[p, 1]
-        touch, fx, fy, fz, tx, ty, tz, ux, uy, uz, q = _pair(i, j, x, v, w, kinds, pp)
+        touch, fx, fy, fz, tx, ty, tz, ux, uy, uz, gx, gy, gz = _pair(i, j, x, v, w, kinds, pp)
         if not touch:
             continue
         _onto_first(f, tq, i, fx, fy, fz, tx, ty, tz)
         _onto_second(f, tq, j, fx, fy, fz, ux, uy, uz)
-        taken += q
-    return taken
+        _dissipative(fd, i, j, gx, gy, gz)
 
 
 @njit(cache=True, error_model="numpy", _nrt=False)
@@ -292,11 +300,11 @@ def _wall(axis, distance, radius, vx, vy, vz, wx, wy, wz, contact):
 
     ``distance`` is the centre minus the wall along the axis, so the normal
     points from the wall to the sphere; ``v`` is the sphere's velocity relative
-    to the wall. Returns (force, torque) on the sphere and the power taken, zero without overlap.
+    to the wall. Returns (force, torque, dissipative force) on the sphere, zero without overlap.
     """
     overlap = radius - abs(distance)
     if overlap <= 0.0:
-        return 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0
+        return 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0
     sign = 1.0 if distance >= 0.0 else -1.0
     ex = sign if axis == 0 else 0.0
     ey = sign if axis == 1 else 0.0
@@ -307,10 +315,11 @@ def _wall(axis, distance, radius, vx, vy, vz, wx, wy, wz, contact):
 @njit(cache=True, error_model="numpy", _nrt=False, inline="always")
 def _surface(ex, ey, ez, overlap, radius, vx, vy, vz, wx, wy, wz, contact):
     """Eqs. (6)-(7) between a sphere and a wall it overlaps by ``overlap`` along the unit normal ``e``
-    (from the wall to the sphere): (force, torque) on the sphere, and the power the contact takes."""
+    (from the wall to the sphere): (force, torque) on the sphere, and the force's dissipative part."""
     arm = radius - 0.5 * overlap  # LIGGGHTS's lever arm for a wall contact is also R - a/2
-    fx, fy, fz, cx, cy, cz, taken = _contact(ex, ey, ez, overlap, vx, vy, vz, arm * wx, arm * wy, arm * wz, contact)
-    return fx, fy, fz, -arm * cx, -arm * cy, -arm * cz, taken
+    fx, fy, fz, cx, cy, cz, gx, gy, gz = _contact(ex, ey, ez, overlap, vx, vy, vz, arm * wx, arm * wy, arm * wz,
+                                                  contact)
+    return fx, fy, fz, -arm * cx, -arm * cy, -arm * cz, gx, gy, gz
 
 
 @njit(cache=True, error_model="numpy", _nrt=False)
@@ -321,7 +330,7 @@ def _ring(ox, oy, rho2, radius_wall, radius, vx, vy, vz, wx, wy, wz, contact):
     rho = math.sqrt(rho2)
     overlap = radius - (radius_wall - rho)
     if overlap <= 0.0 or rho == 0.0:
-        return 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0
+        return 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0
     return _surface(-ox / rho, -oy / rho, 0.0, overlap, radius, vx, vy, vz, wx, wy, wz, contact)
 
 
@@ -369,14 +378,14 @@ def _cavity(px, py, pz, radius, vx, vy, vz, wx, wy, wz, contact, mesh):
     """Eqs. (6)-(7) between a sphere at p (box frame) and the triangles of a mesh cavity it overlaps:
     one contact per triangle whose closest point is within ``radius``, at its face, or at an edge or
     corner that takes contacts (:mod:`pdsim.engines.native.mesh`); the normal points from that point
-    to the centre. Returns whether it touches, the summed (force, torque) on the sphere and the power taken."""
-    fx = fy = fz = tx = ty = tz = taken = 0.0
+    to the centre. Returns whether it touches and the summed (force, torque, dissipative force) on the sphere."""
+    fx = fy = fz = tx = ty = tz = gx = gy = gz = 0.0
     touches = False
     ix = int(math.floor((px - mesh.origin[0]) / mesh.cell[0]))
     iy = int(math.floor((py - mesh.origin[1]) / mesh.cell[1]))
     iz = int(math.floor((pz - mesh.origin[2]) / mesh.cell[2]))
     if not (0 <= ix < mesh.dims[0] and 0 <= iy < mesh.dims[1] and 0 <= iz < mesh.dims[2]):
-        return touches, fx, fy, fz, tx, ty, tz, taken
+        return touches, fx, fy, fz, tx, ty, tz, gx, gy, gz
     c = (ix * mesh.dims[1] + iy) * mesh.dims[2] + iz
     r2 = radius * radius
     for slot in range(mesh.start[c], mesh.start[c + 1]):
@@ -388,9 +397,11 @@ def _cavity(px, py, pz, radius, vx, vy, vz, wx, wy, wz, contact, mesh):
             continue
         dist = math.sqrt(d2)
         inv = 1.0 / dist
-        ax, ay, az, bx, by, bz, q = _surface(dx * inv, dy * inv, dz * inv, radius - dist, radius, vx, vy, vz,
-                                             wx, wy, wz, contact)
-        taken += q
+        ax, ay, az, bx, by, bz, qx, qy, qz = _surface(dx * inv, dy * inv, dz * inv, radius - dist, radius, vx, vy,
+                                                      vz, wx, wy, wz, contact)
+        gx += qx
+        gy += qy
+        gz += qz
         fx += ax
         fy += ay
         fz += az
@@ -398,11 +409,11 @@ def _cavity(px, py, pz, radius, vx, vy, vz, wx, wy, wz, contact, mesh):
         ty += by
         tz += bz
         touches = True
-    return touches, fx, fy, fz, tx, ty, tz, taken
+    return touches, fx, fy, fz, tx, ty, tz, gx, gy, gz
 
 
 @njit(cache=True, error_model="numpy", _nrt=False)
-def _forces_1d(x, v, f, active, pairs, n_pairs, z_box, v_box, drag, spheres, pp, pw, walls):
+def _forces_1d(x, v, f, fd, active, pairs, n_pairs, z_box, v_box, drag, spheres, pp, pw, walls):
     """:func:`compute_forces` for the strict 1D column: the same numbers, fewer operations.
 
     The spheres share one vertical line and move only along it, so every
@@ -413,10 +424,11 @@ def _forces_1d(x, v, f, active, pairs, n_pairs, z_box, v_box, drag, spheres, pp,
     n = x.shape[0]
     r = spheres.radius
     radsum = 2.0 * r
-    taken = 0.0
+    walls_z = 0.0
     for i in range(n):
         for k in range(3):
             f[i, k] = 0.0
+            fd[i, k] = 0.0
     for p in range(n_pairs):
         i = pairs[p, 0]
         j = pairs[p, 1]
@@ -426,12 +438,13 @@ def _forces_1d(x, v, f, active, pairs, n_pairs, z_box, v_box, drag, spheres, pp,
             continue
         dist = math.sqrt(rsq)
         ez = dz * (1.0 / dist)
-        vn = (v[i, 2] - v[j, 2]) * ez
-        fn, root = _normal_force(pp, radsum - dist, vn)
+        overlap = radsum - dist
+        fn, root = _normal_force(pp, overlap, (v[i, 2] - v[j, 2]) * ez)
         f[i, 2] += fn * ez
         f[j, 2] -= fn * ez
-        if fn != 0.0 or not pp.limit_force:
-            taken += pp.gamma_n * root * vn * vn
+        g = (fn - pp.k_n * overlap * root) * ez
+        fd[i, 2] += g
+        fd[j, 2] -= g
     fp_floor = 0.0
     fp_lid = 0.0
     weight = spheres.mass * spheres.gravity
@@ -442,43 +455,45 @@ def _forces_1d(x, v, f, active, pairs, n_pairs, z_box, v_box, drag, spheres, pp,
         fz = f[i, 2]
         if abs(pz) < r:
             ez = 1.0 if pz >= 0.0 else -1.0
-            vn = (v[i, 2] - v_box) * ez
-            fn, root = _normal_force(pw, r - abs(pz), vn)
+            overlap = r - abs(pz)
+            fn, root = _normal_force(pw, overlap, (v[i, 2] - v_box) * ez)
             fz += fn * ez
             fp_floor -= fn * ez
-            if fn != 0.0 or not pw.limit_force:
-                taken += pw.gamma_n * root * vn * vn
+            g = (fn - pw.k_n * overlap * root) * ez
+            fd[i, 2] += g
+            walls_z += g
         if walls.lid > 0.0 and abs(pz - walls.lid) < r:
             ez = 1.0 if pz - walls.lid >= 0.0 else -1.0
-            vn = (v[i, 2] - v_box) * ez
-            fn, root = _normal_force(pw, r - abs(pz - walls.lid), vn)
+            overlap = r - abs(pz - walls.lid)
+            fn, root = _normal_force(pw, overlap, (v[i, 2] - v_box) * ez)
             fz += fn * ez
             fp_lid -= fn * ez
-            if fn != 0.0 or not pw.limit_force:
-                taken += pw.gamma_n * root * vn * vn
+            g = (fn - pw.k_n * overlap * root) * ez
+            fd[i, 2] += g
+            walls_z += g
         fz -= weight
         if drag != 0.0:
             fz -= drag * v[i, 2]
         f[i, 2] = fz
-    return fp_floor, fp_lid, taken
+    return fp_floor, fp_lid, walls_z
 
 
 @njit(cache=True, error_model="numpy", _nrt=False, inline="always")
-def _sphere_walls(i, x, v, w, f, tq, z_box, v_box, drag, spheres, kinds, pw, walls, mesh):
+def _sphere_walls(i, x, v, w, f, tq, fd, z_box, v_box, drag, spheres, kinds, pw, walls, mesh):
     """Adds the walls, gravity and the settling drag to sphere i's pair forces in f[i], tq[i].
 
     Returns which faces it touches (bit k: face k; 0 the floor, 1-4 the lateral walls in LIGGGHTS's
     mesh order, or 1 a cylinder's wall; 5 the lid; 0 a mesh cavity, which replaces them all) and each
-    face's vertical force on the sphere, which the box feels with the other sign, and the power the walls'
-    contacts take.
+    face's vertical force on the sphere, which the box feels with the other sign, and the vertical part of the
+    walls' dissipative forces on it (their dissipative forces go into ``fd``).
     """
     r = _radius_of(kinds, i)
     pw = _wall_law(kinds, i, pw)
     mask = 0
-    a0 = a1 = a2 = a3 = a4 = a5 = taken = 0.0
+    a0 = a1 = a2 = a3 = a4 = a5 = walls_z = 0.0
     px, py, pz = x[i, 0], x[i, 1], x[i, 2] - z_box
     if mesh.triangles.shape[0] > 0:
-        touches, fx, fy, fz, cx, cy, cz, taken = _cavity(px, py, pz, r, v[i, 0], v[i, 1], v[i, 2] - v_box, w[i, 0],
+        touches, fx, fy, fz, cx, cy, cz, gx, gy, gz = _cavity(px, py, pz, r, v[i, 0], v[i, 1], v[i, 2] - v_box, w[i, 0],
                                                   w[i, 1], w[i, 2], pw, mesh)
         if touches:
             f[i, 0] += fx
@@ -489,25 +504,27 @@ def _sphere_walls(i, x, v, w, f, tq, z_box, v_box, drag, spheres, kinds, pw, wal
             tq[i, 2] += cz
             mask = 1
             a0 = fz
+            _dissipative(fd, i, -1, gx, gy, gz)
+            walls_z = gz
     else:
-        mask, a0, a1, a2, a3, a4, a5, taken = _box_walls(i, x, v, w, f, tq, px, py, pz, v_box, r, pw, walls)
+        mask, a0, a1, a2, a3, a4, a5, walls_z = _box_walls(i, x, v, w, f, tq, fd, px, py, pz, v_box, r, pw, walls)
     f[i, 2] -= _mass_of(kinds, i) * spheres.gravity
     if drag != 0.0:
         # the settling drag comes last in the deck, on the lab velocity
         f[i, 0] -= drag * v[i, 0]
         f[i, 1] -= drag * v[i, 1]
         f[i, 2] -= drag * v[i, 2]
-    return mask, a0, a1, a2, a3, a4, a5, taken
+    return mask, a0, a1, a2, a3, a4, a5, walls_z
 
 
 @njit(cache=True, error_model="numpy", _nrt=False, inline="always")
-def _box_walls(i, x, v, w, f, tq, px, py, pz, v_box, r, pw, walls):
+def _box_walls(i, x, v, w, f, tq, fd, px, py, pz, v_box, r, pw, walls):
     """:func:`_sphere_walls`'s analytic faces: the box's floor and walls or the cylinder, and the lid,
     for sphere i at (px, py, pz) in the box frame; adds their forces to f[i], tq[i] and returns which
     faces it touches and each one's vertical force on the sphere."""
     width_x, width_y, height = walls.width_x, walls.width_y, walls.height
     mask = 0
-    a0 = a1 = a2 = a3 = a4 = a5 = taken = 0.0
+    a0 = a1 = a2 = a3 = a4 = a5 = walls_z = 0.0
     ring = False
     ox = oy = rho2 = 0.0
     if walls.cylinder > 0.0:
@@ -531,7 +548,8 @@ def _box_walls(i, x, v, w, f, tq, px, py, pz, v_box, r, pw, walls):
         fx, fy, fz, cx, cy, cz = f[i, 0], f[i, 1], f[i, 2], tq[i, 0], tq[i, 1], tq[i, 2]
         for face in range(6 if top else (5 if lateral or ring else 1)):
             if face == 1 and ring:
-                ax, ay, az, bx, by, bz, q = _ring(ox, oy, rho2, walls.cylinder, r, vx, vy, vz, wx, wy, wz, pw)
+                ax, ay, az, bx, by, bz, gx, gy, gz = _ring(ox, oy, rho2, walls.cylinder, r, vx, vy, vz, wx, wy, wz,
+                                                           pw)
             else:
                 if face == 0:
                     axis, dist, reach = 2, pz, inside_x and inside_y
@@ -543,8 +561,9 @@ def _box_walls(i, x, v, w, f, tq, px, py, pz, v_box, r, pw, walls):
                     axis, dist, reach = 2, pz - walls.lid, inside_x and inside_y
                 if not (reach and abs(dist) < r):
                     continue
-                ax, ay, az, bx, by, bz, q = _wall(axis, dist, r, vx, vy, vz, wx, wy, wz, pw)
-            taken += q
+                ax, ay, az, bx, by, bz, gx, gy, gz = _wall(axis, dist, r, vx, vy, vz, wx, wy, wz, pw)
+            _dissipative(fd, i, -1, gx, gy, gz)
+            walls_z += gz
             fx += ax
             fy += ay
             fz += az
@@ -570,7 +589,7 @@ def _box_walls(i, x, v, w, f, tq, px, py, pz, v_box, r, pw, walls):
         tq[i, 0] = cx
         tq[i, 1] = cy
         tq[i, 2] = cz
-    return mask, a0, a1, a2, a3, a4, a5, taken
+    return mask, a0, a1, a2, a3, a4, a5, walls_z
 
 
 @njit(cache=True, error_model="numpy", _nrt=False, inline="always")
@@ -593,10 +612,12 @@ def _box_share(fp_floor, fp_wall, mask, a0, a1, a2, a3, a4, a5):
 
 
 @njit(cache=True, error_model="numpy", _nrt=False, inline="always")
-def compute_forces(x, v, w, f, tq, active, pairs, n_pairs, z_box, v_box, drag, spheres, kinds, pp, pw, walls, mesh):
+def compute_forces(x, v, w, f, tq, fd, active, pairs, n_pairs, z_box, v_box, drag, spheres, kinds, pp, pw, walls,
+                   mesh):
     """All forces and torques on the spheres; returns (F_p floor, F_p walls), the vertical
-    forces *on the box by the spheres* (negative when the spheres push down), and the power the contacts'
-    damping and friction take (W; for the energy audit).
+    forces *on the box by the spheres* (negative when the spheres push down), and the vertical sum of the
+    walls' dissipative forces on the spheres; each sphere's dissipative force goes into ``fd`` (the energy
+    audit, :func:`_dissipation`).
 
     Walls are the faces of the box (floor at z_box, lateral walls at
     x = 0, W_x and y = 0, W_y up to the wall height, the lid of a closed box
@@ -607,23 +628,25 @@ def compute_forces(x, v, w, f, tq, active, pairs, n_pairs, z_box, v_box, drag, s
     settling drag -c v (``fix viscous``, N s/m; zero during the drive).
     """
     if spheres.strict_1d:
-        return _forces_1d(x, v, f, active, pairs, n_pairs, z_box, v_box, drag, spheres, pp, pw, walls)
+        return _forces_1d(x, v, f, fd, active, pairs, n_pairs, z_box, v_box, drag, spheres, pp, pw, walls)
     n = x.shape[0]
     for i in range(n):
         for k in range(3):
             f[i, k] = 0.0
             tq[i, k] = 0.0
-    taken = _pair_forces(x, v, w, f, tq, active, pairs, n_pairs, kinds, pp)
+            fd[i, k] = 0.0
+    _pair_forces(x, v, w, f, tq, fd, active, pairs, n_pairs, kinds, pp)
     fp_floor = 0.0
     fp_wall = 0.0
+    walls_z = 0.0
     for i in range(n):
         if not active[i]:
             continue
-        mask, a0, a1, a2, a3, a4, a5, q = _sphere_walls(i, x, v, w, f, tq, z_box, v_box, drag, spheres, kinds, pw,
-                                                        walls, mesh)
+        mask, a0, a1, a2, a3, a4, a5, q = _sphere_walls(i, x, v, w, f, tq, fd, z_box, v_box, drag, spheres, kinds,
+                                                        pw, walls, mesh)
         fp_floor, fp_wall = _box_share(fp_floor, fp_wall, mask, a0, a1, a2, a3, a4, a5)
-        taken += q
-    return fp_floor, fp_wall, taken
+        walls_z += q
+    return fp_floor, fp_wall, walls_z
 
 
 # -- neighbour list ---------------------------------------------------------------
@@ -716,7 +739,7 @@ def spring_force(cos_wt, sin_wt, z, zdot, drive):
 
 
 @njit(cache=True, error_model="numpy", _nrt=False)
-def start_drive(x, v, w, f, tq, active, pairs, box, spheres, kinds, pp, pw, walls, mesh, drive):
+def start_drive(x, v, w, f, tq, fd, active, pairs, box, spheres, kinds, pp, pw, walls, mesh, drive):
     """t = 0: every sphere and the box take v0, the mass is released at (z0, v0).
 
     The forces are recomputed for the new velocities, as LIGGGHTS does when the
@@ -733,7 +756,7 @@ def start_drive(x, v, w, f, tq, active, pairs, box, spheres, kinds, pp, pw, wall
     box[V_BOX] = drive.v0
     box[Z_MASS] = drive.z0
     box[V_MASS] = drive.v0
-    fp_floor, fp_wall, _ = compute_forces(x, v, w, f, tq, active, pairs, int(box[N_PAIRS]), drive.z0, 0.0, 0.0,
+    fp_floor, fp_wall, _ = compute_forces(x, v, w, f, tq, fd, active, pairs, int(box[N_PAIRS]), drive.z0, 0.0, 0.0,
                                           spheres, kinds, pp, pw, walls, mesh)
     box[FP_PREV] = fp_floor + fp_wall
     box[F_MASS] = spring_force(1.0, 0.0, drive.z0, drive.v0, drive) + box[FP_PREV] - drive.mass * drive.gravity
@@ -947,12 +970,32 @@ def _end_step(box, fp_floor, fp_wall, coupled, driving, in_sample, row, step, co
 
 
 @njit(cache=True, error_model="numpy", _nrt=False, inline="always")
-def _audit(box, fp, taken, dt, driving):
+def _audit(box, fp, taken, dt):
     """The energy audit's sums over the drive: the contacts' dissipation, and the box's work on the spheres,
     -F_p v_box dt (the walls push the spheres with -F_p while moving at the box's velocity)."""
-    if driving:
-        box[DISSIPATED] += taken * dt
-        box[WORK] -= fp * box[V_BOX] * dt
+    box[DISSIPATED] += taken * dt
+    box[WORK] -= fp * box[V_BOX] * dt
+
+
+@njit(cache=True, error_model="numpy", _nrt=False, inline="always")
+def _dissipation(v, w, f, tq, fd, active, kick, spin, vertical, walls_z, v_box):
+    """The power the contacts' damping and friction take in this step: -sum_i (fd_i . v_i + tq_i . w_i) +
+    (the walls' dissipative forces, vertical) . v_box, with the step's full velocities v + kick f: in velocity
+    Verlet a force's work over its two half kicks is exactly F . v_{n+1} dt, so the spheres' kinetic energy
+    sees this, not F . v_{n+1/2} dt (which counts a well damped contact's loss high by c dt / 2m). Every
+    torque is friction's (Eq. 7 has no spring)."""
+    total = 0.0
+    for i in range(v.shape[0]):
+        if not active[i]:
+            continue
+        a = kick[i]
+        if vertical:
+            total += fd[i, 2] * (v[i, 2] + a * f[i, 2])
+            continue
+        b = spin[i]
+        for k in range(3):
+            total += fd[i, k] * (v[i, k] + a * f[i, k]) + tq[i, k] * (w[i, k] + b * tq[i, k])
+    return walls_z * v_box - total
 
 
 @njit(cache=True, error_model="numpy", _nrt=False, inline="always")
@@ -983,7 +1026,7 @@ def _kicks(kinds, dt):
 
 
 @njit(cache=True, error_model="numpy", nogil=True, _nrt=False)
-def advance(first_step, n_steps, driving, x, v, w, f, tq, active, x_ref, pairs, head, after, cell_of, box,
+def advance(first_step, n_steps, driving, x, v, w, f, tq, fd, active, x_ref, pairs, head, after, cell_of, box,
             samples, row, spheres, kinds, pp, pw, walls, mesh, domain, drive):
     """Velocity-Verlet steps first_step+1 .. first_step+n_steps (see the module docstring).
 
@@ -1016,9 +1059,11 @@ def advance(first_step, n_steps, driving, x, v, w, f, tq, active, x_ref, pairs, 
             n_pairs = _rebuild(x, active, x_ref, cutoff, pairs, head, after, cell_of, box)
             if n_pairs < 0:
                 return -1
-        fp_floor, fp_wall, taken = compute_forces(x, v, w, f, tq, active, pairs, n_pairs, box[Z_BOX], box[V_BOX],
-                                                  drag, spheres, kinds, pp, pw, walls, mesh)
-        _audit(box, fp_floor + fp_wall, taken, dt, driving)
+        fp_floor, fp_wall, walls_z = compute_forces(x, v, w, f, tq, fd, active, pairs, n_pairs, box[Z_BOX],
+                                                    box[V_BOX], drag, spheres, kinds, pp, pw, walls, mesh)
+        if driving:
+            _audit(box, fp_floor + fp_wall,
+                   _dissipation(v, w, f, tq, fd, active, kick, spin, vertical, walls_z, box[V_BOX]), dt)
         _push_box(box, fp_floor, fp_wall, coupled, cos_wt, sin_wt, kick_mass, drive)
         _kick(v, w, f, tq, active, kick, spin, uniform, vertical)
         row = _end_step(box, fp_floor, fp_wall, coupled, driving, in_sample, row, step, cos_wt, sin_wt, kick_mass,
@@ -1143,7 +1188,7 @@ def _blocked_kick_drift(x, v, w, f, tq, x_ref, kick, spin, dt, edges, extent, pe
 
 
 @njit(cache=True, error_model="numpy", _nrt=False)
-def _part_forces(b, x, v, w, f, tq, active, pairs, edges, own, cross, cross_start, z_box, v_box, drag, spheres,
+def _part_forces(b, x, v, w, f, tq, fd, active, pairs, edges, own, cross, cross_start, z_box, v_box, drag, spheres,
                  kinds, pp, pw, walls, mesh, faces, share, part_touches):
     """Part b's spheres: their pair forces (see the section's comment), walls (:func:`_sphere_walls`, the
     faces each touches in ``faces``, their forces in ``share``)."""
@@ -1152,29 +1197,31 @@ def _part_forces(b, x, v, w, f, tq, active, pairs, edges, own, cross, cross_star
         for k in range(3):
             f[i, k] = 0.0
             tq[i, k] = 0.0
+            fd[i, k] = 0.0
     for c in range(cross_start[b], cross_start[b + 1]):
         p = cross[c]
         j = pairs[p, 1]
-        touch, fx, fy, fz, tx, ty, tz, ux, uy, uz, _ = _pair(pairs[p, 0], j, x, v, w, kinds, pp)
+        touch, fx, fy, fz, tx, ty, tz, ux, uy, uz, gx, gy, gz = _pair(pairs[p, 0], j, x, v, w, kinds, pp)
         if touch:
             _onto_second(f, tq, j, fx, fy, fz, ux, uy, uz)
-    taken = 0.0
+            _dissipative(fd, j, -1, -gx, -gy, -gz)
+    walls_z = 0.0
     for p in range(own[b], own[b + 1]):
         i = pairs[p, 0]
         j = pairs[p, 1]
-        touch, fx, fy, fz, tx, ty, tz, ux, uy, uz, q = _pair(i, j, x, v, w, kinds, pp)
+        touch, fx, fy, fz, tx, ty, tz, ux, uy, uz, gx, gy, gz = _pair(i, j, x, v, w, kinds, pp)
         if touch:
             _onto_first(f, tq, i, fx, fy, fz, tx, ty, tz)
-            taken += q  # a pair's power once, in the part of its first sphere
+            _dissipative(fd, i, j if j < hi else -1, gx, gy, gz)
             if j < hi:
                 _onto_second(f, tq, j, fx, fy, fz, ux, uy, uz)
     touches = False
     for i in range(lo, hi):
         mask = 0
         if active[i]:
-            mask, a0, a1, a2, a3, a4, a5, q = _sphere_walls(i, x, v, w, f, tq, z_box, v_box, drag, spheres, kinds,
-                                                            pw, walls, mesh)
-            taken += q
+            mask, a0, a1, a2, a3, a4, a5, q = _sphere_walls(i, x, v, w, f, tq, fd, z_box, v_box, drag, spheres,
+                                                            kinds, pw, walls, mesh)
+            walls_z += q
             share[i, 0] = a0
             share[i, 1] = a1
             share[i, 2] = a2
@@ -1184,16 +1231,16 @@ def _part_forces(b, x, v, w, f, tq, active, pairs, edges, own, cross, cross_star
         faces[i] = mask
         touches = touches or mask != 0
     part_touches[b] = touches
-    return taken
+    return walls_z
 
 
 @njit(cache=True, error_model="numpy", parallel=True, _nrt=False)
-def _blocked_forces(x, v, w, f, tq, active, pairs, edges, own, cross, cross_start, z_box, v_box, drag, spheres,
+def _blocked_forces(x, v, w, f, tq, fd, active, pairs, edges, own, cross, cross_start, z_box, v_box, drag, spheres,
                     kinds, pp, pw, walls, mesh, faces, share, part_touches, extent):
     """:func:`_part_forces` of every part, in parallel."""
     for b in prange(edges.shape[0] - 1):
-        extent[b, 7] = _part_forces(b, x, v, w, f, tq, active, pairs, edges, own, cross, cross_start, z_box, v_box,
-                                    drag, spheres, kinds, pp, pw, walls, mesh, faces, share, part_touches)
+        extent[b, 7] = _part_forces(b, x, v, w, f, tq, fd, active, pairs, edges, own, cross, cross_start, z_box,
+                                    v_box, drag, spheres, kinds, pp, pw, walls, mesh, faces, share, part_touches)
 
 
 @njit(cache=True, error_model="numpy", _nrt=False, inline="always")
@@ -1211,7 +1258,7 @@ def _blocked_share(edges, faces, share, part_touches):
 
 
 @njit(cache=True, error_model="numpy", nogil=True, _nrt=False)
-def advance_blocked(first_step, n_steps, driving, x, v, w, f, tq, active, x_ref, pairs, head, after, cell_of, box,
+def advance_blocked(first_step, n_steps, driving, x, v, w, f, tq, fd, active, x_ref, pairs, head, after, cell_of, box,
                     samples, row, edges, own, cross, cross_start, part_of, extent, faces, share, part_touches,
                     spheres, kinds, pp, pw, walls, mesh, domain, drive):
     """:func:`advance` with the spheres' work in ``len(edges) - 1`` parts, on as many threads as numba
@@ -1247,13 +1294,15 @@ def advance_blocked(first_step, n_steps, driving, x, v, w, f, tq, active, x_ref,
             if n_pairs < 0:
                 return -1
             split_pairs(pairs, n_pairs, n, edges, own, cross, cross_start, part_of)
-        _blocked_forces(x, v, w, f, tq, active, pairs, edges, own, cross, cross_start, box[Z_BOX], box[V_BOX], drag,
-                        spheres, kinds, pp, pw, walls, mesh, faces, share, part_touches, extent)
+        _blocked_forces(x, v, w, f, tq, fd, active, pairs, edges, own, cross, cross_start, box[Z_BOX], box[V_BOX],
+                        drag, spheres, kinds, pp, pw, walls, mesh, faces, share, part_touches, extent)
         fp_floor, fp_wall = _blocked_share(edges, faces, share, part_touches)
-        taken = 0.0
-        for b in range(parts):
-            taken += extent[b, 7]
-        _audit(box, fp_floor + fp_wall, taken, dt, driving)
+        if driving:
+            walls_z = 0.0
+            for b in range(parts):
+                walls_z += extent[b, 7]
+            _audit(box, fp_floor + fp_wall,
+                   _dissipation(v, w, f, tq, fd, active, kick, spin, False, walls_z, box[V_BOX]), dt)
         _push_box(box, fp_floor, fp_wall, coupled, cos_wt, sin_wt, kick_mass, drive)
         row = _end_step(box, fp_floor, fp_wall, coupled, driving, in_sample, row, step, cos_wt, sin_wt, kick_mass,
                         x, active, drive, samples)
