@@ -180,3 +180,16 @@ def test_an_envelope_still_moving_is_not_converged():
     assert abs(change) < 3 * error
     change, error = statistics.drift(flat + np.linspace(0.0, 0.05, 200))
     assert change == pytest.approx(0.05, abs=0.01) and change > 3 * error
+
+
+@pytest.mark.liggghts
+@pytest.mark.parametrize("engine", ["native", "liggghts"])
+def test_an_automatic_settling_places_a_lid_above_the_settled_bed(tmp_path, engine):
+    """settle_s = auto with a lid at a gap: the deck's tail (LIGGGHTS) or the engine (native) places the lid
+    once the bed is measured settled, one sample's steps later, as a fixed settling does in its last step."""
+    config = RunConfig(confinement="3d", particles=40, frequency_hz=20.0, accel_g=4.0, periods=3, transient=1,
+                       samples_per_period=50, engine=engine, enclosure={"lid_gap_m": 0.012})
+    r = simulate(config, tmp_path / "r")
+    assert r.valid, r.invalid_reason
+    assert r.settle_weight_carried >= 0.95 and 0.1 < r.settle_time_s < 0.5
+    assert r.lid_gap_at_start_m == pytest.approx(0.012, abs=1e-6)
