@@ -1,4 +1,4 @@
-"""What the energy audit and the settling measure cost a LIGGGHTS run (issue 35): the same 3d deck with
+"""What the energy audit and the settling measure cost a LIGGGHTS run: the same 3d deck with
 and without them (the run deck against the digest deck, which compute the same trajectory), side by side,
 alternating, the drive's loop time per step from LIGGGHTS's own timer. Writes results/audit_cost.json.
 

@@ -278,7 +278,7 @@ def test_a_band_that_does_not_hold_its_fixed_point_is_still_drawn(tmp_path):
 
 
 def test_a_surface_never_predicts_a_negative_loss_factor():
-    """Issue 35: the shipped 3d surface's linear fit reached eta/(m_p/M) = -0.089 near 11 Hz at U = 0.2 mm;
+    """The shipped 3d surface's linear fit reached eta/(m_p/M) = -0.089 near 11 Hz at U = 0.2 mm;
     fitted through the softplus warp, neither the surface nor its draws nor the response go below zero."""
     from pathlib import Path
 

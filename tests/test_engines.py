@@ -110,7 +110,7 @@ def test_a_campaign_runner_leaves_compiled_kernels_to_its_workers():
 
 
 def test_a_compile_still_needed_says_so_with_its_duration_before_it_starts(monkeypatch):
-    """Issue 35: the first run of spheres of several classes compiles a variant of its own (about a minute):
+    """The first run of spheres of several classes compiles a variant of its own (about a minute):
     it is announced before, never done in silence."""
     from pdsim.engines.native import engine as native
 

@@ -1,4 +1,4 @@
-"""Run health, settling (issue 35): a bed is measured settled at the drive's start, in both engines, or the
+"""Run health, settling: a bed is measured settled at the drive's start, in both engines, or the
 run is invalid; ``settle_s = "auto"`` settles until it is (pdsim.model.settling)."""
 
 from __future__ import annotations
@@ -17,7 +17,7 @@ POLY = {"law": "uniform", "min_radius_m": 0.002, "max_radius_m": 0.003}
 
 
 def _poly(**changes) -> RunConfig:
-    """The issue's polydisperse q2d bed, cut to 60 spheres so that a test runs in seconds."""
+    """A polydisperse q2d bed of 2-3 mm spheres, cut to 60 spheres so that a test runs in seconds."""
     base = dict(confinement="q2d", particles=60, frequency_hz=160.0, accel_g=4.0, periods=4, transient=2,
                 samples_per_period=50, grains=POLY)
     return RunConfig(**{**base, **changes})

@@ -23,7 +23,7 @@ DAMPERS = {
     "paper q1d": dict(confinement="q1d", frequency_hz=160.0, accel_g=4.0),
     "paper q2d": dict(confinement="q2d", frequency_hz=160.0, accel_g=4.0),
     "paper 3d": dict(confinement="3d", frequency_hz=160.0, accel_g=4.0),
-    "q2d uniform 2-3 mm (issue 35)": dict(confinement="q2d", frequency_hz=160.0, accel_g=4.0,
+    "q2d uniform 2-3 mm": dict(confinement="q2d", frequency_hz=160.0, accel_g=4.0,
                                            grains={"law": "uniform", "min_radius_m": 0.002, "max_radius_m": 0.003}),
     "lognormal 3d bed": "crossval_polydisperse_40hz.toml",
     "mixture": "crossval_mixture_40hz.toml",

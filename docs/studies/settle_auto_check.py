@@ -1,5 +1,5 @@
 """Do the paper's four boxes keep their shipped numbers when the bed settles until measured settled?
-(issue 35; docs/validation.md, "Run health").
+(docs/validation.md, "Run health").
 
 Pools the seeds of campaigns/settle_auto_160hz.toml (settle_s = "auto") and of
 campaigns/transient_auto_3d_160hz.toml (3d at low A_gamma/g, transient = "auto" too) and those of the shipped

@@ -1,4 +1,4 @@
-"""The shipped design surfaces refitted by this code's rule, and their checks redone (issue 35).
+"""The shipped design surfaces refitted by this code's rule, and their checks redone.
 
 A surface file holds its points and their errors, so a refit needs no run: each shipped surface is read,
 fitted anew (eta on a log scale: never negative, pdsim.design.surrogate) and written back; each shipped

@@ -1,4 +1,4 @@
-"""The energy audit of one run (issue 35): over the analysed whole periods, the box's work on the spheres
+"""The energy audit of one run: over the analysed whole periods, the box's work on the spheres
 against the energy their contacts dissipate and the change of their kinetic and potential energy.
 
     W_box = D + dKE + dPE (+ the contacts' elastic energy, which changes by far less)

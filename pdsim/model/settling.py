@@ -1,4 +1,4 @@
-"""When a bed counts as settled: measured at the drive's start, in both engines (issue 35).
+"""When a bed counts as settled: measured at the drive's start, in both engines.
 
 The bed rests in the static box before the drive. A constant settling time is right only for the bed it
 was tuned on (the paper's equal spheres settle in well under 0.1 s; a polydisperse q2d bed still falls

@@ -50,7 +50,7 @@ EQUIVALENT = {
     # on which kind of classes the kernels get), several to the lookups: the same numbers either way
     # (test_native_identity, test_native_blocked, the grains' crossval keys)
     "e2c871e745018a38": "cef186e6113262e2",
-    # run health (issue 35): a fixed settling runs its last window apart and the drive stops a call at the end
+    # run health: a fixed settling runs its last window apart and the drive stops a call at the end
     # of the transient, both step for step one call (calls ending on samples; the clock is not read while
     # settling); the bed's state is read from copies; the kernels also sum the contacts' dissipation (each
     # sphere's dissipative force, in a workspace of its own, times its full-step velocity) and the
