@@ -213,13 +213,17 @@ def analyse(
     rows = analysed_indices(series, config.transient, config.periods)
     reason = _check_valid(series, config)
     nan = float("nan")
-    if reason:
+
+    def invalid(why: str, **known) -> Result:
         return Result(
-            **common, measured_accel_g=nan, m_kg=nan, m_err_kg=nan, m_over_mp=nan, m_over_mp_err=nan, eta=nan,
-            eta_err=nan, eta_over_mass_ratio=nan, eta_over_mass_ratio_err=nan,
+            **{**common, "measured_accel_g": nan, **known}, m_kg=nan, m_err_kg=nan, m_over_mp=nan,
+            m_over_mp_err=nan, eta=nan, eta_err=nan, eta_over_mass_ratio=nan, eta_over_mass_ratio_err=nan,
             mean_z_m=float(series.column("z_m")[rows].mean()), mean_fp_N=float(series.fp_N[rows].mean()),
-            valid=False, invalid_reason=reason, stop_reason=stopping.INVALID if asked.adaptive else "",
+            valid=False, invalid_reason=why, stop_reason=stopping.INVALID if asked.adaptive else "",
         )
+
+    if reason:
+        return invalid(reason)
 
     # over whole periods the fundamentals of the run and of its blocks are means of the periods' (Eqs. 9-10)
     F_all, G_all = period_fundamentals(series, config) if periods is None else periods
@@ -262,12 +266,7 @@ def analyse(
     audited = energy.audit(series.meta, config.periods, omega, M + m, accel_g * g, mp)
     why = energy.verdict(audited, accel_g)
     if why:
-        return Result(
-            **common, measured_accel_g=accel_g, m_kg=nan, m_err_kg=nan, m_over_mp=nan, m_over_mp_err=nan, eta=nan,
-            eta_err=nan, eta_over_mass_ratio=nan, eta_over_mass_ratio_err=nan,
-            mean_z_m=float(series.column("z_m")[rows].mean()), mean_fp_N=float(series.fp_N[rows].mean()),
-            valid=False, invalid_reason=why, stop_reason=stopping.INVALID if asked.adaptive else "", **audited,
-        )
+        return invalid(why, measured_accel_g=accel_g, **audited)
     quarters = _quarter_impulses(series, rows, omega, fund.displacement_phase, config.periods)
     total = sum(quarters)
 

@@ -223,6 +223,17 @@ def spheres_of(config: RunConfig) -> Spheres:
     return Spheres(n, config.max_radius_m, mean_mass, material.density_kg_m3, config.strict_1d, kinds, classes)
 
 
+def lid_placing_steps(setup: Setup) -> int:
+    """Steps an automatic settling takes after the bed is measured settled: a lid at a gap above the bed is
+    placed in the last step of settling, so one more sample's steps (0 without such a lid)."""
+    return setup.time.steps_per_sample if setup.box.lid_gap_m is not None else 0
+
+
+def bed_weight_N(setup: Setup) -> float:
+    """m_p g, the spheres' weight."""
+    return float(setup.spheres.masses_kg.sum()) * setup.primary.gravity_m_s2
+
+
 def without_settling_if_empty(setup: Setup) -> Setup:
     """An automatic settling of a box without spheres has nothing to wait for: the drive starts at once."""
     if not setup.settle_auto or setup.spheres.count:

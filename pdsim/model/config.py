@@ -19,7 +19,7 @@ import warnings
 from pydantic import Field, field_validator, model_validator
 
 from pdsim.errors import ConfigError
-from pdsim.model import drive, timestep
+from pdsim.model import drive, settling, timestep
 from pdsim.model.confinements import CONFINEMENTS, Confinement
 from pdsim.model.enclosure import Enclosure
 from pdsim.model.grains import Grains
@@ -93,7 +93,7 @@ class RunConfig(Schema):
     """A bed that has not settled at the drive's start gives an invalid run (:mod:`pdsim.model.settling`).
     The paper's runs settled for 0.1 s, with the default drag enough for its equal spheres; shipped
     campaigns give that value, and their runs keep their keys."""
-    settle_max_s: float = Field(1.0, gt=0, description="cap on an automatic settling (settle_s = auto), s",
+    settle_max_s: float = Field(settling.DEFAULT_MAX_S, gt=0, description="cap on an automatic settling (settle_s = auto), s",
                                 json_schema_extra=added_later())
     settle_check: bool = Field(True, description="a bed not measured settled at the drive's start makes the run "
                                "invalid; false: measured and recorded only (a drop on purpose, a short test)",
@@ -152,7 +152,7 @@ class RunConfig(Schema):
     @classmethod
     def _settle_kind(cls, value):
         if isinstance(value, str):
-            if value != "auto":
+            if value != settling.AUTO:
                 raise ConfigError("settle_s", f"must be 'auto' (settle until measured settled) or a time in "
                                   f"seconds, got {value!r}")
         elif not value >= 0:
@@ -341,7 +341,7 @@ class RunConfig(Schema):
     @property
     def settle_auto(self) -> bool:
         """Whether the bed settles until measured settled (``settle_s = "auto"``)."""
-        return self.settle_s == "auto"
+        return self.settle_s == settling.AUTO
 
     @property
     def settle_cap_s(self) -> float:

@@ -6,6 +6,7 @@ step is then rounded down so that a drive period holds a whole number of samples
 
 from __future__ import annotations
 
+import dataclasses
 import math
 
 from pdsim.errors import ConfigError
@@ -120,6 +121,4 @@ def check(config) -> None:
 
 def settled_grid(grid: TimeGrid, settle_steps: int) -> TimeGrid:
     """``grid`` with the settling an engine measured (``settle_s = "auto"``): the drive starts there."""
-    import dataclasses
-
     return dataclasses.replace(grid, settle_steps=int(settle_steps))

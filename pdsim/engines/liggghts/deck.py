@@ -18,7 +18,7 @@ import numpy as np
 from pdsim.version import __version__
 from pdsim.rundir import layout
 from pdsim.model import geometry, settling
-from pdsim.model.build import PROXY_GAP_DIAMETERS, Setup
+from pdsim.model.build import PROXY_GAP_DIAMETERS, Setup, lid_placing_steps
 
 DECK_NAME = "in.pdsim"
 SENTINEL = "PDSIM_COMPLETE"
@@ -301,7 +301,7 @@ def render(setup: Setup, dump=None, first_chunk_steps: int | None = None, *, mea
     ctx["part"] = part
     ctx["settle"] = {"every": every, "line": settle_line(), "before_line": settle_line(SETTLE_BEFORE),
                      "split": setup.time.settle_steps - every if measure and setup.time.settle_steps > every else 0,
-                     "extra": setup.time.steps_per_sample if ctx["lid"] and ctx["lid"]["gap_m"] is not None else 0}
+                     "extra": lid_placing_steps(setup)}
     ctx["audit"] = auditing(setup, measure)
     ctx["dump"] = None if dump is None else {"first_step": dump.first_step, "every_steps": dump.every_steps,
                                              "file": layout.RAW_DUMP}

@@ -233,8 +233,7 @@ class Settle:
         if not self.watch.add(bed) and step < cap:
             return deck.next_settle_chunk(min(self.every, cap - step)), False
         self.settled = True
-        extra = self.setup.time.steps_per_sample if self.setup.box.lid_gap_m is not None else 0
-        self.setup = build.settled(self.setup, {"settle_steps": step + extra})
+        self.setup = build.settled(self.setup, {"settle_steps": step + build.lid_placing_steps(self.setup)})
         if self.frames is not None:
             self.frames.start_at(self.setup.time)
         if self.chunks is not None:

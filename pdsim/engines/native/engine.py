@@ -367,8 +367,7 @@ def _settle(state, problem, grid, setup, samples, progress, total, clock, chunk,
     note(f"settling until measured settled, at most {grid.settle_steps} steps, measured every {every}" if auto
          else f"settling: {grid.settle_steps} steps")
     done, wall_s = 0, 0.0
-    weight = float(np.broadcast_to(np.asarray(problem.kinds.mass, dtype=float), (len(state.x),)).sum()) \
-        * problem.spheres.gravity
+    weight = build.bed_weight_N(setup)
     while done < grid.settle_steps:
         # a fixed settling in one piece but its last window, over which the bed's state is measured
         n = min(every, grid.settle_steps - done) if auto else \
@@ -382,10 +381,9 @@ def _settle(state, problem, grid, setup, samples, progress, total, clock, chunk,
         if watch.add(bed) and auto:
             break
     bed = watch.last  # None: no settling (settle_s = 0), nothing measured
-    if auto and problem.walls.lid_gap > 0.0:
-        # a lid is placed in the last step of settling, after the measured one: one more sample's steps, as
-        # the LIGGGHTS deck takes them (its lid comes down in the last of them)
-        extra = grid.steps_per_sample
+    extra = build.lid_placing_steps(setup) if auto else 0
+    if extra:
+        # the lid comes down after the measured window, as the LIGGGHTS deck's tail places it
         _, seconds, _ = _phase(state, problem, done, extra, False, samples, progress, total, clock, chunk, run_dir)
         done += extra
         wall_s += seconds

@@ -56,7 +56,7 @@ EQUIVALENT = {
     # sphere's dissipative force, in a workspace of its own, times its full-step velocity) and the
     # box's work, beside forces computed as before: the series are the same (test_native_identity,
     # test_native_blocked)
-    "b13057e5edbf753a": "e2c871e745018a38",
+    "e13d9f567db08bb8": "e2c871e745018a38",
 }
 """digest -> the earlier digest whose numbers it reproduces (the key a run keeps)."""
 
