@@ -193,3 +193,10 @@ def test_an_automatic_settling_places_a_lid_above_the_settled_bed(tmp_path, engi
     assert r.valid, r.invalid_reason
     assert r.settle_weight_carried >= 0.95 and 0.1 < r.settle_time_s < 0.5
     assert r.lid_gap_at_start_m == pytest.approx(0.012, abs=1e-6)
+
+
+def test_a_settling_too_long_to_run_is_refused_naming_its_field():
+    with pytest.raises(ConfigError, match="settle_max_s"):
+        _poly(settle_max_s=1e9)
+    with pytest.raises(ConfigError, match="settle_s"):
+        _poly(settle_s=1e9)

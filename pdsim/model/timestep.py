@@ -109,6 +109,14 @@ def check(config) -> None:
         )
     periods = config.transient + config.planned_periods
     try:
+        settle_steps = config.settle_cap_s / requested
+    except OverflowError:
+        settle_steps = math.inf
+    if not settle_steps <= MAX_STEPS:
+        name = "settle_max_s" if config.settle_auto else "settle_s"
+        raise ConfigError(name, f"{config.settle_cap_s:.3g} s of settling would take {settle_steps:.3g} time steps of "
+                          f"{requested:.3g} s, more than {MAX_STEPS:.0e}")
+    try:
         steps = config.settle_cap_s / requested + periods * config.period_s / requested
     except OverflowError:
         steps = math.inf
