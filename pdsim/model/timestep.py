@@ -110,9 +110,11 @@ def check(config) -> None:
     periods = config.transient + config.planned_periods
     try:
         settle_steps = config.settle_cap_s / requested
+        drive_steps = periods * config.period_s / requested
     except OverflowError:
-        settle_steps = math.inf
-    if not settle_steps <= MAX_STEPS:
+        settle_steps = drive_steps = math.inf
+    if drive_steps <= MAX_STEPS and not settle_steps + drive_steps <= MAX_STEPS:
+        # the drive fits: the settling is what is too long
         name = "settle_max_s" if config.settle_auto else "settle_s"
         raise ConfigError(name, f"{config.settle_cap_s:.3g} s of settling would take {settle_steps:.3g} time steps of "
                           f"{requested:.3g} s, more than {MAX_STEPS:.0e}")
