@@ -12,7 +12,7 @@ import numpy as np
 import pandas as pd
 
 from pdsim.cli.main import main
-from pdsim.studies.paper import bundle, study, verdicts
+from pdsim.studies.paper import bundle, readings, study, verdicts
 from tests.campaign_util import native_campaign
 
 ROOT = Path(__file__).resolve().parent.parent
@@ -60,11 +60,19 @@ def test_a_bundle_reads_back_the_verdicts_and_figures_of_its_campaigns(tmp_path,
     for column in ("m_over_mp", "m_over_mp_err", "eta_over_mass_ratio", "measured_accel_g"):
         assert np.array_equal(packed.runs[column].to_numpy(float), direct.runs[column].to_numpy(float))
     assert list(packed.runs["variant"]) == list(direct.runs["variant"])
-    # only what the report reads: Fig. 3's three examples and the landings of the five Fig. 5 runs
+    # only what the report reads: Fig. 3's three examples, the landings of the five Fig. 5 runs and the
+    # readings of every 8 Hz run (Fig. 4 read each way)
     with np.load(out / bundle.EXTRACTS) as data:
-        kinds = {name.split("/")[1] for name in data.files}
-        keys = {name.split("/")[0] for name in data.files}
-    assert kinds == {"impulse_histogram", "landing"} and len(keys) <= 8
+        kinds = {}
+        for name in data.files:
+            kinds.setdefault(name.split("/")[1], set()).add(name.split("/")[0])
+    assert set(kinds) == {"impulse_histogram", "landing", "readings"}
+    assert len(kinds["impulse_histogram"] | kinds["landing"]) <= 8
+    at_8hz = direct.paper_part().baseline().where(frequency_hz=8.0, engine="native").runs["key"]
+    assert kinds["readings"] == set(at_8hz) and len(at_8hz) >= 5
+    # the same runs read each way, from the bundle as from the run directories
+    assert readings.section(packed).table().equals(readings.section(direct).table())
+    assert readings.section(packed).eq11_deviation < 1e-9
     # figures that read extracts, from the bundle alone, the run directories gone (the whole report from a
     # bundle: test_the_shipped_bundle_regenerates_the_shipped_report)
     shutil.rmtree(tmp_path / "data" / "runs")

@@ -4,7 +4,9 @@ series, computed here once, from a run directory or read back from a results bun
 - :class:`ImpulseHistogram` (Fig. 3(d-f)): the impulse of the spheres on the floor against the phase
   within the period, as counts on a phase x impulse grid and the mean per 1/100 period;
 - :class:`Landing` (Fig. 5(a-e) and the periodicity verdict): the floor, the lowest sphere and the
-  floor force over the last :data:`LANDING_PERIODS` periods.
+  floor force over the last :data:`LANDING_PERIODS` periods;
+- :class:`~pdsim.analysis.readings.Readings` (Fig. 4's claims read each way, :mod:`.readings`): m from the
+  spring force and from the walls' force, A_gamma measured and the drive's, eight numbers.
 
 Both are a few kilobytes, where a run's series are megabytes, so that the report can be
 regenerated from a clone (:mod:`.bundle`).
@@ -16,6 +18,7 @@ from dataclasses import dataclass, fields
 
 import numpy as np
 
+from pdsim.analysis.readings import Readings
 from pdsim.model.config import RunConfig
 from pdsim.rundir.timeseries import TimeSeries
 
@@ -91,7 +94,14 @@ def landing(series: TimeSeries, config: RunConfig) -> Landing:
                    np.array(s))
 
 
-EXTRACTS = {"impulse_histogram": (impulse_histogram, ImpulseHistogram), "landing": (landing, Landing)}
+def readings(series: TimeSeries, config: RunConfig) -> Readings:
+    from pdsim.analysis import readings as read
+
+    return read.of_series(series, config)
+
+
+EXTRACTS = {"impulse_histogram": (impulse_histogram, ImpulseHistogram), "landing": (landing, Landing),
+            "readings": (readings, Readings)}
 """kind -> (computed from a run's series and configuration, its record)."""
 
 
@@ -102,11 +112,15 @@ def to_arrays(kind: str, key: str, extract) -> dict[str, np.ndarray]:
 
 def from_arrays(kind: str, key: str, arrays) -> object:
     record = EXTRACTS[kind][1]
-    return record(**{f.name: arrays[f"{key}/{kind}/{f.name}"] for f in fields(record)})
+    # a record's float fields come back as floats, not 0-d arrays (they are stored as those)
+    return record(**{f.name: float(arrays[f"{key}/{kind}/{f.name}"]) if f.type == "float"
+                     else arrays[f"{key}/{kind}/{f.name}"] for f in fields(record)})
 
 
 def _shape_of(kind: str) -> dict:
     """field -> the shape it must have (None: any length, the same for every such field) in a ``kind``."""
+    if kind == "readings":
+        return {f.name: () for f in fields(Readings)}
     if kind == "impulse_histogram":
         return {"phase_edges": (PHASE_BINS + 1,), "push_edges_mN_s": (PUSH_BINS + 1,),
                 "counts": (PHASE_BINS, PUSH_BINS), "mean_push_mN_s": (PHASE_BINS,)}
@@ -135,13 +149,17 @@ def check(kind: str, parts: dict) -> str:
             length = len(array)
         elif array.shape != shape:
             return f"{name} has the shape {array.shape}, not {shape}"
-        if not np.isfinite(array).all():
+        if name.endswith("_err_kg"):
+            # an error is unknown (nan) when a run has too few periods for it, never negative
+            if (array < 0).any() or np.isinf(array).any():
+                return f"{name} is not an error (negative or infinite)"
+        elif not np.isfinite(array).all():
             return f"{name} holds a value that is not finite"
     if kind == "impulse_histogram":
         if any((np.diff(parts[n]) <= 0).any() for n in ("phase_edges", "push_edges_mN_s")):
             return "its bin edges do not increase"
         if parts["counts"].dtype.kind == "f" or (parts["counts"] < 0).any():
             return "its counts are not whole numbers of at least zero"
-    elif parts["samples_per_period"].dtype.kind == "f" or int(parts["samples_per_period"]) < 1:
+    elif kind == "landing" and (parts["samples_per_period"].dtype.kind == "f" or int(parts["samples_per_period"]) < 1):
         return "samples_per_period is not a whole number of at least 1"
     return ""

@@ -14,7 +14,7 @@ import pandas as pd
 
 from pdsim.version import __version__
 from pdsim.rundir.layout import atomic_write_text
-from pdsim.studies.paper import columns, figures, honesty, negative_mass, seed_caps
+from pdsim.studies.paper import columns, figures, honesty, negative_mass, readings, seed_caps
 from pdsim.studies.paper.study import Study
 from pdsim.studies.paper.verdicts import LEGEND, Verdict, pm, sensitivity_table, verdicts
 
@@ -85,6 +85,9 @@ def write(study: Study, out_dir: Path) -> tuple[Path, list[Path], list[str], lis
             drawn[name] = figures.draw(name, study, out_dir, **options)
         except ValueError as err:
             skipped.append(f"{name}: {err}")
+    each_way = readings.section(study)
+    if each_way is not None:
+        drawn["fig4_readings"] = readings.figure(each_way, out_dir)
     paper = study.paper_part()
     found = verdicts(paper)
     prov = _provenance(study)
@@ -112,11 +115,13 @@ def write(study: Study, out_dir: Path) -> tuple[Path, list[Path], list[str], lis
     if not table.empty:
         parts.append("<h2>What moves the zero of m (strict 1D, 160 Hz)</h2>")
         parts.append(table.drop(columns=["at", "err", "lo", "hi"]).to_html(index=False, border=0))
+    if each_way is not None:
+        parts.append(_readings_html(each_way, drawn["fig4_readings"]))
     captions = {"fig2": "Fig. 2, 160 Hz", "fig3": "Fig. 3, strict 1D at 160 Hz", "fig4": "Fig. 4, 8 Hz",
                 "fig5": "Fig. 5, quasi-1D at 8 Hz", "sensitivity": "Sensitivity of m in strict 1D at 160 Hz",
                 "frequency_response": "Frequency response"}
     for name, paths in drawn.items():
-        if name not in figures.OWN_SECTION_FIGURES:
+        if name in captions:
             parts.append(f"<h2>{captions[name]}</h2>{_embed(paths[0])}")
     if own is not None:
         parts.append(_own_section_html(own, drawn.get("negative_mass"), drawn.get("negative_mass_columns")))
@@ -138,7 +143,7 @@ def write(study: Study, out_dir: Path) -> tuple[Path, list[Path], list[str], lis
                                               for s in study.sources) + "</p>")
     page = out_dir / "report.html"
     atomic_write_text(page, "\n".join(parts) + "\n")
-    atomic_write_text(out_dir / "claims.md", claims_markdown(found, prov, own, trust, caps))
+    atomic_write_text(out_dir / "claims.md", claims_markdown(found, prov, own, trust, caps, each_way))
     return page, [p for paths in drawn.values() for p in paths], skipped, found
 
 
@@ -154,7 +159,7 @@ def markup(text: str) -> str:
     return re.sub(r"\^\(([^)]*)\)", r"<sup>\1</sup>", text)
 
 
-def claims_markdown(found: list[Verdict], prov: dict, own=None, trust=None, caps=None) -> str:
+def claims_markdown(found: list[Verdict], prov: dict, own=None, trust=None, caps=None, each_way=None) -> str:
     """The claims as Markdown (for docs and notes): a short table, then each claim's needs and numbers."""
     cell = lambda text: text.replace("|", "/")  # noqa: E731
     lines = [f"Claims of the paper tested on {prov['runs']} runs (written {prov['written']} by `pdsim report`).", "",
@@ -175,6 +180,8 @@ def claims_markdown(found: list[Verdict], prov: dict, own=None, trust=None, caps
                   _markdown_table(own.effects) if not own.effects.empty else "(no complete design)", "",
                   "Strongest two-factor interactions (largest contrast, Wald test of the pair):", "",
                   _markdown_table(own.interactions) if not own.interactions.empty else "(none)"]
+    if each_way is not None:
+        lines += ["", *readings.markdown(each_way)]
     if caps:
         lines += ["", "## Where the seeds' cap bound", "", seed_caps.INTRO, ""] + [f"- {line}" for line in caps]
     if trust is not None and not trust.empty:
@@ -209,3 +216,16 @@ def _own_section_html(own, paths, column_paths=None) -> str:
         out.append("<h3>Over column length (strict 1D and the tube, damping ×1, coupled, 160 Hz)</h3>"
                    + _embed(column_paths[0]))
     return "\n".join(out)
+
+
+def _readings_html(each_way, paths) -> str:
+    """Fig. 4's claims read each way (:mod:`.readings`): the claims x readings table and the curves."""
+    head = "".join(f"<th>{markup(r.label)}</th>" for r in readings.READINGS)
+    rows = "".join(f"<tr><td>{markup(claim)}</td>" + "".join(f"<td class={_css(c)}>{html.escape(c)}</td>" for c in cells)
+                   + "</tr>" for claim, *cells in each_way.table().itertuples(index=False))
+    return ("<h2>Fig. 4 read each way: m from the walls' force, A<sub>γ</sub> from the drive</h2>"
+            f"<p>{markup(readings.INTRO)}</p><p>{markup(each_way.summary())}</p>"
+            f"<table class=claims><tr><th>claim (8 Hz)</th>{head}</tr>{rows}</table>"
+            "<ul>" + "".join(f"<li>{markup(line)}</li>" for line in each_way.lowest())
+            + f"<li>Eq. (11) recomputed from the series matches the runs' own m/m_p to {each_way.eq11_deviation:.1g}.</li></ul>"
+            + _embed(paths[0]))

@@ -89,14 +89,16 @@ class DirectoryStore:
         from pdsim.rundir.timeseries import TimeSeries
         from pdsim.studies.paper.extracts import EXTRACTS
 
-        self.requested.add((kind, key))
         path = RunDir(self.run_dirs[key]).timeseries
         try:
             series = TimeSeries.load(path)
         except (OSError, ValueError, KeyError) as err:
             raise ReadError(path, f"cannot read the series this figure needs ({err}); its run directory "
                             "is absent or damaged (a results bundle holds the extracts: --from)") from err
-        return EXTRACTS[kind][0](series, self.configs[key])
+        found = EXTRACTS[kind][0](series, self.configs[key])
+        # only what was found: a bundle written from this store holds every extract it records
+        self.requested.add((kind, key))
+        return found
 
 
 @dataclass(frozen=True)
@@ -184,8 +186,19 @@ class CombinedStore:
         return self._holder(key).config(key)
 
     def extract(self, kind: str, key: str):
+        """From the first store holding the run that has the extract: a bundle's run whose series a
+        campaign has run again (same key) gains the extracts the bundle was written without."""
+        holders = [s for s in self.stores if key in s.configs] or [self.stores[0]]
+        for store in holders[:-1]:
+            try:
+                found = store.extract(kind, key)
+            except ReadError:
+                continue
+            self.requested.add((kind, key))
+            return found
+        found = holders[-1].extract(kind, key)
         self.requested.add((kind, key))
-        return self._holder(key).extract(kind, key)
+        return found
 
 
 def combine(first: Study, second: Study) -> Study:
@@ -276,13 +289,21 @@ def _fill_from_table(frame: pd.DataFrame, path: Path) -> pd.DataFrame:
 
 def _complete_runs(frame: pd.DataFrame, source: Source, configs: dict | None, store: DirectoryStore) -> pd.DataFrame:
     rows = frame[frame["row"] == "run"] if "row" in frame.columns else frame
-    rows = rows[(rows["status"] == "complete") & rows["valid"].astype(bool)].copy()
+    complete = rows[rows["status"] == "complete"]
+    valid = complete["valid"].astype(bool).to_numpy()
+    rows = complete[valid].copy()
     if rows.empty:
         return rows
-    run_dirs = [source.runs_dir / str(key) for key in rows["key"]]
-    found = [configs[key][0] if configs is not None else load_config(d) for key, d in zip(rows["key"], run_dirs)]
-    for key, run_dir, config in zip(rows["key"], run_dirs, found):
+    keys = list(complete["key"])
+    all_dirs = [source.runs_dir / str(key) for key in keys]
+    all_found = [configs[key][0] if configs is not None else load_config(d) for key, d in zip(keys, all_dirs)]
+    # every complete run lends its series to the store, the invalid too: a bundle's run, valid when it was
+    # written, that today's checks call invalid when run again (docs/validation.md, Run health) is the
+    # same run, and its extracts are its own
+    for key, run_dir, config in zip(keys, all_dirs, all_found):
         store.add(key, run_dir, config)
+    run_dirs = [d for d, ok in zip(all_dirs, valid) if ok]
+    found = [c for c, ok in zip(all_found, valid) if ok]
     rows["source"] = source.name
     if "record" not in rows.columns:
         rows["record"] = "run directory"

@@ -205,7 +205,7 @@ def verdicts(study: Study) -> list[Verdict]:
     """One verdict per claim, in the paper's order, then our own (the engines), on the runs of the paper's
     campaigns (:meth:`.study.Study.paper_part`: the studies with a section of their own are left out)."""
     study = study.paper_part()
-    found = [*_high_frequency(study), _crossover(study), *_low_frequency(study), _periodic(study),
+    found = [*_high_frequency(study), _crossover(study), *low_frequency(study), _periodic(study),
              _coupling(study), *_masmoudi(study), _engines(study)]
     return [_say_left_out(v) for v in found]
 
@@ -430,7 +430,9 @@ def _crossover(study: Study) -> Verdict:
     return Verdict(claim, source, needs, summary, finding, verdict, sc.left_out)
 
 
-def _low_frequency(study: Study) -> list[Verdict]:
+def low_frequency(study: Study) -> list[Verdict]:
+    """Fig. 4's claims (8 Hz, the native runs): the jumps, no negative m, the bounds, confinement; also read
+    the other ways sec. 4 leaves open (:mod:`.readings`)."""
     sc = scope(study, frequency_hz=8.0, engine="native")
     points = sc.points()
     return [_jumps(points, sc.left_out), _no_negative(points, sc.left_out), _bounds(points, sc.left_out),
