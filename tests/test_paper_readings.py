@@ -106,7 +106,7 @@ def test_the_section_tells_each_verdict_that_a_reading_changes(tiny):
     changed = own.changed()
     differs = sum((table[r.label] != table[readings.READINGS[0].label]).sum() for r in readings.READINGS[1:])
     assert len(changed) == differs
-    assert ("none of its 4 verdicts changes" in own.summary()) == (differs == 0)
+    assert ("no reading changes any of its 4 verdicts" in own.summary()) == (differs == 0)
     assert own.runs == len(readings.runs(tiny)) and own.eq11_deviation < 1e-9
 
 

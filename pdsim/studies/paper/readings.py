@@ -49,6 +49,9 @@ READINGS = (
 )
 """The paper's reading first; the others each change one choice, the last both."""
 
+SHORT = ("the jumps of m", "no negative m", "the (A_γ/g)^(−1) bounds", "confinement changes nothing")
+"""Short names of :func:`.verdicts.low_frequency`'s claims, in its order."""
+
 INTRO = ("The paper does not say which force its m is taken from, nor whether the A_γ of its figures is the "
          "primary's measured acceleration or the drive's. pdsim reads Eq. (11) as written: the spring-and-dashpot "
          "force, and A_γ measured. Here Fig. 4's claims are tested again on the same runs with m from the total "
@@ -106,22 +109,29 @@ class Section:
 
     def changed(self) -> list[str]:
         """'claim: paper → other (reading)' for every verdict a reading changes."""
+        return [f"{claim}: {before} → {after} with {label}" for label, claim, before, after in self._changes()]
+
+    def _changes(self) -> list[tuple[str, str, str, str]]:
+        """(reading, the claim's short name, verdict as written, verdict read that way) where they differ."""
         paper = self.verdicts[READINGS[0].name]
-        out = []
-        for r in READINGS[1:]:
-            for before, after in zip(paper, self.verdicts[r.name]):
-                if before.verdict != after.verdict:
-                    out.append(f"{before.claim}: {before.verdict} → {after.verdict} with {r.label}")
-        return out
+        return [(r.label, short, before.verdict, after.verdict) for r in READINGS[1:]
+                for short, before, after in zip(SHORT, paper, self.verdicts[r.name]) if before.verdict != after.verdict]
 
     def summary(self) -> str:
-        changed = self.changed()
-        first = self.verdicts[READINGS[0].name]
+        changes = self._changes()
+        count = len(self.verdicts[READINGS[0].name])
         head = (f"On the {self.runs} runs of Fig. 4 whose series were at hand ({self.seeds[0]}-{self.seeds[1]} "
-                f"seeds a point), read the {len(READINGS) - 1} other ways, ")
-        if not changed:
-            return head + f"none of its {len(first)} verdicts changes."
-        return head + f"{len(changed)} of {len(first) * (len(READINGS) - 1)} verdicts change: " + "; ".join(changed) + "."
+                f"seeds a point), ")
+        if not changes:
+            return head + f"no reading changes any of its {count} verdicts."
+        by_reading: dict[str, list[str]] = {}
+        for label, claim, before, after in changes:
+            by_reading.setdefault(label, []).append(f"{claim} {before} → {after}")
+        same = [r.label for r in READINGS[1:] if r.label not in by_reading]
+        claims = {claim for _, claim, _, _ in changes}
+        return (head + f"the reading decides {len(claims)} of its {count} claims: "
+                + "; ".join(f"with {label}, {', '.join(moved)}" for label, moved in by_reading.items()) + "."
+                + (f" {' and '.join(same)} change no verdict." if same else ""))
 
     def lowest(self) -> list[str]:
         """Per reading and confinement, the lowest pooled m/m_p: how far the reading moves the curve."""
@@ -149,6 +159,7 @@ def section(study: Study) -> Section | None:
     for r in READINGS:
         as_read = Study(read_as(have, r), study.sources, study.store)
         found[r.name] = verdicts.low_frequency(as_read)
+        assert len(found[r.name]) == len(SHORT), "a claim of Fig. 4 without its short name"
         points[r.name] = pooled(as_read.runs)
     seeds = points[READINGS[0].name]["seeds"]
     deviation = float(np.nanmax(np.abs(have["m_spring_over_mp"] - have["m_over_mp"])))
