@@ -132,9 +132,9 @@ def _keys_of_a_copy(tmp_path: Path, name: str, edit=None) -> dict:
 
 
 def _comment_everywhere(package: Path) -> None:
-    for module in ("model/config.py", "model/contact.py", "model/primary.py", "model/geometry.py", "model/build.py",
-                   "engines/liggghts/deck.py", "engines/native/kernels.py", "engines/native/engine.py",
-                   "engines/native/params.py"):
+    for module in ("model/config.py", "model/contact.py", "model/primary.py", "model/geometry.py",
+                   "model/placement.py", "model/build.py", "engines/liggghts/deck.py", "engines/native/kernels.py",
+                   "engines/native/engine.py", "engines/native/params.py"):
         path = package / module
         text = path.read_text().replace('"""', '"""Reworded. ', 1)
         path.write_text("# a comment added by a test\n" + text + "\n# and one at the end\n")

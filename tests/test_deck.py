@@ -12,7 +12,7 @@ import numpy as np
 import pytest
 
 from pdsim.engines.liggghts import deck
-from pdsim.model import geometry
+from pdsim.model import geometry, placement
 from pdsim import model
 from pdsim.model.config import RunConfig
 from pdsim.model import contact
@@ -62,7 +62,7 @@ def test_strict_1d_has_no_lateral_walls_and_no_rotation():
 def test_lattice_fits_the_box_without_overlaps():
     for name in ("q1d", "q2d", "3d"):
         c = RunConfig(name, 160.0, accel_g=3.0)
-        p = geometry.initial_positions(c)
+        p = placement.initial_positions(c)
         assert len(p) == c.n_particles
         r = c.material.radius_m
         wx, wy = c.box_size_m

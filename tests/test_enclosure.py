@@ -17,7 +17,7 @@ from pdsim.cli.main import main
 from pdsim.engines.liggghts import deck
 from pdsim.engines.native import params
 from pdsim.errors import ConfigError
-from pdsim.model import geometry
+from pdsim.model import geometry, placement
 from tests.conftest import small_config
 
 D = 0.006  # the default sphere diameter, m
@@ -55,7 +55,7 @@ def test_a_lid_at_a_gap_waits_at_the_walls_top_and_comes_down_in_the_last_settli
     steps = setup.time.settle_steps
     assert f"run             {steps - 1}\n" in text and "run             1\n" in text
     assert "bound(grains,zmax)" in text
-    assert setup.box.height_m >= geometry.initial_positions(config)[:, 2].max() + 3.5 * D
+    assert setup.box.height_m >= placement.initial_positions(config)[:, 2].max() + 3.5 * D
     problem = params.build(setup)
     assert problem.walls.lid == 0.0 and problem.walls.lid_gap == 3 * D
     assert params.with_placed_lid(problem, 0.05).walls.lid == pytest.approx(0.05 + 3 * D)
@@ -71,17 +71,17 @@ def test_a_strict_1d_column_has_a_lid_without_lateral_walls():
 @pytest.mark.parametrize("confinement", ["1d", "q1d", "3d"])
 def test_a_lid_at_the_beds_top_closes_the_lattice_up_without_overlaps(confinement):
     config = small_config(confinement=confinement)
-    open_top = geometry.initial_positions(config)[:, 2].max() + D / 2
+    open_top = placement.initial_positions(config)[:, 2].max() + D / 2
     n = config.n_particles
     # the column's layers 1.0001 d apart; the 3d bed's BCC cells closed from 1.05 d to 1.0 d neighbours
     lid = {"1d": (n + 1e-4) * D, "q1d": (n + 1e-4) * D, "3d": D + (open_top - 0.51 * D - D / 2) / 1.05}[confinement]
-    points = geometry.initial_positions(config.replace(enclosure={"lid_height_m": lid}))
+    points = placement.initial_positions(config.replace(enclosure={"lid_height_m": lid}))
     assert points[:, 2].min() == pytest.approx(D / 2)
     assert points[:, 2].max() == pytest.approx(lid - D / 2)
-    assert geometry.closest_distance_m(points) >= D
+    assert placement.closest_distance_m(points) >= D
     # a lid well above the lattice leaves it as it is
     roomy = config.replace(enclosure={"lid_height_m": open_top + D})
-    np.testing.assert_array_equal(geometry.initial_positions(roomy), geometry.initial_positions(config))
+    np.testing.assert_array_equal(placement.initial_positions(roomy), placement.initial_positions(config))
 
 
 @pytest.mark.parametrize("enclosure, field, words", [
@@ -129,12 +129,12 @@ CYLINDER = {"shape": "cylinder", "radius_m": 0.0205}
 
 def test_a_cylinders_lattice_fits_inside_it_and_its_mesh_is_tangent_to_it():
     config = small_config(confinement="3d", enclosure=CYLINDER)
-    points = geometry.initial_positions(config)
+    points = placement.initial_positions(config)
     R = CYLINDER["radius_m"]
     assert config.box_size_m == (2 * R, 2 * R) and len(points) == 250
     rho = np.hypot(points[:, 0] - R, points[:, 1] - R)
     assert rho.max() <= R - D / 2 - 0.01 * D + 1e-12
-    assert geometry.closest_distance_m(points) >= D
+    assert placement.closest_distance_m(points) >= D
     setup = model.setup(config)
     facets = geometry.meshes(setup.box, strict_1d=False)["walls"]
     assert len(facets) == 2 * 384

@@ -208,9 +208,9 @@ def test_cli_runs_the_native_engine(tmp_path, capsys):
 
 def test_strict_1d_seeds_are_independent_replicas():
     """The 1D column has no lateral jitter: seeds start it from other heights (upward, no overlap)."""
-    from pdsim.model import geometry
+    from pdsim.model import placement
 
-    a, b = (geometry.initial_positions(small_config(confinement="1d", seed=s)) for s in (1, 2))
+    a, b = (placement.initial_positions(small_config(confinement="1d", seed=s)) for s in (1, 2))
     assert not np.array_equal(a[:, 2], b[:, 2]) and np.array_equal(a[:, :2], b[:, :2])
     gaps = np.diff(np.sort(a[:, 2]))
     assert gaps.min() > 2 * small_config(confinement="1d").material.radius_m

@@ -2,8 +2,9 @@
 
 ``schema``    the pydantic base of every configuration (frozen, strict, dotted names);
 ``config``    :class:`RunConfig`, the fields of one run and their validators;
-``geometry``, ``contact``, ``primary``, ``timegrid``: the box, the contact law (Eqs. 6-7),
-              the primary system (Eqs. 1-4) and the time grid, each derived from a RunConfig;
+``geometry``, ``placement``, ``contact``, ``primary``, ``timegrid``: the box and its meshes, where the
+              spheres start, the contact law (Eqs. 6-7), the primary system (Eqs. 1-4) and the time
+              grid, each derived from a RunConfig;
 ``build``     :func:`setup`, the engine-neutral :class:`Setup` every engine consumes.
 
 Nothing here imports from a layer above (engines, analysis, run directories, studies, CLI).

@@ -11,9 +11,8 @@ these hold on any machine.
 
 from __future__ import annotations
 
-import math
-
 from pdsim.errors import ConfigError
+from pdsim.model import lattice
 
 MAX_PARTICLES = 10**7
 """Spheres in one run: the native engine takes about 33 ns a sphere a step (docs/benchmarks.md), so
@@ -136,7 +135,7 @@ def _check_mesh(config, d: float) -> None:
     widest, narrowest = max(extents), min(extents)
     name = "enclosure.mesh_scale"
     if widest <= MAX_ACROSS_DIAMETERS * d and narrowest >= MIN_ACROSS_DIAMETERS * d:
-        sites = lattice_sites_estimate(extents, d)
+        sites = lattice.sites_estimate(extents, d)
         if sites > MAX_LATTICE_SITES:
             raise ConfigError(name, f"the cavity of {cavity.source!r} ({_dims(extents)}) holds about {sites:.3g} "
                               f"sites of the initial lattice, more than the {MAX_LATTICE_SITES:.0e} that can be "
@@ -161,17 +160,6 @@ def _fits(extents, d: float) -> bool:
 
 def _dims(extents) -> str:
     return " x ".join(f"{e:.4g}" for e in extents) + " m"
-
-
-def lattice_sites_estimate(extents_m, d_m: float) -> float:
-    """Sites of the initial lattice in a bounding box ``extents_m`` (x, y, z) for spheres of diameter
-    ``d_m``: two simple cubic layers of :data:`pdsim.model.geometry.LATTICE_GAP` BCC cells, an upper
-    bound of :func:`pdsim.model.geometry.lattice_sites`'s count before its cut to the cavity."""
-    from pdsim.model.geometry import LATTICE_GAP
-
-    a = LATTICE_GAP * d_m * 2.0 / math.sqrt(3.0)
-    x, y, z = extents_m
-    return 2.0 * (x / a + 3.0) * (y / a + 3.0) * (z / a + 2.0)
 
 
 def check_drive(config) -> None:

@@ -99,7 +99,7 @@ def mesh_bytes(triangles: int) -> float:
 
 
 def lattice_bytes(sites: float) -> float:
-    """A lattice of ``sites`` sites (:func:`pdsim.model.geometry.lattice_sites`)."""
+    """A lattice of ``sites`` sites (:func:`pdsim.model.placement.lattice_sites`)."""
     return float(sites) * BYTES_PER_SITE
 
 

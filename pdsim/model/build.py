@@ -16,7 +16,7 @@ from dataclasses import dataclass, field
 
 import numpy as np
 
-from pdsim.model import contact, drive, geometry, primary, timestep
+from pdsim.model import contact, drive, geometry, placement, primary, timestep
 from pdsim.model.config import RunConfig
 from pdsim.model.contact import PairCoefficients
 from pdsim.model.geometry import Box
@@ -162,7 +162,7 @@ def setup(config: RunConfig) -> Setup:
     """The model of ``config``: computed here once, for every engine."""
     material = config.material
     d = 2.0 * config.max_radius_m
-    positions_box = geometry.initial_positions(config)
+    positions_box = placement.initial_positions(config)
     box = geometry.box_for(config, positions_box)
     z0, v0 = initial_state(config)
     # the box's excursion from z0 is at most A_gamma/w^2; three times that leaves room for the transient
@@ -217,7 +217,7 @@ def spheres_of(config: RunConfig) -> Spheres:
         return Spheres(config.n_particles, material.radius_m, material.particle_mass_kg, material.density_kg_m3,
                        config.strict_1d)
     classes = tuple(config.grain_classes)
-    kinds = geometry.sphere_kinds(config)
+    kinds = placement.sphere_kinds(config)
     n = config.n_particles
     mean_mass = config.particles_mass_kg / n if n else classes[0].mass_kg
     return Spheres(n, config.max_radius_m, mean_mass, material.density_kg_m3, config.strict_1d, kinds, classes)

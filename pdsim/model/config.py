@@ -239,12 +239,12 @@ class RunConfig(Schema):
         if self.enclosure.closed:
             self._check_lid()
         if self.enclosure.shape == "mesh" or self.grains.packing != "lattice":
-            from pdsim.model import geometry, resources
+            from pdsim.model import placement, resources
 
             resources.check_memory(self.n_particles)  # before the spheres are placed
 
             # refuses a cavity that cannot hold the spheres, and positions that overlap or lie outside it
-            geometry.initial_positions(self)
+            placement.initial_positions(self)
         return self
 
     def _check_lid(self) -> None:
@@ -258,9 +258,9 @@ class RunConfig(Schema):
             raise ConfigError("settle_s", "is 0, but enclosure.lid_gap_m places the lid above the bed at the end "
                               "of settling; give settle_s > 0, or a lid at a height (enclosure.lid_height_m)")
         if self.enclosure.lid_height_m is not None:
-            from pdsim.model import geometry  # numpy, and the lattice: only for a lid at a height
+            from pdsim.model import placement  # numpy, and the lattice: only for a lid at a height
 
-            geometry.initial_positions(self)  # refuses a lid the spheres cannot be placed under
+            placement.initial_positions(self)  # refuses a lid the spheres cannot be placed under
 
     def warnings(self) -> list[str]:
         """Things that are allowed but worth saying before the run."""

@@ -1,4 +1,4 @@
-"""Initial packings other than the lattice (:func:`pdsim.model.geometry.lattice_sites`): a seeded random
+"""Initial packings other than the lattice (:func:`pdsim.model.placement.lattice_sites`): a seeded random
 sequential placement in the cavity (``grains.packing = "deposition"``), or the user's own positions
 (``grains.positions_file``). Either is computed here once and handed to both engines, so both start
 from the same spheres; each then settles them in its resting box for ``settle_s``.
