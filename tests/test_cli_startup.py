@@ -63,9 +63,9 @@ def test_every_command_of_the_table_builds_and_has_its_help():
 def test_the_names_the_command_line_keeps_are_those_of_the_code():
     from pdsim.campaign import record, runner
     from pdsim.cli import campaign
-    from pdsim.studies.paper import FIGURE_NAMES, figures
+    from pdsim.studies.paper import FIGURE_NAMES, gallery
 
-    assert FIGURE_NAMES == tuple(sorted(figures.FIGURES))
+    assert FIGURE_NAMES == tuple(sorted(gallery.FIGURES))
     assert campaign.EXECUTORS == runner.EXECUTORS
     assert (campaign.COMPLETE, campaign.DAMAGED, campaign.FAILED, campaign.PENDING, campaign.RUNNING) == \
         (record.COMPLETE, record.DAMAGED, record.FAILED, record.PENDING, record.RUNNING)

@@ -140,9 +140,9 @@ def test_the_corner_is_checked_in_both_engines_and_against_the_wider_boxes():
 
 
 def test_the_heatmap_is_drawn_from_the_factorial(tmp_path):
-    from pdsim.studies.paper import figures
+    from pdsim.studies.paper import gallery
 
-    paths = figures.draw("negative_mass", _runs(negative_in_one_corner), tmp_path)
+    paths = gallery.draw("negative_mass", _runs(negative_in_one_corner), tmp_path)
     assert [p.suffix for p in paths] == [".png", ".pdf"] and all(p.stat().st_size > 10_000 for p in paths)
 
 

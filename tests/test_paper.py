@@ -11,7 +11,7 @@ import pytest
 
 from pdsim.cli.main import main
 from pdsim.errors import ReadError
-from pdsim.studies.paper import claims, figures, report, study, verdicts
+from pdsim.studies.paper import claims, gallery, report, study, verdicts
 
 DATA = Path(__file__).parent / "data" / "paper"
 TABLES = [DATA / "tiny_160.csv", DATA / "tiny_8.csv"]
@@ -133,8 +133,8 @@ def test_a_variant_label_names_what_departs_from_the_paper():
 
 def test_every_figure_is_drawn_from_the_committed_runs(tmp_path):
     loaded = study.load(ALL)
-    for name, draw in figures.FIGURES.items():
-        if name in figures.OWN_SECTION_FIGURES:
+    for name, draw in gallery.FIGURES.items():
+        if name in gallery.OWN_SECTION_FIGURES:
             continue  # drawn from their own studies (tests/test_negative_mass.py)
         paths = draw(loaded, tmp_path)
         assert [p.suffix for p in paths] == [".png", ".pdf"], name

@@ -60,7 +60,7 @@ def cmd_report(args: argparse.Namespace) -> int:
 
 
 def cmd_figure(args: argparse.Namespace) -> int:
-    from pdsim.studies.paper import figures
+    from pdsim.studies.paper import gallery
 
     from pdsim.rundir.layout import claim_output
     from pdsim.studies.paper import FIGURE_NAMES
@@ -69,7 +69,7 @@ def cmd_figure(args: argparse.Namespace) -> int:
                       ("report.html", *_figure_files(FIGURE_NAMES))):
         loaded = _load(args)
         try:
-            paths = figures.draw(args.name, loaded, Path(args.out))
+            paths = gallery.draw(args.name, loaded, Path(args.out))
         except ValueError as err:
             raise ReadError(Path(args.bundle or args.campaigns[0]), str(err)) from err
     for path in paths:

@@ -126,9 +126,7 @@ def lowest(study: Study) -> tuple[float, float, str] | None:
 def figure(cells: pd.DataFrame, out_dir, name: str = "negative_mass_columns"):
     """m/m_p against column length, a line per acceleration, a panel per confinement; the paper's
     strict-1D depth shaded, each map's minimum ringed."""
-    import matplotlib.pyplot as plt
-
-    from pdsim.studies.paper.figures import _save
+    from pdsim.studies.paper.drawing import plt, save
 
     confinements = sorted(cells["confinement"].unique())
     fig, axes = plt.subplots(1, len(confinements), figsize=(4.2 * len(confinements), 3.6), sharey=True,
@@ -158,7 +156,7 @@ def figure(cells: pd.DataFrame, out_dir, name: str = "negative_mass_columns"):
     bottom = min(PAPER_DEPTH[0] - 0.02, float(np.nanmin(cells["m_over_mp"])) - 0.05)
     axes.flat[0].set_ylim(bottom, max(0.1, float(np.nanmax(cells["m_over_mp"])) + 0.03))
     fig.tight_layout()
-    return _save(fig, out_dir, name, tight=False)
+    return save(fig, out_dir, name, tight=False)
 
 
 def summary(found: list[Minimum], again: tuple[float, float, str] | None) -> str:

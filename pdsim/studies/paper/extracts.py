@@ -21,9 +21,12 @@ import numpy as np
 from pdsim.analysis.readings import Readings
 from pdsim.model.config import RunConfig
 from pdsim.rundir.timeseries import TimeSeries
+from pdsim.studies.paper import claims
 
 LANDING_PERIODS = 24
 """Periods at the end of a run over which Fig. 5's landings are tested for periodicity."""
+FIG5_ACCELS = (4.61, 7.56, 10.78, 6.99, 9.66)
+"""The A_gamma/g of Fig. 5(a-e), in the paper's order: three periodic points, then two local minima of m."""
 
 PHASE_BINS = 100
 """Fig. 3(d-f)'s mean per 1/100 period, as the paper draws it."""
@@ -68,6 +71,10 @@ class Landing:
     def height_m(self) -> np.ndarray:
         """The lowest sphere's centre above the floor."""
         return self.lowest_centre_z_m - self.floor_z_m
+
+    def periodicity(self) -> claims.Periodicity:
+        """Does the lowest sphere's height above the floor repeat, over the periods this landing holds?"""
+        return claims.periodicity(self.height_m, self.per_period)
 
 
 def impulse_histogram(series: TimeSeries, config: RunConfig) -> ImpulseHistogram:

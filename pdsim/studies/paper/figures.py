@@ -2,8 +2,8 @@
 
 Each function writes ``<name>.png`` and ``<name>.pdf`` into a directory and returns the paths.
 Every figure uses the same symbol and colour per confinement; runs of the native engine are
-filled, LIGGGHTS's open. Error bars are the seed-aware errors of :func:`.study.pooled`. Sized for a
-page's width (two columns of panels, 7 inches) at 8-9 pt text.
+filled, LIGGGHTS's open. Error bars are the seed-aware errors of :func:`.study.pooled`. Every figure
+the report draws, these and the others, is named in :mod:`.gallery`.
 """
 
 from __future__ import annotations
@@ -12,39 +12,25 @@ import math
 import textwrap
 from pathlib import Path
 
-import matplotlib
+from pdsim.studies.paper.drawing import plt, save  # first: matplotlib without a display, before pyplot
 
-matplotlib.use("Agg")
-import matplotlib.pyplot as plt  # noqa: E402
-import matplotlib.ticker  # noqa: E402
-import numpy as np  # noqa: E402
-import pandas as pd  # noqa: E402
+import matplotlib.colors
+import matplotlib.ticker
+import numpy as np
+import pandas as pd
 
-from pdsim.analysis import ibbm  # noqa: E402
-from pdsim.model.confinements import CONFINEMENTS  # noqa: E402
-import matplotlib.colors  # noqa: E402
-from pdsim.studies.paper import claims, extracts  # noqa: E402
-from pdsim.studies.paper.study import Study  # noqa: E402
+from pdsim.analysis import ibbm
+from pdsim.model.confinements import CONFINEMENTS
+from pdsim.studies.paper import claims
+from pdsim.studies.paper.extracts import FIG5_ACCELS
+from pdsim.studies.paper.labels import LABELS
+from pdsim.studies.paper.study import Study, knob
 
 MARKERS = {"1d": "o", "q1d": "s", "q2d": "^", "3d": "D"}
 COLOURS = {"1d": "tab:blue", "q1d": "tab:orange", "q2d": "tab:green", "3d": "tab:red"}
-LABELS = {"1d": "1D", "q1d": "quasi-1D", "q2d": "quasi-2D", "3d": "3D"}
 ACCEL = "$A_\\gamma/g$ (measured)"
 M_LABEL = "$m/m_p$"
 ETA_LABEL = "$\\eta\\,/\\,(m_p/M)$"
-
-plt.rcParams.update({"font.size": 8, "axes.labelsize": 8, "legend.fontsize": 7, "savefig.dpi": 150})
-
-
-def _save(fig, out_dir: Path, name: str, tight: bool = True) -> list[Path]:
-    out_dir.mkdir(parents=True, exist_ok=True)
-    paths = [out_dir / f"{name}.png", out_dir / f"{name}.pdf"]
-    if tight:
-        fig.tight_layout()
-    for path in paths:
-        fig.savefig(path)
-    plt.close(fig)
-    return paths
 
 
 def _series(ax, points: pd.DataFrame, conf: str, column: str, engine: str, positive_only: bool = False,
@@ -113,7 +99,7 @@ def accel_panels(points: pd.DataFrame, out_dir: Path, name: str, title: str, low
     fig.suptitle(title, fontsize=9)
     fig.tight_layout(rect=(0, 0.05, 1, 1))
     fig.legend(list(handles.values()), list(handles), loc="lower center", ncol=min(4, len(handles)), frameon=False)
-    return _save(fig, out_dir, name, tight=False)
+    return save(fig, out_dir, name, tight=False)
 
 
 def fig2(study: Study, out_dir: Path) -> list[Path]:
@@ -124,12 +110,6 @@ def fig2(study: Study, out_dir: Path) -> list[Path]:
 def fig4(study: Study, out_dir: Path) -> list[Path]:
     points = study.baseline().where(frequency_hz=8.0).points()
     return accel_panels(points, out_dir, "fig4", "Fig. 4: 8 Hz (quasi-static regime)", low_frequency=True)
-
-
-def landing_periodicity(landing: extracts.Landing) -> claims.Periodicity:
-    """Does the lowest sphere's height above the floor repeat, over the last periods a
-    :class:`~.extracts.Landing` holds?"""
-    return claims.periodicity(landing.height_m, landing.per_period)
 
 
 def nearest_run(runs: pd.DataFrame, accel_g: float, by: str = "measured_accel_g") -> pd.Series:
@@ -225,11 +205,7 @@ def fig3(study: Study, out_dir: Path) -> list[Path]:
         if row == 2:
             ax.set_xlabel("phase within the period, from the start of quarter (1)")
     fig.suptitle("Fig. 3: strict 1D at 160 Hz", fontsize=9)
-    return _save(fig, out_dir, "fig3")
-
-
-FIG5_ACCELS = (4.61, 7.56, 10.78, 6.99, 9.66)
-"""Fig. 5(a-e), in the paper's order: three periodic points, then two local minima of m."""
+    return save(fig, out_dir, "fig3")
 
 
 def fig5(study: Study, out_dir: Path, periods: int = 6) -> list[Path]:
@@ -248,7 +224,7 @@ def fig5(study: Study, out_dir: Path, periods: int = 6) -> list[Path]:
         t = land.t_s[last]
         floor_mm = 1e3 * land.floor_z_m[last]
         lowest_mm = 1e3 * (land.lowest_centre_z_m[last] - config.material.radius_m)
-        check = landing_periodicity(land)
+        check = land.periodicity()
         ax.plot(t / config.period_s, floor_mm, color="tab:red", lw=0.9, label="floor")
         ax.plot(t / config.period_s, lowest_mm, color="tab:blue", lw=0.9, label="lowest sphere (bottom)")
         force = ax.twinx()
@@ -283,12 +259,7 @@ def fig5(study: Study, out_dir: Path, periods: int = 6) -> list[Path]:
     ax.legend(frameon=False, fontsize=6)
     fig.suptitle("Fig. 5: quasi-1D at 8 Hz, the floor and the lowest sphere", fontsize=9)
     fig.tight_layout(rect=(0, 0, 1, 0.95))
-    return _save(fig, out_dir, "fig5", tight=False)
-
-
-def knob(variant: str) -> str:
-    """The model choice a variant label changes ('particles 30' -> 'particles'); 'paper' for ''."""
-    return variant.split(" ")[0].rstrip(",") if variant else "paper"
+    return save(fig, out_dir, "fig5", tight=False)
 
 
 def _natural(label: str) -> tuple:
@@ -325,7 +296,7 @@ def sensitivity(study: Study, out_dir: Path) -> list[Path]:
     for ax in list(axes.flat)[len(knobs):]:
         ax.axis("off")
     fig.suptitle("What moves the zero of m: strict 1D at 160 Hz", fontsize=9)
-    return _save(fig, out_dir, "sensitivity")
+    return save(fig, out_dir, "sensitivity")
 
 
 def frequency_response(study: Study, out_dir: Path, min_frequencies: int = 2) -> list[Path]:
@@ -384,40 +355,4 @@ def frequency_response(study: Study, out_dir: Path, min_frequencies: int = 2) ->
     if not named and variants[0]:
         title += "\n" + textwrap.fill(f"the paper's model but {variants[0]}", 110)
     fig.suptitle(title, fontsize=8 if not named and variants[0] else 9)
-    return _save(fig, out_dir, "frequency_response")
-
-
-FIGURES = {"fig2": fig2, "fig3": fig3, "fig4": fig4, "fig5": fig5, "sensitivity": sensitivity,
-           "frequency_response": frequency_response}
-
-
-def negative_mass(study: Study, out_dir: Path) -> list[Path]:
-    """m/m_p over the factorial of model choices (:mod:`.negative_mass`), one panel per acceleration."""
-    from pdsim.studies.paper import negative_mass as nm
-
-    table = nm.cells(study)
-    if table.empty:
-        raise ValueError(f"negative_mass: no run of the {nm.FACTORIAL} campaign")
-    return nm.heatmap(table, out_dir)
-
-
-def negative_mass_columns(study: Study, out_dir: Path) -> list[Path]:
-    """m/m_p over column length and acceleration (:mod:`.columns`), one panel per confinement."""
-    from pdsim.studies.paper import columns
-
-    cells = columns.table(study)
-    if cells.empty:
-        raise ValueError(f"negative_mass_columns: no run of the {columns.COLUMNS} campaign")
-    return columns.figure(cells, out_dir)
-
-
-FIGURES["negative_mass"] = negative_mass
-FIGURES["negative_mass_columns"] = negative_mass_columns
-OWN_SECTION_FIGURES = ("negative_mass", "negative_mass_columns")
-"""Figures of the studies reported in their own section (:data:`.study.OWN_SECTION`): drawn from every run."""
-
-
-def draw(name: str, study: Study, out_dir: Path, **options) -> list[Path]:
-    """Figure ``name`` of ``study``: the paper's figures from the runs of its own campaigns only
-    (:meth:`.study.Study.paper_part`), the others from theirs."""
-    return FIGURES[name](study if name in OWN_SECTION_FIGURES else study.paper_part(), out_dir, **options)
+    return save(fig, out_dir, "frequency_response")

@@ -26,6 +26,7 @@ from pdsim.analysis import ensemble, factorial
 from pdsim.model.material import Material
 from pdsim.studies.paper import claims
 from pdsim.studies.paper.study import Study
+from pdsim.studies.paper.verdicts import Verdict, p_text, pm
 
 FACTORIAL = "negative_mass_factorial"
 CORNER = "negative_mass_corner"
@@ -163,8 +164,6 @@ def effects_table(found: dict[float, factorial.Fit]) -> pd.DataFrame:
 
 def interactions_table(found: dict[float, factorial.Fit], top: int = 6) -> pd.DataFrame:
     """The pairs of factors that interact most (smallest p at the highest acceleration), at each acceleration."""
-    from pdsim.studies.paper.verdicts import p_text
-
     if not found:
         return pd.DataFrame()
     last = max(found)
@@ -212,10 +211,9 @@ def answer(table: pd.DataFrame) -> Answer:
 def heatmap(table: pd.DataFrame, out_dir, name: str = "negative_mass"):
     """m/m_p of every cell, one panel per acceleration: rows spheres x damping, columns motion x drive x
     k_n reading; a cell whose m/m_p is within two errors of zero is written in grey."""
-    import matplotlib.pyplot as plt
-    from matplotlib.colors import TwoSlopeNorm
+    from pdsim.studies.paper.drawing import plt, save  # first: matplotlib without a display
 
-    from pdsim.studies.paper.figures import _save
+    from matplotlib.colors import TwoSlopeNorm
 
     accels = sorted(table["target_accel_g"].unique())
     row_keys = list(itertools.product(FACTORS_BY_NAME["particles"].levels, FACTORS_BY_NAME["damping"].levels))
@@ -258,7 +256,7 @@ def heatmap(table: pd.DataFrame, out_dir, name: str = "negative_mass"):
         fig.colorbar(image, cax=bar, label="$m/m_p$ (red: negative)")
     fig.suptitle("m/m_p over the model choices at 160 Hz (grey: within 2 errors of zero; columns: motion, "
                  "drive, k_n reading)", fontsize=8)
-    return _save(fig, out_dir, name, tight=False)
+    return save(fig, out_dir, name, tight=False)
 
 
 CLAIM = ("m < 0 from A_γ/g ≈ 6 at 160 Hz, most negative in 1D, less in 2D and 3D — for some reading of the "
@@ -340,8 +338,6 @@ def pm3(value: float, err: float) -> str:
 def verdict(study: Study, table: pd.DataFrame | None = None, found: dict | None = None):
     """The factorial's answer to the paper's headline, as a :class:`.verdicts.Verdict` (``table``, ``found``:
     the study's :func:`cells` and :func:`fits`, if already computed)."""
-    from pdsim.studies.paper.verdicts import Verdict, pm
-
     table = cells(study) if table is None else table
     found = fits(table) if found is None else found
     if len(found) < 3:

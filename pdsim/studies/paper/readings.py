@@ -23,7 +23,8 @@ import pandas as pd
 
 from pdsim.analysis import readings as read
 from pdsim.errors import ReadError
-from pdsim.studies.paper import figures, verdicts
+from pdsim.studies.paper import verdicts
+from pdsim.studies.paper.labels import LABELS
 from pdsim.studies.paper.study import Study, pooled
 
 FREQUENCY_HZ = 8.0
@@ -134,7 +135,7 @@ class Section:
                 if mine.empty:
                     continue
                 low = mine.loc[mine["m_over_mp"].idxmin()]
-                parts.append(f"{figures.LABELS[conf]} {verdicts.pm(low.m_over_mp, low.m_over_mp_err, 3)} at "
+                parts.append(f"{LABELS[conf]} {verdicts.pm(low.m_over_mp, low.m_over_mp_err, 3)} at "
                              f"{low.measured_accel_g:.2f}")
             out.append(f"{r.label}: lowest m/m_p " + ", ".join(parts))
         return out
@@ -157,7 +158,7 @@ def section(study: Study) -> Section | None:
 
 def figure(own: Section, out_dir, name: str = "fig4_readings"):
     """m/m_p against A_gamma/g at 8 Hz, a panel per confinement, a curve per reading."""
-    import matplotlib.pyplot as plt
+    from pdsim.studies.paper.drawing import plt, save
 
     styles = {"paper": ("k", "o", "-"), "walls": ("tab:blue", "s", "--"), "walls_magnitude": ("tab:red", "^", ":"),
               "drive": ("0.55", "o", "-"), "walls_magnitude_drive": ("tab:orange", "^", "-.")}
@@ -174,12 +175,12 @@ def figure(own: Section, out_dir, name: str = "fig4_readings"):
                         ms=2.5, lw=0.9, ls=line, capsize=1.5, label=r.label)
         ax.axhline(0.0, color="0.3", lw=0.6)
         ax.set_xlabel("$A_\\gamma/g$")
-        ax.set_title(f"{figures.LABELS[conf]}, 8 Hz", loc="left", fontsize=9)
+        ax.set_title(f"{LABELS[conf]}, 8 Hz", loc="left", fontsize=9)
     axes.flat[0].set_ylabel("$m/m_p$")
     axes.flat[-1].legend(fontsize=5.5, loc="upper right")
     fig.suptitle(f"Fig. 4 read each way: the same {own.runs} runs", fontsize=9)
     fig.tight_layout()
-    return figures._save(fig, out_dir, name, tight=False)
+    return save(fig, out_dir, name, tight=False)
 
 
 def markdown(own: Section) -> list[str]:

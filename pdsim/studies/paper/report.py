@@ -14,7 +14,7 @@ import pandas as pd
 
 from pdsim.version import __version__
 from pdsim.rundir.layout import atomic_write_text
-from pdsim.studies.paper import columns, figures, honesty, negative_mass, readings, seed_caps
+from pdsim.studies.paper import columns, gallery, honesty, negative_mass, readings, seed_caps
 from pdsim.studies.paper.study import Study
 from pdsim.studies.paper.verdicts import LEGEND, Verdict, pm, sensitivity_table, verdicts
 
@@ -70,8 +70,8 @@ def write(study: Study, out_dir: Path) -> tuple[Path, list[Path], list[str], lis
     out_dir.mkdir(parents=True, exist_ok=True)
     drawn, skipped = {}, []
     own = columns.section(study)
-    for name in figures.FIGURES:
-        if name in figures.OWN_SECTION_FIGURES:
+    for name in gallery.FIGURES:
+        if name in gallery.OWN_SECTION_FIGURES:
             # drawn from the section's cells, not computed again
             if own is not None and name == "negative_mass":
                 drawn[name] = negative_mass.heatmap(own.cells, out_dir)
@@ -82,7 +82,7 @@ def write(study: Study, out_dir: Path) -> tuple[Path, list[Path], list[str], lis
             # the paper's studies share a few accelerations across 8 and 160 Hz: a frequency
             # response needs a sweep
             options = {"min_frequencies": 3} if name == "frequency_response" else {}
-            drawn[name] = figures.draw(name, study, out_dir, **options)
+            drawn[name] = gallery.draw(name, study, out_dir, **options)
         except ValueError as err:
             skipped.append(f"{name}: {err}")
     each_way = readings.section(study)

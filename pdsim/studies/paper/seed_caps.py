@@ -11,7 +11,7 @@ from __future__ import annotations
 import math
 
 from pdsim.analysis import ensemble
-from pdsim.studies.paper.figures import LABELS
+from pdsim.studies.paper.labels import LABELS
 from pdsim.studies.paper.study import OWN_SECTION, Study
 
 

@@ -366,6 +366,11 @@ def variant(config: RunConfig) -> str:
     return ", ".join(parts)
 
 
+def knob(label: str) -> str:
+    """The model choice a :func:`variant` label changes ('particles 30' -> 'particles'); 'paper' for ''."""
+    return label.split(" ")[0].rstrip(",") if label else "paper"
+
+
 _MATERIAL_LABELS = {"radius_m": "radius_m", "density_kg_m3": "density", "youngs_modulus_pa": "E",
                     "poisson_ratio": "nu", "friction": "mu", "gamma_n": "gamma_n", "gamma_s": "gamma_s"}
 """Material fields a variant names when they differ from Table 1's (other grains: not the paper's model)."""

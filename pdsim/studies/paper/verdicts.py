@@ -28,8 +28,9 @@ import pandas as pd
 
 from pdsim.analysis import ensemble, ibbm
 from pdsim.model.confinements import CONFINEMENTS
-from pdsim.studies.paper import claims, extracts, figures
-from pdsim.studies.paper.study import POINT_KEYS, Study, seed_groups
+from pdsim.studies.paper import claims, extracts
+from pdsim.studies.paper.labels import LABELS
+from pdsim.studies.paper.study import POINT_KEYS, Study, knob, seed_groups
 
 MODERATE = (2.0, 6.0)
 """Sec. 5.1: the power law of m holds 'for moderate driving acceleration only, A_gamma/g < 6'; the
@@ -124,7 +125,7 @@ def _confinements(points: pd.DataFrame) -> list[str]:
 
 
 def _names(confinements) -> str:
-    return ", ".join(figures.LABELS[c] for c in confinements)
+    return ", ".join(LABELS[c] for c in confinements)
 
 
 def _pooled(runs: pd.DataFrame) -> pd.Series:
@@ -162,7 +163,7 @@ def scope(study: Study, baseline: bool = True, targets: tuple[float, ...] = (), 
     left = sub.runs[~ok].sort_values(["confinement", "frequency_hz", "target_accel_g", "seed"])
     groups: dict[str, list[str]] = {}
     for r in left.itertuples():
-        where = (f"{figures.LABELS.get(r.confinement, r.confinement)} {r.frequency_hz:g} Hz"
+        where = (f"{LABELS.get(r.confinement, r.confinement)} {r.frequency_hz:g} Hz"
                  + ("" if r.engine == "native" else " LIGGGHTS") + (f" [{r.variant}]" if r.variant else ""))
         label = f"{r.target_accel_g:.3g} g s{int(r.seed)}"
         if label not in groups.setdefault(where, []):
@@ -190,10 +191,10 @@ def _coverage(points: pd.DataFrame, wanted, lo: float, hi: float, what: str, at_
             have.append(conf)
         elif len(a):
             inside = int(((a >= 0.9 * lo) & (a <= 1.1 * hi)).sum())
-            missing.append(f"{figures.LABELS[conf]}'s converged points span {a.min():.2f}-{a.max():.2f}, "
+            missing.append(f"{LABELS[conf]}'s converged points span {a.min():.2f}-{a.max():.2f}, "
                            f"{inside} of them in {lo:g}-{hi:g}")
         else:
-            missing.append(f"no converged {figures.LABELS[conf]} run")
+            missing.append(f"no converged {LABELS[conf]} run")
     return have, ("missing " + what + ": " + "; ".join(missing)) if missing else ""
 
 
@@ -245,10 +246,10 @@ def _power_of_m(points: pd.DataFrame, left_out: str) -> Verdict:
         gap = max(0.0, abs(fit.exponent + 2.0) - Z95 * fit.exponent_err)
         good = gap <= K_ABOUT
         ok.append(good)
-        (near if good else off).append(f"{figures.LABELS[conf]} ({fit.exponent:.2f})")
+        (near if good else off).append(f"{LABELS[conf]} ({fit.exponent:.2f})")
         if abs(fit.exponent + 1.0) > Z95 * fit.exponent_err + K_ABOUT:
             far.append(conf)
-        lines.append(f"{figures.LABELS[conf]}: k = {pm(fit.exponent, fit.exponent_err)}, k + 2 = "
+        lines.append(f"{LABELS[conf]}: k = {pm(fit.exponent, fit.exponent_err)}, k + 2 = "
                      f"{effect(fit.exponent + 2.0, fit.exponent_err, 2)}, k + 1 = "
                      f"{effect(fit.exponent + 1.0, fit.exponent_err, 2)} ({fit.points} points, {fit.lo:.2f}-{fit.hi:.2f})")
     if not ok:
@@ -277,7 +278,7 @@ def _negative_m(points: pd.DataFrame, left_out: str) -> Verdict:
         cross = claims.crossing(a, y, e)
         neg = claims.negative(a, y, e)
         lowest = f"; lowest m/m_p {pm(neg.most_negative, neg.most_negative_err, 3)} at {neg.most_negative_at:.1f}"
-        name = figures.LABELS[conf]
+        name = LABELS[conf]
         if cross.state == "crossing" and cross.stays_below:
             good = abs(cross.at - 6.0) <= ABOUT + Z95 * cross.err
             lines.append(f"{name}: m = 0 at A_γ/g = {pm(cross.at, cross.err)} and stays below" + lowest)
@@ -316,21 +317,21 @@ def _ranking(points: pd.DataFrame, left_out: str) -> Verdict:
         targets = set(np.round(high[high["confinement"] == conf]["target_accel_g"], 3))
         common = targets if common is None else common & targets
     if "1d" not in confs or len(confs) < 2 or not common:
-        have = ", ".join(f"{figures.LABELS[c]}" for c in confs) or "none"
+        have = ", ".join(f"{LABELS[c]}" for c in confs) or "none"
         return Verdict(claim, source, needs, "The runs do not reach A_γ/g ≥ 8 in 1D and another confinement alike.",
                        f"confinements with points at A_γ/g ≥ 8: {have}", "not tested", left_out)
     means, lines = {}, []
     for conf in confs:
         rows = high[(high["confinement"] == conf) & np.isin(np.round(high["target_accel_g"], 3), sorted(common))]
         means[conf] = (float(rows["m_over_mp"].mean()), float(np.sqrt(np.sum(rows["m_over_mp_err"] ** 2)) / len(rows)))
-        lines.append(f"{figures.LABELS[conf]}: mean m/m_p = {pm(*means[conf], 3)}")
+        lines.append(f"{LABELS[conf]}: mean m/m_p = {pm(*means[conf], 3)}")
     order = [c for c in ("1d", "q1d", "q2d", "3d") if c in means]
     most = min(means, key=lambda c: means[c][0])
     ranked = [means[c][0] for c in order]
     negative = means[most][0] + Z95 * means[most][1] < 0
     verdict = ("agrees" if ranked == sorted(ranked) and most == "1d" and negative
                else "partly" if most == "1d" and negative else "disagrees")
-    summary = (f"Above A_γ/g = 8 the lowest mean m is {figures.LABELS[most]}'s "
+    summary = (f"Above A_γ/g = 8 the lowest mean m is {LABELS[most]}'s "
                f"({means[most][0]:+.3f}), {'below' if negative else 'not significantly below'} zero; "
                f"strict 1D's is {means['1d'][0]:+.3f}.")
     finding = (f"means over the {len(common)} accelerations ≥ 8 all of them share ("
@@ -353,7 +354,7 @@ def _eta_law(points: pd.DataFrame, left_out: str) -> Verdict:
         ok.append(exp_ok and pre_ok)
         shape.append(exp_ok)
         size.append(pre_ok)
-        lines.append(f"{figures.LABELS[conf]}: η/(m_p/M) = ({pm(fit.prefactor, fit.prefactor_err)}) "
+        lines.append(f"{LABELS[conf]}: η/(m_p/M) = ({pm(fit.prefactor, fit.prefactor_err)}) "
                      f"(A_γ/g)^({pm(fit.exponent, fit.exponent_err)}) over {fit.lo:.2f}-{fit.hi:.2f}; "
                      f"exponent + 1 = {effect(fit.exponent + 1.0, fit.exponent_err, 2)}, prefactor − 2 = "
                      f"{effect(fit.prefactor - 2.0, fit.prefactor_err, 2)}")
@@ -382,9 +383,9 @@ def _confinement_test(points: pd.DataFrame, where: str, source: str, span: tuple
                 continue
             tested += 1
             if test.differ:
-                differ.append(f"{name}, {figures.LABELS[test.first]} vs {figures.LABELS[test.second]}")
+                differ.append(f"{name}, {LABELS[test.first]} vs {LABELS[test.second]}")
                 largest.append(test.largest_diff)
-            lines.append(f"{name} {figures.LABELS[test.first]} vs {figures.LABELS[test.second]}: largest difference "
+            lines.append(f"{name} {LABELS[test.first]} vs {LABELS[test.second]}: largest difference "
                          f"{effect(test.largest_diff, test.largest_diff_err)} at A_γ/g = {test.largest_diff_at:g}; "
                          f"χ² = {test.chi2:.0f} for {test.points} points, {p_text(test.p_value)}")
     if not tested:
@@ -452,7 +453,7 @@ def _jumps(points: pd.DataFrame, left_out: str) -> Verdict:
     found, lines = {}, []
     for conf in dense:
         found[conf] = claims.jumps(*_curve(points, conf, "m_over_mp"), JUMP_MIN)
-        lines.append(f"{figures.LABELS[conf]}: " + (", ".join(f"{j.at:.2f} ± {j.err:.2f} (rise {j.size:.2f})"
+        lines.append(f"{LABELS[conf]}: " + (", ".join(f"{j.at:.2f} ± {j.err:.2f} (rise {j.size:.2f})"
                                                               for j in found[conf]) or "none"))
     if not found:
         return Verdict(claim, source, needs, "No confinement was run densely enough over 3.5-10.5.", missing,
@@ -491,8 +492,8 @@ def _no_negative(points: pd.DataFrame, left_out: str) -> Verdict:
     for conf in have:
         neg = claims.negative(*_curve(points, conf, "m_over_mp"))
         if neg.accel_g:
-            negatives.append(figures.LABELS[conf])
-        lines.append(f"{figures.LABELS[conf]}: lowest m/m_p {effect(neg.most_negative, neg.most_negative_err)} "
+            negatives.append(LABELS[conf])
+        lines.append(f"{LABELS[conf]}: lowest m/m_p {effect(neg.most_negative, neg.most_negative_err)} "
                      f"at {neg.most_negative_at:.2f}; {len(neg.accel_g)} of {neg.points} points below zero by more "
                      "than two errors" + (" (" + ", ".join(f"{v:.2f}" for v in neg.accel_g) + ")" if neg.accel_g else ""))
     verdict = "disagrees" if negatives else ("not tested" if missing else "agrees")
@@ -513,8 +514,8 @@ def _bounds(points: pd.DataFrame, left_out: str) -> Verdict:
                                     ("eta_over_mass_ratio", lambda a: 2 / a, "η/(m_p/M) ≤ 2(A_γ/g)^(−1)")):
             b = claims.upper_bound(*_curve(points, conf, column), bound)
             if b.above:
-                broken.setdefault(name.split(" ")[0], []).append(figures.LABELS[conf])
-            lines.append(f"{figures.LABELS[conf]} {name}: {b.above} of {b.points} points above by more than two "
+                broken.setdefault(name.split(" ")[0], []).append(LABELS[conf])
+            lines.append(f"{LABELS[conf]} {name}: {b.above} of {b.points} points above by more than two "
                          f"errors; largest excess {effect(b.largest_excess, b.largest_excess_err)} at "
                          f"{b.largest_excess_at:.2f}")
     verdict = ("agrees" if not broken and not missing else "not tested" if not broken
@@ -532,15 +533,15 @@ def _periodic(study: Study) -> Verdict:
              "non-periodically at 6.99 and 9.66")
     source = "sec. 6.1, Fig. 5"
     needs = "converged quasi-1D runs at 8 Hz at each of the five accelerations"
-    sc = scope(study, frequency_hz=8.0, confinement="q1d", targets=figures.FIG5_ACCELS)
+    sc = scope(study, frequency_hz=8.0, confinement="q1d", targets=extracts.FIG5_ACCELS)
     runs = sc.study.runs
     lines, right, total, missing, wrong = [], 0, 0, [], []
-    for target, expect in zip(figures.FIG5_ACCELS, (True, True, True, False, False)):
+    for target, expect in zip(extracts.FIG5_ACCELS, (True, True, True, False, False)):
         near = runs[(runs["target_accel_g"] - target).abs() < 0.005]
         if near.empty:
             missing.append(f"{target}")
             continue
-        checks = [figures.landing_periodicity(sc.study.extract("landing", run)) for _, run in near.iterrows()]
+        checks = [sc.study.extract("landing", run).periodicity() for _, run in near.iterrows()]
         total += len(checks)
         hits = sum(c.periodic == expect for c in checks)
         right += hits
@@ -576,7 +577,7 @@ def sensitivity_table(study: Study) -> pd.DataFrame:
         else:
             zero = f"none: m {'> 0' if cross.state == 'above' else '< 0'} over {cross.lo:.1f}-{cross.hi:.1f}"
         proper = cross.state == "crossing" and cross.stays_below
-        rows.append({"variant": label or "paper's model", "knob": figures.knob(label), "points": len(group),
+        rows.append({"variant": label or "paper's model", "knob": knob(label), "points": len(group),
                      "seeds": int(group["seeds"].min()), "m_p/M": float(group["mass_ratio"].mean()),
                      "zero of m (A_γ/g)": zero, "points < 0 by > 2 errors": len(neg.accel_g),
                      "at": cross.at if proper else math.nan, "err": cross.err if proper else math.nan,
@@ -689,7 +690,7 @@ def _engines(study: Study) -> Verdict:
                 diff = row[(column, "native")] - row[(column, "liggghts")]
                 err = math.hypot(row[(f"{column}_err", "native")], row[(f"{column}_err", "liggghts")])
                 tested += 1
-                where = f"{figures.LABELS[conf]} {freq:g} Hz {accel:g} g {name}"
+                where = f"{LABELS[conf]} {freq:g} Hz {accel:g} g {name}"
                 if abs(diff) > 3 * err:
                     bad.append(where)
                 lines.append(f"{where}: native − LIGGGHTS = {effect(diff, err)}")
