@@ -157,9 +157,10 @@ def _as_converged(tmp_path: Path, tables=ALL) -> list[Path]:
 def test_the_report_states_a_verdict_for_every_claim(tmp_path):
     loaded = study.load(_as_converged(tmp_path / "data"))
     page, files, skipped, _ = report.write(loaded, tmp_path)
-    assert skipped == [] and len(files) == 12
+    # the six figures of the paper's runs and Fig. 4's claims read each way, each a png and a pdf
+    assert skipped == [] and len(files) == 14
     text = page.read_text()
-    assert text.count("data:image/png;base64,") == 6
+    assert text.count("data:image/png;base64,") == 7
     found = verdicts.verdicts(loaded)
     assert all(v.verdict in verdicts.LEGEND for v in found)
     assert all(v.finding and v.summary and v.needs for v in found)

@@ -131,8 +131,8 @@ class Section:
             points = self.points[r.name]
             parts = []
             for conf in verdicts.LOW_FREQUENCY:
-                mine = points[points["confinement"] == conf]
-                if mine.empty:
+                mine = points[points["confinement"] == conf].dropna(subset=["m_over_mp"])
+                if mine.empty:  # no run of it, or none this reading gives an m for
                     continue
                 low = mine.loc[mine["m_over_mp"].idxmin()]
                 parts.append(f"{LABELS[conf]} {verdicts.pm(low.m_over_mp, low.m_over_mp_err, 3)} at "
