@@ -3,7 +3,8 @@
     .venv/bin/python docs/studies/architecture.py
 
 writes docs/results/figures/architecture.png and prints the arrows between layers; exits 1 if an
-import runs up a floor or two layers import each other (the test suite checks the same).
+import runs up a floor, two layers import each other, or modules import each other in a circle, even
+by an import inside a function (the test suite checks the same).
 """
 
 from __future__ import annotations
@@ -60,6 +61,59 @@ def imports(path: Path) -> list[str]:
         elif isinstance(node, ast.Import):
             out += [a.name for a in node.names]
     return [m for m in out if m.startswith("pdsim")] if module else []
+
+
+def module_name(path: Path, root: Path = ROOT) -> str:
+    """The dotted name of the module at ``path`` (a package is its folder's name)."""
+    parts = path.relative_to(root).with_suffix("").parts
+    return ".".join(parts[:-1] if parts[-1] == "__init__" else parts)
+
+
+def module_graph(package: Path = PACKAGE) -> dict[str, set[str]]:
+    """module -> the modules of ``package`` it imports, wherever the import stands: a lazy import inside a
+    function ties two modules as much as one at the top (only the order in which they load differs)."""
+    root = package.parent
+    paths = {module_name(path, root): path for path in package.rglob("*.py")}
+    graph = {}
+    for name, path in paths.items():
+        here = name if path.name == "__init__.py" else name.rpartition(".")[0]
+        out = set()
+        for node in ast.walk(ast.parse(path.read_text())):
+            if isinstance(node, ast.Import):
+                targets = [a.name for a in node.names]
+            elif isinstance(node, ast.ImportFrom):
+                base = node.module or ""
+                if node.level:  # relative: from the module's own package, up level - 1
+                    up = here.split(".")[: len(here.split(".")) - node.level + 1]
+                    base = ".".join(up + ([node.module] if node.module else []))
+                # a name of the module may be a module itself (``from pdsim.model import drive``)
+                targets = [f"{base}.{a.name}" for a in node.names]
+            else:
+                continue
+            for target in targets:
+                while target and target not in paths:  # the nearest module the dotted name lies in
+                    target = target.rpartition(".")[0]
+                if target and target != name:
+                    out.add(target)
+        graph[name] = out
+    return graph
+
+
+def circles(graph: dict[str, set[str]]) -> list[list[str]]:
+    """The groups of modules that import each other in a loop, each group sorted: modules of which each
+    reaches every other through the imports."""
+    reach = {}
+    for start in graph:
+        seen, todo = set(), list(graph[start])
+        while todo:
+            module = todo.pop()
+            if module not in seen:
+                seen.add(module)
+                todo += graph.get(module, ())
+        reach[start] = seen
+    groups = {tuple(sorted({start} | {m for m in reach[start] if start in reach.get(m, ())}))
+              for start in graph if start in reach[start]}
+    return sorted(list(group) for group in groups)
 
 
 def arrows() -> Counter:
@@ -130,7 +184,8 @@ def main() -> int:
     found = arrows()
     for (src, dst), n in sorted(found.items(), key=lambda kv: (-FLOOR_OF[kv[0][0]], kv[0])):
         print(f"{src:>9} -> {dst:<9} {n}")
-    bad = problems(found)
+    bad = problems(found) + [f"{' <-> '.join(group)}: modules in a circle of imports"
+                             for group in circles(module_graph())]
     for line in bad:
         print("PROBLEM:", line)
     draw(found, ROOT / "docs" / "results" / "figures" / "architecture.png")
