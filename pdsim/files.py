@@ -100,6 +100,31 @@ def read_toml(path: Path, error: type[DamagedFile] = DamagedFile) -> dict:
         raise error(path, "is nested too deeply to be one of pdsim's files") from None
 
 
+def toml_value(text: str):
+    """The value a TOML value's text spells (``0.002``, ``[1, 2]``, ``"q1d"``, ``true``), as a command line
+    gives one: read by the same reader as the files. ValueError if the text is none."""
+    import tomllib
+
+    return tomllib.loads(f"v = {text}")["v"]  # a TOMLDecodeError is a ValueError
+
+
+def toml_text(table: dict) -> str:
+    """``table`` as the text of a TOML file: the one TOML writer of the files pdsim writes (with
+    :func:`pdsim.rundir.layout.atomic_write_text`), read back by :func:`read_toml` as the same table. A
+    None, which TOML cannot hold, is left out, as a field left unset."""
+    import tomli_w
+
+    return tomli_w.dumps(_without_none(table))
+
+
+def _without_none(value):
+    if isinstance(value, dict):
+        return {k: _without_none(v) for k, v in value.items() if v is not None}
+    if isinstance(value, (list, tuple)):
+        return [_without_none(v) for v in value]
+    return value
+
+
 def read_json(path: Path, error: type[DamagedFile] = DamagedFile):
     """A JSON file's value (NaN and Infinity read as Python writes them: the reader checks its numbers)."""
     import json

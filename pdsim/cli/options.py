@@ -15,10 +15,9 @@ it: ``--frequency``, ``--set primary.mass_kg``, ``my.toml: material.radius_m``.
 from __future__ import annotations
 
 import argparse
-import tomllib
 from pathlib import Path
 
-from pdsim import engines
+from pdsim import engines, files
 from pdsim.model import schema
 from pdsim.model.config import RunConfig
 from pdsim.errors import ConfigError
@@ -72,8 +71,8 @@ def add_config_arguments(parser: argparse.ArgumentParser, defaults: dict | None 
 def literal(text: str, spelled: str = "a value"):
     """A command-line value: a TOML value if it is one, else the text itself."""
     try:
-        return tomllib.loads(f"v = {text}")["v"]
-    except tomllib.TOMLDecodeError:
+        return files.toml_value(text)
+    except ValueError:
         return text
     except RecursionError:
         raise ConfigError(spelled, "is nested too deeply to be a value") from None
