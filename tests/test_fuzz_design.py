@@ -14,7 +14,7 @@ import pytest
 from hypothesis import HealthCheck, given, settings
 from hypothesis import strategies as st
 
-from pdsim.design import optimize
+from pdsim.design import spec, storage
 from pdsim.errors import ConfigError
 from test_fuzz_files import mutated, truncated
 from test_hardening_design import study  # noqa: F401 (the fixture: a one-design study to damage)
@@ -52,7 +52,7 @@ def _replace(table: dict, path: tuple, value) -> dict:
 
 def _read(path: Path):
     try:
-        return optimize.read(path)
+        return spec.read(path)
     except ConfigError:
         return None
 
@@ -97,9 +97,9 @@ def test_a_study_damaged_at_random_bytes_opens_or_is_refused_naming_it(study, tm
     db = where / "tiny.opt" / "study.db"
     raw = db.read_bytes()
     db.write_bytes(data.draw(truncated(raw) if data.draw(st.booleans()) else mutated(raw)))
-    plan = optimize.read(where / "design.toml")
+    plan = spec.read(where / "design.toml")
     try:
-        opened = optimize._open_study(plan)
+        opened = storage.open_study(plan)
     except StudyFileError as err:
         assert "study.db" in str(err)
     else:

@@ -115,10 +115,10 @@ def test_a_killed_optimiser_resumes_and_finishes_its_budget_reusing_the_finished
 
 
 def test_the_design_guides_design_file_reads():
-    from pdsim.design import optimize
+    from pdsim.design import spec
 
     root = Path(__file__).resolve().parent.parent
-    plan = optimize.read(root / "campaigns" / "designs" / "glass_fill_radius.toml")
+    plan = spec.read(root / "campaigns" / "designs" / "glass_fill_radius.toml")
     assert plan.trials == 8 and set(plan.space) == {"particles", "material.radius_m"}
     assert plan.output == root / "runs" / "optimize" / "glass_fill_radius"
 
@@ -210,10 +210,10 @@ def test_an_objectives_keys_are_checked_for_its_kind(tmp_path, capsys):
 
 
 def test_the_design_guides_response_design_file_reads():
-    from pdsim.design import optimize
+    from pdsim.design import spec
 
     root = Path(__file__).resolve().parent.parent
-    plan = optimize.read(root / "campaigns" / "designs" / "glass_fill_peak.toml")
+    plan = spec.read(root / "campaigns" / "designs" / "glass_fill_peak.toml")
     assert plan.objective == "peak_reduction_per_mass_ratio" and plan.envelope.band_hz == (28.0, 36.0)
     assert plan.runs_per_design == 24
 

@@ -190,14 +190,14 @@ def command_check(args: argparse.Namespace) -> int:
 
 
 def command_optimize(args: argparse.Namespace) -> int:
-    from pdsim.design import optimize
+    from pdsim.design import optimize, spec
     from pdsim.errors import ConfigError
     from pdsim.rundir.layout import claim_output
 
     _given(args.file, "design")
     if args.workers is not None and args.workers < 1:
         raise ConfigError("--workers", f"must be at least 1, got {args.workers}")
-    plan = optimize.read(args.file)
+    plan = spec.read(args.file)
     with claim_output(plan.output, "output", ("designs.csv", "tradeoff.png"), False, optimize.OUTPUT_FILES,
                       resumes=True):
         return _optimize(args, plan)

@@ -1,27 +1,22 @@
-"""A response objective's operating envelope: the band and excitation the structure sees, and the grid
-of accelerations and frequencies each design's surfaces are fitted over (:mod:`pdsim.design.optimize`).
+"""A response objective's operating envelope, as its design file gives it (:mod:`pdsim.design.spec`): the
+band and excitation the structure sees, and the grid of accelerations and frequencies each design's
+surfaces are fitted over.
 
 The envelope must lie inside the grid: the band inside its frequencies (a surface does not
 extrapolate), and the band's edges, where the grains hardly change the response, inside its
-accelerations. A design is evaluated by fitting its surfaces to its runs over the grid and finding
-the resonance peak in the band by harmonic balance (:func:`pdsim.design.response.peak`).
+accelerations. A design is then scored over the grid by :func:`pdsim.design.objectives.of_response`.
 """
 
 from __future__ import annotations
 
 import math
 from dataclasses import dataclass
-from pathlib import Path
 
 from pdsim.errors import ConfigError
 
 EDGE_MARGIN = 1.25
 """How far (a factor) the band's edges may move outside the grid's accelerations before a design file is
 refused: the grains change the response there a little, not by this much."""
-
-
-DETAILS = ("peak_hz", "peak_hz_err", "peak_z_m", "peak_z_err_m", "alone_peak_z_m")
-"""What a design's evaluation reports beside its objective: its peak, and the primary alone's."""
 
 
 @dataclass(frozen=True)
@@ -92,28 +87,6 @@ def check_edges(envelope: Envelope, config) -> None:
             raise ConfigError(key, f"at the band's edge {f:g} Hz the structure moves at about {min(a):.3g}-{max(a):.3g} "
                               f"g, {side} the accelerations each design's surface samples ({lo:g}-{hi:g} g, "
                               "objective.surface.accel_g): the envelope lies outside the surface")
-
-
-def evaluate(envelope: Envelope, objective: str, campaign, surface_path: Path):
-    """A design's response objective from its finished runs: its surfaces (saved beside its campaign
-    file), the peak in the band, the reduction and its error; NaNs and the reason if the surfaces cannot
-    be fitted or the response leaves them."""
-    from pdsim.design import response, surrogate
-
-    config = campaign.points[0].config
-    mp = config.particles_mass_kg
-    ratio = mp / config.primary.mass_kg
-    try:
-        surface = surrogate.of_campaign(campaign)
-        surface.save(surface_path)
-        primary = response.primary_of(surface.damper["primary"])
-        top = response.peak(surface, primary, envelope.band_hz, envelope.level, envelope.excitation)
-    except ConfigError as err:
-        hint = " (widen objective.surface.accel_g, or narrow objective.band_hz)" if err.parameter == "band" else ""
-        return math.nan, math.nan, mp, {"reason": f"{err.parameter}: {err.reason}{hint}"}
-    scale = 1.0 / ratio if objective == "peak_reduction_per_mass_ratio" else 1.0
-    details = dict(zip(DETAILS, (top.frequency_hz, top.frequency_err_hz, top.z_m, top.z_err_m, top.alone_z_m)))
-    return top.reduction * scale, top.z_err_m / top.alone_z_m * scale, mp, details
 
 
 def known(table: dict, keys: tuple[str, ...], where: str = "objective") -> None:
