@@ -241,3 +241,37 @@ def test_a_searched_operating_point_must_be_a_range(tmp_path, capsys, value):
     path.write_text(path.read_text().replace("accel_g = 3", f"accel_g = {value}"))
     assert main(["design", "optimize", str(path)]) == 2
     assert "objective.accel_g" in capsys.readouterr().err
+
+
+@pytest.mark.parametrize("kind", ["point", "response"])
+def test_a_designs_campaign_file_reads_back_as_the_configurations_it_was_written_from(tmp_path, kind):
+    """The campaign of a design holds exactly its configurations, one a seed (and a grid point), so a
+    design's runs keep their keys whichever way its file is spelled; it is not written again unchanged."""
+    from pdsim.campaign import spec as campaigns
+    from pdsim.design import spec, trials
+
+    path = design(tmp_path, space='"material.friction" = {choices = [0.2, 0.4]}') if kind == "point" \
+        else response_design(tmp_path)
+    plan = spec.read(path)
+    params = {"particles": 7, **({"material.friction": 0.4} if kind == "point" else {})}
+    written = trials.campaign_file(plan, 3, params)
+    _, points = campaigns.load(written)
+    grid = [(f, a) for f in plan.envelope.frequency_hz for a in plan.envelope.accel_g] if plan.envelope \
+        else [(plan.frequency_hz, plan.accel_g)]
+    wanted = [spec.config_of(plan, params, seed).replace(frequency_hz=f, accel_g=a)
+              for f, a in grid for seed in range(1, plan.seeds + 1)]
+    key = lambda c: (c.frequency_hz, c.accel_g, c.seed)  # noqa: E731
+    assert sorted((p.config for p in points), key=key) == sorted(wanted, key=key)
+    before = written.stat().st_mtime_ns
+    assert trials.campaign_file(plan, 3, params).stat().st_mtime_ns == before
+
+
+def test_the_toml_writer_leaves_out_what_toml_cannot_hold_and_the_reader_reads_it_back(tmp_path):
+    from pdsim import files
+
+    path = tmp_path / "table.toml"
+    path.write_text(files.toml_text({"a": 1.5, "b": None, "t": {"x": [1, 2], "y": None, "z": [{"k": "v", "n": None}]}}))
+    assert files.read_toml(path) == {"a": 1.5, "t": {"x": [1, 2], "z": [{"k": "v"}]}}
+    assert files.toml_value("[1, 2]") == [1, 2] and files.toml_value('"q1d"') == "q1d"
+    with pytest.raises(ValueError):
+        files.toml_value("q1d")
