@@ -12,6 +12,7 @@ import pytest
 from pdsim.cli.main import main
 from pdsim.design import response, surrogate
 from pdsim.errors import ConfigError
+from pdsim.model.primary import PrimarySystem
 
 PRIMARY = {"mass_kg": 1.0, "stiffness_N_m": 39500.0, "damping_N_s_m": 2.0, "gravity_m_s2": 9.81}
 MP = 0.065
@@ -55,7 +56,7 @@ def test_a_constant_damper_is_the_complex_mass_of_eqs_8_11():
     # m and eta constant: every fixed point is the closed form with m_d = (M + m) e^{-i atan eta} - M
     m_ratio, eta_ratio = 0.4, 0.5
     surface = surrogate.fit(table(lambda a, f: m_ratio, lambda a, f: eta_ratio), damper())
-    primary = response.Primary(**PRIMARY)
+    primary = PrimarySystem(**PRIMARY)
     freqs = np.array([27.0, 30.0, 31.0, 33.0, 40.0])
     U = 1e-4
     out = response.predict(surface, primary, freqs, U, "base", draws=8)
@@ -72,7 +73,7 @@ def test_a_constant_damper_is_the_complex_mass_of_eqs_8_11():
 
 def test_a_rigid_damper_is_the_rigid_mass_and_force_excitation_too():
     surface = surrogate.fit(table(lambda a, f: 1.0, lambda a, f: 0.0), damper())
-    primary = response.Primary(**PRIMARY)
+    primary = PrimarySystem(**PRIMARY)
     out = response.predict(surface, primary, np.array([28.0, 36.0]), 2.0, "force", draws=4)
     for _, row in out.iterrows():
         assert row["z_m"] == pytest.approx(row["rigid_z_m"], rel=2e-3)
@@ -84,7 +85,7 @@ def test_a_loss_that_falls_with_amplitude_gives_several_fixed_points_near_the_re
     falling = lambda a, f: 4.0 / (1.0 + (a / 2.0) ** 4)  # noqa: E731
     surface = surrogate.fit(table(lambda a, f: 0.0, falling, accels=np.geomspace(0.3, 12.0, 12), err=0.001),
                             damper())
-    primary = response.Primary(mass_kg=1.0, stiffness_N_m=39500.0, damping_N_s_m=4.0)
+    primary = PrimarySystem(mass_kg=1.0, stiffness_N_m=39500.0, damping_N_s_m=4.0)
     out = response.predict(surface, primary, np.linspace(30.0, 33.5, 8), 4e-5, "base", draws=4)
     several = out.groupby("frequency_hz")["branch"].max()
     assert (several >= 2).any(), out[["frequency_hz", "branch", "accel_g", "stable"]]
@@ -145,7 +146,7 @@ def test_a_prediction_is_compared_with_direct_runs_point_by_point():
     from pdsim.design.check import compare
 
     surface = surrogate.fit(table(lambda a, f: 0.4, lambda a, f: 0.5), damper())
-    primary = response.Primary(**PRIMARY)
+    primary = PrimarySystem(**PRIMARY)
     m_d = response.damper_mass(0.4 * MP, 0.5 * MP, 1.0)
     rows = []
     for f, shift in ((28.0, 0.0), (31.0, 0.0), (34.0, 0.5)):
@@ -167,7 +168,7 @@ def closed_peak(primary, m_d, level, lo, hi):
 
 def test_the_peak_of_a_constant_damper_is_the_closed_forms_and_outside_the_surface_it_is_refused():
     surface = surrogate.fit(table(lambda a, f: 0.4, lambda a, f: 0.5), damper())
-    primary = response.Primary(**PRIMARY)
+    primary = PrimarySystem(**PRIMARY)
     top = response.peak(surface, primary, (27.0, 40.0), 5e-5, draws=12, points=131)
     f_true, z_true = closed_peak(primary, response.damper_mass(0.4 * MP, 0.5 * MP, 1.0), 5e-5, 27.0, 40.0)
     assert top.z_m == pytest.approx(z_true, rel=2e-3) and abs(top.frequency_hz - f_true) <= 0.1
@@ -186,7 +187,7 @@ def test_the_measured_and_predicted_peaks_are_compared_as_their_own_quantities()
     from pdsim.design.check import compare, peaks
 
     surface = surrogate.fit(table(lambda a, f: 0.4, lambda a, f: 0.5), damper())
-    primary = response.Primary(**PRIMARY)
+    primary = PrimarySystem(**PRIMARY)
     m_d = response.damper_mass(0.4 * MP, 0.5 * MP, 1.0)
     rows = []
     for u, moved in ((5e-5, 0.0), (4e-5, 1.0)):  # the second amplitude's peak is measured one point early
@@ -214,7 +215,7 @@ def test_no_peak_verdict_is_claimed_where_the_measured_peak_has_no_prediction():
                              "predicted_accel_g": [3.0, math.nan, 4.0], "predicted_lo_g": [2.9, math.nan, 3.9],
                              "predicted_hi_g": [3.1, math.nan, 4.1],
                              "note": ["", "no fixed point in the sampled accelerations", ""]})
-    row = peaks(surface, response.Primary(**PRIMARY), compared, draws=4).iloc[0]
+    row = peaks(surface, PrimarySystem(**PRIMARY), compared, draws=4).iloc[0]
     assert row["measured_peak_hz"] == 31.0 and "no fixed point" in row["peak_note"]
     assert "peak_z_agree" not in row or not isinstance(row["peak_z_agree"], bool)
 
@@ -273,7 +274,7 @@ def test_a_band_that_does_not_hold_its_fixed_point_is_still_drawn(tmp_path):
 
     frame = pd.DataFrame({"frequency_hz": [30.0, 31.0], "undamped_z_m": 1e-3, "rigid_z_m": 1e-3, "branch": 0,
                           "accel_g": [2.0, 3.0], "accel_lo_g": [2.1, 2.5], "accel_hi_g": [2.4, 3.5], "stable": True})
-    out = figure.draw(frame, response.Primary(**PRIMARY), "base", 1e-4, tmp_path / "frf.png")
+    out = figure.draw(frame, PrimarySystem(**PRIMARY), "base", 1e-4, tmp_path / "frf.png")
     assert out.stat().st_size > 1000
 
 

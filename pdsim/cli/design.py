@@ -150,9 +150,9 @@ def _predict(args: argparse.Namespace, surface) -> int:
     from pdsim.errors import ConfigError
 
     default = response.primary_of(surface.damper["primary"])
-    structure = response.Primary(args.mass or default.mass_kg, args.stiffness or default.stiffness_N_m,
-                                 default.damping_N_s_m if args.damping is None else args.damping,
-                                 default.gravity_m_s2)
+    structure = default.replace(mass_kg=args.mass or default.mass_kg,
+                                stiffness_N_m=args.stiffness or default.stiffness_N_m,
+                                damping_N_s_m=default.damping_N_s_m if args.damping is None else args.damping)
     excitation, level = ("base", args.base_amplitude) if args.base_amplitude is not None else ("force", args.force)
     frequencies = np.linspace(args.f_from, args.f_to, args.points)
     try:

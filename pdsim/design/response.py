@@ -23,21 +23,12 @@ from dataclasses import dataclass
 import numpy as np
 
 from pdsim.errors import ConfigError
+from pdsim.model.primary import GRAVITY_M_S2, PrimarySystem
 
 GRID = 240
 """A_gamma values searched for fixed points at each frequency."""
 DRAWS = 48
 """Posterior draws of the surfaces for the band."""
-
-
-@dataclass(frozen=True)
-class Primary:
-    """The structure: M (kg), K (N/m), C (N s/m), g (m/s^2)."""
-
-    mass_kg: float
-    stiffness_N_m: float
-    damping_N_s_m: float
-    gravity_m_s2: float = 9.81
 
 
 LARGEST = 1e12
@@ -60,19 +51,22 @@ def number(value, where: str, positive: bool = True, largest: float = LARGEST) -
     return x
 
 
-def primary_of(fields: dict) -> Primary:
-    """The primary of a configuration's ``primary`` fields (``RunConfig.primary.model_dump()``, as a
-    surface keeps them in ``damper["primary"]``); a ConfigError naming the field missing or wrong."""
+def primary_of(fields: dict) -> PrimarySystem:
+    """The structure of a configuration's ``primary`` fields (``RunConfig.primary.model_dump()``, as a
+    surface keeps them in ``damper["primary"]``), the runs' own :class:`~pdsim.model.primary.PrimarySystem`;
+    a ConfigError naming the field missing or wrong. Fields it does not know are left alone (a surface
+    file may carry more), and without g it takes the runs' (:data:`~pdsim.model.primary.GRAVITY_M_S2`, the
+    paper's 9.8 m/s^2), so the response is computed with the g its surfaces were measured under."""
     if not isinstance(fields, dict):
         raise ConfigError("primary", "must be a table of mass_kg, stiffness_N_m, damping_N_s_m (and gravity_m_s2), "
                           f"got {type(fields).__name__}")
     for name in ("mass_kg", "stiffness_N_m", "damping_N_s_m"):
         if name not in fields:
             raise ConfigError(f"primary.{name}", "is missing")
-    return Primary(number(fields["mass_kg"], "primary.mass_kg"),
-                   number(fields["stiffness_N_m"], "primary.stiffness_N_m"),
-                   number(fields["damping_N_s_m"], "primary.damping_N_s_m", positive=False),
-                   number(fields.get("gravity_m_s2", 9.81), "primary.gravity_m_s2"))
+    return PrimarySystem(mass_kg=number(fields["mass_kg"], "primary.mass_kg"),
+                         stiffness_N_m=number(fields["stiffness_N_m"], "primary.stiffness_N_m"),
+                         damping_N_s_m=number(fields["damping_N_s_m"], "primary.damping_N_s_m", positive=False),
+                         gravity_m_s2=number(fields.get("gravity_m_s2", GRAVITY_M_S2), "primary.gravity_m_s2"))
 
 
 def damper_mass(m_kg, eta, measured_on_kg: float):
@@ -80,7 +74,7 @@ def damper_mass(m_kg, eta, measured_on_kg: float):
     return (measured_on_kg + np.asarray(m_kg)) * np.exp(-1j * np.arctan(np.asarray(eta))) - measured_on_kg
 
 
-def amplitude(primary: Primary, omega, load, level: float, excitation: str):
+def amplitude(primary: PrimarySystem, omega, load, level: float, excitation: str):
     """Z of the primary carrying the complex mass ``load`` (0: none), at angular frequency ``omega``."""
     k = primary.stiffness_N_m + 1j * omega * primary.damping_N_s_m
     dynamic = k - omega**2 * (primary.mass_kg + load)
@@ -108,7 +102,7 @@ def _crossings(accel_g: np.ndarray, predicted_g: np.ndarray):
     return out
 
 
-def _predicted_g(surface, primary: Primary, w: float, accel_g, f: float, m_over_mp, eta_ratio, level: float,
+def _predicted_g(surface, primary: PrimarySystem, w: float, accel_g, f: float, m_over_mp, eta_ratio, level: float,
                  excitation: str):
     """The A_gamma/g the surfaces' (m, eta) at ``accel_g`` make the primary move with: the harmonic
     balance's map, whose fixed points are the response."""
@@ -133,7 +127,7 @@ def _searched(surface, f: float) -> np.ndarray:
     return grid[inside]
 
 
-def predict(surface, primary: Primary, frequencies_hz, level: float, excitation: str = "base",
+def predict(surface, primary: PrimarySystem, frequencies_hz, level: float, excitation: str = "base",
             draws: int = DRAWS, seed: int = 0):
     """The predicted response at each frequency: a table (pandas) of every fixed point, with the
     undamped and the rigid-mass responses, and the band of each fixed point over the draws."""
@@ -233,7 +227,7 @@ def _side(surface, primary, f: float, level: float, excitation: str) -> str:
     return "above" if (h > 0).all() else "at an unstable crossing of"
 
 
-def peak(surface, primary: Primary, band_hz, level: float, excitation: str = "base", points: int = PEAK_POINTS,
+def peak(surface, primary: PrimarySystem, band_hz, level: float, excitation: str = "base", points: int = PEAK_POINTS,
          draws: int = DRAWS, seed: int = 0) -> Peak:
     """The response's peak in ``band_hz`` = (low, high): the highest stable fixed point over ``points``
     frequencies (the top of the upper branch where the response jumps). Its error is the spread of the

@@ -14,14 +14,20 @@ from pydantic import Field
 
 from pdsim.model.schema import Schema
 
+GRAVITY_M_S2 = 9.8
+"""g, m/s^2: the paper's ("The gravitational acceleration is set to g = 9.8 m s^-2", section 2), which
+every shipped run used. Not the standard 9.80665: a run's key holds its configuration, g among it, so
+another default would re-key every run and orphan every shipped result."""
+
 
 class PrimarySystem(Schema):
-    """Mass M, spring K and damper C of Eqs. (1)-(2); gravity g acts along -z."""
+    """Mass M, spring K and damper C of Eqs. (1)-(2); gravity g acts along -z. The structure the design
+    layer carries a damper on (:mod:`pdsim.design.response`) is one too."""
 
     mass_kg: float = Field(2.37, gt=0, description="primary mass M, kg")
     stiffness_N_m: float = Field(21500.0, gt=0, description="spring stiffness K, N/m")
     damping_N_s_m: float = Field(7.6, ge=0, description="dashpot C, N s/m")
-    gravity_m_s2: float = Field(9.8, gt=0, description="gravity g (along -z), m/s^2")
+    gravity_m_s2: float = Field(GRAVITY_M_S2, gt=0, description="gravity g (along -z), m/s^2")
 
     @property
     def natural_frequency_hz(self) -> float:
