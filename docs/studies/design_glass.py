@@ -10,7 +10,6 @@ writes docs/results/figures/design_glass.png and docs/results/tables/design_glas
 from __future__ import annotations
 
 import math
-import tomllib
 from pathlib import Path
 
 import matplotlib
@@ -20,13 +19,15 @@ import matplotlib.pyplot as plt  # noqa: E402
 import numpy as np  # noqa: E402
 import pandas as pd  # noqa: E402
 
+from pdsim import files  # noqa: E402
+
 ROOT = Path(__file__).resolve().parents[2]
 TABLE = ROOT / "docs" / "results" / "tables" / "design_glass.csv"
 CAMPAIGN = ROOT / "campaigns" / "design_glass.toml"
 
 
 def main() -> None:
-    base = tomllib.loads(CAMPAIGN.read_text())["base"]
+    base = files.read_toml(CAMPAIGN)["base"]
     M, K, C = (base["primary"][k] for k in ("mass_kg", "stiffness_N_m", "damping_N_s_m"))
     f0 = math.sqrt(K / M) / (2 * math.pi)
     zeta0 = C / (2 * math.sqrt(K * M))
