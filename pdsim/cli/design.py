@@ -150,9 +150,9 @@ def _predict(args: argparse.Namespace, surface) -> int:
     from pdsim.errors import ConfigError
 
     default = response.primary_of(surface.damper["primary"])
-    structure = response.Primary(args.mass or default.mass_kg, args.stiffness or default.stiffness_N_m,
-                                 default.damping_N_s_m if args.damping is None else args.damping,
-                                 default.gravity_m_s2)
+    structure = default.replace(mass_kg=args.mass or default.mass_kg,
+                                stiffness_N_m=args.stiffness or default.stiffness_N_m,
+                                damping_N_s_m=default.damping_N_s_m if args.damping is None else args.damping)
     excitation, level = ("base", args.base_amplitude) if args.base_amplitude is not None else ("force", args.force)
     frequencies = np.linspace(args.f_from, args.f_to, args.points)
     try:
@@ -190,14 +190,14 @@ def command_check(args: argparse.Namespace) -> int:
 
 
 def command_optimize(args: argparse.Namespace) -> int:
-    from pdsim.design import optimize
+    from pdsim.design import optimize, spec
     from pdsim.errors import ConfigError
     from pdsim.rundir.layout import claim_output
 
     _given(args.file, "design")
     if args.workers is not None and args.workers < 1:
         raise ConfigError("--workers", f"must be at least 1, got {args.workers}")
-    plan = optimize.read(args.file)
+    plan = spec.read(args.file)
     with claim_output(plan.output, "output", ("designs.csv", "tradeoff.png"), False, optimize.OUTPUT_FILES,
                       resumes=True):
         return _optimize(args, plan)
