@@ -122,6 +122,38 @@ def test_the_command_line_fits_and_predicts_and_refuses_bad_input(tmp_path, caps
     assert main(["design", "fit", str(tmp_path / "none.toml")]) == 2
 
 
+def test_a_prediction_says_each_step_before_it_starts_and_quiet_keeps_only_its_result(tmp_path, capsys):
+    surface = surrogate.fit(table(lambda a, f: 0.3, lambda a, f: 0.4), damper())
+    path = surface.save(tmp_path / "s.json")
+    argv = ["design", "predict", str(path), "--base-amplitude", "1e-4", "--from", "26", "--to", "40",
+            "--points", "20", "--out", str(tmp_path / "frf")]
+    assert main(argv) == 0
+    said = capsys.readouterr().err.splitlines()
+    steps = [next(i for i, line in enumerate(said) if words in line)
+             for words in ("reading the surface", "harmonic balance at 20 frequencies", "harmonic balance: 1 of 20",
+                           "harmonic balance: 20 of 20", "drawing", "fixed points at 20 frequencies")]
+    assert steps == sorted(steps)
+    # a line every tenth of the frequencies, not one per frequency
+    assert 10 <= sum("harmonic balance:" in line for line in said) <= 12
+    assert main(["-q", *argv, "--overwrite"]) == 0
+    quiet = capsys.readouterr().err.splitlines()
+    assert len(quiet) == 1 and "fixed points at 20 frequencies" in quiet[0]  # the result, not the steps
+
+
+def test_a_surface_draws_on_one_blas_thread_whatever_the_machine_sets():
+    from threadpoolctl import threadpool_info, threadpool_limits
+
+    surface = surrogate.fit(table(lambda a, f: 0.3 + 0.01 * a, lambda a, f: 0.4), damper())
+    with surrogate.one_blas_thread():
+        assert {i["num_threads"] for i in threadpool_info() if i["user_api"] == "blas"} == {1}
+    a, f = np.geomspace(0.5, 10.0, 50), np.full(50, 30.0)
+    with threadpool_limits(1, user_api="blas"):
+        one = surface.sample("m_over_mp", a, f, 8)
+    with threadpool_limits(2, user_api="blas"):
+        two = surface.sample("m_over_mp", a, f, 8)
+    assert np.array_equal(one, two)
+
+
 def test_a_table_that_cannot_make_a_surface_is_refused():
     with pytest.raises(ConfigError) as err:
         surrogate.fit(table(lambda a, f: 0.1, lambda a, f: 0.4, accels=np.geomspace(0.5, 8, 8), freqs=(30.0,)), damper())

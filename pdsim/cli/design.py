@@ -105,7 +105,8 @@ def _refuse_surface_out(out: Path, overwrite: bool) -> None:
 
 
 MAX_POINTS = 10_000
-"""Frequencies of a prediction: each is a harmonic balance of about half a second; more is a mistake."""
+"""Frequencies of a prediction: each is a harmonic balance of about 0.02 s (48 draws of both surfaces); more is a
+mistake."""
 
 
 def _finite(value, option: str, zero: bool = False) -> float:
@@ -134,6 +135,8 @@ def command_predict(args: argparse.Namespace) -> int:
         raise ConfigError("--from/--to", f"need 0 < from < to, got {args.f_from!r} and {args.f_to!r}")
     if not 2 <= args.points <= MAX_POINTS:
         raise ConfigError("--points", f"must be 2 to {MAX_POINTS}, got {args.points}")
+    if not args.quiet:
+        say(f"reading the surface {args.surface} and fitting its Gaussian processes (scikit-learn)")
     surface = surrogate.load(args.surface)
     lo, hi = float(surface.frequency_hz.min()), float(surface.frequency_hz.max())
     if args.f_from < lo or args.f_to > hi:
@@ -155,8 +158,15 @@ def _predict(args: argparse.Namespace, surface) -> int:
                                  default.gravity_m_s2)
     excitation, level = ("base", args.base_amplitude) if args.base_amplitude is not None else ("force", args.force)
     frequencies = np.linspace(args.f_from, args.f_to, args.points)
+    progress = None
+    if not args.quiet:
+        from pdsim.progress import Count
+
+        say(f"harmonic balance at {args.points} frequencies, each with {response.DRAWS} draws of the surfaces "
+            "for its band")
+        progress = Count("pdsim: harmonic balance", "frequencies")
     try:
-        table = response.predict(surface, structure, frequencies, level, excitation)
+        table = response.predict(surface, structure, frequencies, level, excitation, progress=progress)
     except ConfigError as err:
         raise ConfigError("--from/--to" if err.parameter == "band" else err.parameter, err.reason) from None
     from pdsim.rundir.layout import atomic_write_text
@@ -164,6 +174,8 @@ def _predict(args: argparse.Namespace, surface) -> int:
     atomic_write_text(args.out / "frf.csv", table.to_csv(index=False))
     from pdsim.design import figure
 
+    if not args.quiet:
+        say(f"drawing {args.out / 'frf.png'}")
     figure.draw(table, structure, excitation, level, args.out / "frf.png")
     found = table.dropna(subset=["accel_g"])
     say(f"{len(found)} fixed points at {table['frequency_hz'].nunique()} frequencies "

@@ -134,9 +134,10 @@ def _searched(surface, f: float) -> np.ndarray:
 
 
 def predict(surface, primary: Primary, frequencies_hz, level: float, excitation: str = "base",
-            draws: int = DRAWS, seed: int = 0):
+            draws: int = DRAWS, seed: int = 0, progress=None):
     """The predicted response at each frequency: a table (pandas) of every fixed point, with the
-    undamped and the rigid-mass responses, and the band of each fixed point over the draws."""
+    undamped and the rigid-mass responses, and the band of each fixed point over the draws.
+    ``progress``: called with (frequencies done, frequencies in all) after each."""
     import pandas as pd
 
     if excitation not in ("base", "force"):
@@ -146,7 +147,10 @@ def predict(surface, primary: Primary, frequencies_hz, level: float, excitation:
     g = primary.gravity_m_s2
     mp = surface.damper["mp_kg"]
     rows = []
-    for f in np.asarray(frequencies_hz, dtype=float):
+    frequencies = np.asarray(frequencies_hz, dtype=float)
+    for done, f in enumerate(frequencies):
+        if progress is not None and done:
+            progress(done, len(frequencies))
         w = 2.0 * math.pi * f
         none = abs(amplitude(primary, w, 0.0, level, excitation))
         rigid = abs(amplitude(primary, w, mp, level, excitation))
@@ -173,6 +177,8 @@ def predict(surface, primary: Primary, frequencies_hz, level: float, excitation:
             rows.append({**base, "branch": branch, "accel_g": root, "z_m": root * g / w**2,
                          "phase_rad": float(np.angle(z)), "accel_lo_g": float(lo), "accel_hi_g": float(hi),
                          "stable": stable, "m_over_mp": m_r, "eta_over_mass_ratio": e_r, "note": ""})
+    if progress is not None:
+        progress(len(frequencies), len(frequencies))
     return pd.DataFrame(rows)
 
 

@@ -101,7 +101,8 @@ class Surface:
                               f"f {self.frequency_hz.min():.4g}-{self.frequency_hz.max():.4g} Hz, their hull): a "
                               "surface does not extrapolate")
         gp = self._model(quantity)
-        mean, sd = gp.predict(self._inputs(a, f), return_std=True)
+        with one_blas_thread():
+            mean, sd = gp.predict(self._inputs(a, f), return_std=True)
         if _is_warp(self.transforms.get(quantity)):
             # the posterior's median through the warp, and its standard deviation to first order
             scale = self._scale(quantity)
@@ -115,7 +116,8 @@ class Surface:
         """``n`` draws (n, points) of the surface's posterior at the points, jointly (for bands)."""
         gp = self._model(quantity)
         x = self._inputs(accel_g, frequency_hz)
-        draws = gp.sample_y(x, n_samples=n, random_state=seed).T
+        with one_blas_thread():
+            draws = gp.sample_y(x, n_samples=n, random_state=seed).T
         if _is_warp(self.transforms.get(quantity)):
             return self._scale(quantity) * np.logaddexp(0.0, draws)
         return np.maximum(draws, 0.0) if quantity in TRANSFORMS else draws
@@ -151,6 +153,25 @@ class Surface:
         else:
             publish_new(Path(path), text.encode(), "--out")
         return Path(path)
+
+
+_CONTROLLER = []
+
+
+def one_blas_thread():
+    """BLAS and LAPACK on one thread while a surface is fitted, predicted or drawn from. A draw factors the
+    posterior's covariance of a few hundred points (an SVD, in scikit-learn's ``sample_y``): on one thread
+    0.015 s; on OpenBLAS's two threads of a 2-core machine that is busy with other work, 0.1 to 1.2 s (its
+    threads wait for each other), 40 s of a 35-frequency prediction. One thread also makes a draw the same
+    on a machine of any number of cores: with two, the covariance differed from one thread's in its last
+    bits (7e-17), the draws by 6e-8, and the band's ends at the glass damper's peak by 1 %, the fixed
+    points' sensitivity near a jump."""
+    if not _CONTROLLER:
+        from threadpoolctl import ThreadpoolController  # scikit-learn's own dependency
+
+        # made once scikit-learn (and its BLAS) is loaded: a controller knows the libraries loaded when made
+        _CONTROLLER.append(ThreadpoolController())
+    return _CONTROLLER[0].limit(limits=1, user_api="blas")
 
 
 def _is_warp(transform) -> bool:
@@ -210,7 +231,7 @@ def _regressor(x: np.ndarray, mean: np.ndarray, err: np.ndarray, theta: np.ndarr
 
     from sklearn.exceptions import ConvergenceWarning
 
-    with warnings.catch_warnings():
+    with warnings.catch_warnings(), one_blas_thread():
         # a surface flat along an axis takes the longest length scale allowed: that is its answer
         warnings.simplefilter("ignore", ConvergenceWarning)
         return gp.fit(x, mean)
