@@ -132,3 +132,18 @@ def test_a_short_run_is_not_converged(tmp_path):
 
     result = simulate(small_config(engine="native", periods=8, transient=1), tmp_path)
     assert not result.converged and "n_eff" in result.convergence_note
+
+
+def test_the_distributions_without_scipy_stats_are_scipy_stats_to_the_last_bit():
+    from scipy import stats
+
+    from pdsim.analysis.statistics import chi2_ppf, chi2_sf, t_ppf
+
+    rng = np.random.default_rng(3)
+    for dof in [*range(0, 60), 0.5, 2.5, 400, 5000, -1]:
+        for x in [-1.0, 0.0, 1e-300, 0.5, 3.0, float(dof), 1e6, math.inf, math.nan, *rng.exponential(max(dof, 1), 8)]:
+            expected = float(stats.chi2.sf(x, dof))
+            assert chi2_sf(x, dof) == expected or (math.isnan(expected) and math.isnan(chi2_sf(x, dof)))
+        for q in (0.0, 0.5, 0.8413, 0.95, 1.0):
+            for mine, theirs in ((chi2_ppf(q, dof), stats.chi2.ppf(q, dof)), (t_ppf(q, dof), stats.t.ppf(q, dof))):
+                assert mine == float(theirs) or (math.isnan(mine) and math.isnan(theirs))

@@ -132,7 +132,7 @@ class Fit:
 
     def pair_tests(self) -> list[PairTest]:
         """A Wald chi^2 per pair of factors over its interaction coefficients (scaled covariance)."""
-        from scipy.stats import chi2 as chi2_dist
+        from pdsim.analysis.statistics import chi2_sf
 
         effects = self.interactions()
         out = []
@@ -142,7 +142,7 @@ class Fit:
             stat = float(beta @ np.linalg.solve(cov, beta))
             mine = [e for e in effects if e.factors == (a.name, b.name)]
             largest = max(mine, key=lambda e: abs(e.value))
-            out.append(PairTest((a.name, b.name), stat, len(cols), float(chi2_dist.sf(stat, len(cols))), largest))
+            out.append(PairTest((a.name, b.name), stat, len(cols), chi2_sf(stat, len(cols)), largest))
         return out
 
 

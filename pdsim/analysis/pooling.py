@@ -69,9 +69,7 @@ def _truthy(value) -> bool:
 def small_sample_factor(n: int) -> float:
     """How much wider than its standard error a mean of ``n`` seeds must be quoted for its ±1 to cover
     what a normal ±1 does (68.3 %): Student's t of n - 1 degrees of freedom (1.20 at 4 seeds, 1.03 at 16)."""
-    from scipy import stats
-
-    return float(stats.t.ppf(0.8413, n - 1)) if n >= 2 else math.nan
+    return statistics.t_ppf(0.8413, n - 1) if n >= 2 else math.nan
 
 
 def point(runs: list, names) -> dict:

@@ -151,6 +151,38 @@ def binned_error(influence: np.ndarray, bin_periods: int, use_g: bool) -> float:
     return math.sqrt(g * float(np.var(means, ddof=1)) / means.size)
 
 
+def chi2_sf(x: float, dof: float) -> float:
+    """P(chi^2 with ``dof`` degrees of freedom > x): ``scipy.stats.chi2.sf`` to the last bit, without
+    importing scipy.stats (0.4-0.5 s of a report's CPU, with scipy.spatial, optimize and interpolate that it
+    pulls in); the same special function, and its answers outside the domain (nan, 1 at x <= 0)."""
+    from scipy.special import chdtrc
+
+    x, dof = float(x), float(dof)
+    if not dof > 0 or math.isnan(x):
+        return math.nan
+    return 1.0 if x <= 0 else float(chdtrc(dof, x))
+
+
+def chi2_ppf(q: float, dof: float) -> float:
+    """The ``q`` quantile of chi^2 with ``dof`` degrees of freedom: ``scipy.stats.chi2.ppf`` to the last bit."""
+    from scipy.special import gammaincinv
+
+    q, dof = float(q), float(dof)
+    if not dof > 0 or not 0 <= q <= 1:
+        return math.nan
+    return 0.0 if q == 0 else math.inf if q == 1 else float(2 * gammaincinv(dof / 2, q))
+
+
+def t_ppf(q: float, dof: float) -> float:
+    """The ``q`` quantile of Student's t with ``dof`` degrees of freedom: ``scipy.stats.t.ppf`` to the last bit."""
+    from scipy.special import stdtrit
+
+    q, dof = float(q), float(dof)
+    if not dof > 0 or not 0 <= q <= 1:
+        return math.nan
+    return -math.inf if q == 0 else math.inf if q == 1 else float(stdtrit(dof, q))
+
+
 @dataclass(frozen=True)
 class Pooled:
     """Independent runs (seeds) of one state point, combined."""
@@ -171,9 +203,7 @@ class Pooled:
         (sqrt of the chi-square 95 % quantile over its degrees of freedom)."""
         if self.runs < 2:
             return math.nan
-        from scipy.stats import chi2
-
-        return math.sqrt(chi2.ppf(SCATTER_CONFIDENCE, self.runs - 1) / (self.runs - 1))
+        return math.sqrt(chi2_ppf(SCATTER_CONFIDENCE, self.runs - 1) / (self.runs - 1))
 
     @property
     def run_errors_honest(self) -> bool | None:

@@ -15,7 +15,8 @@ from dataclasses import dataclass
 from itertools import combinations
 
 import numpy as np
-from scipy import stats
+
+from pdsim.analysis.statistics import chi2_sf
 
 
 @dataclass(frozen=True)
@@ -241,7 +242,7 @@ def same_curve(curves: dict[str, tuple], decimals: int = 3) -> list[PairTest]:
             continue
         chi2 = float(np.sum(z**2))
         worst, widest = int(np.argmax(np.abs(z))), int(np.argmax(np.abs(diff)))
-        out.append(PairTest(n1, n2, int(z.size), chi2, float(stats.chi2.sf(chi2, z.size)), float(z[worst]),
+        out.append(PairTest(n1, n2, int(z.size), chi2, chi2_sf(chi2, z.size), float(z[worst]),
                             float(at[worst]), float(abs(diff[widest])), float(at[widest]), float(sigma[widest])))
     return out
 

@@ -17,6 +17,7 @@ import pandas as pd
 
 from pdsim.analysis import pooling
 from pdsim.analysis import ensemble
+from pdsim.analysis.statistics import chi2_sf
 from pdsim.studies.paper.study import POINT_KEYS, Study, seed_groups
 from pdsim.studies.paper.verdicts import p_text
 
@@ -46,8 +47,6 @@ def table(study: Study) -> pd.DataFrame:
             acc["dof"] += pooled.runs - 1
             acc["points"] += 1
             acc["pass"] += bool(pooled.run_errors_honest)
-    from scipy.stats import chi2 as chi2_dist
-
     rows = []
     for (source, conf, freq, engine), by in groups.items():
         row = {"source": source, "confinement": conf, "frequency_hz": freq, "engine": engine}
@@ -58,7 +57,7 @@ def table(study: Study) -> pd.DataFrame:
             row[f"{short}_dof"] = dof
             row[f"{short}_pass"] = acc["pass"]
             row[f"{short}_ratio"] = math.sqrt(acc["chi2"] / dof) if dof else math.nan
-            row[f"{short}_p"] = float(chi2_dist.sf(acc["chi2"], dof)) if dof else math.nan
+            row[f"{short}_p"] = chi2_sf(acc["chi2"], dof) if dof else math.nan
         row["trusted"] = bool(all(row[f"{s}_p"] >= TRUST_P for s in ("m", "eta") if not math.isnan(row[f"{s}_p"])))
         rows.append(row)
     return pd.DataFrame(rows)
@@ -69,8 +68,6 @@ def by_confinement(frame: pd.DataFrame) -> pd.DataFrame:
     passing, the combined ratio of m's scatter, and whether a single run's error can be trusted."""
     if frame.empty:
         return frame
-    from scipy.stats import chi2 as chi2_dist
-
     rows = []
     for (conf, freq), g in frame.groupby(["confinement", "frequency_hz"], sort=True):
         row = {"confinement": conf, "f (Hz)": f"{freq:.3g}", "campaigns": len(g)}
@@ -80,7 +77,7 @@ def by_confinement(frame: pd.DataFrame) -> pd.DataFrame:
             dof = float(g[f"{short}_dof"].sum())
             chi2 = float((g[f"{short}_ratio"].fillna(0.0) ** 2 * g[f"{short}_dof"]).sum())
             ratio = math.sqrt(chi2 / dof) if dof else math.nan
-            p = float(chi2_dist.sf(chi2, dof)) if dof else math.nan
+            p = chi2_sf(chi2, dof) if dof else math.nan
             ps.append(p)
             dofs.append(dof)
             row[f"{label}: points passing"] = f"{int(g[f'{short}_pass'].sum())} of {points}"
