@@ -220,6 +220,54 @@ def test_report_command_writes_the_page_and_refuses_a_missing_source(tmp_path, c
     assert "nothing.csv" in capsys.readouterr().err
 
 
+def test_the_report_says_each_step_before_it_starts_and_each_figure_as_it_is_drawn(tmp_path, capsys):
+    tables = [str(t) for t in _as_converged(tmp_path / "data")]
+    assert main(["report", *tables, "--out", str(tmp_path / "out"), "--workers", "1"]) == 0
+    said = [line for line in capsys.readouterr().err.splitlines() if line.startswith("pdsim: report: ")]
+    steps = ["loading the analysis", "reading 3 campaign(s)", "drawing the paper's 6 figures", "fig2 drawn",
+             "fig3 drawn", "frequency_response drawn", "testing the paper's claims", "seed-scatter check",
+             "writing report.html"]
+    at = [next(i for i, line in enumerate(said) if words in line) for words in steps]
+    assert at == sorted(at), said
+    assert main(["-q", "report", *tables, "--out", str(tmp_path / "out"), "--overwrite"]) == 0
+    assert "pdsim: report:" not in capsys.readouterr().err
+
+
+def test_figures_drawn_by_worker_processes_are_those_drawn_here(tmp_path):
+    tables = _as_converged(tmp_path / "data")
+    here, there = study.load(tables), study.load(tables)
+    one = report.write(here, tmp_path / "one", workers=1)
+    said = []
+    two = report.write(there, tmp_path / "two", said.append, workers=2)
+    assert [p.name for p in one[1]] == [p.name for p in two[1]] and one[2] == two[2] and one[3] == two[3]
+    for path in one[1]:
+        if path.suffix == ".png":
+            assert path.read_bytes() == (tmp_path / "two" / path.name).read_bytes(), path.name
+    md = [(tmp_path / d / "claims.md").read_text().split("\n", 1)[1] for d in ("one", "two")]
+    assert md[0] == md[1]
+    # the extracts the workers read (Figs. 3 and 5) are the study's: a bundle written from it holds them
+    assert here.store.requested == there.store.requested and {k for k, _ in here.store.requested} >= {"landing"}
+    assert sum(" drawn (PNG and PDF; " in line for line in said) == len(one[1]) // 2
+
+
+def test_a_figure_a_worker_cannot_draw_fails_as_it_does_without_workers(tmp_path, monkeypatch):
+    def broken(study, out_dir):
+        raise ReadError(out_dir / "fig3.png", "a damaged extract")
+
+    def empty(study, out_dir):
+        raise ValueError("sensitivity: nothing to draw")
+
+    monkeypatch.setitem(figures.FIGURES, "sensitivity", empty)
+    loaded = study.load(_as_converged(tmp_path / "data"))
+    skipped = report.write(loaded, tmp_path / "one", workers=2)[2]
+    assert skipped == [f"sensitivity: {s}" for s in ["sensitivity: nothing to draw"]] == \
+        report.write(loaded, tmp_path / "two", workers=1)[2]
+    monkeypatch.setitem(figures.FIGURES, "fig3", broken)
+    for workers in (2, 1):
+        with pytest.raises(ReadError, match="a damaged extract"):
+            report.write(loaded, tmp_path / f"w{workers}", workers=workers)
+
+
 def test_a_report_or_figure_is_never_replaced_unless_asked(tmp_path, capsys):
     assert main(["report", *map(str, TABLES), "--out", str(tmp_path)]) == 0
     page = (tmp_path / "report.html").read_bytes()

@@ -19,20 +19,32 @@ def _figure_files(names) -> tuple[str, ...]:
     return tuple(f"{name}.{kind}" for name in names for kind in ("png", "pdf"))
 
 
-def _load(args: argparse.Namespace):
+def _workers(asked: int | None) -> int:
+    """Processes drawing the report's figures: as asked, or the cores this process may use (at most 4)."""
+    if asked is not None:
+        return asked
+    from pdsim.campaign.runner import available_cores
+
+    return min(4, available_cores())
+
+
+def _load(args: argparse.Namespace, say=None):
     """The study the command was pointed at: its campaigns, the bundle of ``--from``, or that bundle grown
-    by the campaigns given beside it."""
+    by the campaigns given beside it. ``say`` is told what is read before it is read."""
     from pdsim.errors import ConfigError
     from pdsim.studies.paper import study
 
+    say = say or (lambda text: None)
     if not args.campaigns and not args.bundle:
         raise ConfigError("campaigns", "give campaign files or tables, or --from BUNDLE, or both")
     loaded = None
     if args.bundle:
         from pdsim.studies.paper import bundle
 
+        say(f"reading the results bundle {args.bundle} (its runs, their configurations checked, and extracts)")
         loaded = bundle.read(args.bundle)
     if args.campaigns:
+        say(f"reading {len(args.campaigns)} campaign(s)")
         more = study.load(args.campaigns, tables=getattr(args, "tables", None),
                           run_programs=getattr(args, "run_programs", False))
         loaded = more if loaded is None else study.combine(loaded, more)
@@ -40,14 +52,21 @@ def _load(args: argparse.Namespace):
 
 
 def cmd_report(args: argparse.Namespace) -> int:
+    from pdsim.cli.common import say
+    from pdsim.errors import ConfigError
+
+    if args.workers is not None and args.workers < 1:
+        raise ConfigError("--workers", f"must be at least 1, got {args.workers}")
+    progress = (lambda text: None) if args.quiet else (lambda text: say(f"report: {text}"))
+    progress("loading the analysis and matplotlib")
     from pdsim.studies.paper import report
 
     from pdsim.rundir.layout import claim_output
     from pdsim.studies.paper import FIGURE_NAMES
 
     with claim_output(Path(args.out), "--out", ("report.html", "claims.md"), args.overwrite, _figure_files(FIGURE_NAMES)):
-        loaded = _load(args)
-        page, files, skipped, verdicts = report.write(loaded, Path(args.out))
+        loaded = _load(args, progress)
+        page, files, skipped, verdicts = report.write(loaded, Path(args.out), progress, _workers(args.workers))
     for line in skipped:
         print(f"not drawn: {line}")
     counts = {}
@@ -138,6 +157,8 @@ def configure_report(report: argparse.ArgumentParser) -> None:
     report.add_argument("--out", default="report", help="directory of report.html, claims.md and the figures "
                         "(default report/ here; the shipped report is docs/results/report)")
     report.add_argument("--overwrite", action="store_true", help="replace a report already in --out")
+    report.add_argument("--workers", type=int, metavar="N", help="processes drawing the figures while the claims "
+                        "are tested (default: the cores, at most 4; 1 draws them here, one after the other)")
     report.set_defaults(func=cmd_report)
 
 

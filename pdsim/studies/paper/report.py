@@ -14,7 +14,7 @@ import pandas as pd
 
 from pdsim.version import __version__
 from pdsim.rundir.layout import atomic_write_text
-from pdsim.studies.paper import columns, figures, honesty, negative_mass, readings, seed_caps
+from pdsim.studies.paper import columns, drawing, figures, honesty, negative_mass, readings, seed_caps
 from pdsim.studies.paper.study import Study
 from pdsim.studies.paper.verdicts import LEGEND, Verdict, pm, sensitivity_table, verdicts
 
@@ -64,35 +64,48 @@ details{margin:.3em 0}dl.legend dt{font-weight:bold;float:left;clear:left;width:
 table.claims td{vertical-align:top}"""
 
 
-def write(study: Study, out_dir: Path) -> tuple[Path, list[Path], list[str], list[Verdict]]:
+def write(study: Study, out_dir: Path, say=None, workers: int = 1) -> tuple[Path, list[Path], list[str], list[Verdict]]:
     """Draw every figure the runs allow, write report.html; returns (page, figure files, figures skipped,
-    the verdicts)."""
+    the verdicts). ``say`` is told each step before it starts, and each figure as it is drawn;
+    ``workers`` > 1 draws the figures in that many processes while the claims are tested here
+    (:mod:`.drawing`)."""
+    say = say or (lambda text: None)
     out_dir.mkdir(parents=True, exist_ok=True)
-    drawn, skipped = {}, []
-    own = columns.section(study)
-    for name in figures.FIGURES:
-        if name in figures.OWN_SECTION_FIGURES:
-            # drawn from the section's cells, not computed again
-            if own is not None and name == "negative_mass":
-                drawn[name] = negative_mass.heatmap(own.cells, out_dir)
-            if own is not None and name == "negative_mass_columns" and own.columns is not None:
-                drawn[name] = columns.figure(own.columns, out_dir)
-            continue
-        try:
+    paper_figures = [name for name in figures.FIGURES if name not in figures.OWN_SECTION_FIGURES]
+    with drawing.Drawing(study, workers, say) as pending:
+        say(f"drawing the paper's {len(paper_figures)} figures as PNG and PDF"
+            + (f", {workers} at a time, while the claims are tested" if workers > 1 else ""))
+        for name in paper_figures:
             # the paper's studies share a few accelerations across 8 and 160 Hz: a frequency
             # response needs a sweep
             options = {"min_frequencies": 3} if name == "frequency_response" else {}
-            drawn[name] = figures.draw(name, study, out_dir, **options)
-        except ValueError as err:
-            skipped.append(f"{name}: {err}")
-    each_way = readings.section(study)
-    if each_way is not None:
-        drawn["fig4_readings"] = readings.figure(each_way, out_dir)
-    paper = study.paper_part()
-    found = verdicts(paper)
-    prov = _provenance(study)
-    trust = honesty.by_confinement(honesty.table(study))
-    caps = seed_caps.lines(study)
+            pending.draw_study(figures.draw, name, out_dir, options, skip=(ValueError,))
+        say("the negative-mass factorial's section: its cells, fits and the map over column length")
+        own = columns.section(study)
+        # drawn from the section's cells, not computed again
+        if own is not None and "negative_mass" in figures.FIGURES:
+            pending.draw("negative_mass", negative_mass.heatmap, (own.cells, out_dir))
+        if own is not None and "negative_mass_columns" in figures.FIGURES and own.columns is not None:
+            pending.draw("negative_mass_columns", columns.figure, (own.columns, out_dir))
+        say("Fig. 4 read each way (the runs' readings)")
+        each_way = readings.section(study)
+        if each_way is not None:
+            pending.draw("fig4_readings", readings.figure, (each_way, out_dir))
+        paper = study.paper_part()
+        say(f"testing the paper's claims on {len(paper.runs)} runs")
+        found = verdicts(paper)
+        prov = _provenance(study)
+        say("the seed-scatter check of every point, and where the seeds' cap bound")
+        trust = honesty.by_confinement(honesty.table(study))
+        caps = seed_caps.lines(study)
+        say("the sensitivity table and the state points")
+        table = sensitivity_table(paper)
+        points = _points_table(paper.points())
+        if workers > 1:
+            say("waiting for the figures")
+        drawn, not_drawn = pending.results()
+    skipped = [f"{name}: {reason}" for name, reason in not_drawn.items()]
+    say("writing report.html and claims.md")
     parts = [f"<!doctype html><html lang='en'><meta charset='utf-8'><title>pdsim: the paper reproduced</title>"
              f"<style>{STYLE}</style>",
              "<h1>Ferreyra et al., <i>Effect of lateral confinement on the apparent mass of particle dampers</i>: "
@@ -111,7 +124,6 @@ def write(study: Study, out_dir: Path) -> tuple[Path, list[Path], list[str], lis
         parts.append(f"<tr><td>{markup(v.claim)}</td><td>{html.escape(v.source)}</td>"
                      f"<td class={_css(v.verdict)}>{html.escape(v.verdict)}</td><td>{markup(v.summary)}{details}</td></tr>")
     parts.append("</table>")
-    table = sensitivity_table(paper)
     if not table.empty:
         parts.append("<h2>What moves the zero of m (strict 1D, 160 Hz)</h2>")
         parts.append(table.drop(columns=["at", "err", "lo", "hi"]).to_html(index=False, border=0))
@@ -135,7 +147,7 @@ def write(study: Study, out_dir: Path) -> tuple[Path, list[Path], list[str], lis
                      "two or more pooled seeds, of every campaign: how far the seeds scatter in units of their own "
                      "errors (1 when those errors are right), summed per confinement and frequency, with the "
                      "p-value of the sum.</p>" + trust.to_html(index=False, border=0))
-    parts.append("<h2>State points</h2>" + _points_table(paper.points()))
+    parts.append("<h2>State points</h2>" + points)
     parts.append("<h2>Provenance</h2><table>" + "".join(
         f"<tr><th>{html.escape(k)}</th><td>{html.escape(', '.join(v) if isinstance(v, list) else str(v))}</td></tr>"
         for k, v in prov.items()) + "</table>")
