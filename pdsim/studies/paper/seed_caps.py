@@ -12,7 +12,7 @@ import math
 
 from pdsim.analysis import ensemble
 from pdsim.studies.paper.figures import LABELS
-from pdsim.studies.paper.study import OWN_SECTION, Study
+from pdsim.studies.paper.study import OWN_SECTION, RECORD_FIELDS, Study
 
 
 INTRO = ("The ensemble campaigns add seeds at each point until m/m_p is known to their target from the seeds' "
@@ -32,12 +32,15 @@ def lines(study: Study) -> list[str]:
         if target is None or runs.empty or "point" not in runs:
             continue
         capped, short, reached = [], [], 0
-        for _, group in runs.groupby("point", sort=False):
-            decision = ensemble.decide(target, group.to_dict("records"))
+        # as records once, of the fields the rule reads (a runs table has about a hundred columns)
+        records = runs[[c for c in RECORD_FIELDS if c in runs.columns]].to_dict("records")
+        for positions in runs.groupby("point", sort=False).indices.values():
+            group = [records[i] for i in positions]
+            decision = ensemble.decide(target, group)
             if decision.reason == ensemble.TARGET_REACHED:
                 reached += 1
                 continue
-            first = group.iloc[0]
+            first = runs.iloc[positions[0]]
             err = decision.errors.get("m_over_mp", math.inf)
             # a campaign still running (or read without its invalid runs) may ask for more seeds yet
             (capped if decision.reason == ensemble.CAP_REACHED else short).append(
