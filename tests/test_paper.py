@@ -211,6 +211,23 @@ def test_the_page_escapes_its_text():
     assert report.markup("A_γ/g < 6 & m_p/M, (A_γ/g)^(−1)") == \
         "A<sub>γ</sub>/g &lt; 6 &amp; m<sub>p</sub>/M, (A<sub>γ</sub>/g)<sup>−1</sup>"
     assert report.markup("<script>") == "&lt;script&gt;"
+    assert report.markup("m = −Re(P_1/γ_1), fig2_160hz") == "m = −Re(P<sub>1</sub>/γ<sub>1</sub>), fig2_160hz"
+
+
+def test_the_page_marks_up_its_tables_too_and_folds_its_state_points(tmp_path):
+    import re
+
+    loaded = study.load(_as_converged(tmp_path / "data"))
+    page = report.write(loaded, tmp_path / "out")[0].read_text()
+    text = re.sub(r"data:image/png;base64,[A-Za-z0-9+/=]+", "", page)
+    assert "^" not in text
+    # a table's cells as the text is: "p < 10^(−6)" of the seed-scatter and factorial tables
+    cell = report._table(pd.DataFrame({"m_p/M": ["3.71 (p < 10^(−6))"]}))
+    assert "<th>m<sub>p</sub>/M</th>" in cell and "<td>3.71 (p &lt; 10<sup>−6</sup>)</td>" in cell
+    points = text.split("<h2>State points</h2>")[1].split("<h2>")[0]
+    groups = loaded.paper_part().points().groupby(["confinement", "frequency_hz"]).ngroups
+    assert points.count("<details><summary>") == groups and points.count("<table") == groups
+    assert "1D, 160 Hz: " in points and "m/m<sub>p</sub>" in points
 
 
 def test_report_command_writes_the_page_and_refuses_a_missing_source(tmp_path, capsys):

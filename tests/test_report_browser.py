@@ -49,6 +49,8 @@ def test_the_report_loads_every_image_without_an_error(tmp_path, report_page):
     assert shot.stat().st_size > 0
     width, height = png_size(shot)
     assert width == 1200 and height > width, f"the screenshot is {width}x{height}, not the full page"
+    # the state points are folded, a table per confinement and frequency (unfolded: 12,000 pixels)
+    assert "State points" in check.sections and check.sections["State points"] < 1500, check.sections
 
 
 def test_a_broken_image_and_a_throwing_script_are_caught(tmp_path):

@@ -43,6 +43,9 @@ class PageCheck:
     title: str
     broken_images: list[str]
     """The ``src`` (shortened) of each image that did not load, to say which."""
+    sections: dict = None
+    """Height in pixels of each ``<h2>`` section (from its heading to the next, or the page's end), by its
+    heading's text: how far a reader scrolls past it."""
 
 
 def _chromium() -> str:
@@ -61,6 +64,13 @@ def _chromium() -> str:
                          "with 'apt-get install --no-install-recommends chromium' (./run test does), or point "
                          "PDSIM_CHROMIUM at one")
 
+
+_SECTIONS = """() => {
+    const heads = Array.from(document.querySelectorAll('h2'));
+    const top = el => el.getBoundingClientRect().top + window.scrollY;
+    const end = document.documentElement.scrollHeight;
+    return heads.map((h, i) => [h.textContent, Math.round((i + 1 < heads.length ? top(heads[i + 1]) : end) - top(h))]);
+}"""
 
 _IMAGES = """() => Array.from(document.images, img => ({
     src: img.currentSrc || img.getAttribute('src') || '',
@@ -100,6 +110,7 @@ def check_page(page: Path, screenshot: Path | None = None, width: int = 1200, ti
                 f"request failed: {shorten(req.url, SHOWN_URL)} ({req.failure})"))
             tab.goto(page.as_uri(), wait_until="load")
             images = tab.evaluate(_IMAGES)
+            sections = dict(tab.evaluate(_SECTIONS))
             title = tab.title()
             if screenshot is not None:
                 screenshot = Path(screenshot)
@@ -113,4 +124,5 @@ def check_page(page: Path, screenshot: Path | None = None, width: int = 1200, ti
             browser.close()
     return PageCheck(title=title, images_total=len(images), images_loaded=sum(img["loaded"] for img in images),
                      console_errors=errors,
-                     broken_images=[shorten(img["src"], SHOWN_URL) for img in images if not img["loaded"]])
+                     broken_images=[shorten(img["src"], SHOWN_URL) for img in images if not img["loaded"]],
+                     sections=sections)

@@ -44,17 +44,32 @@ def _embed(path: Path) -> str:
 
 
 def _points_table(points: pd.DataFrame) -> str:
+    """The state points, a table per confinement and frequency, each folded under a line that says what it
+    holds (560 rows were 12,000 pixels of the page)."""
     def fmt(value, err, digits=3):
         return pm(value, err, digits)
 
     rows = pd.DataFrame({
-        "confinement": points["confinement"], "f (Hz)": points["frequency_hz"], "engine": points["engine"],
+        "engine": points["engine"],
         "variant": points["variant"].replace("", "—"), "A_γ/g target": points["target_accel_g"],
         "A_γ/g measured": [fmt(a, e) for a, e in zip(points["measured_accel_g"], points["measured_accel_g_err"])],
         "m/m_p": [fmt(a, e) for a, e in zip(points["m_over_mp"], points["m_over_mp_err"])],
         "η/(m_p/M)": [fmt(a, e) for a, e in zip(points["eta_over_mass_ratio"], points["eta_over_mass_ratio_err"])],
         "seeds": points["seeds"], "periods": points["n_periods"].round(0).astype(int)})
-    return rows.to_html(index=False, border=0, classes="points")
+    out = []
+    for (conf, freq), group in rows.groupby([points["confinement"], points["frequency_hz"]], sort=False):
+        engines = ", ".join(sorted({"LIGGGHTS" if e == "liggghts" else e for e in group["engine"]}))
+        variants = group["variant"].nunique()
+        what = (f"{figures.LABELS.get(conf, conf)}, {freq:g} Hz: {len(group)} points ({engines}"
+                + (f"; {variants} variants of the model" if variants > 1 else "") + ")")
+        out.append(f"<details><summary>{html.escape(what)}</summary>{_table(group, classes='points')}</details>")
+    return "\n".join(out)
+
+
+def _table(frame: pd.DataFrame, **options) -> str:
+    """A table as HTML, its text escaped and then marked up as :func:`markup` does (subscripts, and
+    ``^(...)`` as superscripts: "p < 10^(−6)" in a cell)."""
+    return _marks(frame.to_html(index=False, border=0, **options))
 
 
 STYLE = """body{font-family:sans-serif;max-width:60em;margin:2em auto;line-height:1.4;color:#222}
@@ -126,7 +141,7 @@ def write(study: Study, out_dir: Path, say=None, workers: int = 1) -> tuple[Path
     parts.append("</table>")
     if not table.empty:
         parts.append("<h2>What moves the zero of m (strict 1D, 160 Hz)</h2>")
-        parts.append(table.drop(columns=["at", "err", "lo", "hi"]).to_html(index=False, border=0))
+        parts.append(_table(table.drop(columns=["at", "err", "lo", "hi"])))
     if each_way is not None:
         parts.append(_readings_html(each_way, drawn["fig4_readings"]))
     captions = {"fig2": "Fig. 2, 160 Hz", "fig3": "Fig. 3, strict 1D at 160 Hz", "fig4": "Fig. 4, 8 Hz",
@@ -146,8 +161,9 @@ def write(study: Study, out_dir: Path, say=None, workers: int = 1) -> tuple[Path
         parts.append("<h2>Can a single run's error be trusted?</h2><p>The seed-scatter check on every point with "
                      "two or more pooled seeds, of every campaign: how far the seeds scatter in units of their own "
                      "errors (1 when those errors are right), summed per confinement and frequency, with the "
-                     "p-value of the sum.</p>" + trust.to_html(index=False, border=0))
-    parts.append("<h2>State points</h2>" + points)
+                     "p-value of the sum.</p>" + _table(trust))
+    parts.append("<h2>State points</h2><p>Seed means per state point, a table per confinement and frequency "
+                 "(open one to see its points).</p>" + points)
     parts.append("<h2>Provenance</h2><table>" + "".join(
         f"<tr><th>{html.escape(k)}</th><td>{html.escape(', '.join(v) if isinstance(v, list) else str(v))}</td></tr>"
         for k, v in prov.items()) + "</table>")
@@ -164,10 +180,15 @@ def _css(verdict: str) -> str:
 
 
 def markup(text: str) -> str:
-    """Plain claim text (:mod:`.verdicts`) as HTML: escaped first, then ``_γ``/``_p`` as subscripts and
-    ``^(...)`` as superscripts."""
-    text = html.escape(text, quote=False)
-    text = re.sub(r"_(γ|p)(?![A-Za-z])", r"<sub>\1</sub>", text)
+    """Plain claim text (:mod:`.verdicts`) as HTML: escaped first, then marked up (:func:`_marks`)."""
+    return _marks(html.escape(text, quote=False))
+
+
+def _marks(text: str) -> str:
+    """``_γ``/``_p``/``_1`` (the fundamental: P_1, γ_1) as subscripts and ``^(...)`` as superscripts, in text
+    already escaped."""
+    text = re.sub(r"_(γ|p)(?![A-Za-z])|(?<=[Pγ])_(1)(?![A-Za-z0-9])",
+                  lambda m: f"<sub>{m.group(1) or m.group(2)}</sub>", text)
     return re.sub(r"\^\(([^)]*)\)", r"<sup>\1</sup>", text)
 
 
@@ -221,9 +242,9 @@ def _own_section_html(own, paths, column_paths=None) -> str:
         out.append(_embed(paths[0]))
     if not own.effects.empty:
         out.append("<h3>Main effects on m/m<sub>p</sub> (from the paper's choice, averaged over the others)</h3>"
-                   + own.effects.to_html(index=False, border=0))
+                   + _table(own.effects))
     if not own.interactions.empty:
-        out.append("<h3>Strongest two-factor interactions</h3>" + own.interactions.to_html(index=False, border=0))
+        out.append("<h3>Strongest two-factor interactions</h3>" + _table(own.interactions))
     if column_paths:
         out.append("<h3>Over column length (strict 1D and the tube, damping ×1, coupled, 160 Hz)</h3>"
                    + _embed(column_paths[0]))
