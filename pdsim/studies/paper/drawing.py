@@ -49,7 +49,9 @@ class Drawing:
     ``say`` is told each figure as it is drawn (from a thread of this process when there are workers)."""
 
     def __init__(self, study, workers: int = 1, say=None):
-        self.study, self.workers = study, max(1, int(workers))
+        # forked workers only: they start with the study in memory (where fork is missing, here, in turn)
+        forks = "fork" in multiprocessing.get_all_start_methods()
+        self.study, self.workers = study, max(1, int(workers)) if forks else 1
         self.say = say or (lambda text: None)
         self._pending: list[tuple[str, object, tuple, dict, tuple, Future]] = []
         self._pool = None
@@ -128,6 +130,20 @@ class Drawing:
             else:
                 drawn[name] = paths
         return drawn, skipped
+
+
+def serialised(say):
+    """``say`` behind a lock: the figures are told from a thread of their own, the steps from the main one,
+    and one line must not cut into another."""
+    if say is None:
+        return lambda text: None
+    lock = threading.Lock()
+
+    def told(text: str) -> None:
+        with lock:
+            say(text)
+
+    return told
 
 
 def _with_options(fn, args: tuple, options: dict):

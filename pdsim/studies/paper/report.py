@@ -84,7 +84,7 @@ def write(study: Study, out_dir: Path, say=None, workers: int = 1) -> tuple[Path
     the verdicts). ``say`` is told each step before it starts, and each figure as it is drawn;
     ``workers`` > 1 draws the figures in that many processes while the claims are tested here
     (:mod:`.drawing`)."""
-    say = say or (lambda text: None)
+    say = drawing.serialised(say)
     out_dir.mkdir(parents=True, exist_ok=True)
     paper_figures = [name for name in figures.FIGURES if name not in figures.OWN_SECTION_FIGURES]
     with drawing.Drawing(study, workers, say) as pending:
