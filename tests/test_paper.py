@@ -212,6 +212,23 @@ def test_the_page_escapes_its_text():
     assert report.markup("A_γ/g < 6 & m_p/M, (A_γ/g)^(−1)") == \
         "A<sub>γ</sub>/g &lt; 6 &amp; m<sub>p</sub>/M, (A<sub>γ</sub>/g)<sup>−1</sup>"
     assert report.markup("<script>") == "&lt;script&gt;"
+    assert report.markup("m = −Re(P_1/γ_1), fig2_160hz") == "m = −Re(P<sub>1</sub>/γ<sub>1</sub>), fig2_160hz"
+
+
+def test_the_page_marks_up_its_tables_too_and_folds_its_state_points(tmp_path):
+    import re
+
+    loaded = study.load(_as_converged(tmp_path / "data"))
+    page = report.write(loaded, tmp_path / "out")[0].read_text()
+    text = re.sub(r"data:image/png;base64,[A-Za-z0-9+/=]+", "", page)
+    assert "^" not in text
+    # a table's cells as the text is: "p < 10^(−6)" of the seed-scatter and factorial tables
+    cell = report._table(pd.DataFrame({"m_p/M": ["3.71 (p < 10^(−6))"]}))
+    assert "<th>m<sub>p</sub>/M</th>" in cell and "<td>3.71 (p &lt; 10<sup>−6</sup>)</td>" in cell
+    points = text.split("<h2>State points</h2>")[1].split("<h2>")[0]
+    groups = loaded.paper_part().points().groupby(["confinement", "frequency_hz"]).ngroups
+    assert points.count("<details><summary>") == groups and points.count("<table") == groups
+    assert "1D, 160 Hz: " in points and "m/m<sub>p</sub>" in points
 
 
 def test_report_command_writes_the_page_and_refuses_a_missing_source(tmp_path, capsys):
@@ -219,6 +236,54 @@ def test_report_command_writes_the_page_and_refuses_a_missing_source(tmp_path, c
     assert (tmp_path / "report.html").exists() and (tmp_path / "fig2.pdf").exists()
     assert main(["report", str(tmp_path / "nothing.csv"), "--out", str(tmp_path / "other")]) == 4
     assert "nothing.csv" in capsys.readouterr().err
+
+
+def test_the_report_says_each_step_before_it_starts_and_each_figure_as_it_is_drawn(tmp_path, capsys):
+    tables = [str(t) for t in _as_converged(tmp_path / "data")]
+    assert main(["report", *tables, "--out", str(tmp_path / "out"), "--workers", "1"]) == 0
+    said = [line for line in capsys.readouterr().err.splitlines() if line.startswith("pdsim: report: ")]
+    steps = ["loading the analysis", "reading 3 campaign(s)", "drawing the paper's 6 figures", "fig2 drawn",
+             "fig3 drawn", "frequency_response drawn", "testing the paper's claims", "seed-scatter check",
+             "writing report.html"]
+    at = [next(i for i, line in enumerate(said) if words in line) for words in steps]
+    assert at == sorted(at), said
+    assert main(["-q", "report", *tables, "--out", str(tmp_path / "out"), "--overwrite"]) == 0
+    assert "pdsim: report:" not in capsys.readouterr().err
+
+
+def test_figures_drawn_by_worker_processes_are_those_drawn_here(tmp_path):
+    tables = _as_converged(tmp_path / "data")
+    here, there = study.load(tables), study.load(tables)
+    one = report.write(here, tmp_path / "one", workers=1)
+    said = []
+    two = report.write(there, tmp_path / "two", said.append, workers=2)
+    assert [p.name for p in one[1]] == [p.name for p in two[1]] and one[2] == two[2] and one[3] == two[3]
+    for path in one[1]:
+        if path.suffix == ".png":
+            assert path.read_bytes() == (tmp_path / "two" / path.name).read_bytes(), path.name
+    md = [(tmp_path / d / "claims.md").read_text().split("\n", 1)[1] for d in ("one", "two")]
+    assert md[0] == md[1]
+    # the extracts the workers read (Figs. 3 and 5) are the study's: a bundle written from it holds them
+    assert here.store.requested == there.store.requested and {k for k, _ in here.store.requested} >= {"landing"}
+    assert sum(" drawn (PNG and PDF; " in line for line in said) == len(one[1]) // 2
+
+
+def test_a_figure_a_worker_cannot_draw_fails_as_it_does_without_workers(tmp_path, monkeypatch):
+    def broken(study, out_dir):
+        raise ReadError(out_dir / "fig3.png", "a damaged extract")
+
+    def empty(study, out_dir):
+        raise ValueError("sensitivity: nothing to draw")
+
+    monkeypatch.setitem(gallery.FIGURES, "sensitivity", empty)
+    loaded = study.load(_as_converged(tmp_path / "data"))
+    skipped = report.write(loaded, tmp_path / "one", workers=2)[2]
+    assert skipped == [f"sensitivity: {s}" for s in ["sensitivity: nothing to draw"]] == \
+        report.write(loaded, tmp_path / "two", workers=1)[2]
+    monkeypatch.setitem(gallery.FIGURES, "fig3", broken)
+    for workers in (2, 1):
+        with pytest.raises(ReadError, match="a damaged extract"):
+            report.write(loaded, tmp_path / f"w{workers}", workers=workers)
 
 
 def test_a_report_or_figure_is_never_replaced_unless_asked(tmp_path, capsys):

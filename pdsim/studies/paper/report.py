@@ -14,7 +14,8 @@ import pandas as pd
 
 from pdsim.version import __version__
 from pdsim.rundir.layout import atomic_write_text
-from pdsim.studies.paper import columns, gallery, honesty, negative_mass, readings, seed_caps
+from pdsim.studies.paper import columns, figure_workers, gallery, honesty, negative_mass, readings, seed_caps
+from pdsim.studies.paper.labels import LABELS
 from pdsim.studies.paper.study import Study
 from pdsim.studies.paper.verdicts import LEGEND, Verdict, pm, sensitivity_table, verdicts
 
@@ -44,17 +45,32 @@ def _embed(path: Path) -> str:
 
 
 def _points_table(points: pd.DataFrame) -> str:
+    """The state points, a table per confinement and frequency, each folded under a line that says what it
+    holds (560 rows were 12,000 pixels of the page)."""
     def fmt(value, err, digits=3):
         return pm(value, err, digits)
 
     rows = pd.DataFrame({
-        "confinement": points["confinement"], "f (Hz)": points["frequency_hz"], "engine": points["engine"],
+        "engine": points["engine"],
         "variant": points["variant"].replace("", "—"), "A_γ/g target": points["target_accel_g"],
         "A_γ/g measured": [fmt(a, e) for a, e in zip(points["measured_accel_g"], points["measured_accel_g_err"])],
         "m/m_p": [fmt(a, e) for a, e in zip(points["m_over_mp"], points["m_over_mp_err"])],
         "η/(m_p/M)": [fmt(a, e) for a, e in zip(points["eta_over_mass_ratio"], points["eta_over_mass_ratio_err"])],
         "seeds": points["seeds"], "periods": points["n_periods"].round(0).astype(int)})
-    return rows.to_html(index=False, border=0, classes="points")
+    out = []
+    for (conf, freq), group in rows.groupby([points["confinement"], points["frequency_hz"]], sort=False):
+        engines = ", ".join(sorted({"LIGGGHTS" if e == "liggghts" else e for e in group["engine"]}))
+        variants = group["variant"].nunique()
+        what = (f"{LABELS.get(conf, conf)}, {freq:g} Hz: {len(group)} points ({engines}"
+                + (f"; {variants} variants of the model" if variants > 1 else "") + ")")
+        out.append(f"<details><summary>{html.escape(what)}</summary>{_table(group, classes='points')}</details>")
+    return "\n".join(out)
+
+
+def _table(frame: pd.DataFrame, **options) -> str:
+    """A table as HTML, its text escaped and then marked up as :func:`markup` does (subscripts, and
+    ``^(...)`` as superscripts: "p < 10^(−6)" in a cell)."""
+    return _marks(frame.to_html(index=False, border=0, **options))
 
 
 STYLE = """body{font-family:sans-serif;max-width:60em;margin:2em auto;line-height:1.4;color:#222}
@@ -64,35 +80,48 @@ details{margin:.3em 0}dl.legend dt{font-weight:bold;float:left;clear:left;width:
 table.claims td{vertical-align:top}"""
 
 
-def write(study: Study, out_dir: Path) -> tuple[Path, list[Path], list[str], list[Verdict]]:
+def write(study: Study, out_dir: Path, say=None, workers: int = 1) -> tuple[Path, list[Path], list[str], list[Verdict]]:
     """Draw every figure the runs allow, write report.html; returns (page, figure files, figures skipped,
-    the verdicts)."""
+    the verdicts). ``say`` is told each step before it starts, and each figure as it is drawn;
+    ``workers`` > 1 draws the figures in that many processes while the claims are tested here
+    (:mod:`.figure_workers`)."""
+    say = figure_workers.serialised(say)
     out_dir.mkdir(parents=True, exist_ok=True)
-    drawn, skipped = {}, []
-    own = columns.section(study)
-    for name in gallery.FIGURES:
-        if name in gallery.OWN_SECTION_FIGURES:
-            # drawn from the section's cells, not computed again
-            if own is not None and name == "negative_mass":
-                drawn[name] = negative_mass.heatmap(own.cells, out_dir)
-            if own is not None and name == "negative_mass_columns" and own.columns is not None:
-                drawn[name] = columns.figure(own.columns, out_dir)
-            continue
-        try:
+    paper_figures = [name for name in gallery.FIGURES if name not in gallery.OWN_SECTION_FIGURES]
+    with figure_workers.Drawing(study, workers, say) as pending:
+        say(f"drawing the paper's {len(paper_figures)} figures as PNG and PDF"
+            + (f", {workers} at a time, while the claims are tested" if workers > 1 else ""))
+        for name in paper_figures:
             # the paper's studies share a few accelerations across 8 and 160 Hz: a frequency
             # response needs a sweep
             options = {"min_frequencies": 3} if name == "frequency_response" else {}
-            drawn[name] = gallery.draw(name, study, out_dir, **options)
-        except ValueError as err:
-            skipped.append(f"{name}: {err}")
-    each_way = readings.section(study)
-    if each_way is not None:
-        drawn["fig4_readings"] = readings.figure(each_way, out_dir)
-    paper = study.paper_part()
-    found = verdicts(paper)
-    prov = _provenance(study)
-    trust = honesty.by_confinement(honesty.table(study))
-    caps = seed_caps.lines(study)
+            pending.draw_study(gallery.draw, name, out_dir, options, skip=(ValueError,))
+        say("the negative-mass factorial's section: its cells, fits and the map over column length")
+        own = columns.section(study)
+        # drawn from the section's cells, not computed again
+        if own is not None and "negative_mass" in gallery.FIGURES:
+            pending.draw("negative_mass", negative_mass.heatmap, (own.cells, out_dir))
+        if own is not None and "negative_mass_columns" in gallery.FIGURES and own.columns is not None:
+            pending.draw("negative_mass_columns", columns.figure, (own.columns, out_dir))
+        say("Fig. 4 read each way (the runs' readings)")
+        each_way = readings.section(study)
+        if each_way is not None:
+            pending.draw("fig4_readings", readings.figure, (each_way, out_dir))
+        paper = study.paper_part()
+        say(f"testing the paper's claims on {len(paper.runs)} runs")
+        found = verdicts(paper)
+        prov = _provenance(study)
+        say("the seed-scatter check of every point, and where the seeds' cap bound")
+        trust = honesty.by_confinement(honesty.table(study))
+        caps = seed_caps.lines(study)
+        say("the sensitivity table and the state points")
+        table = sensitivity_table(paper)
+        points = _points_table(paper.points())
+        if workers > 1:
+            say("waiting for the figures")
+        drawn, not_drawn = pending.results()
+    skipped = [f"{name}: {reason}" for name, reason in not_drawn.items()]
+    say("writing report.html and claims.md")
     parts = [f"<!doctype html><html lang='en'><meta charset='utf-8'><title>pdsim: the paper reproduced</title>"
              f"<style>{STYLE}</style>",
              "<h1>Ferreyra et al., <i>Effect of lateral confinement on the apparent mass of particle dampers</i>: "
@@ -111,10 +140,9 @@ def write(study: Study, out_dir: Path) -> tuple[Path, list[Path], list[str], lis
         parts.append(f"<tr><td>{markup(v.claim)}</td><td>{html.escape(v.source)}</td>"
                      f"<td class={_css(v.verdict)}>{html.escape(v.verdict)}</td><td>{markup(v.summary)}{details}</td></tr>")
     parts.append("</table>")
-    table = sensitivity_table(paper)
     if not table.empty:
         parts.append("<h2>What moves the zero of m (strict 1D, 160 Hz)</h2>")
-        parts.append(table.drop(columns=["at", "err", "lo", "hi"]).to_html(index=False, border=0))
+        parts.append(_table(table.drop(columns=["at", "err", "lo", "hi"])))
     if each_way is not None:
         parts.append(_readings_html(each_way, drawn["fig4_readings"]))
     captions = {"fig2": "Fig. 2, 160 Hz", "fig3": "Fig. 3, strict 1D at 160 Hz", "fig4": "Fig. 4, 8 Hz",
@@ -134,8 +162,9 @@ def write(study: Study, out_dir: Path) -> tuple[Path, list[Path], list[str], lis
         parts.append("<h2>Can a single run's error be trusted?</h2><p>The seed-scatter check on every point with "
                      "two or more pooled seeds, of every campaign: how far the seeds scatter in units of their own "
                      "errors (1 when those errors are right), summed per confinement and frequency, with the "
-                     "p-value of the sum.</p>" + trust.to_html(index=False, border=0))
-    parts.append("<h2>State points</h2>" + _points_table(paper.points()))
+                     "p-value of the sum.</p>" + _table(trust))
+    parts.append("<h2>State points</h2><p>Seed means per state point, a table per confinement and frequency "
+                 "(open one to see its points).</p>" + points)
     parts.append("<h2>Provenance</h2><table>" + "".join(
         f"<tr><th>{html.escape(k)}</th><td>{html.escape(', '.join(v) if isinstance(v, list) else str(v))}</td></tr>"
         for k, v in prov.items()) + "</table>")
@@ -152,10 +181,15 @@ def _css(verdict: str) -> str:
 
 
 def markup(text: str) -> str:
-    """Plain claim text (:mod:`.verdicts`) as HTML: escaped first, then ``_γ``/``_p`` as subscripts and
-    ``^(...)`` as superscripts."""
-    text = html.escape(text, quote=False)
-    text = re.sub(r"_(γ|p)(?![A-Za-z])", r"<sub>\1</sub>", text)
+    """Plain claim text (:mod:`.verdicts`) as HTML: escaped first, then marked up (:func:`_marks`)."""
+    return _marks(html.escape(text, quote=False))
+
+
+def _marks(text: str) -> str:
+    """``_γ``/``_p``/``_1`` (the fundamental: P_1, γ_1) as subscripts and ``^(...)`` as superscripts, in text
+    already escaped."""
+    text = re.sub(r"_(γ|p)(?![A-Za-z])|(?<=[Pγ])_(1)(?![A-Za-z0-9])",
+                  lambda m: f"<sub>{m.group(1) or m.group(2)}</sub>", text)
     return re.sub(r"\^\(([^)]*)\)", r"<sup>\1</sup>", text)
 
 
@@ -209,9 +243,9 @@ def _own_section_html(own, paths, column_paths=None) -> str:
         out.append(_embed(paths[0]))
     if not own.effects.empty:
         out.append("<h3>Main effects on m/m<sub>p</sub> (from the paper's choice, averaged over the others)</h3>"
-                   + own.effects.to_html(index=False, border=0))
+                   + _table(own.effects))
     if not own.interactions.empty:
-        out.append("<h3>Strongest two-factor interactions</h3>" + own.interactions.to_html(index=False, border=0))
+        out.append("<h3>Strongest two-factor interactions</h3>" + _table(own.interactions))
     if column_paths:
         out.append("<h3>Over column length (strict 1D and the tube, damping ×1, coupled, 160 Hz)</h3>"
                    + _embed(column_paths[0]))
