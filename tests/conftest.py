@@ -8,6 +8,7 @@ import pytest
 from hypothesis import settings
 
 from pdsim.model.config import RunConfig
+from tests.paths import ROOT
 
 # the fuzz tests draw the same examples on every machine, keep no example database in the clone, and
 # are never failed for a slow example (the machines are shared)
@@ -40,11 +41,10 @@ def small_config(**changes) -> RunConfig:
 def regenerated_report(tmp_path_factory):
     """The report regenerated from the shipped results bundle, once per session: (its directory, seconds)."""
     import time
-    from pathlib import Path
 
     from pdsim.cli.main import main
 
-    bundle = Path(__file__).resolve().parent.parent / "docs" / "results" / "bundle"
+    bundle = ROOT / "docs" / "results" / "bundle"
     out = tmp_path_factory.mktemp("report")
     start = time.monotonic()
     assert main(["report", "--from", str(bundle), "--out", str(out), "--overwrite"]) == 0

@@ -4,9 +4,8 @@ two layers import each other (docs/architecture.md; the picture is docs/studies/
 from __future__ import annotations
 
 import importlib.util
-from pathlib import Path
 
-ROOT = Path(__file__).resolve().parent.parent
+from tests.paths import ROOT
 
 
 def _architecture():

@@ -14,11 +14,12 @@ import pandas as pd
 from pdsim.cli.main import main
 from pdsim.studies.paper import bundle, readings, study, verdicts
 from tests.campaign_util import native_campaign
+from tests import paths
+from tests.paths import ROOT
 
-ROOT = Path(__file__).resolve().parent.parent
 SHIPPED = ROOT / "docs" / "results" / "bundle"
 REPORT = ROOT / "docs" / "results" / "report"
-DATA = Path(__file__).parent / "data" / "paper"
+DATA = paths.DATA / "paper"
 
 
 def _without_date(text: str) -> str:

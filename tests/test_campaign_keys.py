@@ -19,14 +19,15 @@ from pdsim.campaign.keys import normalise, run_key, state_point
 from pdsim.campaign.record import DAMAGED, PENDING, RunRecord, inspect, read_state, write_state
 from pdsim.campaign.runner import plan
 from pdsim.model.config import RunConfig
+from tests.paths import ROOT
 
 PINNED_STATE = {"config": {"frequency_hz": 160, "dt": "paper", "box_m": None, "limit_force": False,
                            "n": [1, 2.5]}, "engine": "liggghts"}
 PINNED_KEY = "e64f41a73bbe72d4"
 """Changing this means every existing run directory gets a new name, i.e. every campaign is redone."""
 
-PACKAGE = Path(__file__).resolve().parent.parent / "pdsim"
-TEMPLATES = Path(__file__).resolve().parent.parent / "templates"
+PACKAGE = ROOT / "pdsim"
+TEMPLATES = ROOT / "templates"
 
 
 class FakeEngine:

@@ -10,8 +10,9 @@ from pdsim.campaign import spec
 from pdsim.campaign.errors import CampaignError
 from pdsim.model.confinements import CONFINEMENTS
 from pdsim.model import timestep
+from tests.paths import ROOT
 
-CAMPAIGNS = Path(__file__).resolve().parent.parent / "campaigns"
+CAMPAIGNS = ROOT / "campaigns"
 
 GOOD = """
 [base]

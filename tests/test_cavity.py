@@ -19,8 +19,8 @@ from pdsim.engines.native import kernels, mesh, params
 from pdsim.errors import ConfigError
 from pdsim.model import cavity, contact
 from tests.conftest import small_config
+from tests.paths import ROOT
 
-ROOT = Path(__file__).resolve().parent.parent
 HEX = ROOT / "campaigns" / "cavities" / "hexagonal_prism_mm.stl"
 D = 0.006
 

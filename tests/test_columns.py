@@ -11,8 +11,7 @@ import pytest
 
 from campaign_util import cli
 from pdsim.studies.paper import columns
-
-ROOT = Path(__file__).resolve().parent.parent
+from tests.paths import ROOT
 
 
 def _cells(values: dict) -> pd.DataFrame:

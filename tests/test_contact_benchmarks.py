@@ -6,7 +6,6 @@ from __future__ import annotations
 import csv
 import subprocess
 import sys
-from pathlib import Path
 
 import jinja2
 import pytest
@@ -16,8 +15,7 @@ from pdsim.model import contact
 from pdsim.studies import contact_benchmarks as cb
 from pdsim.studies import contact_theory as theory
 from tests.conftest import needs_liggghts
-
-ROOT = Path(__file__).resolve().parent.parent
+from tests.paths import ROOT
 
 
 @pytest.fixture

@@ -6,7 +6,6 @@ Regenerate the golden files after an intended template change with
 
 import os
 import re
-from pathlib import Path
 
 import numpy as np
 import pytest
@@ -16,8 +15,8 @@ from pdsim.model import geometry
 from pdsim import model
 from pdsim.model.config import RunConfig
 from pdsim.model import contact
+from tests.paths import GOLDEN
 
-GOLDEN = Path(__file__).parent / "golden"
 CASES = {
     "q1d_coupled": RunConfig("q1d", 160.0, accel_g=3.0, periods=4, transient=1, blocks=2, settle_s=0.1, particles=3),
     "3d_kinematic": RunConfig("3d", 8.0, accel_g=4.6, periods=4, transient=1, blocks=2, settle_s=0.1, particles=5, drive="kinematic"),

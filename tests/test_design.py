@@ -12,6 +12,7 @@ import pytest
 from pdsim.cli.main import main
 from pdsim.design import response, surrogate
 from pdsim.errors import ConfigError
+from tests.paths import ROOT
 
 PRIMARY = {"mass_kg": 1.0, "stiffness_N_m": 39500.0, "damping_N_s_m": 2.0, "gravity_m_s2": 9.81}
 MP = 0.065
@@ -280,9 +281,8 @@ def test_a_band_that_does_not_hold_its_fixed_point_is_still_drawn(tmp_path):
 def test_a_surface_never_predicts_a_negative_loss_factor():
     """The shipped 3d surface's linear fit reached eta/(m_p/M) = -0.089 near 11 Hz at U = 0.2 mm;
     fitted through the softplus warp, neither the surface nor its draws nor the response go below zero."""
-    from pathlib import Path
-
-    shipped = Path(__file__).resolve().parents[1] / "docs" / "results" / "design" / "paper3d_surface.json"
+    
+    shipped = ROOT / "docs" / "results" / "design" / "paper3d_surface.json"
     surface = surrogate.load(shipped)
     assert surface.transforms == surrogate.TRANSFORMS
     a, f = np.meshgrid(np.linspace(0.2, 14.8, 60), np.linspace(10.6, 19.0, 40))

@@ -6,13 +6,12 @@ from __future__ import annotations
 import importlib.util
 import re
 import shlex
-from pathlib import Path
 
 import pytest
 
 from pdsim.cli.main import build_parser
+from tests.paths import ROOT
 
-ROOT = Path(__file__).resolve().parent.parent
 PAGES = [ROOT / "README.md", ROOT / "campaigns" / "README.md", *sorted((ROOT / "docs").glob("*.md"))]
 PLACEHOLDER = re.compile(r"\.\.\.|\[|\||<|>|\bN\b|\bFILE\b|\bDIR\b|\bRUNDIR\b|\bCAMPAIGN\b|\bNAME=VALUE\b|…")
 

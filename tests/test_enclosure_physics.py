@@ -11,7 +11,6 @@ Each run is seconds long.
 from __future__ import annotations
 
 import math
-from pathlib import Path
 
 import numpy as np
 import pytest
@@ -22,7 +21,8 @@ from pdsim.run import simulate
 from pdsim.rundir.layout import RunDir
 from pdsim.rundir.timeseries import TimeSeries
 from tests.conftest import HAVE_LIGGGHTS, dumped_atoms, small_config
-from tests.test_liggghts_physics import flight_fits
+from tests.engine_util import COLUMN, flight_fits, raw_columns
+from tests.paths import ROOT
 
 D = 0.006
 ENGINES = [pytest.param("liggghts", marks=[pytest.mark.liggghts, pytest.mark.skipif(
@@ -173,7 +173,7 @@ def test_a_bed_in_a_cylinder_rests_on_the_structure_inside_it(tmp_path, engine):
     assert len(x) >= 40 * 12 and rho.max() <= R - config.material.radius_m + 1e-6
 
 
-HEX = Path(__file__).resolve().parent.parent / "campaigns" / "cavities" / "hexagonal_prism_mm.stl"
+HEX = ROOT / "campaigns" / "cavities" / "hexagonal_prism_mm.stl"
 
 
 @pytest.mark.parametrize("engine", ENGINES)
@@ -237,12 +237,10 @@ def test_the_native_triangle_contact_follows_liggghts_step_for_step(tmp_path, en
     # 40 spheres thrown about a 384-sided polygon of strips (which LIGGGHTS meets, and the native engine
     # with native_mesh_walls) or the hexagonal pocket from its STL file: the same triangles, their faces,
     # shared edges and corners, in both engines, to a millionth of a radius until the bed's chaos parts them
-    from tests.test_native import COLUMN, _raw
-
     config = small_config(confinement="3d", particles=40, accel_g=3.4, periods=6, transient=0, blocks=2,
                           samples_per_period=100, settle_s=0.002, settle_check=False, enclosure=enclosure)
-    native = _raw(config.replace(engine="native"), tmp_path / "native")
-    reference = _raw(config, tmp_path / "liggghts")
+    native = raw_columns(config.replace(engine="native"), tmp_path / "native")
+    reference = raw_columns(config, tmp_path / "liggghts")
     early = slice(0, 500)  # five of the six periods
     for name, tol in (("z_m", 1e-10), ("z_low_m", 1e-9), ("z_high_m", 1e-9)):
         k = COLUMN[name]

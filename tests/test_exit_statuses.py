@@ -6,9 +6,8 @@ from __future__ import annotations
 import ast
 import re
 import signal
-from pathlib import Path
 
-ROOT = Path(__file__).resolve().parent.parent
+from tests.paths import ROOT
 
 
 def documented() -> set[int]:

@@ -16,10 +16,10 @@ from hypothesis import strategies as st
 
 from pdsim.design import optimize
 from pdsim.errors import ConfigError
-from test_fuzz_files import mutated, truncated
 from test_hardening_design import study  # noqa: F401 (the fixture: a one-design study to damage)
+from tests.fuzz_util import mutated, truncated
+from tests.paths import ROOT
 
-ROOT = Path(__file__).resolve().parent.parent
 DESIGNS = sorted((ROOT / "campaigns" / "designs").glob("*.toml"))
 SETTINGS = settings(max_examples=40, deadline=None, derandomize=True,
                     suppress_health_check=[HealthCheck.function_scoped_fixture, HealthCheck.too_slow])
@@ -82,8 +82,6 @@ def test_a_truncated_or_byte_mutated_design_file_is_read_or_refused(tmp_path, da
     target = tmp_path / "design.toml"
     target.write_bytes(data.draw(truncated(raw) if data.draw(st.booleans()) else mutated(raw)))
     _read(target)
-
-
 
 
 @settings(max_examples=25, deadline=None, derandomize=True,

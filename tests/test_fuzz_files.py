@@ -21,8 +21,9 @@ from hypothesis import strategies as st
 from pdsim.errors import ConfigError
 from tests.campaign_util import cli
 from tests.conftest import small_config
+from tests.fuzz_util import mutated, truncated
+from tests.paths import ROOT
 
-ROOT = Path(__file__).resolve().parent.parent
 SURFACES = sorted((ROOT / "docs" / "results" / "design").glob("*_surface.json"))
 CAMPAIGNS = [ROOT / "campaigns" / f"{name}.toml" for name in
              ("demo", "fig2_160hz", "crossval_mixture_40hz", "crossval_lid_3d_20hz", "design_glass_surface")]
@@ -38,23 +39,6 @@ DROP = object()
 
 
 # -- damage ----------------------------------------------------------------------
-
-
-def truncated(data: bytes):
-    return st.integers(0, max(len(data) - 1, 0)).map(lambda k: data[:k])
-
-
-def mutated(data: bytes):
-    """``data`` with one to eight bytes replaced."""
-    changes = st.lists(st.tuples(st.integers(0, len(data) - 1), st.integers(0, 255)), min_size=1, max_size=8)
-
-    def apply(pairs):
-        out = bytearray(data)
-        for at, byte in pairs:
-            out[at] = byte
-        return bytes(out)
-
-    return changes.map(apply)
 
 
 def damaged_json(data, raw: bytes) -> bytes:

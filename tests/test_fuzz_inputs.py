@@ -19,8 +19,8 @@ from hypothesis import HealthCheck, given, settings, strategies as st
 from pdsim.errors import ConfigError, MeshFileError, PositionsFileError
 from pdsim.model import cavity, packing
 from tests.conftest import small_config
+from tests.paths import ROOT
 
-ROOT = Path(__file__).resolve().parent.parent
 HEX = ROOT / "campaigns" / "cavities" / "hexagonal_prism_mm.stl"
 HEX_TEXT = HEX.read_bytes()
 HEX_BINARY = trimesh.load_mesh(HEX).export(file_type="stl")

@@ -16,6 +16,7 @@ import pytest
 from campaign_util import cli
 from test_optimize import BASE
 from pdsim.cli.main import main
+from tests.paths import ROOT
 
 DESIGN = """description = "tiny"
 output = "tiny.opt"
@@ -278,7 +279,7 @@ def test_the_fit_command_refuses_an_existing_surface_before_fitting(tmp_path, ca
 
 
 def test_a_users_report_html_is_not_replaced_and_a_second_report_into_the_same_folder_waits_its_turn(tmp_path):
-    root = Path(__file__).resolve().parent.parent
+    root = ROOT
     (tmp_path / "report.html").write_text("mine\n")
     started = time.monotonic()
     mine = cli("report", "--from", str(root / "docs" / "results" / "bundle"), "--out", str(tmp_path), timeout=60)

@@ -20,8 +20,8 @@ import pytest
 
 from campaign_util import cli
 from pdsim.errors import ConfigError
+from tests.paths import ROOT
 
-ROOT = Path(__file__).resolve().parent.parent
 HEX = ROOT / "campaigns" / "cavities" / "hexagonal_prism_mm.stl"
 LIMIT_BYTES = 2 * 2**30
 RUN = ["run", "--confinement", "3d", "--frequency", "40", "--accel", "3", "--engine", "native", "--periods", "2",

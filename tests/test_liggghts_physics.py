@@ -11,6 +11,7 @@ from pdsim.run import simulate
 from pdsim.rundir.timeseries import TimeSeries
 from pdsim.rundir.layout import RunDir
 from tests.conftest import needs_liggghts, small_config
+from tests.engine_util import flight_fits
 
 pytestmark = [needs_liggghts, pytest.mark.liggghts]
 
@@ -25,29 +26,6 @@ def test_empty_box_adds_no_mass_and_no_loss(tmp_path, frequency, accel):
     # the rigid linear response with M alone predicts the acceleration
     assert result.measured_accel_g == pytest.approx(accel, rel=1e-4)
     assert result.mean_z_m == pytest.approx(primary.static_position_m(config.primary, 0.0), rel=1e-6)
-
-
-def flight_fits(t, z, fp, g):
-    """Free-flight parabolas z = a + b t - g t^2/2 between contacts; returns [(a, b, t_first, t_last)].
-
-    A sample is in free flight when the windows on both sides of it saw no
-    floor force: a contact is shorter than a sample interval, but never
-    missing from the window means.
-    """
-    quiet = fp == 0.0
-    free = quiet & np.concatenate([quiet[1:], [True]])
-    segments, start = [], None
-    for i, f in enumerate(free):
-        if f and start is None:
-            start = i
-        if (not f or i == len(free) - 1) and start is not None:
-            stop = i if not f else i + 1
-            if stop - start >= 8:
-                tt, zz = t[start:stop], z[start:stop] + 0.5 * g * t[start:stop] ** 2
-                b, a = np.polyfit(tt, zz, 1)
-                segments.append((a, b, tt[0], tt[-1]))
-            start = None
-    return segments
 
 
 def crossing_speed(a, b, g, height, t_near):

@@ -18,11 +18,10 @@ from pdsim.model.material import Material
 from pdsim.errors import ConfigError
 from pdsim.rundir.layout import RunDir
 from pdsim.run import simulate
-from pdsim.rundir.timeseries import COLUMNS, TimeSeries
+from pdsim.rundir.timeseries import TimeSeries
 from pdsim.model import timestep
 from tests.conftest import needs_liggghts, small_config
-
-COLUMN = {name: k for k, name in enumerate(COLUMNS)}
+from tests.engine_util import COLUMN, raw_columns
 
 BOX_TOL_M = 1e-10
 """Box position: the mass integration is the same to rounding."""
@@ -30,15 +29,6 @@ SPHERE_TOL_M = 1e-9
 """Lowest and highest sphere centre (R = 3 mm): a millionth of a radius after several impacts."""
 FORCE_TOL_N = 1e-4
 """Window means of F_p (peaks of 1-15 N at these sizes)."""
-
-
-def _raw(config: RunConfig, path) -> np.ndarray:
-    """The run's samples (rows) of every column of the common time series, whichever engine ran."""
-    result = simulate(config, path)
-    assert result.valid
-    series = TimeSeries.load(RunDir(path).timeseries)
-    assert len(series) == timestep.time_grid(config).drive_steps // timestep.time_grid(config).steps_per_sample
-    return np.column_stack([series.column(name) for name in COLUMNS])
 
 
 def _impacts(raw: np.ndarray) -> np.ndarray:
@@ -61,8 +51,8 @@ def test_trajectories_follow_liggghts_step_for_step(tmp_path, confinement, parti
         confinement=confinement, particles=particles, drive=drive, accel_g=3.4, periods=6, transient=0,
         blocks=2, samples_per_period=100, settle_s=0.002, settle_check=False, limit_force=limit_force,
     )
-    native = _raw(config.replace(engine="native"), tmp_path / "native")
-    reference = _raw(config, tmp_path / "liggghts")
+    native = raw_columns(config.replace(engine="native"), tmp_path / "native")
+    reference = raw_columns(config, tmp_path / "liggghts")
     impacts = _impacts(reference)
     assert len(impacts) >= 3, "the comparison must span several impacts"
     np.testing.assert_array_equal(_impacts(native), impacts)

@@ -9,6 +9,7 @@ import pandas as pd
 import pytest
 
 from pdsim.cli.main import main
+from tests.paths import ROOT
 
 BASE = """
 [base]
@@ -117,7 +118,7 @@ def test_a_killed_optimiser_resumes_and_finishes_its_budget_reusing_the_finished
 def test_the_design_guides_design_file_reads():
     from pdsim.design import optimize
 
-    root = Path(__file__).resolve().parent.parent
+    root = ROOT
     plan = optimize.read(root / "campaigns" / "designs" / "glass_fill_radius.toml")
     assert plan.trials == 8 and set(plan.space) == {"particles", "material.radius_m"}
     assert plan.output == root / "runs" / "optimize" / "glass_fill_radius"
@@ -212,7 +213,7 @@ def test_an_objectives_keys_are_checked_for_its_kind(tmp_path, capsys):
 def test_the_design_guides_response_design_file_reads():
     from pdsim.design import optimize
 
-    root = Path(__file__).resolve().parent.parent
+    root = ROOT
     plan = optimize.read(root / "campaigns" / "designs" / "glass_fill_peak.toml")
     assert plan.objective == "peak_reduction_per_mass_ratio" and plan.envelope.band_hz == (28.0, 36.0)
     assert plan.runs_per_design == 24

@@ -4,7 +4,6 @@ from __future__ import annotations
 
 import argparse
 import json
-from pathlib import Path
 
 import pytest
 
@@ -13,6 +12,7 @@ from pdsim.model import schema
 from pdsim.model.config import RunConfig
 from pdsim.errors import ConfigError
 from pdsim.cli.options import add_config_arguments, config_from_args, literal
+from tests.paths import DATA
 
 REQUIRED = ["--confinement", "q1d", "--frequency", "160", "--accel", "3"]
 
@@ -45,7 +45,6 @@ VALUES = {
 OTHERS = {"box_m": ("enclosure.shape", "cylinder"), "enclosure.lid_gap_m": ("enclosure.lid_height_m", 0.05)}
 OTHER_VALUES = {**{k: v for k, v in VALUES.items() if k not in OTHERS}, **dict(OTHERS.values()),
                 "enclosure.radius_m": 0.02, "enclosure.cylinder_facets": 200}
-DATA = Path(__file__).resolve().parent / "data"
 HEX = DATA.parent.parent / "campaigns" / "cavities" / "hexagonal_prism_mm.stl"
 # a mesh cavity filled by deposition with a size law; and the box's triangles, sizes, a mixture, positions
 MESH_VALUES = {**{k: v for k, v in VALUES.items() if k not in ("box_m", "enclosure.lid_gap_m")},

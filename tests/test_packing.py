@@ -3,7 +3,6 @@ and their checks, and that both engines start from the same spheres."""
 
 from __future__ import annotations
 
-from pathlib import Path
 
 import numpy as np
 import pytest
@@ -15,8 +14,9 @@ from pdsim.errors import ConfigError
 from pdsim.model import cavity
 from pdsim.run import simulate
 from tests.conftest import HAVE_LIGGGHTS, small_config
+from tests.paths import ROOT
 
-HEX = Path(__file__).resolve().parent.parent / "campaigns" / "cavities" / "hexagonal_prism_mm.stl"
+HEX = ROOT / "campaigns" / "cavities" / "hexagonal_prism_mm.stl"
 UNIFORM = {"law": "uniform", "min_radius_m": 0.002, "max_radius_m": 0.003, "classes": 3}
 ENCLOSURES = {
     "box": {},

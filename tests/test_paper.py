@@ -12,8 +12,10 @@ import pytest
 from pdsim.cli.main import main
 from pdsim.errors import ReadError
 from pdsim.studies.paper import claims, figures, report, study, verdicts
+from tests import paths
+from tests.paths import ROOT
 
-DATA = Path(__file__).parent / "data" / "paper"
+DATA = paths.DATA / "paper"
 TABLES = [DATA / "tiny_160.csv", DATA / "tiny_8.csv"]
 ALL = [*TABLES, DATA / "tiny_fr.csv"]
 """A frequency response of three points besides the strict 1D and the 8 Hz runs."""
@@ -199,7 +201,7 @@ def test_no_claim_shows_a_significance_beyond_what_its_errors_resolve():
     assert verdicts.sigmas(3206.9) == "> 5σ" and verdicts.sigmas(-188.8) == "< −5σ" and verdicts.sigmas(2.04) == "+2.0σ"
     assert verdicts.p_text(0.0) == "p < 10^(−6)" and verdicts.p_text(0.0123) == "p = 0.012"
     assert verdicts.effect(0.082, 0.01) == "+0.082 (95 % CI +0.062 to +0.102)"
-    shipped = (Path(__file__).parents[1] / "docs" / "results" / "report" / "claims.md").read_text()
+    shipped = (ROOT / "docs" / "results" / "report" / "claims.md").read_text()
     import re
 
     assert not [z for z in re.findall(r"([0-9.]+)σ", shipped) if float(z) > verdicts.MAX_SIGMA]
@@ -251,7 +253,7 @@ def test_a_run_in_two_campaigns_counts_once(tmp_path):
 def test_the_frequency_response_example_validates_and_a_two_point_version_runs(tmp_path):
     from pdsim.campaign import spec
 
-    campaign, points = spec.load(Path(__file__).parents[1] / "campaigns" / "frequency_response.toml")
+    campaign, points = spec.load(ROOT / "campaigns" / "frequency_response.toml")
     freqs = sorted({p.config.frequency_hz for p in points})
     assert len(points) == 32 and freqs[0] == pytest.approx(5.0) and freqs[-1] == pytest.approx(300.0)
     small = tmp_path / "fr.toml"

@@ -14,8 +14,9 @@ import pytest
 from pdsim.analysis.readings import Readings
 from pdsim.errors import ReadError
 from pdsim.studies.paper import extracts, readings, study
+from tests import paths
 
-DATA = Path(__file__).parent / "data" / "paper"
+DATA = paths.DATA / "paper"
 SAMPLE = Readings(m_spring_kg=0.01, m_spring_err_kg=0.001, m_walls_kg=0.0098, m_walls_err_kg=0.0012,
                   m_walls_magnitude_kg=0.02, m_walls_magnitude_err_kg=float("nan"), accel_measured_g=4.6,
                   accel_drive_g=4.61)

@@ -3,7 +3,6 @@
 import gzip
 import json
 import shutil
-from pathlib import Path
 
 import numpy as np
 import pytest
@@ -15,8 +14,9 @@ from pdsim.errors import ReadError
 from pdsim.rundir.layout import RunDir
 from pdsim.rundir.timeseries import TimeSeries
 from pdsim.model import timestep
+from tests.paths import FIXTURES
 
-FIXTURE = Path(__file__).parent / "fixtures" / "q1d_160hz_short"
+FIXTURE = FIXTURES / "q1d_160hz_short"
 
 
 @pytest.fixture()

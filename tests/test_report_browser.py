@@ -14,8 +14,6 @@ import pytest
 
 from pdsim.studies.paper.browser import BrowserMissing, PageCheck, check_page
 
-ROOT = Path(__file__).resolve().parent.parent
-
 
 @pytest.fixture
 def report_page(regenerated_report) -> Path:

@@ -5,14 +5,13 @@ purpose (a new default, a changed contact law) rewrites that file and says so in
 from __future__ import annotations
 
 import json
-from pathlib import Path
 
 import pytest
 
 from pdsim.campaign import spec
 from pdsim.campaign.runner import plan
+from tests.paths import ROOT
 
-ROOT = Path(__file__).resolve().parent.parent
 PINNED = json.loads((ROOT / "tests" / "data" / "run_keys.json").read_text())
 
 

@@ -12,6 +12,7 @@ from pdsim.errors import ConfigError
 from pdsim.model import settling
 from pdsim.model.config import RunConfig
 from pdsim.run import simulate
+from tests.paths import ROOT
 
 POLY = {"law": "uniform", "min_radius_m": 0.002, "max_radius_m": 0.003}
 
@@ -85,9 +86,7 @@ def test_both_engines_measure_the_same_bed(tmp_path):
 @pytest.mark.liggghts
 @pytest.mark.parametrize("engine", ["native", "liggghts"])
 def test_the_stl_pocket_and_a_mixture_are_checked(tmp_path, engine):
-    from pathlib import Path
-
-    root = Path(__file__).resolve().parent.parent
+    root = ROOT
     pocket = RunConfig(confinement="3d", particles=20, frequency_hz=40.0, accel_g=4.0, periods=3, transient=1,
                        samples_per_period=50, engine=engine,
                        enclosure={"shape": "mesh", "mesh_file": str(root / "campaigns/cavities/hexagonal_prism_mm.stl"),
