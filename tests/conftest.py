@@ -1,13 +1,23 @@
-"""Shared test helpers: small configurations and the real-binary marker."""
+"""Shared test helpers (small configurations, the real-binary skip) and the tiers' guard.
+
+The tiers: a test marked ``engine`` (or ``liggghts``) launches an engine and is also ``slow``; a test marked
+``slow`` takes more than about a second for another reason. ``./run test-fast`` runs ``-m "not slow"``,
+``./run test`` everything. A test not marked ``engine`` that launches one fails (tests/engine_guard.py).
+"""
 
 from __future__ import annotations
 
+import os
+import re
 import shutil
+import tempfile
+from pathlib import Path
 
 import pytest
 from hypothesis import settings
 
 from pdsim.model.config import RunConfig
+from tests import engine_guard
 from tests.paths import ROOT
 
 # the fuzz tests draw the same examples on every machine, keep no example database in the clone, and
@@ -62,3 +72,113 @@ def dumped_atoms(run_dir) -> list[list[str]]:
         if atoms:
             rows.append(line.split())
     return rows
+
+
+# --- the tiers' guard ----------------------------------------------------------------------------------
+
+MAY_LAUNCH = ("engine", "liggghts")
+"""The markers of a test that may launch an engine."""
+_guard_dir: Path | None = None
+_guard_count = 0
+_watch = pytest.StashKey[tuple]()
+
+
+def _forbid(name: str) -> tuple:
+    """Refuse launches in this process and its Python children, reporting to a new file ``name``; returns
+    what :func:`_allow` restores."""
+    global _guard_count
+    _guard_count += 1
+    safe = re.sub(r"[^\w.-]", "_", name)[:80]
+    report = _guard_dir / f"{_guard_count:05d}-{safe}.txt"
+    saved = {key: os.environ.get(key) for key in (engine_guard.REPORT_ENV, "PYTHONPATH")}
+    os.environ.update(engine_guard.child_environment(str(report)))
+    engine_guard.forbid(str(report))
+    return report, saved
+
+
+def _allow(watch: tuple) -> None:
+    engine_guard.forbid(None)
+    for key, value in watch[1].items():
+        if value is None:
+            os.environ.pop(key, None)
+        else:
+            os.environ[key] = value
+
+
+def _launches(report: Path) -> str:
+    """What ``report`` says was launched, one line each, naming the process; empty if nothing."""
+    return "".join(f"  {what} ({'in the test process' if pid == os.getpid() else f'in process {pid}, a child'})\n"
+                   for pid, what in engine_guard.launches(str(report)))
+
+
+def pytest_configure(config):
+    global _guard_dir
+    engine_guard.install()
+    _guard_dir = Path(tempfile.mkdtemp(prefix="pdsim-engine-guard-"))
+    config.stash[_watch] = _forbid("collection")  # nothing may launch while the tests are collected
+
+
+def pytest_unconfigure(config):
+    if _watch in config.stash:
+        _allow(config.stash[_watch])
+    if _guard_dir is not None:
+        shutil.rmtree(_guard_dir, ignore_errors=True)
+
+
+def pytest_collection_finish(session):
+    watch = session.config.stash[_watch]
+    _allow(watch)
+    if launched := _launches(watch[0]):
+        raise pytest.UsageError(f"collecting the tests launched an engine:\n{launched}")
+
+
+@pytest.hookimpl(tryfirst=True)
+def pytest_collection_modifyitems(items):
+    # before -m deselects: an engine test is a slow test
+    for item in items:
+        if any(item.get_closest_marker(m) for m in MAY_LAUNCH):
+            item.add_marker(pytest.mark.slow)
+
+
+def _launched(item) -> str | None:
+    """Why ``item`` fails for launching an engine, once; None if it launched none (or may)."""
+    watch = item.stash.get(_watch, None)
+    if watch is None or not (launched := _launches(watch[0])):
+        return None
+    watch[0].unlink()
+    return (f"{item.nodeid} is not marked engine but launched one:\n{launched}"
+            "mark it @pytest.mark.engine (it then runs in ./run test only)")
+
+
+def _phase(item):
+    """Run one phase of ``item`` (the wrapped hook); fail it if it launched an engine, also when it raised."""
+    try:
+        result = yield
+    except BaseException:
+        if why := _launched(item):
+            raise pytest.fail.Exception(why, pytrace=False) from None
+        raise
+    if why := _launched(item):
+        pytest.fail(why, pytrace=False)
+    return result
+
+
+@pytest.hookimpl(wrapper=True)
+def pytest_runtest_setup(item):
+    if not any(item.get_closest_marker(m) for m in MAY_LAUNCH):
+        item.stash[_watch] = _forbid(item.name)
+    return (yield from _phase(item))
+
+
+@pytest.hookimpl(wrapper=True)
+def pytest_runtest_call(item):
+    return (yield from _phase(item))
+
+
+@pytest.hookimpl(wrapper=True)
+def pytest_runtest_teardown(item, nextitem):
+    try:
+        return (yield from _phase(item))
+    finally:
+        if (watch := item.stash.get(_watch, None)) is not None:
+            _allow(watch)

@@ -23,6 +23,7 @@ def _config(**changes):
     return small_config(**{**dict(engine="native", periods=20, transient=5, accel_g=6.0), **changes})
 
 
+@pytest.mark.engine
 def test_a_loose_target_stops_at_the_first_check_with_enough_independent_periods(tmp_path):
     result = simulate(_config(target_error=1.0, max_periods=200), tmp_path / "r")
     assert result.stop_reason == stopping.TARGET_REACHED
@@ -33,6 +34,7 @@ def test_a_loose_target_stops_at_the_first_check_with_enough_independent_periods
     assert len(checks) == 1 or result.n_periods <= 60  # 20, then at least 10 more per check
 
 
+@pytest.mark.engine
 def test_an_unreachable_target_runs_to_the_cap_and_says_so(tmp_path):
     config = _config(target_error=1e-9, max_periods=60)
     result = simulate(config, tmp_path / "r")
@@ -42,6 +44,7 @@ def test_an_unreachable_target_runs_to_the_cap_and_says_so(tmp_path):
     assert result.steps == timestep.total_steps_for(config, 60) == timestep.time_grid(config).total_steps
 
 
+@pytest.mark.engine
 def test_a_run_stopped_early_equals_a_fixed_run_of_that_length(tmp_path):
     """The drive goes on in pieces, so an adaptive run is the fixed-length run it stopped at."""
     adaptive_run = simulate(_config(target_error=0.02, max_periods=400), tmp_path / "a")
@@ -76,6 +79,7 @@ def test_the_default_cap_is_the_papers_run_length():
     assert config.planned_periods == 2099 - 20  # floor(13.12 s x 160 Hz) drive periods in all
 
 
+@pytest.mark.engine
 def test_campaigns_take_target_error_and_max_periods(tmp_path):
     path = tmp_path / "a.toml"
     path.write_text("""

@@ -16,6 +16,7 @@ def dumped(tmp_path_factory):
     return path
 
 
+@pytest.mark.engine
 def test_gif_of_the_last_period(dumped, tmp_path):
     out = animate(dumped, tmp_path / "bed.gif", periods=1.0, fps=10)
     with Image.open(out) as gif:
@@ -23,12 +24,14 @@ def test_gif_of_the_last_period(dumped, tmp_path):
         assert gif.size[0] > 300 and gif.size[1] > 300
 
 
+@pytest.mark.engine
 def test_command_writes_the_animation(dumped, tmp_path, capsys):
     assert main(["animate", str(dumped), "--out", str(tmp_path / "a.gif"), "--periods", "0.5"]) == 0
     assert (tmp_path / "a.gif").stat().st_size > 1000
     assert "animate: 5 of 5 frames" in capsys.readouterr().err
 
 
+@pytest.mark.engine
 def test_run_without_particle_output_is_refused(tmp_path, capsys):
     simulate(small_config(engine="native", periods=2, transient=0, samples_per_period=20), tmp_path / "r")
     assert main(["animate", str(tmp_path / "r"), "--out", str(tmp_path / "a.gif")]) == 2
@@ -41,6 +44,7 @@ def test_bad_output_or_directory_exits_2(tmp_path, capsys, name, reason):
     assert reason in capsys.readouterr().err
 
 
+@pytest.mark.engine
 def test_mp4_without_ffmpeg_says_so(dumped, tmp_path, capsys):
     from matplotlib import animation
 

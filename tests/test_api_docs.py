@@ -6,6 +6,8 @@ from __future__ import annotations
 import os
 import re
 
+import pytest
+
 from tests.paths import ROOT
 
 PAGE = ROOT / "docs" / "api.md"
@@ -22,6 +24,7 @@ def test_the_page_has_examples_of_every_part_of_the_api():
         assert name in text, name
 
 
+@pytest.mark.engine
 def test_the_examples_of_docs_api_md_run(tmp_path, capsys):
     here = os.getcwd()
     os.chdir(tmp_path)

@@ -5,6 +5,8 @@ from __future__ import annotations
 
 import importlib.util
 
+import pytest
+
 from tests.paths import ROOT
 
 
@@ -15,6 +17,7 @@ def _architecture():
     return module
 
 
+@pytest.mark.slow
 def test_every_import_between_layers_points_down():
     architecture = _architecture()
     found = architecture.arrows()

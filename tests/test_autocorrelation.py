@@ -38,6 +38,7 @@ def test_inefficiency_is_pymbars_bit_for_bit(fast):
         assert autocorrelation.inefficiency(x, fast=fast) == timeseries.statistical_inefficiency(x, fast=fast)
 
 
+@pytest.mark.slow
 def test_steady_start_is_pymbars():
     """The same start; pymbar keeps g and n_eff in single precision, pdsim in double."""
     for x in _series():

@@ -10,6 +10,7 @@ from pathlib import Path
 
 import numpy as np
 import pandas as pd
+import pytest
 
 from pdsim.cli.main import main
 from pdsim.studies.paper import bundle, readings, study, verdicts
@@ -27,6 +28,7 @@ def _without_date(text: str) -> str:
     return first.split(" (written")[0] + "\n" + rest
 
 
+@pytest.mark.slow
 def test_the_shipped_bundle_regenerates_the_shipped_report(regenerated_report):
     tmp_path, took = regenerated_report
     assert _without_date((tmp_path / "claims.md").read_text()) == _without_date((REPORT / "claims.md").read_text())
@@ -49,6 +51,7 @@ def _tiny_tables(tmp_path: Path) -> list[Path]:
     return out
 
 
+@pytest.mark.slow
 def test_a_bundle_reads_back_the_verdicts_and_figures_of_its_campaigns(tmp_path, capsys):
     tables = _tiny_tables(tmp_path / "data")
     out = tmp_path / "bundle"
@@ -85,6 +88,7 @@ def test_a_bundle_reads_back_the_verdicts_and_figures_of_its_campaigns(tmp_path,
     assert "--overwrite" in capsys.readouterr().err
 
 
+@pytest.mark.engine
 def test_runs_whose_directories_are_gone_come_from_their_collected_table(tmp_path, capsys):
     path = tmp_path / "short.toml"
     path.write_text(native_campaign(accels=(2, 3)))
@@ -102,6 +106,7 @@ def test_runs_whose_directories_are_gone_come_from_their_collected_table(tmp_pat
     assert main(["report", str(path), "--out", str(tmp_path / "r")]) == 4
 
 
+@pytest.mark.slow
 def test_bad_bundles_and_sources_are_refused_naming_the_file(tmp_path, capsys):
     assert main(["report", "--out", str(tmp_path / "r")]) == 2
     assert "--from" in capsys.readouterr().err

@@ -155,6 +155,7 @@ def _change_the_kernel(package: Path) -> None:
     path.write_text(text.replace("fn = 0.0", "fn = 0.0 * 1.0", 1))
 
 
+@pytest.mark.slow
 def test_comments_keep_keys_and_physics_changes_rekey(tmp_path):
     """A comment or docstring in any model module or the template keeps every key; a changed default
     re-keys every run; a changed kernel re-keys the native runs only."""
@@ -167,6 +168,7 @@ def test_comments_keep_keys_and_physics_changes_rekey(tmp_path):
     assert all((kernel[k] != pristine[k]) == k.startswith("native") for k in pristine)
 
 
+@pytest.mark.engine
 def test_campaign_files_spelling_numbers_differently_give_the_same_keys(tmp_path):
     text = '[base]\nconfinement = "q1d"\nfrequency_hz = {f}\nperiods = 4\nblocks = 2\n[sweep]\naccel_g = [{a}]\n'
     (tmp_path / "a.toml").write_text(text.format(f="160", a="2, 3"))

@@ -40,6 +40,7 @@ def test_seeds_in_the_sweep_are_consecutive_replicas(tmp_path):
         spec.load(path)
 
 
+@pytest.mark.engine
 def test_collect_writes_per_seed_and_pooled_rows(tmp_path):
     path = tmp_path / "s.toml"
     path.write_text(TEXT)
@@ -71,6 +72,7 @@ def test_collect_writes_per_seed_and_pooled_rows(tmp_path):
     assert "not converged" in status.stdout  # 30-period runs: too few independent periods
 
 
+@pytest.mark.engine
 def test_reanalyse_brings_old_results_up_to_date(tmp_path):
     import json
 

@@ -128,6 +128,7 @@ def test_the_command_line_refuses_a_leaky_cavity_before_anything_runs(tmp_path, 
 TRIANGLE = np.array([[[0.0, 0.0, 0.0], [1.0, 0.0, 0.0], [0.0, 1.0, 0.0]]])
 
 
+@pytest.mark.engine
 def test_the_closest_point_on_a_triangle_is_the_nearest_of_a_dense_sampling_of_it():
     rng = np.random.default_rng(4)
     t = np.array([[[0.1, -0.2, 0.3], [1.2, 0.1, -0.1], [0.3, 0.9, 0.2]]])
@@ -165,6 +166,7 @@ def touch(triangles: np.ndarray, centre, config) -> np.ndarray:
     return np.array(force)
 
 
+@pytest.mark.engine
 @pytest.mark.parametrize("where", ["face", "ridge", "corner"])
 def test_a_mesh_pushes_a_resting_overlap_back_once_with_the_hertz_force(where):
     # a sphere pressed 1 um into the middle of a face, onto the ridge between two faces, or onto a

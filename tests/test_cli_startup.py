@@ -71,6 +71,7 @@ def test_the_names_the_command_line_keeps_are_those_of_the_code():
         (record.COMPLETE, record.DAMAGED, record.FAILED, record.PENDING, record.RUNNING)
 
 
+@pytest.mark.engine
 def test_json_goes_alone_to_stdout_and_the_summary_to_stderr(tmp_path):
     out = subprocess.run([sys.executable, "-m", "pdsim.cli", "run", "--confinement", "q1d", "--frequency", "160",
                           "--accel", "3", "--periods", "2", "--transient", "0", "--samples-per-period", "50",

@@ -40,6 +40,7 @@ def test_the_summary_quotes_the_confirmation_not_the_maps_biased_minimum():
     assert "as deep as the paper's" in deep
 
 
+@pytest.mark.slow
 def test_the_figure_is_drawn(tmp_path):
     cells = _cells({(c, n, a): (-0.001 * n / a, 0.002) for c in ("1d", "q1d") for n in (10, 50, 200)
                     for a in (6.0, 12.0)})
@@ -78,6 +79,7 @@ def tiny_map(tmp_path_factory) -> Path:
     return where
 
 
+@pytest.mark.slow
 def test_the_shipped_bundle_draws_the_column_map(tmp_path):
     drawn = cli("figure", "negative_mass_columns", "--from", str(ROOT / "docs" / "results" / "bundle"),
                 "--out", str(tmp_path / "f"), timeout=300)
@@ -85,6 +87,7 @@ def test_the_shipped_bundle_draws_the_column_map(tmp_path):
     assert (tmp_path / "f" / "negative_mass_columns.png").stat().st_size > 10_000
 
 
+@pytest.mark.engine
 def test_a_bundle_grown_by_a_campaign_holds_both_and_a_run_in_both_once(tiny_map, tmp_path):
     from pdsim.studies.paper import bundle, study
 

@@ -47,6 +47,7 @@ def _run(engine, case, tmp_path):
 ENGINES = ["native", pytest.param("liggghts", marks=[needs_liggghts, pytest.mark.liggghts])]
 
 
+@pytest.mark.engine
 @pytest.mark.parametrize("engine", ENGINES)
 @pytest.mark.parametrize("make, speed", [(_test1_case, 20.0), (_test2_case, 0.2)], ids=["test1", "test2"])
 def test_a_normal_elastic_impact_is_hertzian_within_the_stated_tolerances(engine, make, speed, tmp_path,
@@ -73,6 +74,7 @@ def test_both_engines_integrate_the_same_damped_impact(tmp_path, own_templates):
     assert (abs(a.force_N - b.force_N).max() / a.force_N.max()) < 1e-9
 
 
+@pytest.mark.slow
 def test_the_closed_forms():
     pair = contact.pair_coefficients(cb.GLASS, 1.0, wall=False)
     # Hertz: energy 1/2 m v^2 = 2/5 k delta^5/2, and Chung & Ooi's constant 2.94
@@ -91,6 +93,7 @@ def test_the_closed_forms():
         assert gap < theory.series_truncation(damped, v)
 
 
+@pytest.mark.slow
 def test_gross_sliding_beyond_the_limit_only():
     import math
 
@@ -115,6 +118,7 @@ def _cli(*args, cwd):
                           cwd=cwd)
 
 
+@pytest.mark.engine
 def test_the_command_writes_the_columns_and_figures_and_exits_0(tmp_path):
     out = tmp_path / "bench"
     done = _cli("contact-benchmarks", "--engine", "native", "--out", str(out), cwd=tmp_path)
@@ -132,7 +136,9 @@ def test_the_command_writes_the_columns_and_figures_and_exits_0(tmp_path):
     assert again.returncode == 2 and "--out" in again.stderr
 
 
-@pytest.mark.parametrize("args, named", [(["--engine", "lammps"], "--engine"), (["--out", "afile"], "--out")])
+# the default engine is LIGGGHTS, whose absence (exit 3) is found before a bad --out
+@pytest.mark.parametrize("args, named", [(["--engine", "lammps"], "--engine"),
+                                         pytest.param(["--out", "afile"], "--out", marks=needs_liggghts)])
 def test_bad_input_exits_2_naming_the_option(tmp_path, args, named):
     (tmp_path / "afile").write_text("x")
     done = _cli("contact-benchmarks", *args, cwd=tmp_path)

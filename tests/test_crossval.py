@@ -64,6 +64,7 @@ def test_a_missing_value_never_agrees():
     assert Row("eta/(m_p/M)", float("nan"), 0.01, 0.5, 0.01).to_dict()["reference"] is None
 
 
+@pytest.mark.engine
 def test_bad_input_is_refused_before_anything_runs(tmp_path, capsys):
     assert main(["crossval", "--frequency", "-5", "--workdir", str(tmp_path / "x")]) == 2
     assert "frequency" in capsys.readouterr().err

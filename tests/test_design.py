@@ -31,6 +31,7 @@ def damper():
     return {"campaign": "synthetic", "mp_kg": MP, "primary": dict(PRIMARY)}
 
 
+@pytest.mark.slow
 def test_a_smooth_surface_is_interpolated_within_its_errors_and_reloads_to_the_same_numbers(tmp_path):
     smooth = lambda a, f: 0.2 + 0.05 * math.log(a) - 0.002 * (f - 32.0)  # noqa: E731
     surface = surrogate.fit(table(smooth, lambda a, f: 0.4 - 0.01 * a), damper())
@@ -52,6 +53,7 @@ def test_a_surface_does_not_extrapolate():
         assert err.value.parameter == "surface" and "outside the sampled region" in err.value.reason
 
 
+@pytest.mark.slow
 def test_a_constant_damper_is_the_complex_mass_of_eqs_8_11():
     # m and eta constant: every fixed point is the closed form with m_d = (M + m) e^{-i atan eta} - M
     m_ratio, eta_ratio = 0.4, 0.5
@@ -71,6 +73,7 @@ def test_a_constant_damper_is_the_complex_mass_of_eqs_8_11():
     assert peak["accel_g"] < (peak["undamped_z_m"] * (2 * math.pi * peak["frequency_hz"]) ** 2 / 9.81)
 
 
+@pytest.mark.slow
 def test_a_rigid_damper_is_the_rigid_mass_and_force_excitation_too():
     surface = surrogate.fit(table(lambda a, f: 1.0, lambda a, f: 0.0), damper())
     primary = response.Primary(**PRIMARY)
@@ -79,6 +82,7 @@ def test_a_rigid_damper_is_the_rigid_mass_and_force_excitation_too():
         assert row["z_m"] == pytest.approx(row["rigid_z_m"], rel=2e-3)
 
 
+@pytest.mark.slow
 def test_a_loss_that_falls_with_amplitude_gives_several_fixed_points_near_the_resonance():
     # eta falling steeply with A_gamma (a bed that stops dissipating when thrown high): near the
     # resonance both a low, damped and a high, undamped response balance, with an unstable one between
@@ -100,6 +104,7 @@ def test_crossings_find_each_root_and_its_stability():
     assert [s for _, s in roots[1:]] == [True, False, True]
 
 
+@pytest.mark.slow
 def test_the_command_line_fits_and_predicts_and_refuses_bad_input(tmp_path, capsys):
     surface = surrogate.fit(table(lambda a, f: 0.3, lambda a, f: 0.4), damper())
     path = surface.save(tmp_path / "s.json")
@@ -142,6 +147,7 @@ def test_the_higher_harmonics_share_of_a_signal_is_measured():
     assert harmonics_share(np.cos(2 * np.pi * t), s, periods) == pytest.approx(0.0, abs=1e-12)
 
 
+@pytest.mark.slow
 def test_a_prediction_is_compared_with_direct_runs_point_by_point():
     from pdsim.design.check import compare
 
@@ -166,6 +172,7 @@ def closed_peak(primary, m_d, level, lo, hi):
     return f[z.argmax()], z.max()
 
 
+@pytest.mark.slow
 def test_the_peak_of_a_constant_damper_is_the_closed_forms_and_outside_the_surface_it_is_refused():
     surface = surrogate.fit(table(lambda a, f: 0.4, lambda a, f: 0.5), damper())
     primary = response.Primary(**PRIMARY)
@@ -183,6 +190,7 @@ def test_the_peak_of_a_constant_damper_is_the_closed_forms_and_outside_the_surfa
         assert err.value.parameter == "band" and where in err.value.reason
 
 
+@pytest.mark.slow
 def test_the_measured_and_predicted_peaks_are_compared_as_their_own_quantities():
     from pdsim.design.check import compare, peaks
 
@@ -206,6 +214,7 @@ def test_the_measured_and_predicted_peaks_are_compared_as_their_own_quantities()
     assert bad["measured_peak_hz"] == 30.0 and not bad["peak_hz_agree"]
 
 
+@pytest.mark.slow
 def test_no_peak_verdict_is_claimed_where_the_measured_peak_has_no_prediction():
     from pdsim.design.check import peaks
 
@@ -229,6 +238,7 @@ def test_points_whose_runs_reach_their_steady_state_late_are_named():
     assert set(notes) == {"a"} and "period 49 (seeds 1)" in notes["a"] and "after the 20 discarded" in notes["a"]
 
 
+@pytest.mark.engine
 def test_the_command_line_checks_a_prediction_against_a_direct_campaign(tmp_path, capsys):
     # a synthetic surface, and a tiny damper on the same primary run directly at three frequencies
     surface = surrogate.fit(table(lambda a, f: 0.4, lambda a, f: 0.5), damper())
@@ -278,6 +288,7 @@ def test_a_band_that_does_not_hold_its_fixed_point_is_still_drawn(tmp_path):
     assert out.stat().st_size > 1000
 
 
+@pytest.mark.slow
 def test_a_surface_never_predicts_a_negative_loss_factor():
     """The shipped 3d surface's linear fit reached eta/(m_p/M) = -0.089 near 11 Hz at U = 0.2 mm;
     fitted through the softplus warp, neither the surface nor its draws nor the response go below zero."""

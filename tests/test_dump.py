@@ -52,6 +52,7 @@ def check_dump(run_dir: RunDir, config):
     return shots
 
 
+@pytest.mark.engine
 def test_native_run_writes_the_dump(tmp_path):
     config = small_config(engine="native", periods=2, transient=0)
     simulate(config, tmp_path, dump_every=EVERY)
@@ -75,6 +76,7 @@ def test_liggghts_run_writes_the_same_dump(tmp_path):
     assert text[0][:2] == text[1][:2] and text[0][-1] == text[1][-1]
 
 
+@pytest.mark.engine
 def test_dump_does_not_change_the_run_or_its_key(tmp_path):
     config = small_config(engine="native", periods=2, transient=0)
     plain = simulate(config, tmp_path / "a")
@@ -85,6 +87,7 @@ def test_dump_does_not_change_the_run_or_its_key(tmp_path):
     assert keys.state_point(config) == keys.state_point(config)  # the state point has no dump setting
 
 
+@pytest.mark.engine
 def test_overwrite_replaces_the_dump(tmp_path):
     config = small_config(engine="native", periods=2, transient=0)
     simulate(config, tmp_path, dump_every=EVERY)

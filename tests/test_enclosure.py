@@ -163,6 +163,7 @@ def test_a_bad_cylinder_is_refused_naming_its_field(changes, field, words):
     assert err.value.parameter == field and words in err.value.reason
 
 
+@pytest.mark.slow
 def test_a_narrow_cylinders_tall_strips_are_cut_into_rows_liggghts_accepts():
     # 384 strips of 0.2 mm round a 12 mm cylinder, walls some 0.2 m tall at 20 Hz and 6 g: whole-height
     # strips have 0.056 degree triangles, below LIGGGHTS's hard limit of 0.057 (it stopped: "Bad mesh")

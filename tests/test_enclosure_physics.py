@@ -58,6 +58,7 @@ def impacts(series: TimeSeries, config, lid_m: float):
     return out
 
 
+@pytest.mark.engine
 @pytest.mark.parametrize("engine", ENGINES)
 def test_a_sphere_between_floor_and_lid_follows_the_impact_law_at_both(tmp_path, engine):
     # the box shaken at 2.5 g, 5 Hz throws the sphere against the lid 4 d above the floor and back
@@ -80,6 +81,7 @@ def test_a_sphere_between_floor_and_lid_follows_the_impact_law_at_both(tmp_path,
         assert v_out / v_in == pytest.approx(contact.restitution_coefficient(pair, v_in), rel=0.015), (wall, v_in)
 
 
+@pytest.mark.engine
 @pytest.mark.parametrize("engine", ENGINES)
 def test_a_lid_at_the_columns_top_makes_the_damper_a_rigid_mass(tmp_path, engine):
     base = dict(confinement="1d", frequency_hz=160.0, accel_g=6.0, periods=20, transient=5, blocks=5,
@@ -92,6 +94,7 @@ def test_a_lid_at_the_columns_top_makes_the_damper_a_rigid_mass(tmp_path, engine
     assert clamped.eta < 0.05 * free.eta
 
 
+@pytest.mark.engine
 def test_what_a_clamped_column_adds_beyond_m_p_is_its_elasticity(tmp_path):
     # stiffer contacts (E x 4, x 16) bring m/m_p closer to 1: the excess is the column's spring, not the lid
     excess = []
@@ -104,6 +107,7 @@ def test_what_a_clamped_column_adds_beyond_m_p_is_its_elasticity(tmp_path):
     assert 0 < excess[2] < excess[1] < excess[0] < 0.05
 
 
+@pytest.mark.engine
 @pytest.mark.parametrize("engine", ENGINES)
 def test_a_lid_at_a_gap_is_placed_that_far_above_the_settled_bed(tmp_path, engine):
     gap = 1.2 * D
@@ -118,6 +122,7 @@ def test_a_lid_at_a_gap_is_placed_that_far_above_the_settled_bed(tmp_path, engin
     assert np.abs(series.column("fp_wall_N")).max() > 0
 
 
+@pytest.mark.engine
 @pytest.mark.parametrize("wall", ["cylinder", "lid"])
 def test_the_native_walls_push_a_resting_overlap_back_with_the_hertz_force(wall):
     # one sphere at rest, pressed 1 micron into the cylinder's wall (at 30 degrees) or into the lid
@@ -155,6 +160,7 @@ def _dumped_positions(run_dir) -> np.ndarray:
     return np.array([[float(v) for v in row[2:5]] for row in dumped_atoms(run_dir)])
 
 
+@pytest.mark.engine
 @pytest.mark.parametrize("engine", ENGINES)
 def test_a_bed_in_a_cylinder_rests_on_the_structure_inside_it(tmp_path, engine):
     # the structure carries the bed's weight on average, and no sphere leaves the wall (m itself is not
@@ -176,6 +182,7 @@ def test_a_bed_in_a_cylinder_rests_on_the_structure_inside_it(tmp_path, engine):
 HEX = ROOT / "campaigns" / "cavities" / "hexagonal_prism_mm.stl"
 
 
+@pytest.mark.engine
 @pytest.mark.parametrize("engine", ENGINES)
 def test_a_bed_in_a_mesh_cavity_rests_on_the_structure_inside_it(tmp_path, engine):
     # a hexagonal pocket from an STL file in millimetres; like the cylinder's, its lattice cut to the
@@ -198,6 +205,7 @@ def test_a_bed_in_a_mesh_cavity_rests_on_the_structure_inside_it(tmp_path, engin
     assert len(x) >= 40 * 12 and clear.min() >= config.material.radius_m - 2e-6
 
 
+@pytest.mark.engine
 def test_the_open_box_as_triangles_moves_the_spheres_as_its_analytic_walls_to_rounding():
     # the settled 3d bed, then one period of the drive with the analytic floor and walls, and with the
     # same faces as the triangles LIGGGHTS meets (native_mesh_walls): the same trajectories to rounding

@@ -29,6 +29,7 @@ def test_the_registry_names_every_engine_and_refuses_others():
         engines.get("lammps")
 
 
+@pytest.mark.engine
 @needs_liggghts
 def test_the_liggghts_version_is_asked_of_the_binary():
     assert engines.get("liggghts").version().startswith("LIGGGHTS (Version LIGGGHTS-PUBLIC 3.8.0")
@@ -94,6 +95,7 @@ def test_the_model_is_engine_neutral():
     assert setup.domain.zlo < setup.drive.z0_m < setup.domain.zhi
 
 
+@pytest.mark.engine
 def test_a_campaign_runner_leaves_compiled_kernels_to_its_workers():
     """warm_up(load=False) loads nothing when numba's cache holds the kernels (the workers load them)."""
     import subprocess

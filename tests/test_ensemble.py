@@ -88,6 +88,7 @@ SHORT = ["--engine", "native", "--confinement", "q1d", "--frequency", "160", "--
          "--transient", "5", "--samples-per-period", "20"]
 
 
+@pytest.mark.engine
 def test_a_real_ensemble_reaches_its_target_with_at_least_four_seeds(tmp_path, capsys):
     code = main(["-q", "run", *SHORT, "--target-error", "0.03", "--seeds", "auto", "--max-seeds", "10",
                  "--workdir", str(tmp_path / "ens"), "--json"])
@@ -105,6 +106,7 @@ def test_a_real_ensemble_reaches_its_target_with_at_least_four_seeds(tmp_path, c
                  "--workdir", str(tmp_path / "ens")]) == 2
 
 
+@pytest.mark.engine
 def test_the_python_api_runs_the_same_ensemble(tmp_path):
     from pdsim import RunConfig, simulate
 
@@ -151,6 +153,7 @@ def _campaign_keys(path):
     return campaign, planned
 
 
+@pytest.mark.engine
 def test_a_campaign_of_ensembles_adds_seeds_per_point_and_resumes_mid_ensemble(tmp_path, capsys):
     import shutil
 
@@ -215,6 +218,7 @@ def test_one_rule_pools_steady_seeds_and_needs_their_own_errors_only_when_few():
     assert len(pooled_runs([{"valid": True, "converged": True}, {"valid": True, "converged": False}])) == 1
 
 
+@pytest.mark.engine
 def test_an_ensemble_campaign_stopped_in_a_later_round_says_where_the_grown_plan_stands(tmp_path, capsys,
                                                                                        monkeypatch):
     """Interrupted after it has asked for more seeds, the command counts the plan those seeds make,

@@ -57,6 +57,7 @@ def _read(path: Path):
         return None
 
 
+@pytest.mark.slow
 @SETTINGS
 @given(data=st.data())
 def test_a_design_file_with_a_value_of_any_type_anywhere_is_read_or_refused(tmp_path, data):
@@ -84,6 +85,7 @@ def test_a_truncated_or_byte_mutated_design_file_is_read_or_refused(tmp_path, da
     _read(target)
 
 
+@pytest.mark.engine
 @settings(max_examples=25, deadline=None, derandomize=True,
           suppress_health_check=[HealthCheck.function_scoped_fixture, HealthCheck.too_slow])
 @given(data=st.data())

@@ -137,6 +137,7 @@ def _load_and_use(path: Path):
     return surface
 
 
+@pytest.mark.slow
 @pytest.mark.parametrize("shipped", SURFACES, ids=lambda p: p.stem)
 @FUZZ
 @given(data=st.data())
@@ -162,6 +163,7 @@ def renumbered(value):
                                                           st.integers(-10**6, 10**6))).map(apply)
 
 
+@pytest.mark.slow
 @pytest.mark.parametrize("shipped", SURFACES, ids=lambda p: p.stem)
 @settings(FUZZ, max_examples=12)
 @given(data=st.data())
@@ -368,6 +370,7 @@ def read_dump(dumped):
     return read
 
 
+@pytest.mark.engine
 @FUZZ
 @given(data=st.data())
 def test_a_damaged_dump_is_read_or_refused(dumped, read_dump, scratch, data):
@@ -390,6 +393,7 @@ def _refused(out, *words):
         assert word in out.stderr, out.stderr
 
 
+@pytest.mark.slow
 def test_design_predict_refuses_a_damaged_surface_and_predicts_from_an_odd_one(tmp_path):
     data = json.loads(SURFACES[0].read_text())
     data["damper"]["primary"] = "heavy"
@@ -406,6 +410,7 @@ def test_design_predict_refuses_a_damaged_surface_and_predicts_from_an_odd_one(t
     assert out.returncode == 0 and "Traceback" not in out.stderr, out.stderr
 
 
+@pytest.mark.slow
 def test_report_and_figure_refuse_a_damaged_bundle(small_bundle, tmp_path):
     bad = _damaged_bundle(small_bundle, "bundle.json", b"[1, 2]").parent
     _refused(cli("report", "--from", str(bad), "--out", str(tmp_path / "r"), timeout=120),
@@ -415,6 +420,7 @@ def test_report_and_figure_refuse_a_damaged_bundle(small_bundle, tmp_path):
              "cannot read the results bundle", "runs.csv")
 
 
+@pytest.mark.engine
 @pytest.mark.parametrize("content", [b"", b"\x89PNG\r\n\x1a\n\x00\x00\xff\xfe"], ids=["empty", "binary"])
 def test_animate_refuses_an_empty_or_binary_dump(dumped, tmp_path, content):
     from pdsim.rundir import dump
@@ -426,6 +432,7 @@ def test_animate_refuses_an_empty_or_binary_dump(dumped, tmp_path, content):
              "cannot read the particle dump", dump.TEXT_NAME)
 
 
+@pytest.mark.slow
 def test_a_fifo_given_as_a_campaign_or_configuration_is_refused_without_waiting(tmp_path):
     os.mkfifo(tmp_path / "c.toml")
     # a reader that opened it would wait for a writer for ever: the timeout fails the test instead

@@ -141,6 +141,7 @@ def test_the_native_kernels_get_each_spheres_radius_and_mass_and_each_pairs_law(
     assert isinstance(paper.kinds, kernels.OneKind) and paper.kinds.radius == 0.003
 
 
+@pytest.mark.engine
 def test_two_unequal_spheres_push_each_other_back_with_their_pairs_hertz_force_and_their_own_arms():
     # a steel and a glass sphere overlapping by 1 um, the steel one spinning about y: the normal force is
     # the mixed pair's k_n a^3/2, equal and opposite; the friction torques are r - a/2 of each times the
@@ -210,6 +211,7 @@ def test_the_command_line_refuses_fractions_that_do_not_sum_to_one(tmp_path, cap
     assert not (tmp_path / "run").exists()
 
 
+@pytest.mark.engine
 @pytest.mark.parametrize("grains", [LOGNORMAL, MIXTURE], ids=["lognormal", "mixture"])
 @pytest.mark.parametrize("engine", ENGINES)
 def test_a_bed_of_several_kinds_rests_on_the_structure_with_its_whole_weight(tmp_path, engine, grains):
@@ -225,6 +227,7 @@ def test_a_bed_of_several_kinds_rests_on_the_structure_with_its_whole_weight(tmp
     assert Material().particle_mass_kg * 60 != pytest.approx(config.particles_mass_kg, rel=1e-3)
 
 
+@pytest.mark.engine
 def test_particle_output_gives_each_sphere_its_own_radius(tmp_path):
     config = small_config(confinement="3d", particles=30, periods=2, transient=0, blocks=2, engine="native",
                           grains=MIXTURE)

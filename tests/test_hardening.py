@@ -37,6 +37,7 @@ def run(*args: str) -> int:
 # -- 1. no silent overwrite ----------------------------------------------------------------------
 
 
+@pytest.mark.engine
 def test_a_finished_run_is_not_replaced_without_overwrite(tmp_path, capsys):
     workdir = tmp_path / "run"
     assert run(*NATIVE, "--workdir", str(workdir)) == 0
@@ -63,6 +64,7 @@ def test_files_pdsim_did_not_write_are_never_touched(tmp_path, capsys, monkeypat
     assert (mine / "in.pdsim").read_text() == "my own deck\n"
 
 
+@pytest.mark.engine
 def test_overwrite_removes_only_pdsims_files(tmp_path):
     workdir = tmp_path / "run"
     assert run(*NATIVE, "--workdir", str(workdir)) == 0
@@ -210,6 +212,7 @@ def _copy(done: Path, tmp_path: Path) -> Path:
     return tmp_path / "c" / done.name
 
 
+@pytest.mark.engine
 @pytest.mark.parametrize("damage", ["null", "[1, 2]", '"text"', "edit"])
 def test_a_damaged_result_is_reported_and_blocks_nothing(native_done, tmp_path, damage):
     path = _copy(native_done, tmp_path)
@@ -233,6 +236,7 @@ def test_a_damaged_result_is_reported_and_blocks_nothing(native_done, tmp_path, 
     assert (frame["status"] == "damaged").sum() == 1
 
 
+@pytest.mark.slow
 def test_impossible_physics_in_a_campaign_is_refused_before_it_starts(tmp_path):
     path = write_campaign(tmp_path, (2.0,))
     for table, line in (("primary", "mass_kg = -1"), ("material", "friction = -0.3"),
@@ -267,6 +271,7 @@ def test_bad_values_are_refused_before_anything_starts(tmp_path, capsys, args, w
     assert not workdir.exists()
 
 
+@pytest.mark.engine
 def test_a_plot_into_a_directory_name_says_where_it_went(tmp_path, capsys):
     assert run(*NATIVE, "--workdir", str(tmp_path / "run"), "--plot", str(tmp_path / "picture"), "--json") == 0
     captured = capsys.readouterr()
@@ -274,6 +279,7 @@ def test_a_plot_into_a_directory_name_says_where_it_went(tmp_path, capsys):
     assert json.loads(captured.out)["engine"] == "native"  # with --json, stdout is the record alone
 
 
+@pytest.mark.engine
 @pytest.mark.parametrize("code", [errno.ENOSPC, errno.EROFS])
 def test_a_full_or_read_only_disk_during_a_run_is_named_and_leaves_no_result(tmp_path, capsys, monkeypatch, code):
     real = os.replace
@@ -303,6 +309,7 @@ def test_an_atomic_write_that_fails_leaves_nothing_behind(tmp_path, monkeypatch)
     assert list(tmp_path.iterdir()) == []
 
 
+@pytest.mark.engine
 def test_campaign_command_errors_are_messages(tmp_path):
     path = write_campaign(tmp_path, (2.0,))
     for args, code, words in (
@@ -328,6 +335,7 @@ def test_a_huge_sweep_is_refused_at_once(tmp_path):
     assert time.monotonic() - start < 20
 
 
+@pytest.mark.engine
 def test_a_changed_base_says_what_happened_and_keeps_the_old_table(native_done, tmp_path):
     path = _copy(native_done, tmp_path)
     assert cli_process("campaign", "collect", str(path)).returncode == 0
@@ -345,6 +353,7 @@ def test_a_changed_base_says_what_happened_and_keeps_the_old_table(native_done, 
 # -- reproducible means checked ---------------------------------------------------------------------
 
 
+@pytest.mark.engine
 @pytest.mark.parametrize("engine", ["native", pytest.param("liggghts", marks=[needs_liggghts, pytest.mark.liggghts])])
 def test_the_same_configuration_twice_gives_identical_numbers(tmp_path, engine):
     results = []
@@ -356,6 +365,7 @@ def test_the_same_configuration_twice_gives_identical_numbers(tmp_path, engine):
     assert results[0] == results[1]
 
 
+@pytest.mark.engine
 def test_campaign_verify_reproduces_a_campaign_and_finds_a_changed_result(native_done, tmp_path):
     path = _copy(native_done, tmp_path)
     out = cli_process("campaign", "verify", str(path))
@@ -382,6 +392,7 @@ def test_a_damaged_time_series_is_a_read_error(tmp_path, damage):
         TimeSeries.load(tmp_path / "timeseries.npz")
 
 
+@pytest.mark.engine
 def test_a_full_disk_under_the_campaign_runner_is_a_message_and_keeps_finished_runs(tmp_path, capsys,
                                                                                      monkeypatch):
     from pdsim.campaign import provenance, runner

@@ -36,6 +36,7 @@ def _wait_until_running(path: Path, proc: subprocess.Popen, timeout: float = 60)
     raise AssertionError("the first run never started")
 
 
+@pytest.mark.engine
 def test_a_second_run_into_a_directory_being_run_is_refused(tmp_path):
     first = subprocess.Popen([sys.executable, "-m", "pdsim.cli", "-q", *LONG, "--workdir", "W"], cwd=tmp_path,
                              stdout=subprocess.PIPE, stderr=subprocess.PIPE, text=True)
@@ -60,6 +61,7 @@ def test_a_second_run_into_a_directory_being_run_is_refused(tmp_path):
     assert json.loads((tmp_path / "W" / "config.json").read_text())["accel_g"] == 6
 
 
+@pytest.mark.engine
 def test_the_python_api_refuses_a_directory_being_run_too(tmp_path):
     from pdsim import RunConfig, simulate
     from pdsim.rundir import WorkdirRefused

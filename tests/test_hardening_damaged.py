@@ -10,6 +10,8 @@ import pytest
 
 from campaign_util import cli, native_campaign
 
+pytestmark = pytest.mark.engine
+
 CAMPAIGN = native_campaign(accels=(2, 3), periods=4, transient=1, samples=40, settle_s=0.005)
 
 

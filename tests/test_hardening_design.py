@@ -90,6 +90,7 @@ with claim_output(Path(sys.argv[1]), "output", (), False, ("study.db",)):
 """
 
 
+@pytest.mark.engine
 def test_a_second_optimiser_on_the_same_output_is_refused_and_the_study_is_untouched(tmp_path):
     path = design(tmp_path)
     out = tmp_path / "tiny.opt"
@@ -117,6 +118,7 @@ def study(tmp_path_factory) -> Path:
     return where
 
 
+@pytest.mark.engine
 def test_every_label_of_a_reported_design_is_the_value_its_runs_ran(study):
     import json
 
@@ -163,6 +165,7 @@ DAMAGES = {
 }
 
 
+@pytest.mark.engine
 @pytest.mark.parametrize("name", sorted(DAMAGES))
 def test_a_damaged_study_is_named_and_nothing_runs(study, tmp_path, name):
     where = _copy(study, tmp_path)
@@ -174,6 +177,7 @@ def test_a_damaged_study_is_named_and_nothing_runs(study, tmp_path, name):
     assert sorted(p.name for p in (where / "tiny.opt").rglob("*")) == before
 
 
+@pytest.mark.engine
 def test_a_study_of_another_design_is_refused(study, tmp_path, capsys):
     where = _copy(study, tmp_path)
     path = where / "design.toml"
@@ -209,6 +213,7 @@ def surface(tmp_path_factory) -> Path:
 PREDICT = ["--base-amplitude", "1e-4", "--from", "26", "--to", "40", "--points", "4"]
 
 
+@pytest.mark.slow
 def test_a_users_frf_csv_survives_a_prediction_into_its_folder(surface, tmp_path, capsys):
     folder = tmp_path / "mine"
     folder.mkdir()
@@ -220,6 +225,7 @@ def test_a_users_frf_csv_survives_a_prediction_into_its_folder(surface, tmp_path
     assert (folder / "frf.csv").read_text().startswith("frequency_hz")
 
 
+@pytest.mark.slow
 def test_a_prediction_is_not_replaced_unless_asked(surface, tmp_path, capsys):
     out = tmp_path / "frf"
     assert main(["-q", "design", "predict", str(surface), *PREDICT, "--out", str(out)]) == 0
@@ -229,6 +235,7 @@ def test_a_prediction_is_not_replaced_unless_asked(surface, tmp_path, capsys):
     assert "--overwrite" in capsys.readouterr().err and (out / "frf.csv").read_text() == first
 
 
+@pytest.mark.slow
 def test_a_prediction_among_someone_elses_files_leaves_them_alone(surface, tmp_path):
     (tmp_path / "thesis.tex").write_text("mine\n")
     assert main(["-q", "design", "predict", str(surface), *PREDICT, "--out", str(tmp_path)]) == 0
@@ -278,6 +285,7 @@ def test_the_fit_command_refuses_an_existing_surface_before_fitting(tmp_path, ca
     assert "--overwrite" in capsys.readouterr().err and (tmp_path / "s.json").read_text() == "mine\n"
 
 
+@pytest.mark.slow
 def test_a_users_report_html_is_not_replaced_and_a_second_report_into_the_same_folder_waits_its_turn(tmp_path):
     root = ROOT
     (tmp_path / "report.html").write_text("mine\n")

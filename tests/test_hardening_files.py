@@ -15,12 +15,14 @@ import pytest
 from campaign_util import native_campaign
 from pdsim.cli import main as cli
 from pdsim.rundir import layout
+from tests.conftest import needs_liggghts
 
 NATIVE = ["run", "--engine", "native", "--confinement", "q1d", "--frequency", "160", "--accel", "3",
           "--periods", "2", "--transient", "0", "--samples-per-period", "20", "--settle", "0.002", "--set", "settle_check=false"]
 CAMPAIGN = native_campaign(output="OUTPUT")
 
 
+@pytest.mark.engine
 def test_collect_never_replaces_a_table_pdsim_did_not_write(tmp_path, capsys):
     (tmp_path / "c.toml").write_text(CAMPAIGN.replace("OUTPUT", "out"))
     assert cli.main(["-q", "campaign", "run", str(tmp_path / "c.toml")]) == 0
@@ -44,6 +46,7 @@ def test_a_campaign_output_among_someone_elses_files_is_refused(tmp_path, capsys
     assert sorted(p.name for p in (tmp_path / "theirs").iterdir()) == ["thesis.tex"]
 
 
+@pytest.mark.engine
 def test_seeds_into_someone_elses_directory_are_refused(tmp_path, capsys):
     (tmp_path / "theirs").mkdir()
     (tmp_path / "theirs" / "notes.txt").write_text("mine\n")
@@ -70,6 +73,7 @@ def test_particle_output_beyond_the_cap_is_refused_unless_forced(tmp_path, capsy
     assert not (tmp_path / "api").exists()
 
 
+@pytest.mark.engine
 def test_a_full_disk_during_particle_output_names_it_and_leaves_nothing(tmp_path, capsys, monkeypatch):
     import meshio
 
@@ -89,6 +93,7 @@ def test_a_full_disk_during_particle_output_names_it_and_leaves_nothing(tmp_path
     assert not (tmp_path / "w" / ".dump.tmp").exists() and not (tmp_path / "w" / "result.json").exists()
 
 
+@pytest.mark.engine
 def test_liggghts_forced_restart_files_are_pdsims_own(tmp_path):
     run = tmp_path / "r"
     assert cli.main(["-q", *NATIVE, "--workdir", str(run)]) == 0
@@ -100,6 +105,7 @@ def test_liggghts_forced_restart_files_are_pdsims_own(tmp_path):
     assert not stray.exists() and (run / "notes.txt").exists()
 
 
+@needs_liggghts  # the binary's absence (exit 3) is found before the launcher's
 def test_a_bad_launcher_in_the_environment_is_named_by_its_variable(tmp_path):
     out = subprocess.run([sys.executable, "-m", "pdsim.cli", "run", "--confinement", "q1d", "--frequency", "160",
                           "--accel", "3", "--periods", "2", "--workdir", str(tmp_path / "w")],

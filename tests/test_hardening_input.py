@@ -35,6 +35,7 @@ def test_toml_nested_thousands_deep_is_bad_input_naming_where(tmp_path, where):
     assert not (tmp_path / "w").exists()
 
 
+@pytest.mark.slow
 def test_a_huge_value_is_quoted_short(tmp_path):
     (tmp_path / "big.toml").write_text('confinement = "' + "x" * 10_000_000 + '"\n')
     out = _pdsim(["run", "--frequency", "160", "--accel", "3", "--config", "big.toml", "--workdir", "w"], tmp_path)

@@ -29,6 +29,7 @@ def read_only(tmp_path):
         subprocess.run(["umount", "-l", str(mount)], capture_output=True)
 
 
+@pytest.mark.engine
 def test_inspecting_a_campaign_on_read_only_storage_works(tmp_path, read_only):
     (read_only / "c.toml").write_text(CAMPAIGN)
     assert _pdsim(["-q", "campaign", "run", "c.toml"], read_only).returncode == 0

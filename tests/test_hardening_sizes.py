@@ -47,6 +47,7 @@ def _mesh(path, scale=None) -> list[str]:
         (["--set", f"enclosure.mesh_scale={scale}"] if scale is not None else [])
 
 
+@pytest.mark.slow
 @pytest.mark.parametrize("scale", [None, 10])
 def test_the_shipped_millimetre_stl_without_its_scale_is_refused_in_seconds_naming_mesh_scale(tmp_path, scale):
     start = time.monotonic()
@@ -55,6 +56,7 @@ def test_the_shipped_millimetre_stl_without_its_scale_is_refused_in_seconds_nami
     assert "enclosure.mesh_scale" in err and "millimetres" in err and "mesh_scale = 0.001" in err
 
 
+@pytest.mark.slow
 def test_a_cavity_scaled_smaller_than_a_sphere_is_refused_naming_mesh_scale(tmp_path):
     err = _refused(tmp_path, *RUN, *_mesh(HEX, 1e-6))
     assert "enclosure.mesh_scale" in err and "narrower than one sphere" in err and "mesh_scale = 0.001" in err
@@ -70,6 +72,7 @@ def _binary_stl(path: Path, triangles: int) -> Path:
     return path
 
 
+@pytest.mark.slow
 def test_an_stl_of_more_triangles_than_the_bound_is_refused_from_its_header(tmp_path):
     path = _binary_stl(tmp_path / "fine.stl", 1_300_000)
     start = time.monotonic()
@@ -155,6 +158,7 @@ def test_a_cylinder_of_a_hundred_thousand_sides_is_refused_before_its_triangles_
     assert "enclosure.cylinder_facets" in err and "4096" in err
 
 
+@pytest.mark.slow
 def test_a_billion_seeds_are_refused_before_they_are_listed(tmp_path):
     err = _refused(tmp_path, *RUN, "--seeds", "1000000000")
     assert "--seeds" in err and "100,000" in err

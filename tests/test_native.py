@@ -82,6 +82,7 @@ def _rebound_ratio(config: RunConfig, path) -> tuple[float, float]:
     return math.sqrt(rise / drop), contact.restitution_coefficient(contact.wall_pair(config), math.sqrt(2 * g * drop))
 
 
+@pytest.mark.engine
 @pytest.mark.parametrize("confinement", ["1d", "3d"])
 def test_bounce_on_a_resting_floor_has_the_restitution_of_eq6(tmp_path, confinement):
     # two dampings in one process: the compiled kernels take the coefficients as arguments,
@@ -101,6 +102,7 @@ def test_bounce_on_a_resting_floor_has_the_restitution_of_eq6(tmp_path, confinem
         assert coarse == pytest.approx(expected, rel=2.5e-2), scale
 
 
+@pytest.mark.engine
 @pytest.mark.parametrize("frequency, accel", [(160.0, 3.0), (8.0, 4.6)])
 def test_native_empty_box_adds_no_mass_and_no_loss(tmp_path, frequency, accel):
     config = small_config(frequency_hz=frequency, accel_g=accel, particles=0, periods=2, transient=0,
@@ -111,6 +113,7 @@ def test_native_empty_box_adds_no_mass_and_no_loss(tmp_path, frequency, accel):
     assert result.mean_z_m == pytest.approx(primary.static_position_m(config.primary, 0.0), rel=1e-6)
 
 
+@pytest.mark.engine
 @pytest.mark.parametrize("confinement", ["q1d", "3d"])
 def test_native_static_deflection_carries_the_weight_of_the_spheres(tmp_path, confinement):
     config = small_config(confinement=confinement, accel_g=0.3, periods=4, transient=1, blocks=4, settle_s=0.1,
@@ -135,6 +138,7 @@ def test_inelastic_ball_has_zero_restitution():
     assert all(contact.restitution_coefficient(pair, v) < 0.01 for v in (0.05, 0.3, 1.0))
 
 
+@pytest.mark.engine
 def test_inelastic_ball_reproduces_eq12_where_its_motion_is_period_one(tmp_path):
     # Gamma = 3: one landing per period, the IBBM's periodic orbit
     result = simulate(_inelastic_ball(3.0), tmp_path)
@@ -143,6 +147,7 @@ def test_inelastic_ball_reproduces_eq12_where_its_motion_is_period_one(tmp_path)
     assert result.eta_over_mass_ratio_err < 1e-3  # periodic: every block the same
 
 
+@pytest.mark.engine
 def test_inelastic_ball_at_the_first_zero_of_eq12_dissipates_almost_nothing(tmp_path):
     # Gamma = 4.6: it lands every second period with (almost) the floor's velocity
     result = simulate(_inelastic_ball(4.6), tmp_path)
@@ -150,6 +155,7 @@ def test_inelastic_ball_at_the_first_zero_of_eq12_dissipates_almost_nothing(tmp_
     assert abs(result.eta_over_mass_ratio) < 0.01 * ibbm.loss_factor_bound_over_mass_ratio(4.6)
 
 
+@pytest.mark.engine
 def test_native_run_directory_has_the_common_layout_and_no_liggghts_text(tmp_path):
     config = small_config(periods=2, transient=0, blocks=2, engine="native")
     result = simulate(config, tmp_path)
@@ -165,6 +171,7 @@ def test_native_run_directory_has_the_common_layout_and_no_liggghts_text(tmp_pat
     assert "neighbour-list builds" in run_dir.native_log.read_text()
 
 
+@pytest.mark.engine
 def test_a_native_run_into_an_old_liggghts_directory_leaves_no_stale_deck(tmp_path):
     # an unfinished LIGGGHTS run of pdsim's (marked, no result): the native run may take it over
     for name in (".pdsim-run", "in.pdsim", "floor.stl", "walls.stl", "samples.txt", "stdout.txt", "log.liggghts"):
@@ -186,6 +193,7 @@ def test_unknown_engine_is_refused():
         engines.check_supported(small_config(engine="numba"))
 
 
+@pytest.mark.engine
 def test_cli_runs_the_native_engine(tmp_path, capsys):
     from pdsim.cli.main import main
 
@@ -206,12 +214,14 @@ def test_strict_1d_seeds_are_independent_replicas():
     assert gaps.min() > 2 * small_config(confinement="1d").material.radius_m
 
 
+@pytest.mark.engine
 def test_strict_1d_seeds_give_different_runs(tmp_path):
     m = [simulate(small_config(confinement="1d", engine="native", periods=40, transient=10, seed=s),
                   tmp_path / str(s)).m_over_mp for s in (1, 2)]
     assert m[0] != m[1]
 
 
+@pytest.mark.engine
 def test_a_sphere_that_leaves_the_domain_is_deleted_and_parked():
     """A sphere shot out of the domain is deleted (as LIGGGHTS deletes it) and parked at rest where
     the last neighbour-list build saw it, so the bed's extent stays inside the domain and the step

@@ -36,6 +36,7 @@ def _series(tmp_path, changes, threads, monkeypatch, blocked):
     return out.series
 
 
+@pytest.mark.engine
 @pytest.mark.parametrize("name", sorted(CASES))
 def test_the_blocked_path_gives_the_serial_series_bit_for_bit(tmp_path, monkeypatch, name):
     serial = _series(tmp_path, CASES[name], 1, monkeypatch, blocked=False)
@@ -47,6 +48,7 @@ def test_the_blocked_path_gives_the_serial_series_bit_for_bit(tmp_path, monkeypa
     assert serial.meta["settle_ke_J"] == blocked.meta["settle_ke_J"]
 
 
+@pytest.mark.engine
 @pytest.mark.parametrize("parts", [1, 3, 5])
 def test_any_number_of_parts_steps_the_spheres_as_the_serial_kernel(parts):
     """More parts than threads, or one: the kernel's parts, not the threads, decide the cut, and no cut

@@ -46,6 +46,7 @@ def series_hash(series) -> str:
     return h.hexdigest()[:16]
 
 
+@pytest.mark.engine
 @pytest.mark.parametrize("name", sorted(CASES))
 @pytest.mark.parametrize("dump_every", [None, 7])
 def test_series_are_those_of_the_earlier_code(tmp_path, name, dump_every):

@@ -10,6 +10,7 @@ from types import SimpleNamespace
 
 import numpy as np
 import pandas as pd
+import pytest
 
 from pdsim.studies.paper import honesty, negative_mass as nm
 from pdsim.studies.paper.study import Study
@@ -139,6 +140,7 @@ def test_the_corner_is_checked_in_both_engines_and_against_the_wider_boxes():
     assert nm.verdict(same).verdict == "partly"
 
 
+@pytest.mark.slow
 def test_the_heatmap_is_drawn_from_the_factorial(tmp_path):
     from pdsim.studies.paper import figures
 

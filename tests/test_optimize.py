@@ -49,6 +49,7 @@ def runs_in(folder: Path) -> set[str]:
     return {p.name for p in folder.glob("trials/designs.out/runs/*") if p.is_dir()}
 
 
+@pytest.mark.engine
 def test_a_small_budget_runs_end_to_end_and_resumes_without_running_a_design_again(tmp_path, capsys):
     path = design(tmp_path, trials=2)
     assert main(["-q", "design", "optimize", str(path), "--workers", "1"]) == 0
@@ -90,6 +91,7 @@ def test_an_empty_space_is_refused(tmp_path, capsys):
     assert "space" in capsys.readouterr().err
 
 
+@pytest.mark.engine
 def test_a_killed_optimiser_resumes_and_finishes_its_budget_reusing_the_finished_runs(tmp_path):
     import os
     import signal
@@ -155,6 +157,7 @@ def response_design(tmp_path, trials=2, band="[152, 168]", level="2.7e-6", accel
     return path
 
 
+@pytest.mark.engine
 def test_a_response_objective_fits_each_designs_surfaces_and_finds_its_peak(tmp_path, capsys):
     path = response_design(tmp_path)
     assert main(["-q", "design", "optimize", str(path), "--workers", "1"]) == 0
@@ -173,6 +176,7 @@ def test_a_response_objective_fits_each_designs_surfaces_and_finds_its_peak(tmp_
     assert "best of 2 designs" in capsys.readouterr().err
 
 
+@pytest.mark.engine
 def test_a_design_whose_response_leaves_its_surface_is_left_out_and_spends_the_budget(tmp_path, capsys):
     # the response's peak (about 5 g) lies above a grid that stops at 3 g
     path = response_design(tmp_path, trials=1, accels="[0.5, 1.5, 3]")
@@ -219,6 +223,7 @@ def test_the_design_guides_response_design_file_reads():
     assert plan.runs_per_design == 24
 
 
+@pytest.mark.engine
 def test_an_operating_point_searched_with_the_design_labels_each_design_with_what_ran(tmp_path, capsys):
     import json
 

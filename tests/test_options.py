@@ -188,6 +188,7 @@ def test_pdsim_run_with_set_exits_2_naming_the_field(tmp_path, capsys):
     assert not workdir.exists()
 
 
+@pytest.mark.engine
 def test_pdsim_run_sets_nested_fields_and_the_damping_factor(tmp_path, capsys):
     code = cli.main(["-q", "run", *REQUIRED, "--periods", "2", "--transient", "0", "--samples-per-period", "50",
                      "--settle", "0.002", "--set", "settle_check=false", "--engine", "native", "--set", "damping_factor=1",
@@ -201,6 +202,7 @@ def test_pdsim_run_sets_nested_fields_and_the_damping_factor(tmp_path, capsys):
     assert result["mp_kg"] == pytest.approx(15 * 8030 * 4 / 3 * 3.141592653589793 * 0.0025**3)
 
 
+@pytest.mark.engine
 def test_verbose_says_what_is_launched_and_quiet_says_nothing(tmp_path, capsys):
     args = ["run", *REQUIRED, "--periods", "2", "--transient", "0", "--samples-per-period", "50",
             "--settle", "0.002", "--set", "settle_check=false", "--engine", "native"]
@@ -210,6 +212,7 @@ def test_verbose_says_what_is_launched_and_quiet_says_nothing(tmp_path, capsys):
     assert capsys.readouterr().err == ""
 
 
+@pytest.mark.engine
 def test_pdsim_run_with_seeds_runs_replicas_and_pools_them(tmp_path, capsys):
     code = cli.main(["-q", "run", *REQUIRED, "--periods", "20", "--transient", "2", "--samples-per-period", "50",
                      "--settle", "0.002", "--set", "settle_check=false", "--engine", "native", "--seeds", "3", "--seed", "7",

@@ -118,6 +118,7 @@ def test_a_positions_file_that_is_not_a_table_is_refused(tmp_path):
     assert err.value.parameter == "grains.positions_file"
 
 
+@pytest.mark.engine
 @pytest.mark.parametrize("engine", ENGINES)
 def test_a_deposited_bed_settles_and_rests_on_the_structure(tmp_path, engine):
     config = small_config(confinement="3d", particles=60, accel_g=0.3, periods=12, transient=2, blocks=4,

@@ -133,6 +133,7 @@ def test_a_variant_label_names_what_departs_from_the_paper():
     assert label == "particles 30, damping x1, limit_force, dt paper, M 1 kg"
 
 
+@pytest.mark.slow
 def test_every_figure_is_drawn_from_the_committed_runs(tmp_path):
     loaded = study.load(ALL)
     for name, draw in figures.FIGURES.items():
@@ -156,6 +157,7 @@ def _as_converged(tmp_path: Path, tables=ALL) -> list[Path]:
     return out
 
 
+@pytest.mark.slow
 def test_the_report_states_a_verdict_for_every_claim(tmp_path):
     loaded = study.load(_as_converged(tmp_path / "data"))
     page, files, skipped, _ = report.write(loaded, tmp_path)
@@ -215,6 +217,7 @@ def test_the_page_escapes_its_text():
     assert report.markup("<script>") == "&lt;script&gt;"
 
 
+@pytest.mark.slow
 def test_report_command_writes_the_page_and_refuses_a_missing_source(tmp_path, capsys):
     assert main(["report", *map(str, TABLES), "--out", str(tmp_path)]) == 0
     assert (tmp_path / "report.html").exists() and (tmp_path / "fig2.pdf").exists()
@@ -222,6 +225,7 @@ def test_report_command_writes_the_page_and_refuses_a_missing_source(tmp_path, c
     assert "nothing.csv" in capsys.readouterr().err
 
 
+@pytest.mark.slow
 def test_a_report_or_figure_is_never_replaced_unless_asked(tmp_path, capsys):
     assert main(["report", *map(str, TABLES), "--out", str(tmp_path)]) == 0
     page = (tmp_path / "report.html").read_bytes()
@@ -236,6 +240,7 @@ def test_a_report_or_figure_is_never_replaced_unless_asked(tmp_path, capsys):
     assert (tmp_path / "f" / "fig2.png").stat().st_mtime_ns != drawn
 
 
+@pytest.mark.slow
 def test_figure_command_says_what_is_missing(tmp_path, capsys):
     assert main(["figure", "fig4", str(TABLES[0]), "--out", str(tmp_path)]) == 4
     assert "no state point" in capsys.readouterr().err
@@ -250,6 +255,7 @@ def test_a_run_in_two_campaigns_counts_once(tmp_path):
     assert len(loaded.runs) == 12 and set(loaded.points()["seeds"]) == {2}
 
 
+@pytest.mark.engine
 def test_the_frequency_response_example_validates_and_a_two_point_version_runs(tmp_path):
     from pdsim.campaign import spec
 

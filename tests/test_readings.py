@@ -12,6 +12,8 @@ from pdsim.rundir.timeseries import TimeSeries
 from pdsim.run import simulate
 from tests.conftest import small_config
 
+pytestmark = pytest.mark.engine
+
 
 def _read(config, path):
     result = simulate(config.replace(engine="native"), path)

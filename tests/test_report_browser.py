@@ -35,6 +35,7 @@ def png_size(path: Path) -> tuple[int, int]:
     return struct.unpack(">II", head[16:24])
 
 
+@pytest.mark.slow
 def test_the_report_loads_every_image_without_an_error(tmp_path, report_page):
     page = report_page
     assert page.is_file(), f"no report at {page}"
@@ -49,6 +50,7 @@ def test_the_report_loads_every_image_without_an_error(tmp_path, report_page):
     assert width == 1200 and height > width, f"the screenshot is {width}x{height}, not the full page"
 
 
+@pytest.mark.slow
 def test_a_broken_image_and_a_throwing_script_are_caught(tmp_path):
     page = tmp_path / "broken.html"
     page.write_text('<!doctype html><html><head><title>broken</title></head><body>'

@@ -99,6 +99,7 @@ def test_the_stl_pocket_and_a_mixture_are_checked(tmp_path, engine):
     assert r.valid and r.settle_weight_carried >= 0.95, r.invalid_reason
 
 
+@pytest.mark.engine
 def test_run_json_carries_the_health_fields(tmp_path):
     import subprocess
     import sys
@@ -125,6 +126,7 @@ def test_transient_auto_counts_the_primary_time_constant():
                   primary={"damping_N_s_m": 0.0})
 
 
+@pytest.mark.engine
 def test_energy_closes_on_the_paper_3d_box_and_eta_from_energy_matches_eq8():
     """The paper's 3d box at 160 Hz, 4 g, dt auto: the audit's residual below 2 %, eta from the dissipated
     energy within 10 % of Eq. (8)'s (docs/validation.md, Run health: 0.09 %, 3 %)."""
@@ -138,6 +140,7 @@ def test_energy_closes_on_the_paper_3d_box_and_eta_from_energy_matches_eq8():
     assert r.eta_from_energy == pytest.approx(r.eta, rel=0.10)
 
 
+@pytest.mark.engine
 def test_the_energy_residual_is_the_integrations_error_second_order_in_the_time_step(tmp_path):
     """The audit counts each force's work as velocity Verlet does (F . v_{n+1} dt): what is left open is the
     contacts' elastic energy integrated with a finite step, which falls as dt^2 (docs/model.md)."""

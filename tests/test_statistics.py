@@ -109,6 +109,7 @@ def test_seed_scatter_tells_honest_run_errors_from_too_small_ones():
     assert p.scatter_limit == pytest.approx(math.sqrt(7.8147 / 3), rel=1e-4)  # chi-square 95 %, 3 dof
 
 
+@pytest.mark.engine
 def test_a_run_keeps_its_period_fundamentals_and_reports_its_statistics(tmp_path):
     from pdsim.run import simulate
     from tests.conftest import small_config
@@ -126,6 +127,7 @@ def test_a_run_keeps_its_period_fundamentals_and_reports_its_statistics(tmp_path
     assert math.isfinite(result.m_err_blocks_kg) and result.m_err_kg > 0
 
 
+@pytest.mark.engine
 def test_a_short_run_is_not_converged(tmp_path):
     from pdsim.run import simulate
     from tests.conftest import small_config
