@@ -164,6 +164,9 @@ def renumbered(value):
 
 
 @pytest.mark.slow
+# numpy's, through scikit-learn's sample_y: numbers redrawn at random can leave a posterior covariance that is
+# not positive semi-definite; the draws are made all the same, and predicting is what this test allows
+@pytest.mark.filterwarnings("ignore:covariance is not symmetric positive-semidefinite:RuntimeWarning")
 @pytest.mark.parametrize("shipped", SURFACES, ids=lambda p: p.stem)
 @settings(FUZZ, max_examples=12)
 @given(data=st.data())

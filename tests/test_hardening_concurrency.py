@@ -54,7 +54,7 @@ def test_a_second_run_into_a_directory_being_run_is_refused(tmp_path):
         assert crossval.returncode == 2 and "Traceback" not in crossval.stderr
     finally:
         first.terminate()
-        first.wait(timeout=30)
+        first.communicate(timeout=30)  # and its pipes closed
     # once the first is gone, the directory can be used again (it never finished, so no --overwrite)
     third = _pdsim(["-q", *SHORT, "--workdir", "W"], tmp_path)
     assert third.returncode == 0, third.stderr

@@ -103,7 +103,7 @@ def test_a_second_optimiser_on_the_same_output_is_refused_and_the_study_is_untou
         assert not (out / "study.db").exists()
     finally:
         holder.kill()
-        holder.wait()
+        holder.communicate()  # and its pipe closed
     # the holder gone (even killed), the lock is free
     again = cli("-q", "design", "optimize", str(path), "--workers", "1", cwd=tmp_path, timeout=300)
     assert again.returncode == 0, again.stderr
@@ -301,4 +301,4 @@ def test_a_users_report_html_is_not_replaced_and_a_second_report_into_the_same_f
         assert second.returncode == 2 and "being written by another pdsim process" in second.stderr
     finally:
         holder.kill()
-        holder.wait()
+        holder.communicate()  # and its pipe closed

@@ -107,7 +107,7 @@ def test_a_killed_optimiser_resumes_and_finishes_its_budget_reusing_the_finished
     while len(runs_in(out)) < 3 and time.monotonic() < deadline and proc.poll() is None:
         time.sleep(0.2)
     os.killpg(proc.pid, signal.SIGTERM)
-    proc.wait(timeout=60)
+    proc.communicate(timeout=60)  # and its pipe closed
     kept = runs_in(out)
     assert len(kept) >= 2 and not (out / "designs.csv").exists()
     done = subprocess.run(argv, capture_output=True, text=True, timeout=300)
