@@ -5,9 +5,10 @@ inside a function (docs/architecture.md; the picture is docs/studies/architectur
 from __future__ import annotations
 
 import importlib.util
-from pathlib import Path
 
-ROOT = Path(__file__).resolve().parent.parent
+import pytest
+
+from tests.paths import ROOT
 
 
 def _architecture():
@@ -17,6 +18,7 @@ def _architecture():
     return module
 
 
+@pytest.mark.slow
 def test_every_import_between_layers_points_down():
     architecture = _architecture()
     found = architecture.arrows()

@@ -21,8 +21,9 @@ from hypothesis import strategies as st
 from pdsim.errors import ConfigError
 from tests.campaign_util import cli
 from tests.conftest import small_config
+from tests.fuzz_util import mutated, truncated
+from tests.paths import ROOT
 
-ROOT = Path(__file__).resolve().parent.parent
 SURFACES = sorted((ROOT / "docs" / "results" / "design").glob("*_surface.json"))
 CAMPAIGNS = [ROOT / "campaigns" / f"{name}.toml" for name in
              ("demo", "fig2_160hz", "crossval_mixture_40hz", "crossval_lid_3d_20hz", "design_glass_surface")]
@@ -38,23 +39,6 @@ DROP = object()
 
 
 # -- damage ----------------------------------------------------------------------
-
-
-def truncated(data: bytes):
-    return st.integers(0, max(len(data) - 1, 0)).map(lambda k: data[:k])
-
-
-def mutated(data: bytes):
-    """``data`` with one to eight bytes replaced."""
-    changes = st.lists(st.tuples(st.integers(0, len(data) - 1), st.integers(0, 255)), min_size=1, max_size=8)
-
-    def apply(pairs):
-        out = bytearray(data)
-        for at, byte in pairs:
-            out[at] = byte
-        return bytes(out)
-
-    return changes.map(apply)
 
 
 def damaged_json(data, raw: bytes) -> bytes:
@@ -153,6 +137,7 @@ def _load_and_use(path: Path):
     return surface
 
 
+@pytest.mark.slow
 @pytest.mark.parametrize("shipped", SURFACES, ids=lambda p: p.stem)
 @FUZZ
 @given(data=st.data())
@@ -178,6 +163,10 @@ def renumbered(value):
                                                           st.integers(-10**6, 10**6))).map(apply)
 
 
+@pytest.mark.slow
+# numpy's, through scikit-learn's sample_y: numbers redrawn at random can leave a posterior covariance that is
+# not positive semi-definite; the draws are made all the same, and predicting is what this test allows
+@pytest.mark.filterwarnings("ignore:covariance is not symmetric positive-semidefinite:RuntimeWarning")
 @pytest.mark.parametrize("shipped", SURFACES, ids=lambda p: p.stem)
 @settings(FUZZ, max_examples=12)
 @given(data=st.data())
@@ -384,6 +373,7 @@ def read_dump(dumped):
     return read
 
 
+@pytest.mark.engine
 @FUZZ
 @given(data=st.data())
 def test_a_damaged_dump_is_read_or_refused(dumped, read_dump, scratch, data):
@@ -406,6 +396,7 @@ def _refused(out, *words):
         assert word in out.stderr, out.stderr
 
 
+@pytest.mark.slow
 def test_design_predict_refuses_a_damaged_surface_and_predicts_from_an_odd_one(tmp_path):
     data = json.loads(SURFACES[0].read_text())
     data["damper"]["primary"] = "heavy"
@@ -422,6 +413,7 @@ def test_design_predict_refuses_a_damaged_surface_and_predicts_from_an_odd_one(t
     assert out.returncode == 0 and "Traceback" not in out.stderr, out.stderr
 
 
+@pytest.mark.slow
 def test_report_and_figure_refuse_a_damaged_bundle(small_bundle, tmp_path):
     bad = _damaged_bundle(small_bundle, "bundle.json", b"[1, 2]").parent
     _refused(cli("report", "--from", str(bad), "--out", str(tmp_path / "r"), timeout=120),
@@ -431,6 +423,7 @@ def test_report_and_figure_refuse_a_damaged_bundle(small_bundle, tmp_path):
              "cannot read the results bundle", "runs.csv")
 
 
+@pytest.mark.engine
 @pytest.mark.parametrize("content", [b"", b"\x89PNG\r\n\x1a\n\x00\x00\xff\xfe"], ids=["empty", "binary"])
 def test_animate_refuses_an_empty_or_binary_dump(dumped, tmp_path, content):
     from pdsim.rundir import dump
@@ -442,6 +435,7 @@ def test_animate_refuses_an_empty_or_binary_dump(dumped, tmp_path, content):
              "cannot read the particle dump", dump.TEXT_NAME)
 
 
+@pytest.mark.slow
 def test_a_fifo_given_as_a_campaign_or_configuration_is_refused_without_waiting(tmp_path):
     os.mkfifo(tmp_path / "c.toml")
     # a reader that opened it would wait for a writer for ever: the timeout fails the test instead

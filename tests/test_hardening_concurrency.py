@@ -36,6 +36,7 @@ def _wait_until_running(path: Path, proc: subprocess.Popen, timeout: float = 60)
     raise AssertionError("the first run never started")
 
 
+@pytest.mark.engine
 def test_a_second_run_into_a_directory_being_run_is_refused(tmp_path):
     first = subprocess.Popen([sys.executable, "-m", "pdsim.cli", "-q", *LONG, "--workdir", "W"], cwd=tmp_path,
                              stdout=subprocess.PIPE, stderr=subprocess.PIPE, text=True)
@@ -53,13 +54,14 @@ def test_a_second_run_into_a_directory_being_run_is_refused(tmp_path):
         assert crossval.returncode == 2 and "Traceback" not in crossval.stderr
     finally:
         first.terminate()
-        first.wait(timeout=30)
+        first.communicate(timeout=30)  # and its pipes closed
     # once the first is gone, the directory can be used again (it never finished, so no --overwrite)
     third = _pdsim(["-q", *SHORT, "--workdir", "W"], tmp_path)
     assert third.returncode == 0, third.stderr
     assert json.loads((tmp_path / "W" / "config.json").read_text())["accel_g"] == 6
 
 
+@pytest.mark.engine
 def test_the_python_api_refuses_a_directory_being_run_too(tmp_path):
     from pdsim import RunConfig, simulate
     from pdsim.rundir import WorkdirRefused

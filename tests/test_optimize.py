@@ -9,6 +9,7 @@ import pandas as pd
 import pytest
 
 from pdsim.cli.main import main
+from tests.paths import ROOT
 
 BASE = """
 [base]
@@ -48,6 +49,7 @@ def runs_in(folder: Path) -> set[str]:
     return {p.name for p in folder.glob("trials/designs.out/runs/*") if p.is_dir()}
 
 
+@pytest.mark.engine
 def test_a_small_budget_runs_end_to_end_and_resumes_without_running_a_design_again(tmp_path, capsys):
     path = design(tmp_path, trials=2)
     assert main(["-q", "design", "optimize", str(path), "--workers", "1"]) == 0
@@ -89,6 +91,7 @@ def test_an_empty_space_is_refused(tmp_path, capsys):
     assert "space" in capsys.readouterr().err
 
 
+@pytest.mark.engine
 def test_a_killed_optimiser_resumes_and_finishes_its_budget_reusing_the_finished_runs(tmp_path):
     import os
     import signal
@@ -104,7 +107,7 @@ def test_a_killed_optimiser_resumes_and_finishes_its_budget_reusing_the_finished
     while len(runs_in(out)) < 3 and time.monotonic() < deadline and proc.poll() is None:
         time.sleep(0.2)
     os.killpg(proc.pid, signal.SIGTERM)
-    proc.wait(timeout=60)
+    proc.communicate(timeout=60)  # and its pipe closed
     kept = runs_in(out)
     assert len(kept) >= 2 and not (out / "designs.csv").exists()
     done = subprocess.run(argv, capture_output=True, text=True, timeout=300)
@@ -117,7 +120,7 @@ def test_a_killed_optimiser_resumes_and_finishes_its_budget_reusing_the_finished
 def test_the_design_guides_design_file_reads():
     from pdsim.design import spec
 
-    root = Path(__file__).resolve().parent.parent
+    root = ROOT
     plan = spec.read(root / "campaigns" / "designs" / "glass_fill_radius.toml")
     assert plan.trials == 8 and set(plan.space) == {"particles", "material.radius_m"}
     assert plan.output == root / "runs" / "optimize" / "glass_fill_radius"
@@ -154,6 +157,7 @@ def response_design(tmp_path, trials=2, band="[152, 168]", level="2.7e-6", accel
     return path
 
 
+@pytest.mark.engine
 def test_a_response_objective_fits_each_designs_surfaces_and_finds_its_peak(tmp_path, capsys):
     path = response_design(tmp_path)
     assert main(["-q", "design", "optimize", str(path), "--workers", "1"]) == 0
@@ -172,6 +176,7 @@ def test_a_response_objective_fits_each_designs_surfaces_and_finds_its_peak(tmp_
     assert "best of 2 designs" in capsys.readouterr().err
 
 
+@pytest.mark.engine
 def test_a_design_whose_response_leaves_its_surface_is_left_out_and_spends_the_budget(tmp_path, capsys):
     # the response's peak (about 5 g) lies above a grid that stops at 3 g
     path = response_design(tmp_path, trials=1, accels="[0.5, 1.5, 3]")
@@ -212,12 +217,13 @@ def test_an_objectives_keys_are_checked_for_its_kind(tmp_path, capsys):
 def test_the_design_guides_response_design_file_reads():
     from pdsim.design import spec
 
-    root = Path(__file__).resolve().parent.parent
+    root = ROOT
     plan = spec.read(root / "campaigns" / "designs" / "glass_fill_peak.toml")
     assert plan.objective == "peak_reduction_per_mass_ratio" and plan.envelope.band_hz == (28.0, 36.0)
     assert plan.runs_per_design == 24
 
 
+@pytest.mark.engine
 def test_an_operating_point_searched_with_the_design_labels_each_design_with_what_ran(tmp_path, capsys):
     import json
 

@@ -4,7 +4,6 @@ from __future__ import annotations
 
 import argparse
 import json
-from pathlib import Path
 
 import pytest
 
@@ -13,6 +12,7 @@ from pdsim.model import schema
 from pdsim.model.config import RunConfig
 from pdsim.errors import ConfigError
 from pdsim.cli.options import add_config_arguments, config_from_args, literal
+from tests.paths import DATA
 
 REQUIRED = ["--confinement", "q1d", "--frequency", "160", "--accel", "3"]
 
@@ -45,7 +45,6 @@ VALUES = {
 OTHERS = {"box_m": ("enclosure.shape", "cylinder"), "enclosure.lid_gap_m": ("enclosure.lid_height_m", 0.05)}
 OTHER_VALUES = {**{k: v for k, v in VALUES.items() if k not in OTHERS}, **dict(OTHERS.values()),
                 "enclosure.radius_m": 0.02, "enclosure.cylinder_facets": 200}
-DATA = Path(__file__).resolve().parent / "data"
 HEX = DATA.parent.parent / "campaigns" / "cavities" / "hexagonal_prism_mm.stl"
 # a mesh cavity filled by deposition with a size law; and the box's triangles, sizes, a mixture, positions
 MESH_VALUES = {**{k: v for k, v in VALUES.items() if k not in ("box_m", "enclosure.lid_gap_m")},
@@ -189,6 +188,7 @@ def test_pdsim_run_with_set_exits_2_naming_the_field(tmp_path, capsys):
     assert not workdir.exists()
 
 
+@pytest.mark.engine
 def test_pdsim_run_sets_nested_fields_and_the_damping_factor(tmp_path, capsys):
     code = cli.main(["-q", "run", *REQUIRED, "--periods", "2", "--transient", "0", "--samples-per-period", "50",
                      "--settle", "0.002", "--set", "settle_check=false", "--engine", "native", "--set", "damping_factor=1",
@@ -202,6 +202,7 @@ def test_pdsim_run_sets_nested_fields_and_the_damping_factor(tmp_path, capsys):
     assert result["mp_kg"] == pytest.approx(15 * 8030 * 4 / 3 * 3.141592653589793 * 0.0025**3)
 
 
+@pytest.mark.engine
 def test_verbose_says_what_is_launched_and_quiet_says_nothing(tmp_path, capsys):
     args = ["run", *REQUIRED, "--periods", "2", "--transient", "0", "--samples-per-period", "50",
             "--settle", "0.002", "--set", "settle_check=false", "--engine", "native"]
@@ -211,6 +212,7 @@ def test_verbose_says_what_is_launched_and_quiet_says_nothing(tmp_path, capsys):
     assert capsys.readouterr().err == ""
 
 
+@pytest.mark.engine
 def test_pdsim_run_with_seeds_runs_replicas_and_pools_them(tmp_path, capsys):
     code = cli.main(["-q", "run", *REQUIRED, "--periods", "20", "--transient", "2", "--samples-per-period", "50",
                      "--settle", "0.002", "--set", "settle_check=false", "--engine", "native", "--seeds", "3", "--seed", "7",

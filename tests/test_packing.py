@@ -3,7 +3,6 @@ and their checks, and that both engines start from the same spheres."""
 
 from __future__ import annotations
 
-from pathlib import Path
 
 import numpy as np
 import pytest
@@ -15,8 +14,9 @@ from pdsim.errors import ConfigError
 from pdsim.model import cavity
 from pdsim.run import simulate
 from tests.conftest import HAVE_LIGGGHTS, small_config
+from tests.paths import ROOT
 
-HEX = Path(__file__).resolve().parent.parent / "campaigns" / "cavities" / "hexagonal_prism_mm.stl"
+HEX = ROOT / "campaigns" / "cavities" / "hexagonal_prism_mm.stl"
 UNIFORM = {"law": "uniform", "min_radius_m": 0.002, "max_radius_m": 0.003, "classes": 3}
 ENCLOSURES = {
     "box": {},
@@ -118,6 +118,7 @@ def test_a_positions_file_that_is_not_a_table_is_refused(tmp_path):
     assert err.value.parameter == "grains.positions_file"
 
 
+@pytest.mark.engine
 @pytest.mark.parametrize("engine", ENGINES)
 def test_a_deposited_bed_settles_and_rests_on_the_structure(tmp_path, engine):
     config = small_config(confinement="3d", particles=60, accel_g=0.3, periods=12, transient=2, blocks=4,

@@ -12,8 +12,10 @@ import pytest
 from pdsim.cli.main import main
 from pdsim.errors import ReadError
 from pdsim.studies.paper import claims, gallery, report, study, verdicts
+from tests import paths
+from tests.paths import ROOT
 
-DATA = Path(__file__).parent / "data" / "paper"
+DATA = paths.DATA / "paper"
 TABLES = [DATA / "tiny_160.csv", DATA / "tiny_8.csv"]
 ALL = [*TABLES, DATA / "tiny_fr.csv"]
 """A frequency response of three points besides the strict 1D and the 8 Hz runs."""
@@ -131,6 +133,7 @@ def test_a_variant_label_names_what_departs_from_the_paper():
     assert label == "particles 30, damping x1, limit_force, dt paper, M 1 kg"
 
 
+@pytest.mark.slow
 def test_every_figure_is_drawn_from_the_committed_runs(tmp_path):
     loaded = study.load(ALL)
     for name, draw in gallery.FIGURES.items():
@@ -154,6 +157,7 @@ def _as_converged(tmp_path: Path, tables=ALL) -> list[Path]:
     return out
 
 
+@pytest.mark.slow
 def test_the_report_states_a_verdict_for_every_claim(tmp_path):
     loaded = study.load(_as_converged(tmp_path / "data"))
     page, files, skipped, _ = report.write(loaded, tmp_path)
@@ -200,7 +204,7 @@ def test_no_claim_shows_a_significance_beyond_what_its_errors_resolve():
     assert verdicts.sigmas(3206.9) == "> 5σ" and verdicts.sigmas(-188.8) == "< −5σ" and verdicts.sigmas(2.04) == "+2.0σ"
     assert verdicts.p_text(0.0) == "p < 10^(−6)" and verdicts.p_text(0.0123) == "p = 0.012"
     assert verdicts.effect(0.082, 0.01) == "+0.082 (95 % CI +0.062 to +0.102)"
-    shipped = (Path(__file__).parents[1] / "docs" / "results" / "report" / "claims.md").read_text()
+    shipped = (ROOT / "docs" / "results" / "report" / "claims.md").read_text()
     import re
 
     assert not [z for z in re.findall(r"([0-9.]+)σ", shipped) if float(z) > verdicts.MAX_SIGMA]
@@ -231,6 +235,7 @@ def test_the_page_marks_up_its_tables_too_and_folds_its_state_points(tmp_path):
     assert "1D, 160 Hz: " in points and "m/m<sub>p</sub>" in points
 
 
+@pytest.mark.slow
 def test_report_command_writes_the_page_and_refuses_a_missing_source(tmp_path, capsys):
     assert main(["report", *map(str, TABLES), "--out", str(tmp_path)]) == 0
     assert (tmp_path / "report.html").exists() and (tmp_path / "fig2.pdf").exists()
@@ -238,6 +243,7 @@ def test_report_command_writes_the_page_and_refuses_a_missing_source(tmp_path, c
     assert "nothing.csv" in capsys.readouterr().err
 
 
+@pytest.mark.slow
 def test_the_report_says_each_step_before_it_starts_and_each_figure_as_it_is_drawn(tmp_path, capsys):
     tables = [str(t) for t in _as_converged(tmp_path / "data")]
     assert main(["report", *tables, "--out", str(tmp_path / "out"), "--workers", "1"]) == 0
@@ -251,6 +257,7 @@ def test_the_report_says_each_step_before_it_starts_and_each_figure_as_it_is_dra
     assert "pdsim: report:" not in capsys.readouterr().err
 
 
+@pytest.mark.slow
 def test_figures_drawn_by_worker_processes_are_those_drawn_here(tmp_path):
     tables = _as_converged(tmp_path / "data")
     here, there = study.load(tables), study.load(tables)
@@ -268,6 +275,7 @@ def test_figures_drawn_by_worker_processes_are_those_drawn_here(tmp_path):
     assert sum(" drawn (PNG and PDF; " in line for line in said) == len(one[1]) // 2
 
 
+@pytest.mark.slow
 def test_a_figure_a_worker_cannot_draw_fails_as_it_does_without_workers(tmp_path, monkeypatch):
     def broken(study, out_dir):
         raise ReadError(out_dir / "fig3.png", "a damaged extract")
@@ -286,6 +294,7 @@ def test_a_figure_a_worker_cannot_draw_fails_as_it_does_without_workers(tmp_path
             report.write(loaded, tmp_path / f"w{workers}", workers=workers)
 
 
+@pytest.mark.slow
 def test_a_report_or_figure_is_never_replaced_unless_asked(tmp_path, capsys):
     assert main(["report", *map(str, TABLES), "--out", str(tmp_path)]) == 0
     page = (tmp_path / "report.html").read_bytes()
@@ -300,6 +309,7 @@ def test_a_report_or_figure_is_never_replaced_unless_asked(tmp_path, capsys):
     assert (tmp_path / "f" / "fig2.png").stat().st_mtime_ns != drawn
 
 
+@pytest.mark.slow
 def test_figure_command_says_what_is_missing(tmp_path, capsys):
     assert main(["figure", "fig4", str(TABLES[0]), "--out", str(tmp_path)]) == 4
     assert "no state point" in capsys.readouterr().err
@@ -314,10 +324,11 @@ def test_a_run_in_two_campaigns_counts_once(tmp_path):
     assert len(loaded.runs) == 12 and set(loaded.points()["seeds"]) == {2}
 
 
+@pytest.mark.engine
 def test_the_frequency_response_example_validates_and_a_two_point_version_runs(tmp_path):
     from pdsim.campaign import spec
 
-    campaign, points = spec.load(Path(__file__).parents[1] / "campaigns" / "frequency_response.toml")
+    campaign, points = spec.load(ROOT / "campaigns" / "frequency_response.toml")
     freqs = sorted({p.config.frequency_hz for p in points})
     assert len(points) == 32 and freqs[0] == pytest.approx(5.0) and freqs[-1] == pytest.approx(300.0)
     small = tmp_path / "fr.toml"

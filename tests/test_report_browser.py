@@ -14,8 +14,6 @@ import pytest
 
 from pdsim.studies.paper.browser import BrowserMissing, PageCheck, check_page
 
-ROOT = Path(__file__).resolve().parent.parent
-
 
 @pytest.fixture
 def report_page(regenerated_report) -> Path:
@@ -37,6 +35,7 @@ def png_size(path: Path) -> tuple[int, int]:
     return struct.unpack(">II", head[16:24])
 
 
+@pytest.mark.slow
 def test_the_report_loads_every_image_without_an_error(tmp_path, report_page):
     page = report_page
     assert page.is_file(), f"no report at {page}"
@@ -53,6 +52,7 @@ def test_the_report_loads_every_image_without_an_error(tmp_path, report_page):
     assert "State points" in check.sections and check.sections["State points"] < 1500, check.sections
 
 
+@pytest.mark.slow
 def test_a_broken_image_and_a_throwing_script_are_caught(tmp_path):
     page = tmp_path / "broken.html"
     page.write_text('<!doctype html><html><head><title>broken</title></head><body>'
