@@ -91,6 +91,7 @@ class Drawing:
 
     def _submit(self, name, fn, args, skip, again) -> None:
         if self._pool is None:
+            _preload()
             _FORKED["study"] = self.study
             # fork: the workers start with the study and the imports of this process, at no cost
             self._pool = ProcessPoolExecutor(self.workers, mp_context=multiprocessing.get_context("fork"))
@@ -107,8 +108,28 @@ class Drawing:
             self.say(f"{name}: not drawn ({reason})" if paths is None else
                      f"{name} drawn ({' and '.join(p.suffix[1:].upper() for p in paths)}; {self._done} so far)")
 
+    def _take_back(self) -> None:
+        """Draw here the figures no worker has started, the last handed over first, while the workers draw
+        the others: this process has finished its own work and would only wait."""
+        while self._pool is not None:
+            waiting = [k for k, entry in enumerate(self._pending) if not entry[-1].done()]
+            for k in reversed(waiting):
+                name, fn, args, options, skip, future = self._pending[k]
+                if future.cancel():  # no worker has it yet
+                    here = Future()
+                    try:
+                        here.set_result((fn(*args, **options), None, None))
+                    except skip as err:
+                        here.set_result((None, str(err), None))
+                    self._pending[k] = (name, fn, args, options, skip, here)
+                    self._drawn(name, here)
+                    break
+            else:
+                return
+
     def results(self) -> tuple[dict, dict]:
         """({name: paths} of the figures drawn, {name: why not} of those skipped), in the order handed over."""
+        self._take_back()
         drawn, skipped = {}, {}
         mine = _stores(self.study.store)
         for name, fn, args, options, skip, future in self._pending:
@@ -130,6 +151,16 @@ class Drawing:
             else:
                 drawn[name] = paths
         return drawn, skipped
+
+
+def _preload() -> None:
+    """Import here, once, what every figure imports the first time it is drawn (the PNG and PDF backends,
+    fontTools, which embeds the fonts in a PDF, and scipy.special for the pooling): else each worker imports
+    them again, about 0.3 s of CPU a worker."""
+    import fontTools.subset  # noqa: F401
+    import matplotlib.backends.backend_agg  # noqa: F401
+    import matplotlib.backends.backend_pdf  # noqa: F401
+    import scipy.special  # noqa: F401
 
 
 def serialised(say):
