@@ -125,7 +125,11 @@ def _bundle(args: argparse.Namespace, out: Path) -> int:
         # drawing the report records the extracts it reads: the bundle holds those
         print(f"bundle: drawing the report from {len(loaded.runs)} runs to find the extracts it reads",
               file=sys.stderr, flush=True)
-        _, _, _, found = report.write(loaded, Path(scratch))
+        def said(text: str) -> None:
+            if not getattr(args, "quiet", False):
+                print(f"bundle: report: {text}", file=sys.stderr, flush=True)
+
+        _, _, _, found = report.write(loaded, Path(scratch), said, _workers(None))
         summary = bundle.write(loaded, out)
     packed = bundle.read(out)
     again = report.verdicts(packed)
