@@ -5,6 +5,7 @@ inside a function (docs/architecture.md; the picture is docs/studies/architectur
 from __future__ import annotations
 
 import importlib.util
+from pathlib import Path
 
 import pytest
 
