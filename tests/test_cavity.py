@@ -158,9 +158,9 @@ def test_a_cubes_edges_and_corners_take_contacts_once_its_diagonals_none():
 def touch(triangles: np.ndarray, centre, config) -> np.ndarray:
     """The force of the mesh ``triangles`` on one sphere at rest at ``centre`` (box frame)."""
     r = config.material.radius_m
-    m = mesh.build(triangles, r)
+    m = mesh.build(triangles, r, 1)
     pw = params.contact_of(contact.wall_pair(config), config.limit_force)
-    touches, *force = kernels._cavity(*centre, r, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, pw, m)
+    touches, *force = kernels._cavity(0, *centre, r, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, pw, m)
     assert touches
     return np.array(force)
 

@@ -3,10 +3,14 @@
 :mod:`pdsim.engines.native.identity` lets a changed engine keep the run keys of an earlier one. The hashes
 below are of series the earlier code (digest 2e44640612d10c8e) computed; the current code must give
 the same, with and without particle frames, or the alias is false and must go. The closed boxes' and
-the cylinder's are of the first code that had them (digest c354154e6313c5ea, 2026-12-17).
+the cylinder's are of the first code that had them (digest c354154e6313c5ea, 2026-12-17). The mesh
+cavities' (the hexagonal pocket from its STL file, the box and the 384-sided cylinder as triangles) and
+the beds of several sizes are of the code before each sphere kept its reach of a mesh (digest
+e13d9f567db08bb8, 2026-12-24).
 """
 
 import hashlib
+from pathlib import Path
 
 import numpy as np
 import pytest
@@ -17,6 +21,10 @@ from pdsim import model
 from pdsim.model.config import RunConfig
 from pdsim.engines.native import engine, identity
 from pdsim.rundir.layout import RunDir
+
+POCKET = {"shape": "mesh", "mesh_file": str(Path(__file__).resolve().parent.parent / "campaigns" / "cavities" /
+                                            "hexagonal_prism_mm.stl"), "mesh_scale": 0.001}
+MIXED = {"law": "uniform", "min_radius_m": 0.0025, "max_radius_m": 0.0035}
 
 CASES = {
     "q1d_160": (dict(confinement="q1d", frequency_hz=160.0, accel_g=4.0, periods=3, transient=1, settle_s=0.01, settle_check=False),
@@ -34,6 +42,22 @@ CASES = {
     "cylinder_160": (dict(confinement="3d", frequency_hz=160.0, accel_g=3.4, periods=2, transient=1, settle_s=0.005, settle_check=False,
                           particles=40, enclosure={"shape": "cylinder", "radius_m": 0.012, "lid_height_m": 0.05}),
                      600, "403b5114a2468632"),
+    "pocket_40": (dict(confinement="3d", particles=36, frequency_hz=40.0, accel_g=4.0, periods=1, transient=0,
+                       settle_s=0.02, settle_check=False, samples_per_period=100, enclosure=POCKET),
+                  100, "b8641746b0807800"),
+    "pocket_mixed_40": (dict(confinement="3d", particles=36, frequency_hz=40.0, accel_g=4.0, periods=1, transient=0,
+                             settle_s=0.02, settle_check=False, samples_per_period=100, enclosure=POCKET, grains=MIXED),
+                        100, "da3d4436fbf6e789"),
+    "cylinder_mesh_160": (dict(confinement="3d", frequency_hz=160.0, accel_g=3.4, periods=2, transient=1,
+                               settle_s=0.005, settle_check=False, particles=40,
+                               enclosure={"shape": "cylinder", "radius_m": 0.012, "native_mesh_walls": True}),
+                          600, "2e79381a1d025cc0"),
+    "box_mesh_160": (dict(confinement="3d", frequency_hz=160.0, accel_g=3.4, periods=2, transient=1, settle_s=0.005,
+                          settle_check=False, particles=40, enclosure={"native_mesh_walls": True}),
+                     600, "dbc8b26032b6259c"),
+    "box_mixed_160": (dict(confinement="3d", frequency_hz=160.0, accel_g=3.4, periods=2, transient=1, settle_s=0.005,
+                           settle_check=False, particles=40, grains=MIXED),
+                      600, "4eea1de28fc97ed7"),
 }
 
 

@@ -57,6 +57,10 @@ EQUIVALENT = {
     # box's work, beside forces computed as before: the series are the same (test_native_identity,
     # test_native_blocked)
     "e13d9f567db08bb8": "e2c871e745018a38",
+    # each sphere keeps its reach of a mesh (the triangles near it, rebuilt once it has moved a margin) instead
+    # of scanning its grid cell every step: the same contacts, summed in the mesh's order, so the same
+    # numbers (test_native_identity's mesh cavities, test_mesh_reach)
+    "f6efb26188e13215": "e13d9f567db08bb8",
 }
 """digest -> the earlier digest whose numbers it reproduces (the key a run keeps)."""
 

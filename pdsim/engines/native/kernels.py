@@ -374,31 +374,104 @@ def _closest_on_triangle(px, py, pz, t, k):
 
 
 @njit(cache=True, error_model="numpy", _nrt=False, inline="always")
-def _cavity(px, py, pz, radius, vx, vy, vz, wx, wy, wz, contact, mesh):
-    """Eqs. (6)-(7) between a sphere at p (box frame) and the triangles of a mesh cavity it overlaps:
-    one contact per triangle whose closest point is within ``radius``, at its face, or at an edge or
-    corner that takes contacts (:mod:`pdsim.engines.native.mesh`); the normal points from that point
-    to the centre. Returns whether it touches and the summed (force, torque, dissipative force) on the sphere."""
-    fx = fy = fz = tx = ty = tz = gx = gy = gz = 0.0
-    touches = False
+def _cell_of(px, py, pz, mesh):
+    """The mesh grid's cell holding p (box frame), or -1 outside the grid (no triangle within reach)."""
     ix = int(math.floor((px - mesh.origin[0]) / mesh.cell[0]))
     iy = int(math.floor((py - mesh.origin[1]) / mesh.cell[1]))
     iz = int(math.floor((pz - mesh.origin[2]) / mesh.cell[2]))
     if not (0 <= ix < mesh.dims[0] and 0 <= iy < mesh.dims[1] and 0 <= iz < mesh.dims[2]):
+        return -1
+    return (ix * mesh.dims[1] + iy) * mesh.dims[2] + iz
+
+
+@njit(cache=True, error_model="numpy", _nrt=False, inline="always")
+def _triangle(k, px, py, pz, radius, vx, vy, vz, wx, wy, wz, contact, mesh):
+    """Eqs. (6)-(7) between a sphere at p (box frame) and triangle k, if its closest point is within
+    ``radius`` at the face or at an edge or corner that takes contacts (:mod:`pdsim.engines.native.mesh`):
+    whether it touches, and (force, torque, dissipative force) on the sphere, the normal from that point
+    to the centre."""
+    qx, qy, qz, where = _closest_on_triangle(px, py, pz, mesh.triangles, k)
+    dx, dy, dz = px - qx, py - qy, pz - qz
+    d2 = dx * dx + dy * dy + dz * dz
+    if d2 >= radius * radius or d2 == 0.0 or (where < 6 and not mesh.active[k, where]):
+        return False, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0
+    dist = math.sqrt(d2)
+    inv = 1.0 / dist
+    ax, ay, az, bx, by, bz, gx, gy, gz = _surface(dx * inv, dy * inv, dz * inv, radius - dist, radius, vx, vy, vz,
+                                                  wx, wy, wz, contact)
+    return True, ax, ay, az, bx, by, bz, gx, gy, gz
+
+
+REACH_SLACK = 1e-9
+"""Relative room in the tests that skip a triangle by distance (a sphere's reach, and a triangle of it
+too far to touch): rounding moves a computed distance by some 1e-16 of the coordinates, so a triangle a
+contact's arithmetic would count is never skipped; its own test then decides, as without the reach."""
+
+
+@njit(cache=True, error_model="numpy", _nrt=False)
+def _reach(i, px, py, pz, radius, mesh):
+    """Builds sphere i's reach at p (box frame; see :mod:`pdsim.engines.native.mesh`): the triangles of p's
+    cell within ``radius`` and the margin of p, in the cell's order (the mesh's), with their distances;
+    -1 triangles if more than the reach holds."""
+    mesh.reach_at[i, 0] = px
+    mesh.reach_at[i, 1] = py
+    mesh.reach_at[i, 2] = pz
+    count = 0
+    c = _cell_of(px, py, pz, mesh)
+    if c >= 0:
+        limit = (radius + mesh.margin) * (1.0 + REACH_SLACK)
+        for slot in range(mesh.start[c], mesh.start[c + 1]):
+            k = mesh.items[slot]
+            qx, qy, qz, _ = _closest_on_triangle(px, py, pz, mesh.triangles, k)
+            dist = math.sqrt((px - qx) ** 2 + (py - qy) ** 2 + (pz - qz) ** 2)
+            if dist >= limit:
+                continue
+            if count == mesh.reach.shape[1]:
+                count = -1
+                break
+            mesh.reach[i, count] = k
+            mesh.reach_distance[i, count] = dist
+            count += 1
+    mesh.reach_count[i] = count
+
+
+@njit(cache=True, error_model="numpy", _nrt=False, inline="always")
+def _cavity(i, px, py, pz, radius, vx, vy, vz, wx, wy, wz, contact, mesh):
+    """Eqs. (6)-(7) between sphere i at p (box frame) and the triangles of a mesh cavity it overlaps: one
+    contact per triangle (:func:`_triangle`), summed in the mesh's order, from the sphere's reach (built
+    again here once p is more than the margin from where it was built). Returns whether it touches and
+    the summed (force, torque, dissipative force) on the sphere."""
+    fx = fy = fz = tx = ty = tz = gx = gy = gz = 0.0
+    touches = False
+    ox, oy, oz = px - mesh.reach_at[i, 0], py - mesh.reach_at[i, 1], pz - mesh.reach_at[i, 2]
+    moved2 = ox * ox + oy * oy + oz * oz
+    if not moved2 <= mesh.margin * mesh.margin:  # also when never built (NaN)
+        _reach(i, px, py, pz, radius, mesh)
+        moved2 = 0.0
+    count = mesh.reach_count[i]
+    if count == 0:
         return touches, fx, fy, fz, tx, ty, tz, gx, gy, gz
-    c = (ix * mesh.dims[1] + iy) * mesh.dims[2] + iz
-    r2 = radius * radius
-    for slot in range(mesh.start[c], mesh.start[c + 1]):
-        k = mesh.items[slot]
-        qx, qy, qz, where = _closest_on_triangle(px, py, pz, mesh.triangles, k)
-        dx, dy, dz = px - qx, py - qy, pz - qz
-        d2 = dx * dx + dy * dy + dz * dz
-        if d2 >= r2 or d2 == 0.0 or (where < 6 and not mesh.active[k, where]):
+    if count > 0:
+        first, last = 0, count
+        # a triangle this far when the reach was built is still a radius away (the centre moved less)
+        far = radius * (1.0 + REACH_SLACK) + math.sqrt(moved2)
+    else:
+        c = _cell_of(px, py, pz, mesh)
+        if c < 0:
+            return touches, fx, fy, fz, tx, ty, tz, gx, gy, gz
+        first, last = mesh.start[c], mesh.start[c + 1]
+        far = np.inf
+    for slot in range(first, last):
+        if count > 0:
+            if mesh.reach_distance[i, slot] >= far:
+                continue
+            k = mesh.reach[i, slot]
+        else:
+            k = mesh.items[slot]
+        touch, ax, ay, az, bx, by, bz, qx, qy, qz = _triangle(k, px, py, pz, radius, vx, vy, vz, wx, wy, wz,
+                                                              contact, mesh)
+        if not touch:
             continue
-        dist = math.sqrt(d2)
-        inv = 1.0 / dist
-        ax, ay, az, bx, by, bz, qx, qy, qz = _surface(dx * inv, dy * inv, dz * inv, radius - dist, radius, vx, vy,
-                                                      vz, wx, wy, wz, contact)
         gx += qx
         gy += qy
         gz += qz
@@ -493,8 +566,8 @@ def _sphere_walls(i, x, v, w, f, tq, fd, z_box, v_box, drag, spheres, kinds, pw,
     a0 = a1 = a2 = a3 = a4 = a5 = walls_z = 0.0
     px, py, pz = x[i, 0], x[i, 1], x[i, 2] - z_box
     if mesh.triangles.shape[0] > 0:
-        touches, fx, fy, fz, cx, cy, cz, gx, gy, gz = _cavity(px, py, pz, r, v[i, 0], v[i, 1], v[i, 2] - v_box, w[i, 0],
-                                                  w[i, 1], w[i, 2], pw, mesh)
+        touches, fx, fy, fz, cx, cy, cz, gx, gy, gz = _cavity(i, px, py, pz, r, v[i, 0], v[i, 1], v[i, 2] - v_box,
+                                                              w[i, 0], w[i, 1], w[i, 2], pw, mesh)
         if touches:
             f[i, 0] += fx
             f[i, 1] += fy

@@ -16,8 +16,14 @@ sphere pressing on one face near the edge also reaches the edge of its neighbour
 holds the edge, and is pushed by both.
 
 The grid is built once, in the box frame, where the mesh is at rest: a cell lists every triangle whose
-bounding box, grown by a sphere radius, overlaps it, so a sphere whose centre is in the cell can
-touch no other.
+bounding box, grown by a sphere radius and a margin, overlaps it. A sphere does not scan its cell every
+step: it keeps the list of the triangles within a radius and the margin of where its centre was (its
+*reach*, built from the cell, in the mesh's order, with each one's distance), and builds it again when
+its centre has moved more than the margin in the box frame, as LIGGGHTS's mesh neighbour lists are
+rebuilt with a skin. Within the margin no triangle outside the reach can be touched, and a triangle
+whose distance then, less the distance moved since, is a radius or more is skipped without its closest
+point. A step's work per sphere so grows with the triangles near it, not with the mesh, and the
+contacts are those of a scan of every triangle, summed in the same order (the mesh's).
 """
 
 from __future__ import annotations
@@ -27,35 +33,52 @@ from collections import namedtuple
 
 import numpy as np
 
-Mesh = namedtuple("Mesh", "triangles active origin cell dims start items")
+Mesh = namedtuple("Mesh", "triangles active origin cell dims start items margin reach reach_distance reach_count "
+                   "reach_at")
 """``triangles`` (T, 3, 3) corners A, B, C in the box frame, m; ``active`` (T, 6): whether edges AB, BC,
 CA and corners A, B, C take contacts; the grid's ``origin`` (3), cell size ``cell`` (3), cells per axis
 ``dims`` (3), and for cell c (index (ix dims[1] + iy) dims[2] + iz) the triangles
-``items[start[c]:start[c+1]]``."""
+``items[start[c]:start[c+1]]``, all within reach of a sphere (a radius and the ``margin``) in the cell.
+Each sphere i's reach (workspaces the kernels fill, valid for any state: a reach is a function of where it
+was built): ``reach_count[i]`` triangles ``reach[i]`` (-1: more than it holds, so each step scans the
+cell), their distances ``reach_distance[i]`` from ``reach_at[i]``, the box-frame centre it was built at
+(NaN: never)."""
 
 MAX_CELLS_PER_AXIS = 64
 FLAT_DEG = 0.256235
 """Triangles meeting at less than this angle are one flat surface (LIGGGHTS's default ``curvature``)."""
+MARGIN_RADII = 0.01
+"""How far, in sphere radii, a centre moves from where its reach was built before it is built again: the
+reach of a sphere on a curved wall grows as the square root of the margin, and the builds fall as the
+margin (benchmarks/bench_mesh.py)."""
+REACH_CAPACITY = 64
+"""Most triangles a sphere's reach holds (fewer if no cell lists as many): a sphere with more in reach
+scans its cell every step instead, with the same contacts."""
 
 
 def empty() -> Mesh:
     """No mesh (the box's analytic walls), with the array types of a real one: one compiled kernel."""
     return Mesh(np.zeros((0, 3, 3)), np.zeros((0, 6), dtype=np.bool_), np.zeros(3), np.ones(3),
-                np.ones(3, dtype=np.int64), np.zeros(2, dtype=np.int64), np.zeros(0, dtype=np.int64))
+                np.ones(3, dtype=np.int64), np.zeros(2, dtype=np.int64), np.zeros(0, dtype=np.int64), 0.0,
+                np.zeros((0, 1), dtype=np.int64), np.zeros((0, 1)), np.zeros(0, dtype=np.int64), np.zeros((0, 3)))
 
 
-def build(triangles: np.ndarray, radius_m: float) -> Mesh:
-    """The kernels' mesh of ``triangles`` (T, 3, 3, box frame) for spheres of radius ``radius_m``."""
+def build(triangles: np.ndarray, radius_m: float, spheres: int) -> Mesh:
+    """The kernels' mesh of ``triangles`` (T, 3, 3, box frame) for ``spheres`` spheres of radius at most
+    ``radius_m``."""
     t = np.ascontiguousarray(triangles, dtype=float)
     active = _active(t)
-    lo = t.reshape(-1, 3).min(axis=0) - radius_m
-    hi = t.reshape(-1, 3).max(axis=0) + radius_m
+    margin = MARGIN_RADII * radius_m
+    # a little more than a reach, so that rounding never leaves a triangle in reach out of a cell
+    grow = (radius_m + margin) * (1.0 + 1e-6)
+    lo = t.reshape(-1, 3).min(axis=0) - grow
+    hi = t.reshape(-1, 3).max(axis=0) + grow
     span = hi - lo
     # cells of about half a diameter: most cells of a bed away from the walls list no triangle
     dims = np.minimum(MAX_CELLS_PER_AXIS, np.maximum(1, np.floor(span / radius_m))).astype(np.int64)
     cell = span / dims
-    first = np.floor((t.min(axis=1) - radius_m - lo) / cell).astype(np.int64).clip(0, dims - 1)
-    last = np.floor((t.max(axis=1) + radius_m - lo) / cell).astype(np.int64).clip(0, dims - 1)
+    first = np.floor((t.min(axis=1) - grow - lo) / cell).astype(np.int64).clip(0, dims - 1)
+    last = np.floor((t.max(axis=1) + grow - lo) / cell).astype(np.int64).clip(0, dims - 1)
     cells, owners = [], []
     for k in range(len(t)):
         ix, iy, iz = (np.arange(first[k, a], last[k, a] + 1) for a in range(3))
@@ -67,7 +90,11 @@ def build(triangles: np.ndarray, radius_m: float) -> Mesh:
     order = np.lexsort((owners, cells))  # by cell, and within a cell in the mesh's order
     start = np.zeros(int(np.prod(dims)) + 1, dtype=np.int64)
     np.add.at(start, cells + 1, 1)
-    return Mesh(t, active, lo, cell, dims, np.cumsum(start), np.ascontiguousarray(owners[order]))
+    start = np.cumsum(start)
+    capacity = int(max(1, min(REACH_CAPACITY, np.diff(start).max(initial=0))))
+    return Mesh(t, active, lo, cell, dims, start, np.ascontiguousarray(owners[order]), float(margin),
+                np.zeros((spheres, capacity), dtype=np.int64), np.zeros((spheres, capacity)),
+                np.zeros(spheres, dtype=np.int64), np.full((spheres, 3), np.nan))
 
 
 def _active(t: np.ndarray) -> np.ndarray:

@@ -156,7 +156,7 @@ def _mesh(setup: Setup) -> Mesh:
         triangles = np.array(facets, dtype=float)
     else:
         return cavity_mesh.empty()
-    return cavity_mesh.build(triangles, float(setup.spheres.radius_m))
+    return cavity_mesh.build(triangles, float(setup.spheres.radius_m), len(np.reshape(setup.positions_m, (-1, 3))))
 
 
 def with_placed_lid(problem: Problem, top_m: float) -> Problem:
