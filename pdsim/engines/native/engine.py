@@ -94,7 +94,7 @@ class State:
             cell_of=np.zeros(n, dtype=np.int64), box=np.zeros(kernels.BOX_STATE_SIZE),
         )
         count = kernels.build_pairs(state.x, state.active, 2 * problem.spheres.radius + drive.skin, state.pairs,
-                                    state.head, state.after, state.cell_of)
+                                    state.head, state.after, state.cell_of, problem.kinds, drive.skin)
         if count < 0:
             raise RunFailed(f"the initial lattice of {n} spheres overflows the pair list")
         state.box[kernels.N_PAIRS] = count

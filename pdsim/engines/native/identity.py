@@ -61,6 +61,11 @@ EQUIVALENT = {
     # of scanning its grid cell every step: the same contacts, summed in the mesh's order, so the same
     # numbers (test_native_identity's mesh cavities, test_mesh_reach)
     "f6efb26188e13215": "e13d9f567db08bb8",
+    # spheres of several sizes: a pair is listed within its own two radii and the skin (pairs listed farther
+    # never touched before the next build), the half kicks over flat arrays of each component's factor, and a
+    # sphere's law on a wall looked up only near one: the same contacts and operations in the same order
+    # (test_native_identity's beds of several sizes, test_native_blocked)
+    "1e547bc3530416ff": "f6efb26188e13215",
 }
 """digest -> the earlier digest whose numbers it reproduces (the key a run keeps)."""
 

@@ -45,7 +45,7 @@ PairLaw = namedtuple("PairLaw", "k_n gamma_n gamma_s friction limit_force")
 
 OneKind = namedtuple("OneKind", "radius mass inertia kick spin")
 """The paper's grains, one class: the radius, mass and moment of inertia of every sphere (scalars), and
-the workspaces of the half-kick factors (N). Spheres of several classes come as
+the workspaces of the half-kick factors (N, 3: each sphere's, once per component). Spheres of several classes come as
 :class:`pdsim.engines.native.params.Kinds`, arrays and tables. The helpers below are specialised by
 numba on which of the two ``kinds`` is, so the paper's grains compile to the arithmetic of one radius
 and one pair law, as before there were classes (and as fast), and other beds to the lookups."""
@@ -77,6 +77,11 @@ def _wall_law(kinds, i, pw):
 
 def _same_size(kinds, ri, rj):
     """Whether two spheres' radii are equal (always, for one class)."""
+
+
+def _listed_within2(kinds, i, j, cut2, skin):
+    """The squared distance within which spheres i and j are listed as a pair: ``cut2`` (two radii and the
+    skin) for one class, their own two radii and the skin for several."""
 
 
 @overload(_radius_of, inline="always")
@@ -111,6 +116,14 @@ def _wall_law_typed(kinds, i, pw):
 @overload(_same_size, inline="always")
 def _same_size_typed(kinds, ri, rj):
     return (lambda kinds, ri, rj: True) if _one(kinds) else (lambda kinds, ri, rj: ri == rj)
+
+
+@overload(_listed_within2, inline="always")
+def _listed_within2_typed(kinds, i, j, cut2, skin):
+    if _one(kinds):
+        return lambda kinds, i, j, cut2, skin: cut2
+    # a pair of small spheres is listed nearer than the largest's cut-off: fewer pairs to test every step
+    return lambda kinds, i, j, cut2, skin: (kinds.radius[i] + kinds.radius[j] + skin) ** 2
 
 # indices into the ``box`` state array (layout only)
 Z_BOX, V_BOX, Z_MASS, V_MASS, F_MASS, FP_PREV, WIN_FLOOR, WIN_WALL, REBUILDS, N_PAIRS, DISSIPATED, WORK = range(12)
@@ -436,11 +449,12 @@ def _reach(i, px, py, pz, radius, mesh):
 
 
 @njit(cache=True, error_model="numpy", _nrt=False, inline="always")
-def _cavity(i, px, py, pz, radius, vx, vy, vz, wx, wy, wz, contact, mesh):
+def _cavity(i, px, py, pz, radius, vx, vy, vz, wx, wy, wz, kinds, pw, mesh):
     """Eqs. (6)-(7) between sphere i at p (box frame) and the triangles of a mesh cavity it overlaps: one
     contact per triangle (:func:`_triangle`), summed in the mesh's order, from the sphere's reach (built
-    again here once p is more than the margin from where it was built). Returns whether it touches and
-    the summed (force, torque, dissipative force) on the sphere."""
+    again here once p is more than the margin from where it was built), by its law on a wall
+    (:func:`_wall_law`). Returns whether it touches and the summed (force, torque, dissipative force) on
+    the sphere."""
     fx = fy = fz = tx = ty = tz = gx = gy = gz = 0.0
     touches = False
     ox, oy, oz = px - mesh.reach_at[i, 0], py - mesh.reach_at[i, 1], pz - mesh.reach_at[i, 2]
@@ -451,6 +465,7 @@ def _cavity(i, px, py, pz, radius, vx, vy, vz, wx, wy, wz, contact, mesh):
     count = mesh.reach_count[i]
     if count == 0:
         return touches, fx, fy, fz, tx, ty, tz, gx, gy, gz
+    contact = _wall_law(kinds, i, pw)  # looked up only near a wall: most spheres are not
     if count > 0:
         first, last = 0, count
         # a triangle this far when the reach was built is still a radius away (the centre moved less)
@@ -561,13 +576,12 @@ def _sphere_walls(i, x, v, w, f, tq, fd, z_box, v_box, drag, spheres, kinds, pw,
     walls' dissipative forces on it (their dissipative forces go into ``fd``).
     """
     r = _radius_of(kinds, i)
-    pw = _wall_law(kinds, i, pw)
     mask = 0
     a0 = a1 = a2 = a3 = a4 = a5 = walls_z = 0.0
     px, py, pz = x[i, 0], x[i, 1], x[i, 2] - z_box
     if mesh.triangles.shape[0] > 0:
         touches, fx, fy, fz, cx, cy, cz, gx, gy, gz = _cavity(i, px, py, pz, r, v[i, 0], v[i, 1], v[i, 2] - v_box,
-                                                              w[i, 0], w[i, 1], w[i, 2], pw, mesh)
+                                                              w[i, 0], w[i, 1], w[i, 2], kinds, pw, mesh)
         if touches:
             f[i, 0] += fx
             f[i, 1] += fy
@@ -580,7 +594,8 @@ def _sphere_walls(i, x, v, w, f, tq, fd, z_box, v_box, drag, spheres, kinds, pw,
             _dissipative(fd, i, -1, gx, gy, gz)
             walls_z = gz
     else:
-        mask, a0, a1, a2, a3, a4, a5, walls_z = _box_walls(i, x, v, w, f, tq, fd, px, py, pz, v_box, r, pw, walls)
+        mask, a0, a1, a2, a3, a4, a5, walls_z = _box_walls(i, x, v, w, f, tq, fd, px, py, pz, v_box, r, kinds, pw,
+                                                           walls)
     f[i, 2] -= _mass_of(kinds, i) * spheres.gravity
     if drag != 0.0:
         # the settling drag comes last in the deck, on the lab velocity
@@ -591,7 +606,7 @@ def _sphere_walls(i, x, v, w, f, tq, fd, z_box, v_box, drag, spheres, kinds, pw,
 
 
 @njit(cache=True, error_model="numpy", _nrt=False, inline="always")
-def _box_walls(i, x, v, w, f, tq, fd, px, py, pz, v_box, r, pw, walls):
+def _box_walls(i, x, v, w, f, tq, fd, px, py, pz, v_box, r, kinds, pw, walls):
     """:func:`_sphere_walls`'s analytic faces: the box's floor and walls or the cylinder, and the lid,
     for sphere i at (px, py, pz) in the box frame; adds their forces to f[i], tq[i] and returns which
     faces it touches and each one's vertical force on the sphere."""
@@ -613,6 +628,7 @@ def _box_walls(i, x, v, w, f, tq, fd, px, py, pz, v_box, r, pw, walls):
                    and min(px, width_x - px, py, width_y - py) < r)
     top = walls.lid > 0.0 and abs(pz - walls.lid) < r
     if lateral or ring or top or abs(pz) < r:
+        pw = _wall_law(kinds, i, pw)  # looked up only near a wall: most spheres are not
         vx, vy, vz = v[i, 0], v[i, 1], v[i, 2] - v_box
         wx, wy, wz = w[i, 0], w[i, 1], w[i, 2]
         inside_x = 0.0 <= px <= width_x
@@ -726,8 +742,9 @@ def compute_forces(x, v, w, f, tq, fd, active, pairs, n_pairs, z_box, v_box, dra
 
 
 @njit(cache=True, error_model="numpy", _nrt=False)
-def build_pairs(x, active, cutoff, pairs, head, after, cell_of):
-    """Verlet list: every pair (i < j) of active spheres closer than ``cutoff``, found with a cell list.
+def build_pairs(x, active, cutoff, pairs, head, after, cell_of, kinds, skin):
+    """Verlet list: every pair (i < j) of active spheres closer than ``cutoff`` (two of the largest radii
+    and the ``skin``; spheres of several sizes: their own two radii and the skin), found with a cell list.
 
     Cells are at least ``cutoff`` wide, so the partners of a sphere lie in its
     own and the 26 adjacent cells. Fills ``pairs`` (the workspaces ``head``,
@@ -784,7 +801,7 @@ def build_pairs(x, active, cutoff, pairs, head, after, cell_of):
                             d0 = x[i, 0] - x[j, 0]
                             d1 = x[i, 1] - x[j, 1]
                             d2 = x[i, 2] - x[j, 2]
-                            if d0 * d0 + d1 * d1 + d2 * d2 < cut2:
+                            if d0 * d0 + d1 * d1 + d2 * d2 < _listed_within2(kinds, i, j, cut2, skin):
                                 if count == pairs.shape[0]:
                                     return -1
                                 pairs[count, 0] = i
@@ -923,23 +940,24 @@ def _kick_drift(x, v, w, f, tq, active, x_ref, kick, spin, uniform, dt, half_ski
     if vertical:
         # strict 1D: x, y, v_x, v_y stay as they are, no rotation
         for i in range(n):
-            v[i, 2] += kick[i] * f[i, 2]
+            v[i, 2] += kick[i, 2] * f[i, 2]
             x[i, 2] += dt * v[i, 2]
     elif uniform:
         # one class: the flat loops vectorise
-        a, b = kick[0], spin[0]
+        a, b = kick[0, 0], spin[0, 0]
         xs, vs, ws, fs, ts = x.reshape(-1), v.reshape(-1), w.reshape(-1), f.reshape(-1), tq.reshape(-1)
         for k in range(xs.size):
             vs[k] += a * fs[k]
             xs[k] += dt * vs[k]
             ws[k] += b * ts[k]
     else:
-        for i in range(n):
-            a, b = kick[i], spin[i]
-            for k in range(3):
-                v[i, k] += a * f[i, k]
-                x[i, k] += dt * v[i, k]
-                w[i, k] += b * tq[i, k]
+        # several classes: each component its sphere's factor, so that the flat loops vectorise too
+        xs, vs, ws, fs, ts = x.reshape(-1), v.reshape(-1), w.reshape(-1), f.reshape(-1), tq.reshape(-1)
+        ks, ss = kick.reshape(-1), spin.reshape(-1)
+        for k in range(xs.size):
+            vs[k] += ks[k] * fs[k]
+            xs[k] += dt * vs[k]
+            ws[k] += ss[k] * ts[k]
     moved2, lo0, lo1, lo2, hi0, hi1, hi2 = _extent(x, x_ref, 0, n)
     deleted = _leave_domain(x, v, w, active, x_ref, lo0, lo1, lo2, hi0, hi1, hi2, domain)
     return moved2 > half_skin2 or deleted
@@ -950,20 +968,19 @@ def _kick(v, w, f, tq, active, kick, spin, uniform, vertical):
     """Second half kick of the spheres (``fix nve/sphere``'s final_integrate); see :func:`_kick_drift`."""
     if vertical:
         for i in range(v.shape[0]):
-            v[i, 2] += kick[i] * f[i, 2]
+            v[i, 2] += kick[i, 2] * f[i, 2]
         return
+    vs, ws, fs, ts = v.reshape(-1), w.reshape(-1), f.reshape(-1), tq.reshape(-1)
     if uniform:
-        a, b = kick[0], spin[0]
-        vs, ws, fs, ts = v.reshape(-1), w.reshape(-1), f.reshape(-1), tq.reshape(-1)
+        a, b = kick[0, 0], spin[0, 0]
         for k in range(vs.size):
             vs[k] += a * fs[k]
             ws[k] += b * ts[k]
         return
-    for i in range(v.shape[0]):
-        a, b = kick[i], spin[i]
-        for k in range(3):
-            v[i, k] += a * f[i, k]
-            w[i, k] += b * tq[i, k]
+    ks, ss = kick.reshape(-1), spin.reshape(-1)
+    for k in range(vs.size):
+        vs[k] += ks[k] * fs[k]
+        ws[k] += ss[k] * ts[k]
 
 
 # The step's bookkeeping outside the spheres, shared by the serial and the blocked path so that both
@@ -1061,20 +1078,20 @@ def _dissipation(v, w, f, tq, fd, active, kick, spin, vertical, walls_z, v_box):
     for i in range(v.shape[0]):
         if not active[i]:
             continue
-        a = kick[i]
+        a = kick[i, 0]
         if vertical:
             total += fd[i, 2] * (v[i, 2] + a * f[i, 2])
             continue
-        b = spin[i]
+        b = spin[i, 0]
         for k in range(3):
             total += fd[i, k] * (v[i, k] + a * f[i, k]) + tq[i, k] * (w[i, k] + b * tq[i, k])
     return walls_z * v_box - total
 
 
 @njit(cache=True, error_model="numpy", _nrt=False, inline="always")
-def _rebuild(x, active, x_ref, cutoff, pairs, head, after, cell_of, box):
+def _rebuild(x, active, x_ref, cutoff, pairs, head, after, cell_of, box, kinds, skin):
     """A new neighbour list from the current positions; returns the pair count (-1: the list overflowed)."""
-    n_pairs = build_pairs(x, active, cutoff, pairs, head, after, cell_of)
+    n_pairs = build_pairs(x, active, cutoff, pairs, head, after, cell_of, kinds, skin)
     if n_pairs < 0:
         return -1
     box[N_PAIRS] = n_pairs
@@ -1092,9 +1109,12 @@ def _kicks(kinds, dt):
     kick, spin = kinds.kick, kinds.spin
     uniform = True
     for i in range(kick.shape[0]):
-        kick[i] = 0.5 * dt / _mass_of(kinds, i)
-        spin[i] = 0.5 * dt / _inertia_of(kinds, i)
-        uniform = uniform and kick[i] == kick[0] and spin[i] == spin[0]
+        a = 0.5 * dt / _mass_of(kinds, i)
+        b = 0.5 * dt / _inertia_of(kinds, i)
+        for k in range(3):
+            kick[i, k] = a
+            spin[i, k] = b
+        uniform = uniform and a == kick[0, 0] and b == spin[0, 0]
     return kick, spin, uniform and kick.shape[0] > 0
 
 
@@ -1129,7 +1149,7 @@ def advance(first_step, n_steps, driving, x, v, w, f, tq, fd, active, x_ref, pai
                                                       driving, drive)
         _move_box(box, coupled, driving, cos_wt, dt, kick_mass, drive)
         if rebuild:
-            n_pairs = _rebuild(x, active, x_ref, cutoff, pairs, head, after, cell_of, box)
+            n_pairs = _rebuild(x, active, x_ref, cutoff, pairs, head, after, cell_of, box, kinds, drive.skin)
             if n_pairs < 0:
                 return -1
         fp_floor, fp_wall, walls_z = compute_forces(x, v, w, f, tq, fd, active, pairs, n_pairs, box[Z_BOX],
@@ -1244,12 +1264,12 @@ def _blocked_kick_drift(x, v, w, f, tq, x_ref, kick, spin, dt, edges, extent, pe
         for i in range(edges[b], edges[b + 1]):
             for k in range(3):
                 if pending:
-                    v[i, k] += kick[i] * f[i, k]
-                    w[i, k] += spin[i] * tq[i, k]
+                    v[i, k] += kick[i, k] * f[i, k]
+                    w[i, k] += spin[i, k] * tq[i, k]
                 if drift:
-                    v[i, k] += kick[i] * f[i, k]
+                    v[i, k] += kick[i, k] * f[i, k]
                     x[i, k] += dt * v[i, k]
-                    w[i, k] += spin[i] * tq[i, k]
+                    w[i, k] += spin[i, k] * tq[i, k]
         moved2, lo0, lo1, lo2, hi0, hi1, hi2 = _extent(x, x_ref, edges[b], edges[b + 1])
         extent[b, 0] = moved2
         extent[b, 1] = lo0
@@ -1363,7 +1383,7 @@ def advance_blocked(first_step, n_steps, driving, x, v, w, f, tq, fd, active, x_
                                                       driving, drive)
         _move_box(box, coupled, driving, cos_wt, dt, kick_mass, drive)
         if moved2 > half_skin2 or deleted:
-            n_pairs = _rebuild(x, active, x_ref, cutoff, pairs, head, after, cell_of, box)
+            n_pairs = _rebuild(x, active, x_ref, cutoff, pairs, head, after, cell_of, box, kinds, drive.skin)
             if n_pairs < 0:
                 return -1
             split_pairs(pairs, n_pairs, n, edges, own, cross, cross_start, part_of)
