@@ -1,7 +1,7 @@
 """Rendered decks against golden files, and what the deck must contain.
 
 Regenerate the golden files after an intended template change with
-``PDSIM_REGEN_GOLDEN=1 ./run test tests/test_deck.py`` and review the diff.
+``PDSIM_REGEN_GOLDEN=1 ./run test tests/engines/test_deck.py`` and review the diff.
 """
 
 import os

@@ -110,7 +110,7 @@ def test_runs_whose_directories_are_gone_come_from_their_collected_table(tmp_pat
 def test_bad_bundles_and_sources_are_refused_naming_the_file(tmp_path, capsys):
     assert main(["report", "--out", str(tmp_path / "r")]) == 2
     assert "--from" in capsys.readouterr().err
-    # a source beside the bundle is read with it (tests/test_columns.py); one that does not exist is refused
+    # a source beside the bundle is read with it (tests/studies/test_columns.py); one that does not exist is refused
     assert main(["report", str(tmp_path / "absent.csv"), "--from", str(SHIPPED), "--out", str(tmp_path / "r")]) == 4
     assert "absent.csv" in capsys.readouterr().err
     # a damaged bundle is damaged input: refused before anything is drawn (exit 2)

@@ -138,7 +138,7 @@ def test_every_figure_is_drawn_from_the_committed_runs(tmp_path):
     loaded = study.load(ALL)
     for name, draw in figures.FIGURES.items():
         if name in figures.OWN_SECTION_FIGURES:
-            continue  # drawn from their own studies (tests/test_negative_mass.py)
+            continue  # drawn from their own studies (tests/studies/test_negative_mass.py)
         paths = draw(loaded, tmp_path)
         assert [p.suffix for p in paths] == [".png", ".pdf"], name
         assert all(p.stat().st_size > 10_000 for p in paths), name

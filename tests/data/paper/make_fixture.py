@@ -1,4 +1,4 @@
-"""Regenerate the small campaign tables and run directories that tests/test_paper.py reads.
+"""Regenerate the small campaign tables and run directories that tests/studies/test_paper.py reads.
 
     .venv/bin/python tests/data/paper/make_fixture.py
 
