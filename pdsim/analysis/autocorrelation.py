@@ -4,7 +4,7 @@ The estimators of Chodera et al. (J. Chem. Theory Comput. 3, 26 (2007)) and Chod
 (J. Chem. Theory Comput. 12, 1799 (2016)), the field's standard, as pymbar's
 ``timeseries`` implements them; here in numpy so that a run's process need not import
 pymbar (and the part of scipy it brings, about 45 MB of a native run's peak memory).
-``tests/test_autocorrelation.py`` checks that both functions return pymbar's numbers.
+``tests/analysis/test_autocorrelation.py`` checks that both functions return pymbar's numbers.
 
 g = 1 + 2 sum_{t=1}^{N-1} (1 - t/N) C_t, with C_t the normalised fluctuation
 autocorrelation at lag t, summed until C_t first falls to zero or below after lag

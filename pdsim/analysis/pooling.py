@@ -10,7 +10,7 @@ ensembles alike, in ``pdsim run --seeds``, campaign tables, the cross-validation
    by Student's t for few seeds (:func:`small_sample_factor`), and the pooled run errors
    (:class:`pdsim.analysis.statistics.Pooled`).
 
-Measured on synthetic seeds whose own errors are 10x too small (tests/test_ensemble.py): with the factor, a
+Measured on synthetic seeds whose own errors are 10x too small (tests/analysis/test_ensemble.py): with the factor, a
 rule stopping at 0.01 on seeds of spread 0.03 misses the truth by more than 3 quoted errors 4-5 % of the
 time (0.3 % for a fixed number of seeds); without it, 6 %.
 """

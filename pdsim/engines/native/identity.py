@@ -6,7 +6,7 @@ change what it computes. A change that provably does not, such as the hook
 for particle frames, would otherwise turn every finished native run into a
 pending one. An entry here says: this digest computes, bit for bit, what that
 earlier digest computed, so its runs keep their keys. The claim is checked by
-``tests/test_native_identity.py``, which holds hashes of the series the
+``tests/engines/test_native_identity.py``, which holds hashes of the series the
 earlier code computed; an entry without that check passing is a lie.
 """
 

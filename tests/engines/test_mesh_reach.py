@@ -16,7 +16,7 @@ from pdsim.engines.native import kernels, mesh, params
 from pdsim.model import contact
 from pdsim.model.config import RunConfig
 
-ROOT = Path(__file__).resolve().parent.parent
+from tests.paths import ROOT  # noqa: E402
 HEX = ROOT / "campaigns" / "cavities" / "hexagonal_prism_mm.stl"
 R = 0.003
 

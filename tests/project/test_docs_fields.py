@@ -11,8 +11,9 @@ from pydantic_core import PydanticUndefined
 
 from pdsim.model.config import RunConfig
 from pdsim.model.schema import leaf_fields
+from tests.paths import ROOT
 
-CLI = Path(__file__).resolve().parent.parent / "docs" / "cli.md"
+CLI = ROOT / "docs" / "cli.md"
 
 
 def _rows() -> dict[str, str]:
