@@ -16,7 +16,10 @@ from pdsim.engines.native import kernels, mesh, params
 from pdsim.model import contact
 from pdsim.model.config import RunConfig
 
-from tests.paths import ROOT  # noqa: E402
+from tests.paths import ROOT
+
+# every test calls the native engine's numba kernels (the reach, the grid, the closest points)
+pytestmark = pytest.mark.engine
 HEX = ROOT / "campaigns" / "cavities" / "hexagonal_prism_mm.stl"
 R = 0.003
 

@@ -12,7 +12,7 @@ import pandas as pd
 
 from pdsim.studies.paper.study import OWN_SECTION
 
-from tests.paths import ROOT  # noqa: E402
+from tests.paths import ROOT
 BUNDLE = ROOT / "docs" / "results" / "bundle"
 CLAIMS = ROOT / "docs" / "results" / "report" / "claims.md"
 
