@@ -21,8 +21,9 @@ from pdsim import model
 from pdsim.model.config import RunConfig
 from pdsim.engines.native import engine, identity
 from pdsim.rundir.layout import RunDir
+from tests.paths import ROOT
 
-POCKET = {"shape": "mesh", "mesh_file": str(Path(__file__).resolve().parent.parent / "campaigns" / "cavities" /
+POCKET = {"shape": "mesh", "mesh_file": str(ROOT / "campaigns" / "cavities" /
                                             "hexagonal_prism_mm.stl"), "mesh_scale": 0.001}
 MIXED = {"law": "uniform", "min_radius_m": 0.0025, "max_radius_m": 0.0035}
 
