@@ -160,8 +160,7 @@ def touch(triangles: np.ndarray, centre, config) -> np.ndarray:
     r = config.material.radius_m
     m = mesh.build(triangles, r, 1)
     pw = params.contact_of(contact.wall_pair(config), config.limit_force)
-    one = kernels.OneKind(r, 1.0, 1.0, np.zeros((1, 3)), np.zeros((1, 3)))
-    touches, *force = kernels._cavity(0, *centre, r, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, one, pw, m)
+    touches, *force = kernels._cavity(0, *centre, r, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, pw, m)
     assert touches
     return np.array(force)
 

@@ -41,8 +41,6 @@ def _triangles(name: str) -> np.ndarray:
 
 MESHES = ("hexagonal pocket", "384-sided cylinder", "cube and bumpy ball")
 CONTACT = params.contact_of(contact.wall_pair(_config()), False)
-ONE = kernels.OneKind(R, 1.0, 1.0, np.zeros((1, 3)), np.zeros((1, 3)))
-"""One class of spheres: each takes ``CONTACT`` on a wall."""
 
 
 def _scan(p, v, w, m):
@@ -94,7 +92,7 @@ def _reach_equals_scan(m, points, rng, walk=False):
         i = 0 if walk else i
         v, w = rng.normal(0.0, 0.1, 3), rng.normal(0.0, 30.0, 3)
         touched, sums = _scan(p, v, w, m)
-        touches, *got = kernels._cavity(i, *p, R, *v, *w, ONE, CONTACT, m)
+        touches, *got = kernels._cavity(i, *p, R, *v, *w, CONTACT, m)
         assert touches == bool(touched)
         assert got == sums, (i, p, touched)
         count = m.reach_count[i]
@@ -140,7 +138,7 @@ def test_a_reach_that_overflows_scans_its_cell_with_the_same_contacts():
 def test_a_sphere_outside_the_grid_has_an_empty_reach():
     m = mesh.build(_triangles("hexagonal pocket"), R, 1)
     far = m.origin - 2.0 * R
-    assert kernels._cavity(0, *far, R, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, ONE, CONTACT, m)[0] is False
+    assert kernels._cavity(0, *far, R, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, CONTACT, m)[0] is False
     assert m.reach_count[0] == 0
 
 

@@ -66,6 +66,10 @@ EQUIVALENT = {
     # sphere's law on a wall looked up only near one: the same contacts and operations in the same order
     # (test_native_identity's beds of several sizes, test_native_blocked)
     "1e547bc3530416ff": "f6efb26188e13215",
+    # the half kicks' per-sphere factors as they were (N) beside each component's (N x 3) for spheres of several
+    # classes (the one class's loops read N x 3 factors ten per cent slower), and a sphere's law on a wall
+    # looked up where it was: the same numbers (test_native_identity, test_native_blocked)
+    "e18dd2cb96a07602": "1e547bc3530416ff",
 }
 """digest -> the earlier digest whose numbers it reproduces (the key a run keeps)."""
 

@@ -43,9 +43,10 @@ PairLaw = namedtuple("PairLaw", "k_n gamma_n gamma_s friction limit_force")
 """The coefficients of one pair of classes, taken from the tables of ``kinds`` as a contact needs them
 (the fields of :class:`pdsim.engines.native.params.Contact`)."""
 
-OneKind = namedtuple("OneKind", "radius mass inertia kick spin")
+OneKind = namedtuple("OneKind", "radius mass inertia kick spin kick3 spin3")
 """The paper's grains, one class: the radius, mass and moment of inertia of every sphere (scalars), and
-the workspaces of the half-kick factors (N, 3: each sphere's, once per component). Spheres of several classes come as
+the workspaces of the half-kick factors (``kick``, ``spin``: N; ``kick3``, ``spin3``: N x 3, each
+component's, which only spheres of several classes use). Spheres of several classes come as
 :class:`pdsim.engines.native.params.Kinds`, arrays and tables. The helpers below are specialised by
 numba on which of the two ``kinds`` is, so the paper's grains compile to the arithmetic of one radius
 and one pair law, as before there were classes (and as fast), and other beds to the lookups."""
@@ -449,12 +450,11 @@ def _reach(i, px, py, pz, radius, mesh):
 
 
 @njit(cache=True, error_model="numpy", _nrt=False, inline="always")
-def _cavity(i, px, py, pz, radius, vx, vy, vz, wx, wy, wz, kinds, pw, mesh):
+def _cavity(i, px, py, pz, radius, vx, vy, vz, wx, wy, wz, contact, mesh):
     """Eqs. (6)-(7) between sphere i at p (box frame) and the triangles of a mesh cavity it overlaps: one
     contact per triangle (:func:`_triangle`), summed in the mesh's order, from the sphere's reach (built
-    again here once p is more than the margin from where it was built), by its law on a wall
-    (:func:`_wall_law`). Returns whether it touches and the summed (force, torque, dissipative force) on
-    the sphere."""
+    again here once p is more than the margin from where it was built). Returns whether it touches and
+    the summed (force, torque, dissipative force) on the sphere."""
     fx = fy = fz = tx = ty = tz = gx = gy = gz = 0.0
     touches = False
     ox, oy, oz = px - mesh.reach_at[i, 0], py - mesh.reach_at[i, 1], pz - mesh.reach_at[i, 2]
@@ -465,7 +465,6 @@ def _cavity(i, px, py, pz, radius, vx, vy, vz, wx, wy, wz, kinds, pw, mesh):
     count = mesh.reach_count[i]
     if count == 0:
         return touches, fx, fy, fz, tx, ty, tz, gx, gy, gz
-    contact = _wall_law(kinds, i, pw)  # looked up only near a wall: most spheres are not
     if count > 0:
         first, last = 0, count
         # a triangle this far when the reach was built is still a radius away (the centre moved less)
@@ -576,12 +575,13 @@ def _sphere_walls(i, x, v, w, f, tq, fd, z_box, v_box, drag, spheres, kinds, pw,
     walls' dissipative forces on it (their dissipative forces go into ``fd``).
     """
     r = _radius_of(kinds, i)
+    pw = _wall_law(kinds, i, pw)
     mask = 0
     a0 = a1 = a2 = a3 = a4 = a5 = walls_z = 0.0
     px, py, pz = x[i, 0], x[i, 1], x[i, 2] - z_box
     if mesh.triangles.shape[0] > 0:
         touches, fx, fy, fz, cx, cy, cz, gx, gy, gz = _cavity(i, px, py, pz, r, v[i, 0], v[i, 1], v[i, 2] - v_box,
-                                                              w[i, 0], w[i, 1], w[i, 2], kinds, pw, mesh)
+                                                              w[i, 0], w[i, 1], w[i, 2], pw, mesh)
         if touches:
             f[i, 0] += fx
             f[i, 1] += fy
@@ -594,8 +594,7 @@ def _sphere_walls(i, x, v, w, f, tq, fd, z_box, v_box, drag, spheres, kinds, pw,
             _dissipative(fd, i, -1, gx, gy, gz)
             walls_z = gz
     else:
-        mask, a0, a1, a2, a3, a4, a5, walls_z = _box_walls(i, x, v, w, f, tq, fd, px, py, pz, v_box, r, kinds, pw,
-                                                           walls)
+        mask, a0, a1, a2, a3, a4, a5, walls_z = _box_walls(i, x, v, w, f, tq, fd, px, py, pz, v_box, r, pw, walls)
     f[i, 2] -= _mass_of(kinds, i) * spheres.gravity
     if drag != 0.0:
         # the settling drag comes last in the deck, on the lab velocity
@@ -606,7 +605,7 @@ def _sphere_walls(i, x, v, w, f, tq, fd, z_box, v_box, drag, spheres, kinds, pw,
 
 
 @njit(cache=True, error_model="numpy", _nrt=False, inline="always")
-def _box_walls(i, x, v, w, f, tq, fd, px, py, pz, v_box, r, kinds, pw, walls):
+def _box_walls(i, x, v, w, f, tq, fd, px, py, pz, v_box, r, pw, walls):
     """:func:`_sphere_walls`'s analytic faces: the box's floor and walls or the cylinder, and the lid,
     for sphere i at (px, py, pz) in the box frame; adds their forces to f[i], tq[i] and returns which
     faces it touches and each one's vertical force on the sphere."""
@@ -628,7 +627,6 @@ def _box_walls(i, x, v, w, f, tq, fd, px, py, pz, v_box, r, kinds, pw, walls):
                    and min(px, width_x - px, py, width_y - py) < r)
     top = walls.lid > 0.0 and abs(pz - walls.lid) < r
     if lateral or ring or top or abs(pz) < r:
-        pw = _wall_law(kinds, i, pw)  # looked up only near a wall: most spheres are not
         vx, vy, vz = v[i, 0], v[i, 1], v[i, 2] - v_box
         wx, wy, wz = w[i, 0], w[i, 1], w[i, 2]
         inside_x = 0.0 <= px <= width_x
@@ -927,7 +925,7 @@ def _extent(x, x_ref, lo, hi):
 
 
 @njit(cache=True, error_model="numpy", _nrt=False, inline="always")
-def _kick_drift(x, v, w, f, tq, active, x_ref, kick, spin, uniform, dt, half_skin2, vertical, domain):
+def _kick_drift(x, v, w, f, tq, active, x_ref, kick, spin, kick3, spin3, uniform, dt, half_skin2, vertical, domain):
     """First half of a velocity-Verlet step of the spheres (``fix nve/sphere``'s initial_integrate).
 
     Returns whether the neighbour list must be rebuilt: a sphere moved more
@@ -940,20 +938,20 @@ def _kick_drift(x, v, w, f, tq, active, x_ref, kick, spin, uniform, dt, half_ski
     if vertical:
         # strict 1D: x, y, v_x, v_y stay as they are, no rotation
         for i in range(n):
-            v[i, 2] += kick[i, 2] * f[i, 2]
+            v[i, 2] += kick[i] * f[i, 2]
             x[i, 2] += dt * v[i, 2]
     elif uniform:
         # one class: the flat loops vectorise
-        a, b = kick[0, 0], spin[0, 0]
+        a, b = kick[0], spin[0]
         xs, vs, ws, fs, ts = x.reshape(-1), v.reshape(-1), w.reshape(-1), f.reshape(-1), tq.reshape(-1)
         for k in range(xs.size):
             vs[k] += a * fs[k]
             xs[k] += dt * vs[k]
             ws[k] += b * ts[k]
     else:
-        # several classes: each component its sphere's factor, so that the flat loops vectorise too
+        # several classes: each component its sphere's factor (``kick3``), so that the flat loops vectorise too
         xs, vs, ws, fs, ts = x.reshape(-1), v.reshape(-1), w.reshape(-1), f.reshape(-1), tq.reshape(-1)
-        ks, ss = kick.reshape(-1), spin.reshape(-1)
+        ks, ss = kick3.reshape(-1), spin3.reshape(-1)
         for k in range(xs.size):
             vs[k] += ks[k] * fs[k]
             xs[k] += dt * vs[k]
@@ -964,20 +962,21 @@ def _kick_drift(x, v, w, f, tq, active, x_ref, kick, spin, uniform, dt, half_ski
 
 
 @njit(cache=True, error_model="numpy", _nrt=False, inline="always")
-def _kick(v, w, f, tq, active, kick, spin, uniform, vertical):
+def _kick(v, w, f, tq, active, kick, spin, kick3, spin3, uniform, vertical):
     """Second half kick of the spheres (``fix nve/sphere``'s final_integrate); see :func:`_kick_drift`."""
     if vertical:
         for i in range(v.shape[0]):
-            v[i, 2] += kick[i, 2] * f[i, 2]
+            v[i, 2] += kick[i] * f[i, 2]
         return
-    vs, ws, fs, ts = v.reshape(-1), w.reshape(-1), f.reshape(-1), tq.reshape(-1)
     if uniform:
-        a, b = kick[0, 0], spin[0, 0]
+        a, b = kick[0], spin[0]
+        vs, ws, fs, ts = v.reshape(-1), w.reshape(-1), f.reshape(-1), tq.reshape(-1)
         for k in range(vs.size):
             vs[k] += a * fs[k]
             ws[k] += b * ts[k]
         return
-    ks, ss = kick.reshape(-1), spin.reshape(-1)
+    vs, ws, fs, ts = v.reshape(-1), w.reshape(-1), f.reshape(-1), tq.reshape(-1)
+    ks, ss = kick3.reshape(-1), spin3.reshape(-1)
     for k in range(vs.size):
         vs[k] += ks[k] * fs[k]
         ws[k] += ss[k] * ts[k]
@@ -1078,11 +1077,11 @@ def _dissipation(v, w, f, tq, fd, active, kick, spin, vertical, walls_z, v_box):
     for i in range(v.shape[0]):
         if not active[i]:
             continue
-        a = kick[i, 0]
+        a = kick[i]
         if vertical:
             total += fd[i, 2] * (v[i, 2] + a * f[i, 2])
             continue
-        b = spin[i, 0]
+        b = spin[i]
         for k in range(3):
             total += fd[i, k] * (v[i, k] + a * f[i, k]) + tq[i, k] * (w[i, k] + b * tq[i, k])
     return walls_z * v_box - total
@@ -1105,17 +1104,21 @@ def _rebuild(x, active, x_ref, cutoff, pairs, head, after, cell_of, box, kinds, 
 @njit(cache=True, error_model="numpy", _nrt=False, inline="always")
 def _kicks(kinds, dt):
     """Each sphere's half-kick factors dt/2m and dt/2I, into the workspaces of ``kinds``, and whether
-    they are all the same (one class: the kicks then take the vectorised loops over the flat arrays)."""
+    they are all the same (one class: the kicks then take the vectorised loops over the flat arrays);
+    if not, each component's too (``kick3``, ``spin3``), for flat loops of their own."""
     kick, spin = kinds.kick, kinds.spin
     uniform = True
     for i in range(kick.shape[0]):
-        a = 0.5 * dt / _mass_of(kinds, i)
-        b = 0.5 * dt / _inertia_of(kinds, i)
-        for k in range(3):
-            kick[i, k] = a
-            spin[i, k] = b
-        uniform = uniform and a == kick[0, 0] and b == spin[0, 0]
-    return kick, spin, uniform and kick.shape[0] > 0
+        kick[i] = 0.5 * dt / _mass_of(kinds, i)
+        spin[i] = 0.5 * dt / _inertia_of(kinds, i)
+        uniform = uniform and kick[i] == kick[0] and spin[i] == spin[0]
+    kick3, spin3 = kinds.kick3, kinds.spin3
+    if not uniform:
+        for i in range(kick.shape[0]):
+            for k in range(3):
+                kick3[i, k] = kick[i]
+                spin3[i, k] = spin[i]
+    return kick, spin, kick3, spin3, uniform and kick.shape[0] > 0
 
 
 @njit(cache=True, error_model="numpy", nogil=True, _nrt=False)
@@ -1134,7 +1137,7 @@ def advance(first_step, n_steps, driving, x, v, w, f, tq, fd, active, x_ref, pai
     releases the GIL, so a run can go on beside another in a thread.
     """
     dt = drive.dt
-    kick, spin, uniform = _kicks(kinds, dt)
+    kick, spin, kick3, spin3, uniform = _kicks(kinds, dt)
     kick_mass = 0.5 * dt / drive.mass  # LIGGGHTS's fix nve: dtf / m, then times f
     vertical = spheres.strict_1d
     half_skin2 = (0.5 * drive.skin) ** 2
@@ -1144,7 +1147,8 @@ def advance(first_step, n_steps, driving, x, v, w, f, tq, fd, active, x_ref, pai
     n_pairs = int(box[N_PAIRS])
     in_period, in_sample, rot_cos, rot_sin, cos_wt, sin_wt = _clock_at(first_step, drive)
     for step in range(first_step + 1, first_step + n_steps + 1):
-        rebuild = _kick_drift(x, v, w, f, tq, active, x_ref, kick, spin, uniform, dt, half_skin2, vertical, domain)
+        rebuild = _kick_drift(x, v, w, f, tq, active, x_ref, kick, spin, kick3, spin3, uniform, dt, half_skin2, vertical,
+                              domain)
         in_period, in_sample, cos_wt, sin_wt = _clock(in_period, in_sample, cos_wt, sin_wt, rot_cos, rot_sin,
                                                       driving, drive)
         _move_box(box, coupled, driving, cos_wt, dt, kick_mass, drive)
@@ -1158,7 +1162,7 @@ def advance(first_step, n_steps, driving, x, v, w, f, tq, fd, active, x_ref, pai
             _audit(box, fp_floor + fp_wall,
                    _dissipation(v, w, f, tq, fd, active, kick, spin, vertical, walls_z, box[V_BOX]), dt)
         _push_box(box, fp_floor, fp_wall, coupled, cos_wt, sin_wt, kick_mass, drive)
-        _kick(v, w, f, tq, active, kick, spin, uniform, vertical)
+        _kick(v, w, f, tq, active, kick, spin, kick3, spin3, uniform, vertical)
         row = _end_step(box, fp_floor, fp_wall, coupled, driving, in_sample, row, step, cos_wt, sin_wt, kick_mass,
                         x, active, drive, samples)
     return row
@@ -1264,12 +1268,12 @@ def _blocked_kick_drift(x, v, w, f, tq, x_ref, kick, spin, dt, edges, extent, pe
         for i in range(edges[b], edges[b + 1]):
             for k in range(3):
                 if pending:
-                    v[i, k] += kick[i, k] * f[i, k]
-                    w[i, k] += spin[i, k] * tq[i, k]
+                    v[i, k] += kick[i] * f[i, k]
+                    w[i, k] += spin[i] * tq[i, k]
                 if drift:
-                    v[i, k] += kick[i, k] * f[i, k]
+                    v[i, k] += kick[i] * f[i, k]
                     x[i, k] += dt * v[i, k]
-                    w[i, k] += spin[i, k] * tq[i, k]
+                    w[i, k] += spin[i] * tq[i, k]
         moved2, lo0, lo1, lo2, hi0, hi1, hi2 = _extent(x, x_ref, edges[b], edges[b + 1])
         extent[b, 0] = moved2
         extent[b, 1] = lo0
@@ -1359,7 +1363,7 @@ def advance_blocked(first_step, n_steps, driving, x, v, w, f, tq, fd, active, x_
     n = x.shape[0]
     parts = edges.shape[0] - 1
     dt = drive.dt
-    kick, spin, _ = _kicks(kinds, dt)
+    kick, spin, _, _, _ = _kicks(kinds, dt)
     kick_mass = 0.5 * dt / drive.mass
     half_skin2 = (0.5 * drive.skin) ** 2
     cutoff = 2.0 * spheres.radius + drive.skin
