@@ -70,6 +70,9 @@ EQUIVALENT = {
     # classes (the one class's loops read N x 3 factors ten per cent slower), and a sphere's law on a wall
     # looked up where it was: the same numbers (test_native_identity, test_native_blocked)
     "e18dd2cb96a07602": "1e547bc3530416ff",
+    # the half kicks as they were for every bed: any loop of spheres of several classes beside one class's made
+    # one class's steps slower (5-10 %, side by side); pairs stay listed within their own radii and the skin
+    "248a4abec807fb73": "e18dd2cb96a07602",
 }
 """digest -> the earlier digest whose numbers it reproduces (the key a run keeps)."""
 

@@ -43,10 +43,9 @@ PairLaw = namedtuple("PairLaw", "k_n gamma_n gamma_s friction limit_force")
 """The coefficients of one pair of classes, taken from the tables of ``kinds`` as a contact needs them
 (the fields of :class:`pdsim.engines.native.params.Contact`)."""
 
-OneKind = namedtuple("OneKind", "radius mass inertia kick spin kick3 spin3")
+OneKind = namedtuple("OneKind", "radius mass inertia kick spin")
 """The paper's grains, one class: the radius, mass and moment of inertia of every sphere (scalars), and
-the workspaces of the half-kick factors (``kick``, ``spin``: N; ``kick3``, ``spin3``: N x 3, each
-component's, which only spheres of several classes use). Spheres of several classes come as
+the workspaces of the half-kick factors (N). Spheres of several classes come as
 :class:`pdsim.engines.native.params.Kinds`, arrays and tables. The helpers below are specialised by
 numba on which of the two ``kinds`` is, so the paper's grains compile to the arithmetic of one radius
 and one pair law, as before there were classes (and as fast), and other beds to the lookups."""
@@ -78,11 +77,6 @@ def _wall_law(kinds, i, pw):
 
 def _same_size(kinds, ri, rj):
     """Whether two spheres' radii are equal (always, for one class)."""
-
-
-def _listed_within2(kinds, i, j, cut2, skin):
-    """The squared distance within which spheres i and j are listed as a pair: ``cut2`` (two radii and the
-    skin) for one class, their own two radii and the skin for several."""
 
 
 @overload(_radius_of, inline="always")
@@ -117,6 +111,11 @@ def _wall_law_typed(kinds, i, pw):
 @overload(_same_size, inline="always")
 def _same_size_typed(kinds, ri, rj):
     return (lambda kinds, ri, rj: True) if _one(kinds) else (lambda kinds, ri, rj: ri == rj)
+
+
+def _listed_within2(kinds, i, j, cut2, skin):
+    """The squared distance within which spheres i and j are listed as a pair: ``cut2`` (two radii and the
+    skin) for one class, their own two radii and the skin for several."""
 
 
 @overload(_listed_within2, inline="always")
@@ -925,7 +924,7 @@ def _extent(x, x_ref, lo, hi):
 
 
 @njit(cache=True, error_model="numpy", _nrt=False, inline="always")
-def _kick_drift(x, v, w, f, tq, active, x_ref, kick, spin, kick3, spin3, uniform, dt, half_skin2, vertical, domain):
+def _kick_drift(x, v, w, f, tq, active, x_ref, kick, spin, uniform, dt, half_skin2, vertical, domain):
     """First half of a velocity-Verlet step of the spheres (``fix nve/sphere``'s initial_integrate).
 
     Returns whether the neighbour list must be rebuilt: a sphere moved more
@@ -949,20 +948,19 @@ def _kick_drift(x, v, w, f, tq, active, x_ref, kick, spin, kick3, spin3, uniform
             xs[k] += dt * vs[k]
             ws[k] += b * ts[k]
     else:
-        # several classes: each component its sphere's factor (``kick3``), so that the flat loops vectorise too
-        xs, vs, ws, fs, ts = x.reshape(-1), v.reshape(-1), w.reshape(-1), f.reshape(-1), tq.reshape(-1)
-        ks, ss = kick3.reshape(-1), spin3.reshape(-1)
-        for k in range(xs.size):
-            vs[k] += ks[k] * fs[k]
-            xs[k] += dt * vs[k]
-            ws[k] += ss[k] * ts[k]
+        for i in range(n):
+            a, b = kick[i], spin[i]
+            for k in range(3):
+                v[i, k] += a * f[i, k]
+                x[i, k] += dt * v[i, k]
+                w[i, k] += b * tq[i, k]
     moved2, lo0, lo1, lo2, hi0, hi1, hi2 = _extent(x, x_ref, 0, n)
     deleted = _leave_domain(x, v, w, active, x_ref, lo0, lo1, lo2, hi0, hi1, hi2, domain)
     return moved2 > half_skin2 or deleted
 
 
 @njit(cache=True, error_model="numpy", _nrt=False, inline="always")
-def _kick(v, w, f, tq, active, kick, spin, kick3, spin3, uniform, vertical):
+def _kick(v, w, f, tq, active, kick, spin, uniform, vertical):
     """Second half kick of the spheres (``fix nve/sphere``'s final_integrate); see :func:`_kick_drift`."""
     if vertical:
         for i in range(v.shape[0]):
@@ -975,11 +973,11 @@ def _kick(v, w, f, tq, active, kick, spin, kick3, spin3, uniform, vertical):
             vs[k] += a * fs[k]
             ws[k] += b * ts[k]
         return
-    vs, ws, fs, ts = v.reshape(-1), w.reshape(-1), f.reshape(-1), tq.reshape(-1)
-    ks, ss = kick3.reshape(-1), spin3.reshape(-1)
-    for k in range(vs.size):
-        vs[k] += ks[k] * fs[k]
-        ws[k] += ss[k] * ts[k]
+    for i in range(v.shape[0]):
+        a, b = kick[i], spin[i]
+        for k in range(3):
+            v[i, k] += a * f[i, k]
+            w[i, k] += b * tq[i, k]
 
 
 # The step's bookkeeping outside the spheres, shared by the serial and the blocked path so that both
@@ -1104,21 +1102,14 @@ def _rebuild(x, active, x_ref, cutoff, pairs, head, after, cell_of, box, kinds, 
 @njit(cache=True, error_model="numpy", _nrt=False, inline="always")
 def _kicks(kinds, dt):
     """Each sphere's half-kick factors dt/2m and dt/2I, into the workspaces of ``kinds``, and whether
-    they are all the same (one class: the kicks then take the vectorised loops over the flat arrays);
-    if not, each component's too (``kick3``, ``spin3``), for flat loops of their own."""
+    they are all the same (one class: the kicks then take the vectorised loops over the flat arrays)."""
     kick, spin = kinds.kick, kinds.spin
     uniform = True
     for i in range(kick.shape[0]):
         kick[i] = 0.5 * dt / _mass_of(kinds, i)
         spin[i] = 0.5 * dt / _inertia_of(kinds, i)
         uniform = uniform and kick[i] == kick[0] and spin[i] == spin[0]
-    kick3, spin3 = kinds.kick3, kinds.spin3
-    if not uniform:
-        for i in range(kick.shape[0]):
-            for k in range(3):
-                kick3[i, k] = kick[i]
-                spin3[i, k] = spin[i]
-    return kick, spin, kick3, spin3, uniform and kick.shape[0] > 0
+    return kick, spin, uniform and kick.shape[0] > 0
 
 
 @njit(cache=True, error_model="numpy", nogil=True, _nrt=False)
@@ -1137,7 +1128,7 @@ def advance(first_step, n_steps, driving, x, v, w, f, tq, fd, active, x_ref, pai
     releases the GIL, so a run can go on beside another in a thread.
     """
     dt = drive.dt
-    kick, spin, kick3, spin3, uniform = _kicks(kinds, dt)
+    kick, spin, uniform = _kicks(kinds, dt)
     kick_mass = 0.5 * dt / drive.mass  # LIGGGHTS's fix nve: dtf / m, then times f
     vertical = spheres.strict_1d
     half_skin2 = (0.5 * drive.skin) ** 2
@@ -1147,8 +1138,7 @@ def advance(first_step, n_steps, driving, x, v, w, f, tq, fd, active, x_ref, pai
     n_pairs = int(box[N_PAIRS])
     in_period, in_sample, rot_cos, rot_sin, cos_wt, sin_wt = _clock_at(first_step, drive)
     for step in range(first_step + 1, first_step + n_steps + 1):
-        rebuild = _kick_drift(x, v, w, f, tq, active, x_ref, kick, spin, kick3, spin3, uniform, dt, half_skin2, vertical,
-                              domain)
+        rebuild = _kick_drift(x, v, w, f, tq, active, x_ref, kick, spin, uniform, dt, half_skin2, vertical, domain)
         in_period, in_sample, cos_wt, sin_wt = _clock(in_period, in_sample, cos_wt, sin_wt, rot_cos, rot_sin,
                                                       driving, drive)
         _move_box(box, coupled, driving, cos_wt, dt, kick_mass, drive)
@@ -1162,7 +1152,7 @@ def advance(first_step, n_steps, driving, x, v, w, f, tq, fd, active, x_ref, pai
             _audit(box, fp_floor + fp_wall,
                    _dissipation(v, w, f, tq, fd, active, kick, spin, vertical, walls_z, box[V_BOX]), dt)
         _push_box(box, fp_floor, fp_wall, coupled, cos_wt, sin_wt, kick_mass, drive)
-        _kick(v, w, f, tq, active, kick, spin, kick3, spin3, uniform, vertical)
+        _kick(v, w, f, tq, active, kick, spin, uniform, vertical)
         row = _end_step(box, fp_floor, fp_wall, coupled, driving, in_sample, row, step, cos_wt, sin_wt, kick_mass,
                         x, active, drive, samples)
     return row
@@ -1363,7 +1353,7 @@ def advance_blocked(first_step, n_steps, driving, x, v, w, f, tq, fd, active, x_
     n = x.shape[0]
     parts = edges.shape[0] - 1
     dt = drive.dt
-    kick, spin, _, _, _ = _kicks(kinds, dt)
+    kick, spin, _ = _kicks(kinds, dt)
     kick_mass = 0.5 * dt / drive.mass
     half_skin2 = (0.5 * drive.skin) ** 2
     cutoff = 2.0 * spheres.radius + drive.skin

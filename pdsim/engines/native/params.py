@@ -25,11 +25,11 @@ from pdsim.model.build import INERTIA_FACTOR, Setup
 Spheres = namedtuple("Spheres", "radius mass inertia gravity strict_1d")
 """Identical spheres; ``strict_1d``: no rotation and no lateral force (section 3)."""
 
-Kinds = namedtuple("Kinds", "radius mass inertia kind kick spin kick3 spin3 k_n gamma_n gamma_s friction "
+Kinds = namedtuple("Kinds", "radius mass inertia kind kick spin k_n gamma_n gamma_s friction "
                    "wall_k_n wall_gamma_n wall_gamma_s wall_friction")
 """Each sphere's radius, mass, moment of inertia and class ``kind`` (N); workspaces for its half-kick
-factors (``kick``, ``spin``, N; ``kick3``, ``spin3``, N x 3, each component's: flat loops vectorise);
-and per pair of classes (K x K) and per class on a wall (K) the coefficients of :data:`Contact`. The paper's grains are one class, the values of ``Spheres`` and
+factors (``kick``, ``spin``, N); and per pair of classes (K x K) and per class on a wall (K) the
+coefficients of :data:`Contact`. The paper's grains are one class, the values of ``Spheres`` and
 ``Contact``, so that they compute what they did before there were classes."""
 
 Contact = namedtuple("Contact", "k_n gamma_n gamma_s friction limit_force")
@@ -129,7 +129,7 @@ def kinds_of(setup: Setup) -> "Kinds | OneKind":
     spheres, n = setup.spheres, setup.spheres.count
     if spheres.single:
         return OneKind(float(spheres.radius_m), float(spheres.mass_kg), float(spheres.inertia_kg_m2), np.zeros(n),
-                       np.zeros(n), np.zeros((n, 3)), np.zeros((n, 3)))
+                       np.zeros(n))
     radius = np.ascontiguousarray(spheres.radii_m, dtype=float)
     mass = np.ascontiguousarray(spheres.masses_kg, dtype=float)
     inertia = INERTIA_FACTOR * mass * radius**2
@@ -137,8 +137,7 @@ def kinds_of(setup: Setup) -> "Kinds | OneKind":
     pairs, walls = setup.pair_table, setup.wall_table
     table = lambda name: np.array([[float(getattr(p, name)) for p in row] for row in pairs])  # noqa: E731
     column = lambda name: np.array([float(getattr(p, name)) for p in walls])  # noqa: E731
-    return Kinds(radius, mass, inertia, kind, np.zeros(n), np.zeros(n), np.zeros((n, 3)), np.zeros((n, 3)),
-                 table("k_n_N_m32"), table("gamma_n"),
+    return Kinds(radius, mass, inertia, kind, np.zeros(n), np.zeros(n), table("k_n_N_m32"), table("gamma_n"),
                  table("gamma_s"), table("friction"), column("k_n_N_m32"), column("gamma_n"), column("gamma_s"),
                  column("friction"))
 
