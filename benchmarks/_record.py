@@ -18,13 +18,28 @@ def header(benchmark: str) -> dict:
 def run_child(argv: list[str], env: dict | None = None, cwd=None) -> tuple[int, str, str, float]:
     """Run a child process to its end: its exit code, stdout, stderr and peak resident memory (MB),
     read from the kernel as it is reaped (``wait4``), so the figure is the child's own."""
+    code, out, err, usage, _ = _reap(argv, env, cwd)
+    return code, out, err, usage.ru_maxrss / 1024
+
+
+def run_timed(argv: list[str], env: dict | None = None, cwd=None) -> tuple[int, str, str, float, float]:
+    """Run a child process to its end: its exit code, stdout, stderr, wall seconds and CPU seconds (user
+    and system, its own and those of the children it waited for, such as a LIGGGHTS binary)."""
+    code, out, err, usage, wall = _reap(argv, env, cwd)
+    return code, out, err, wall, usage.ru_utime + usage.ru_stime
+
+
+def _reap(argv, env, cwd):
     import subprocess
     import tempfile
+    import time
 
     with tempfile.TemporaryFile("w+") as out, tempfile.TemporaryFile("w+") as err:
+        start = time.monotonic()
         child = subprocess.Popen(argv, env=env, cwd=cwd, stdout=out, stderr=err, text=True)
         _, status, usage = os.wait4(child.pid, 0)
+        wall = time.monotonic() - start
         child.returncode = os.waitstatus_to_exitcode(status)
         out.seek(0)
         err.seek(0)
-        return child.returncode, out.read(), err.read(), usage.ru_maxrss / 1024
+        return child.returncode, out.read(), err.read(), usage, wall
