@@ -37,4 +37,5 @@ CASES = {
     # a mesh cavity that holds the 250 spheres: the pocket at twice its size (60 mm across, 80 mm deep)
     "pocket x2": dict(SETTLED, enclosure=pocket(0.002)),
     "pocket x2 mixed": dict(SETTLED, grains=MIXED, enclosure=pocket(0.002)),
+    "pocket x2 as classes": dict(SETTLED, grains={"sizes": [[0.003, 1.0]]}, enclosure=pocket(0.002)),
 }

@@ -17,8 +17,9 @@ the clock starts. ``--vs DIR`` runs the native beds with the pdsim of another ch
 before a change). Medians of the repeats; ratios are of the medians.
 
     .venv/bin/python benchmarks/bench_mesh.py [--repeats 5] [--vs OLD_CHECKOUT]    # about 15 minutes
+    .venv/bin/python benchmarks/bench_mesh.py --skip-pocket --cases box "box mixed" ... --out FILE
 
-writes benchmarks/results/mesh.json and prints the figures and whether each goal is met.
+writes benchmarks/results/mesh.json (or ``--out``) and prints the figures and whether each goal is met.
 """
 
 from __future__ import annotations
@@ -38,7 +39,8 @@ import _record  # noqa: E402
 
 ROOT = Path(__file__).resolve().parent.parent
 OUT = ROOT / "benchmarks" / "results" / "mesh.json"
-STEP_CASES = ("cylinder", "cylinder mesh", "box", "box mixed", "box as classes", "pocket x2", "pocket x2 mixed")
+STEP_CASES = ("cylinder", "cylinder mesh", "box", "box mixed", "box as classes", "pocket x2", "pocket x2 mixed",
+              "pocket x2 as classes")
 GOALS = {
     "pocket: LIGGGHTS over native, whole runs (wall)": ("pocket_wall_speedup", ">=", 3.0),
     "mesh cylinder over analytic cylinder, per step of a whole run": ("cylinder mesh/cylinder", "<=", 2.0),
@@ -114,6 +116,7 @@ def main(argv=None) -> int:
     ap.add_argument("--skip-pocket", action="store_true", help="only the per-step comparisons")
     ap.add_argument("--cases", nargs="+", default=STEP_CASES, choices=STEP_CASES, metavar="CASE",
                     help="the per-step beds (default: all)")
+    ap.add_argument("--out", type=Path, default=OUT, help=f"the results file (default {OUT.relative_to(ROOT)})")
     ap.add_argument("--one", help=argparse.SUPPRESS)
     args = ap.parse_args(argv)
     if args.one:
@@ -148,7 +151,7 @@ def main(argv=None) -> int:
     ratios = {}
     for code in codes:
         for a, b in (("cylinder mesh", "cylinder"), ("box mixed", "box"), ("box as classes", "box"),
-                     ("pocket x2 mixed", "pocket x2")):
+                     ("pocket x2 mixed", "pocket x2"), ("pocket x2 as classes", "pocket x2")):
             if f"{a} {code}" not in figures or f"{b} {code}" not in figures:
                 continue
             ratios[f"{a}/{b} {code}"] = figures[f"{a} {code}"]["us_per_step"] / figures[f"{b} {code}"]["us_per_step"]
@@ -176,13 +179,13 @@ def main(argv=None) -> int:
         met = value >= bound if sense == ">=" else value <= bound
         out["goals"][goal] = {"value": value, "bound": f"{sense} {bound}", "met": met}
     out["load_after"] = os.getloadavg()[0]
-    OUT.parent.mkdir(exist_ok=True)
-    OUT.write_text(json.dumps(out, indent=1) + "\n")
+    args.out.parent.mkdir(exist_ok=True)
+    args.out.write_text(json.dumps(out, indent=1) + "\n")
     for name, value in ratios.items():
         print(f"{name:<45} {value:6.2f}")
     for goal, g in out["goals"].items():
         print(f"{goal:<55} {g['value']:6.2f} ({g['bound']}): {'met' if g['met'] else 'missed'}")
-    print(f"-> {OUT}")
+    print(f"-> {args.out}")
     return 0
 
 

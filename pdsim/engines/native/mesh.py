@@ -50,7 +50,8 @@ FLAT_DEG = 0.256235
 MARGIN_RADII = 0.01
 """How far, in sphere radii, a centre moves from where its reach was built before it is built again: the
 reach of a sphere on a curved wall grows as the square root of the margin, and the builds fall as the
-margin (benchmarks/bench_mesh.py)."""
+margin; 0.005-0.01 was fastest of 0.002-0.2 for the 384-sided cylinder and the STL pocket (docs/benchmarks.md,
+"Mesh cavities and grains of several sizes")."""
 REACH_CAPACITY = 64
 """Most triangles a sphere's reach holds (fewer if no cell lists as many): a sphere with more in reach
 scans its cell every step instead, with the same contacts."""
