@@ -135,18 +135,20 @@ def command_predict(args: argparse.Namespace) -> int:
         raise ConfigError("--from/--to", f"need 0 < from < to, got {args.f_from!r} and {args.f_to!r}")
     if not 2 <= args.points <= MAX_POINTS:
         raise ConfigError("--points", f"must be 2 to {MAX_POINTS}, got {args.points}")
-    if not args.quiet:
-        say(f"reading the surface {args.surface} and fitting its Gaussian processes (scikit-learn)")
-    surface = surrogate.load(args.surface)
-    lo, hi = float(surface.frequency_hz.min()), float(surface.frequency_hz.max())
-    if args.f_from < lo or args.f_to > hi:
-        raise ConfigError("--from/--to", f"{args.f_from:g}-{args.f_to:g} Hz is outside the frequencies the surface "
-                          f"sampled ({lo:.4g}-{hi:.4g} Hz); it does not extrapolate")
-    with claim_output(args.out, "--out", ("frf.csv", "frf.png"), args.overwrite):
-        return _predict(args, surface)
+    from pdsim.progress import Steps
+
+    with Steps((lambda text: None) if args.quiet else say) as steps:
+        steps(f"reading the surface {args.surface} and fitting its Gaussian processes (scikit-learn)")
+        surface = surrogate.load(args.surface)
+        lo, hi = float(surface.frequency_hz.min()), float(surface.frequency_hz.max())
+        if args.f_from < lo or args.f_to > hi:
+            raise ConfigError("--from/--to", f"{args.f_from:g}-{args.f_to:g} Hz is outside the frequencies the "
+                              f"surface sampled ({lo:.4g}-{hi:.4g} Hz); it does not extrapolate")
+        with claim_output(args.out, "--out", ("frf.csv", "frf.png"), args.overwrite):
+            return _predict(args, surface, steps)
 
 
-def _predict(args: argparse.Namespace, surface) -> int:
+def _predict(args: argparse.Namespace, surface, steps) -> int:
     import numpy as np
 
     from pdsim.design import response
@@ -162,9 +164,15 @@ def _predict(args: argparse.Namespace, surface) -> int:
     if not args.quiet:
         from pdsim.progress import Count
 
-        say(f"harmonic balance at {args.points} frequencies, each with {response.DRAWS} draws of the surfaces "
-            "for its band")
-        progress = Count("pdsim: harmonic balance", "frequencies")
+        steps(f"harmonic balance at {args.points} frequencies, each with {response.DRAWS} draws of the surfaces "
+              "for its band")
+        count = Count("pdsim: harmonic balance", "frequencies")
+
+        def counted(done: int, total: int) -> None:
+            count(done, total)
+            steps.heard()
+
+        progress = counted
     try:
         table = response.predict(surface, structure, frequencies, level, excitation, progress=progress)
     except ConfigError as err:
@@ -174,8 +182,7 @@ def _predict(args: argparse.Namespace, surface) -> int:
     atomic_write_text(args.out / "frf.csv", table.to_csv(index=False))
     from pdsim.design import figure
 
-    if not args.quiet:
-        say(f"drawing {args.out / 'frf.png'}")
+    steps(f"drawing {args.out / 'frf.png'}")
     figure.draw(table, structure, excitation, level, args.out / "frf.png")
     found = table.dropna(subset=["accel_g"])
     say(f"{len(found)} fixed points at {table['frequency_hz'].nunique()} frequencies "

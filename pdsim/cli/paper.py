@@ -57,16 +57,19 @@ def cmd_report(args: argparse.Namespace) -> int:
 
     if args.workers is not None and args.workers < 1:
         raise ConfigError("--workers", f"must be at least 1, got {args.workers}")
-    progress = (lambda text: None) if args.quiet else (lambda text: say(f"report: {text}"))
-    progress("loading the analysis and matplotlib")
-    from pdsim.studies.paper import report
+    from pdsim.progress import Steps
 
-    from pdsim.rundir.layout import claim_output
-    from pdsim.studies.paper import FIGURE_NAMES
+    with Steps((lambda text: None) if args.quiet else (lambda text: say(f"report: {text}"))) as progress:
+        progress("loading the analysis and matplotlib")
+        from pdsim.studies.paper import report
 
-    with claim_output(Path(args.out), "--out", ("report.html", "claims.md"), args.overwrite, _figure_files(FIGURE_NAMES)):
-        loaded = _load(args, progress)
-        page, files, skipped, verdicts = report.write(loaded, Path(args.out), progress, _workers(args.workers))
+        from pdsim.rundir.layout import claim_output
+        from pdsim.studies.paper import FIGURE_NAMES
+
+        with claim_output(Path(args.out), "--out", ("report.html", "claims.md"), args.overwrite,
+                          _figure_files(FIGURE_NAMES)):
+            loaded = _load(args, progress)
+            page, files, skipped, verdicts = report.write(loaded, Path(args.out), progress, _workers(args.workers))
     for line in skipped:
         print(f"not drawn: {line}")
     counts = {}

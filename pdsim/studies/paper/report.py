@@ -81,13 +81,20 @@ table.claims td{vertical-align:top}"""
 
 def write(study: Study, out_dir: Path, say=None, workers: int = 1) -> tuple[Path, list[Path], list[str], list[Verdict]]:
     """Draw every figure the runs allow, write report.html; returns (page, figure files, figures skipped,
-    the verdicts). ``say`` is told each step before it starts, and each figure as it is drawn;
+    the verdicts). ``say`` is told each step before it starts, and each figure as it is drawn (a
+    :class:`pdsim.progress.Steps` also says that a long step is still going);
     ``workers`` > 1 draws the figures in that many processes while the claims are tested here
     (:mod:`.drawing`)."""
-    say = drawing.serialised(say)
+    from pdsim.progress import Steps
+
+    if isinstance(say, Steps):
+        steps = say
+        told = lambda text: steps(text, step=False)  # noqa: E731  (a figure drawn: not a step of its own)
+    else:
+        say = told = drawing.serialised(say)
     out_dir.mkdir(parents=True, exist_ok=True)
     paper_figures = [name for name in figures.FIGURES if name not in figures.OWN_SECTION_FIGURES]
-    with drawing.Drawing(study, workers, say) as pending:
+    with drawing.Drawing(study, workers, told) as pending:
         say(f"drawing the paper's {len(paper_figures)} figures as PNG and PDF"
             + (f", {workers} at a time, while the claims are tested" if workers > 1 else ""))
         for name in paper_figures:
