@@ -1,16 +1,18 @@
 """The report's figures drawn while the rest of the report is computed: in worker processes forked from
 this one (``workers`` > 1), or here, one after the other, at once (1).
 
-Drawing is most of a report's time (2026-12-24, the shipped bundle on this machine: 16 files, 6 of the
-10 s of CPU; each PNG or PDF about 0.3 s, matplotlib's own work), and the figures depend on nothing
-but the study: forked, each worker has the study already in memory and draws the figures it is given,
-while this process tests the claims. A figure a worker cannot draw is drawn again here, so that its
-error is raised here as it would be without workers. The extracts a worker reads are added to this
-process's store (:attr:`.study.DirectoryStore.requested`): a bundle written from the study holds them.
+Drawing is most of a report's time (2026-12-24, the shipped bundle on this project's 2-core machine: 9
+figures, 18 files, about 6 of the 10 s of CPU; each PNG or PDF 0.2-0.5 s, matplotlib's own work), and the
+figures depend on nothing but the study: forked, each worker has the study already in memory and draws
+the figures it is given, while this process tests the claims, and then draws those no worker has
+started. A figure a worker cannot draw is drawn again here, so that its error is raised here as it would
+be without workers. The extracts a worker reads are added to this process's store
+(:attr:`.study.DirectoryStore.requested`): a bundle written from the study holds them.
 """
 
 from __future__ import annotations
 
+import gc
 import multiprocessing
 import threading
 from concurrent.futures import Future, ProcessPoolExecutor
@@ -93,9 +95,18 @@ class Drawing:
         if self._pool is None:
             _preload()
             _FORKED["study"] = self.study
-            # fork: the workers start with the study and the imports of this process, at no cost
+            # fork: the workers start with the study and the imports of this process, at no cost; frozen,
+            # the objects already made are left out of the workers' garbage collections, which would
+            # otherwise write to (and so copy) every page of them (30 % of a worker's page faults: 38,000 of them
+            # drawing Figs. 2, 3 and 5, 27,000 frozen)
             self._pool = ProcessPoolExecutor(self.workers, mp_context=multiprocessing.get_context("fork"))
-        future = self._pool.submit(_in_worker, fn, args, tuple(skip))
+            gc.freeze()
+            try:
+                future = self._pool.submit(_in_worker, fn, args, tuple(skip))  # forks the workers
+            finally:
+                gc.unfreeze()
+        else:
+            future = self._pool.submit(_in_worker, fn, args, tuple(skip))
         self._pending.append((name, *again, tuple(skip), future))
         future.add_done_callback(lambda f: self._drawn(name, f))
 
