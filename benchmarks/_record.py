@@ -6,6 +6,7 @@ import os
 import platform
 import sys
 from datetime import datetime, timezone
+from pathlib import Path
 
 
 def header(benchmark: str) -> dict:
@@ -28,3 +29,24 @@ def run_child(argv: list[str], env: dict | None = None, cwd=None) -> tuple[int, 
         out.seek(0)
         err.seek(0)
         return child.returncode, out.read(), err.read(), usage.ru_maxrss / 1024
+
+
+def export(rev: str, into: Path) -> Path:
+    """The package and templates of commit ``rev`` (``git archive``) in ``into``, the templates also where the
+    package looks for them, to be run with ``PYTHONPATH=into`` beside this checkout."""
+    import subprocess
+    import tarfile
+    import tempfile
+
+    root = Path(__file__).resolve().parent.parent
+    archive = subprocess.run(["git", "archive", rev, "pdsim", "templates"], cwd=root, check=True,
+                             capture_output=True).stdout
+    with tempfile.NamedTemporaryFile(suffix=".tar") as handle:
+        handle.write(archive)
+        handle.flush()
+        with tarfile.open(handle.name) as tar:
+            tar.extractall(into, filter="data")
+    (into / "pdsim" / "templates").mkdir(exist_ok=True)
+    for template in (into / "templates").glob("*"):
+        (into / "pdsim" / "templates" / template.name).write_bytes(template.read_bytes())
+    return into

@@ -23,13 +23,12 @@ import os
 import statistics
 import subprocess
 import sys
-import tarfile
 import tempfile
 import threading
 import time
 from pathlib import Path
 
-from _record import header
+from _record import export, header
 
 ROOT = Path(__file__).resolve().parent.parent
 RESULTS = Path(__file__).parent / "results" / "commands.json"
@@ -40,17 +39,6 @@ COMMANDS = {
     "predict": ["design", "predict", str(SURFACE), "--base-amplitude", "5e-5", "--from", "25", "--to", "42",
                 "--points", "35", "--out", "{out}", "--overwrite"],
 }
-
-
-def export(rev: str, into: Path) -> Path:
-    archive = subprocess.run(["git", "archive", rev, "pdsim", "templates"], cwd=ROOT, check=True,
-                             capture_output=True).stdout
-    with tempfile.NamedTemporaryFile(suffix=".tar") as handle:
-        handle.write(archive)
-        handle.flush()
-        with tarfile.open(handle.name) as tar:
-            tar.extractall(into, filter="data")
-    return into
 
 
 def measure(argv: list[str], path: Path) -> dict:

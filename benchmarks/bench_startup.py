@@ -20,12 +20,11 @@ import os
 import statistics
 import subprocess
 import sys
-import tarfile
 import tempfile
 import time
 from pathlib import Path
 
-from _record import header
+from _record import export, header
 
 ROOT = Path(__file__).resolve().parent.parent
 RESULTS = Path(__file__).parent / "results" / "startup.json"
@@ -36,20 +35,6 @@ COMMANDS = {
     "pdsim --version": ["-m", "{cli}", "--version"],
     "import pdsim; pdsim.RunConfig": ["-c", "import pdsim; pdsim.RunConfig"],
 }
-
-
-def export(rev: str, into: Path) -> Path:
-    archive = subprocess.run(["git", "archive", rev, "pdsim", "templates"], cwd=ROOT, check=True,
-                             capture_output=True).stdout
-    with tempfile.NamedTemporaryFile(suffix=".tar") as handle:
-        handle.write(archive)
-        handle.flush()
-        with tarfile.open(handle.name) as tar:
-            tar.extractall(into, filter="data")
-    (into / "pdsim" / "templates").mkdir(exist_ok=True)
-    for template in (into / "templates").glob("*"):
-        (into / "pdsim" / "templates" / template.name).write_bytes(template.read_bytes())
-    return into
 
 
 def wall(args: list[str], path: Path) -> float:
