@@ -299,6 +299,14 @@ def test_a_report_or_figure_is_never_replaced_unless_asked(tmp_path, capsys):
     assert (tmp_path / "f" / "fig2.png").stat().st_mtime_ns != drawn
 
 
+def test_figure_command_says_its_steps(tmp_path, capsys):
+    assert main(["figure", "fig2", str(TABLES[0]), "--out", str(tmp_path)]) == 0
+    said = [line for line in capsys.readouterr().err.splitlines() if line.startswith("pdsim: figure: ")]
+    at = [next(i for i, line in enumerate(said) if words in line)
+          for words in ("loading the analysis", "reading 1 campaign(s)", "drawing fig2 as PNG and PDF")]
+    assert at == sorted(at), said
+
+
 def test_figure_command_says_what_is_missing(tmp_path, capsys):
     assert main(["figure", "fig4", str(TABLES[0]), "--out", str(tmp_path)]) == 4
     assert "no state point" in capsys.readouterr().err

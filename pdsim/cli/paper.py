@@ -82,18 +82,24 @@ def cmd_report(args: argparse.Namespace) -> int:
 
 
 def cmd_figure(args: argparse.Namespace) -> int:
-    from pdsim.studies.paper import figures
+    from pdsim.cli.common import say
+    from pdsim.progress import Steps
 
-    from pdsim.rundir.layout import claim_output
-    from pdsim.studies.paper import FIGURE_NAMES
+    with Steps((lambda text: None) if args.quiet else (lambda text: say(f"figure: {text}"))) as progress:
+        progress("loading the analysis and matplotlib")
+        from pdsim.studies.paper import figures
 
-    with claim_output(Path(args.out), "--out", _figure_files([args.name]), args.overwrite,
-                      ("report.html", *_figure_files(FIGURE_NAMES))):
-        loaded = _load(args)
-        try:
-            paths = figures.draw(args.name, loaded, Path(args.out))
-        except ValueError as err:
-            raise ReadError(Path(args.bundle or args.campaigns[0]), str(err)) from err
+        from pdsim.rundir.layout import claim_output
+        from pdsim.studies.paper import FIGURE_NAMES
+
+        with claim_output(Path(args.out), "--out", _figure_files([args.name]), args.overwrite,
+                          ("report.html", *_figure_files(FIGURE_NAMES))):
+            loaded = _load(args, progress)
+            progress(f"drawing {args.name} as PNG and PDF")
+            try:
+                paths = figures.draw(args.name, loaded, Path(args.out))
+            except ValueError as err:
+                raise ReadError(Path(args.bundle or args.campaigns[0]), str(err)) from err
     for path in paths:
         print(f"figure: {path}")
     return 0
