@@ -57,7 +57,7 @@ def regenerated_report(tmp_path_factory):
     bundle = ROOT / "docs" / "results" / "bundle"
     out = tmp_path_factory.mktemp("report")
     start = time.monotonic()
-    assert main(["report", "--from", str(bundle), "--out", str(out), "--overwrite"]) == 0
+    assert main(["report", "--from", str(bundle), "--out", str(out), "--overwrite", "--pdf"]) == 0
     return out, time.monotonic() - start
 
 

@@ -69,7 +69,8 @@ def cmd_report(args: argparse.Namespace) -> int:
         with claim_output(Path(args.out), "--out", ("report.html", "claims.md"), args.overwrite,
                           _figure_files(FIGURE_NAMES)):
             loaded = _load(args, progress)
-            page, files, skipped, verdicts = report.write(loaded, Path(args.out), progress, _workers(args.workers))
+            page, files, skipped, verdicts = report.write(loaded, Path(args.out), progress, _workers(args.workers),
+                                                          (".png", ".pdf") if args.pdf else (".png",))
     for line in skipped:
         print(f"not drawn: {line}")
     counts = {}
@@ -170,6 +171,8 @@ def configure_report(report: argparse.ArgumentParser) -> None:
     report.add_argument("--out", default="report", help="directory of report.html, claims.md and the figures "
                         "(default report/ here; the shipped report is docs/results/report)")
     report.add_argument("--overwrite", action="store_true", help="replace a report already in --out")
+    report.add_argument("--pdf", action="store_true", help="each figure also as <name>.pdf, for print (a third "
+                        "more drawing; the page shows the PNGs)")
     report.add_argument("--workers", type=int, metavar="N", help="processes drawing the figures while the claims "
                         "are tested (default: the cores, at most 4; 1 draws them here, one after the other)")
     report.set_defaults(func=cmd_report)

@@ -161,8 +161,8 @@ def _as_converged(tmp_path: Path, tables=ALL) -> list[Path]:
 def test_the_report_states_a_verdict_for_every_claim(tmp_path):
     loaded = study.load(_as_converged(tmp_path / "data"))
     page, files, skipped, _ = report.write(loaded, tmp_path)
-    # the six figures of the paper's runs and Fig. 4's claims read each way, each a png and a pdf
-    assert skipped == [] and len(files) == 14
+    # the six figures of the paper's runs and Fig. 4's claims read each way, each a png (no pdf unless asked)
+    assert skipped == [] and sorted(p.suffix for p in files) == [".png"] * 7
     text = page.read_text()
     assert text.count("data:image/png;base64,") == 7
     found = verdicts.verdicts(loaded)
@@ -238,7 +238,10 @@ def test_the_page_marks_up_its_tables_too_and_folds_its_state_points(tmp_path):
 @pytest.mark.slow
 def test_report_command_writes_the_page_and_refuses_a_missing_source(tmp_path, capsys):
     assert main(["report", *map(str, TABLES), "--out", str(tmp_path)]) == 0
-    assert (tmp_path / "report.html").exists() and (tmp_path / "fig2.pdf").exists()
+    assert (tmp_path / "report.html").exists() and (tmp_path / "fig2.png").exists()
+    assert not (tmp_path / "fig2.pdf").exists()
+    assert main(["report", *map(str, TABLES), "--out", str(tmp_path / "print"), "--pdf"]) == 0
+    assert (tmp_path / "print" / "fig2.pdf").exists() and (tmp_path / "print" / "fig2.png").exists()
     assert main(["report", str(tmp_path / "nothing.csv"), "--out", str(tmp_path / "other")]) == 4
     assert "nothing.csv" in capsys.readouterr().err
 
@@ -272,15 +275,15 @@ def test_figures_drawn_by_worker_processes_are_those_drawn_here(tmp_path):
     assert md[0] == md[1]
     # the extracts the workers read (Figs. 3 and 5) are the study's: a bundle written from it holds them
     assert here.store.requested == there.store.requested and {k for k, _ in here.store.requested} >= {"landing"}
-    assert sum(" drawn (PNG and PDF; " in line for line in said) == len(one[1]) // 2
+    assert sum(" drawn (PNG; " in line for line in said) == len(one[1])
 
 
 @pytest.mark.slow
 def test_a_figure_a_worker_cannot_draw_fails_as_it_does_without_workers(tmp_path, monkeypatch):
-    def broken(study, out_dir):
+    def broken(study, out_dir, formats=None):
         raise ReadError(out_dir / "fig3.png", "a damaged extract")
 
-    def empty(study, out_dir):
+    def empty(study, out_dir, formats=None):
         raise ValueError("sensitivity: nothing to draw")
 
     monkeypatch.setitem(gallery.FIGURES, "sensitivity", empty)

@@ -123,7 +123,7 @@ def lowest(study: Study) -> tuple[float, float, str] | None:
     return float(top["m_over_mp"]), float(top["m_over_mp_err"]), str(top["label"])
 
 
-def figure(cells: pd.DataFrame, out_dir, name: str = "negative_mass_columns"):
+def figure(cells: pd.DataFrame, out_dir, name: str = "negative_mass_columns", formats: tuple[str, ...] | None = None):
     """m/m_p against column length, a line per acceleration, a panel per confinement; the paper's
     strict-1D depth shaded, each map's minimum ringed."""
     from pdsim.studies.paper.drawing import plt, save
@@ -156,7 +156,7 @@ def figure(cells: pd.DataFrame, out_dir, name: str = "negative_mass_columns"):
     bottom = min(PAPER_DEPTH[0] - 0.02, float(np.nanmin(cells["m_over_mp"])) - 0.05)
     axes.flat[0].set_ylim(bottom, max(0.1, float(np.nanmax(cells["m_over_mp"])) + 0.03))
     fig.tight_layout()
-    return save(fig, out_dir, name, tight=False)
+    return save(fig, out_dir, name, tight=False, formats=formats)
 
 
 def summary(found: list[Minimum], again: tuple[float, float, str] | None) -> str:

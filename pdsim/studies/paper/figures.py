@@ -1,6 +1,7 @@
 """Figs. 2-5 of the paper and the sensitivity figure, from a :class:`~.study.Study`.
 
-Each function writes ``<name>.png`` and ``<name>.pdf`` into a directory and returns the paths.
+Each function writes ``<name>.png`` and ``<name>.pdf`` (or the ``formats`` it is given) into a directory and
+returns the paths.
 Every figure uses the same symbol and colour per confinement; runs of the native engine are
 filled, LIGGGHTS's open. Error bars are the seed-aware errors of :func:`.study.pooled`. Every figure
 the report draws, these and the others, is named in :mod:`.gallery`.
@@ -56,7 +57,8 @@ def _log_axes(ax):
     ax.set_xticks([1, 2, 3, 5, 10, 20])
 
 
-def accel_panels(points: pd.DataFrame, out_dir: Path, name: str, title: str, low_frequency: bool) -> list[Path]:
+def accel_panels(points: pd.DataFrame, out_dir: Path, name: str, title: str, low_frequency: bool,
+                 formats: tuple[str, ...] | None = None) -> list[Path]:
     """Figs. 2 and 4: (a) m/m_p log-log with (A/g)^-1 and ^-2, (b) eta/(m_p/M) with 2 (A/g)^-1,
     (c, d) the same on linear axes, where m < 0 shows, with the IBBM of Eqs. (12)-(14)."""
     if points.empty:
@@ -99,17 +101,19 @@ def accel_panels(points: pd.DataFrame, out_dir: Path, name: str, title: str, low
     fig.suptitle(title, fontsize=9)
     fig.tight_layout(rect=(0, 0.05, 1, 1))
     fig.legend(list(handles.values()), list(handles), loc="lower center", ncol=min(4, len(handles)), frameon=False)
-    return save(fig, out_dir, name, tight=False)
+    return save(fig, out_dir, name, tight=False, formats=formats)
 
 
-def fig2(study: Study, out_dir: Path) -> list[Path]:
+def fig2(study: Study, out_dir: Path, formats: tuple[str, ...] | None = None) -> list[Path]:
     points = study.baseline().where(frequency_hz=160.0).points()
-    return accel_panels(points, out_dir, "fig2", "Fig. 2: 160 Hz (inertial regime)", low_frequency=False)
+    return accel_panels(points, out_dir, "fig2", "Fig. 2: 160 Hz (inertial regime)", low_frequency=False,
+                        formats=formats)
 
 
-def fig4(study: Study, out_dir: Path) -> list[Path]:
+def fig4(study: Study, out_dir: Path, formats: tuple[str, ...] | None = None) -> list[Path]:
     points = study.baseline().where(frequency_hz=8.0).points()
-    return accel_panels(points, out_dir, "fig4", "Fig. 4: 8 Hz (quasi-static regime)", low_frequency=True)
+    return accel_panels(points, out_dir, "fig4", "Fig. 4: 8 Hz (quasi-static regime)", low_frequency=True,
+                        formats=formats)
 
 
 def nearest_run(runs: pd.DataFrame, accel_g: float, by: str = "measured_accel_g") -> pd.Series:
@@ -128,7 +132,7 @@ def fig3_examples(points: pd.DataFrame) -> tuple[float, float, float]:
     return 2.2, cross.at if cross.state == "crossing" else 6.5, 12.7
 
 
-def fig3(study: Study, out_dir: Path) -> list[Path]:
+def fig3(study: Study, out_dir: Path, formats: tuple[str, ...] | None = None) -> list[Path]:
     """As the paper's Fig. 3: (a) the box's motion over one period (its fundamental, scaled) with the quarters
     (1)-(4); (b) impulse fractions of quarters (1)+(2) and (3)+(4); (c) m/m_p of the strict 1D column with
     the impulse crossover and the zero of m; (d-f) the push on the floor against the phase at three
@@ -205,10 +209,10 @@ def fig3(study: Study, out_dir: Path) -> list[Path]:
         if row == 2:
             ax.set_xlabel("phase within the period, from the start of quarter (1)")
     fig.suptitle("Fig. 3: strict 1D at 160 Hz", fontsize=9)
-    return save(fig, out_dir, "fig3")
+    return save(fig, out_dir, "fig3", formats=formats)
 
 
-def fig5(study: Study, out_dir: Path, periods: int = 6) -> list[Path]:
+def fig5(study: Study, out_dir: Path, periods: int = 6, formats: tuple[str, ...] | None = None) -> list[Path]:
     """(a-e) the floor and the bottom of the lowest sphere over the last ``periods`` periods, with the force
     of the spheres on the floor, q1d at 8 Hz; (f) m/m_p against A_gamma/g with the five points marked."""
     sub = study.baseline().where(frequency_hz=8.0, confinement="q1d")
@@ -259,7 +263,7 @@ def fig5(study: Study, out_dir: Path, periods: int = 6) -> list[Path]:
     ax.legend(frameon=False, fontsize=6)
     fig.suptitle("Fig. 5: quasi-1D at 8 Hz, the floor and the lowest sphere", fontsize=9)
     fig.tight_layout(rect=(0, 0, 1, 0.95))
-    return save(fig, out_dir, "fig5", tight=False)
+    return save(fig, out_dir, "fig5", tight=False, formats=formats)
 
 
 def _natural(label: str) -> tuple:
@@ -268,7 +272,7 @@ def _natural(label: str) -> tuple:
                  for part in label.replace("x", " ").replace(",", " ").split())
 
 
-def sensitivity(study: Study, out_dir: Path) -> list[Path]:
+def sensitivity(study: Study, out_dir: Path, formats: tuple[str, ...] | None = None) -> list[Path]:
     """m/m_p of the strict 1D column at 160 Hz against A_gamma/g, one panel per model choice, each with
     the paper's model beside the variants."""
     sub = study.where(frequency_hz=160.0, confinement="1d", engine="native")
@@ -296,10 +300,11 @@ def sensitivity(study: Study, out_dir: Path) -> list[Path]:
     for ax in list(axes.flat)[len(knobs):]:
         ax.axis("off")
     fig.suptitle("What moves the zero of m: strict 1D at 160 Hz", fontsize=9)
-    return save(fig, out_dir, "sensitivity")
+    return save(fig, out_dir, "sensitivity", formats=formats)
 
 
-def frequency_response(study: Study, out_dir: Path, min_frequencies: int = 2) -> list[Path]:
+def frequency_response(study: Study, out_dir: Path, min_frequencies: int = 2,
+                       formats: tuple[str, ...] | None = None) -> list[Path]:
     """m/m_p and eta/(m_p/M) against the drive frequency f and against f/f_0, one series per confinement
     and target acceleration, with the primary's resonance f_0 = sqrt(K/M)/2 pi marked and the
     quasi-static (f < f_0) and inertial (f > f_0) regimes of sections 5-6 labelled."""
@@ -355,4 +360,4 @@ def frequency_response(study: Study, out_dir: Path, min_frequencies: int = 2) ->
     if not named and variants[0]:
         title += "\n" + textwrap.fill(f"the paper's model but {variants[0]}", 110)
     fig.suptitle(title, fontsize=8 if not named and variants[0] else 9)
-    return save(fig, out_dir, "frequency_response")
+    return save(fig, out_dir, "frequency_response", formats=formats)

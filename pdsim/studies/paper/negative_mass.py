@@ -208,7 +208,7 @@ def answer(table: pd.DataFrame) -> Answer:
     return Answer(len(found), negative, most, reference)
 
 
-def heatmap(table: pd.DataFrame, out_dir, name: str = "negative_mass"):
+def heatmap(table: pd.DataFrame, out_dir, name: str = "negative_mass", formats: tuple[str, ...] | None = None):
     """m/m_p of every cell, one panel per acceleration: rows spheres x damping, columns motion x drive x
     k_n reading; a cell whose m/m_p is within two errors of zero is written in grey."""
     from pdsim.studies.paper.drawing import plt, save  # first: matplotlib without a display
@@ -256,7 +256,7 @@ def heatmap(table: pd.DataFrame, out_dir, name: str = "negative_mass"):
         fig.colorbar(image, cax=bar, label="$m/m_p$ (red: negative)")
     fig.suptitle("m/m_p over the model choices at 160 Hz (grey: within 2 errors of zero; columns: motion, "
                  "drive, k_n reading)", fontsize=8)
-    return save(fig, out_dir, name, tight=False)
+    return save(fig, out_dir, name, tight=False, formats=formats)
 
 
 CLAIM = ("m < 0 from A_γ/g ≈ 6 at 160 Hz, most negative in 1D, less in 2D and 3D — for some reading of the "

@@ -167,7 +167,7 @@ def section(study: Study) -> Section | None:
     return Section(found, points, len(have), (int(seeds.min()), int(seeds.max())), deviation)
 
 
-def figure(own: Section, out_dir, name: str = "fig4_readings"):
+def figure(own: Section, out_dir, name: str = "fig4_readings", formats: tuple[str, ...] | None = None):
     """m/m_p against A_gamma/g at 8 Hz, a panel per confinement, a curve per reading."""
     from pdsim.studies.paper.drawing import plt, save
 
@@ -191,7 +191,7 @@ def figure(own: Section, out_dir, name: str = "fig4_readings"):
     axes.flat[-1].legend(fontsize=5.5, loc="upper right")
     fig.suptitle(f"Fig. 4 read each way: the same {own.runs} runs", fontsize=9)
     fig.tight_layout()
-    return save(fig, out_dir, name, tight=False)
+    return save(fig, out_dir, name, tight=False, formats=formats)
 
 
 def markdown(own: Section) -> list[str]:

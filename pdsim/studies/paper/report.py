@@ -80,7 +80,8 @@ details{margin:.3em 0}dl.legend dt{font-weight:bold;float:left;clear:left;width:
 table.claims td{vertical-align:top}"""
 
 
-def write(study: Study, out_dir: Path, say=None, workers: int = 1) -> tuple[Path, list[Path], list[str], list[Verdict]]:
+def write(study: Study, out_dir: Path, say=None, workers: int = 1,
+          formats: tuple[str, ...] = (".png",)) -> tuple[Path, list[Path], list[str], list[Verdict]]:
     """Draw every figure the runs allow, write report.html; returns (page, figure files, figures skipped,
     the verdicts). ``say`` is told each step before it starts, and each figure as it is drawn (a
     :class:`pdsim.progress.Steps` also says that a long step is still going);
@@ -96,24 +97,24 @@ def write(study: Study, out_dir: Path, say=None, workers: int = 1) -> tuple[Path
     out_dir.mkdir(parents=True, exist_ok=True)
     paper_figures = [name for name in gallery.FIGURES if name not in gallery.OWN_SECTION_FIGURES]
     with figure_workers.Drawing(study, workers, told) as pending:
-        say(f"drawing the paper's {len(paper_figures)} figures as PNG and PDF"
+        say(f"drawing the paper's {len(paper_figures)} figures as {' and '.join(s[1:].upper() for s in formats)}"
             + (f", {workers} at a time, while the claims are tested" if workers > 1 else ""))
         for name in paper_figures:
             # the paper's studies share a few accelerations across 8 and 160 Hz: a frequency
             # response needs a sweep
-            options = {"min_frequencies": 3} if name == "frequency_response" else {}
+            options = {"formats": formats, **({"min_frequencies": 3} if name == "frequency_response" else {})}
             pending.draw_study(gallery.draw, name, out_dir, options, skip=(ValueError,))
         say("the negative-mass factorial's section: its cells, fits and the map over column length")
         own = columns.section(study)
         # drawn from the section's cells, not computed again
         if own is not None and "negative_mass" in gallery.FIGURES:
-            pending.draw("negative_mass", negative_mass.heatmap, (own.cells, out_dir))
+            pending.draw("negative_mass", negative_mass.heatmap, (own.cells, out_dir), {"formats": formats})
         if own is not None and "negative_mass_columns" in gallery.FIGURES and own.columns is not None:
-            pending.draw("negative_mass_columns", columns.figure, (own.columns, out_dir))
+            pending.draw("negative_mass_columns", columns.figure, (own.columns, out_dir), {"formats": formats})
         say("Fig. 4 read each way (the runs' readings)")
         each_way = readings.section(study)
         if each_way is not None:
-            pending.draw("fig4_readings", readings.figure, (each_way, out_dir))
+            pending.draw("fig4_readings", readings.figure, (each_way, out_dir), {"formats": formats})
         paper = study.paper_part()
         say(f"testing the paper's claims on {len(paper.runs)} runs")
         found = verdicts(paper)
