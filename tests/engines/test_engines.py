@@ -121,5 +121,5 @@ def test_a_compile_still_needed_says_so_with_its_duration_before_it_starts(monke
     monkeypatch.setattr(native, "_ready", lambda blocked, several=False: order.append((blocked, several)) or 0.0)
     monkeypatch.setattr(native, "_ready_s", {})
     native.warm_up(lambda text: (said.append(text), order.append("said")), several=True)
-    assert said == [native.SEVERAL_NOTE] and "about 20-70 s" in said[0]
+    assert said == [native.SEVERAL_NOTE] and "about 35-50 s" in said[0]
     assert order == [(False, False), "said", (False, True)]  # said before the compile it announces

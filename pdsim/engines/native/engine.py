@@ -192,9 +192,9 @@ def use_threads(threads: int | None) -> int:
     return count
 
 
-COMPILE_NOTE = "compiling the native kernels (first run only, about 15-30 s; later runs load them from numba's cache)"
+COMPILE_NOTE = "compiling the native kernels (first run only, about 30-40 s on 2 cores, 2026-12-24; later runs load them from numba's cache)"
 SEVERAL_NOTE = ("compiling the native kernels for spheres of several sizes or materials (first such run only, "
-                "about 20-70 s; later runs load them from numba's cache)")
+                "about 35-50 s on 2 cores, 2026-12-24; later runs load them from numba's cache)")
 
 
 SERIAL_KERNELS = ("advance", "build_pairs", "compute_forces", "start_drive")

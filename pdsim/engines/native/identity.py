@@ -73,6 +73,8 @@ EQUIVALENT = {
     # the half kicks as they were for every bed: any loop of spheres of several classes beside one class's made
     # one class's steps slower (5-10 %, side by side); pairs stay listed within their own radii and the skin
     "248a4abec807fb73": "e18dd2cb96a07602",
+    # the first run's note of how long the kernels take to compile, as measured: a message, not a computation
+    "eabda220c418e69e": "248a4abec807fb73",
 }
 """digest -> the earlier digest whose numbers it reproduces (the key a run keeps)."""
 
