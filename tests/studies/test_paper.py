@@ -11,7 +11,7 @@ import pytest
 
 from pdsim.cli.main import main
 from pdsim.errors import ReadError
-from pdsim.studies.paper import claims, gallery, report, study, verdicts
+from pdsim.studies.paper import claims, gallery, report, study, verdict, verdicts, wording
 from tests import paths
 from tests.paths import ROOT
 
@@ -166,7 +166,7 @@ def test_the_report_states_a_verdict_for_every_claim(tmp_path):
     text = page.read_text()
     assert text.count("data:image/png;base64,") == 7
     found = verdicts.verdicts(loaded)
-    assert all(v.verdict in verdicts.LEGEND for v in found)
+    assert all(v.verdict in verdict.LEGEND for v in found)
     assert all(v.finding and v.summary and v.needs for v in found)
     # the kinematic variant is in the runs, so the coupling claim is tested, not skipped
     coupling = next(v for v in found if "kinematic drive" in v.claim)
@@ -201,15 +201,15 @@ def test_a_campaign_that_stops_short_of_a_claims_range_is_not_tested(tmp_path):
 
 
 def test_no_claim_shows_a_significance_beyond_what_its_errors_resolve():
-    assert verdicts.sigmas(3206.9) == "> 5σ" and verdicts.sigmas(-188.8) == "< −5σ" and verdicts.sigmas(2.04) == "+2.0σ"
-    assert verdicts.p_text(0.0) == "p < 10^(−6)" and verdicts.p_text(0.0123) == "p = 0.012"
-    assert verdicts.effect(0.082, 0.01) == "+0.082 (95 % CI +0.062 to +0.102)"
+    assert wording.sigmas(3206.9) == "> 5σ" and wording.sigmas(-188.8) == "< −5σ" and wording.sigmas(2.04) == "+2.0σ"
+    assert wording.p_text(0.0) == "p < 10^(−6)" and wording.p_text(0.0123) == "p = 0.012"
+    assert wording.effect(0.082, 0.01) == "+0.082 (95 % CI +0.062 to +0.102)"
     shipped = (ROOT / "docs" / "results" / "report" / "claims.md").read_text()
     import re
 
-    assert not [z for z in re.findall(r"([0-9.]+)σ", shipped) if float(z) > verdicts.MAX_SIGMA]
+    assert not [z for z in re.findall(r"([0-9.]+)σ", shipped) if float(z) > wording.MAX_SIGMA]
     assert not re.search(r"\bp = 0(?![.\d])", shipped) and "p = 1e-" not in shipped
-    assert all(f"**{name}**" not in shipped or name in verdicts.LEGEND for name in verdicts.LEGEND)
+    assert all(f"**{name}**" not in shipped or name in verdict.LEGEND for name in verdict.LEGEND)
 
 
 def test_the_page_escapes_its_text():

@@ -19,7 +19,7 @@ from pdsim.analysis import pooling
 from pdsim.analysis import ensemble
 from pdsim.analysis.statistics import chi2_sf
 from pdsim.studies.paper.study import POINT_KEYS, Study, seed_groups
-from pdsim.studies.paper.verdicts import p_text
+from pdsim.studies.paper.wording import p_text
 
 QUANTITIES = ("m_over_mp", "eta_over_mass_ratio")
 TRUST_P = 0.01

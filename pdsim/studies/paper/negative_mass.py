@@ -26,7 +26,8 @@ from pdsim.analysis import ensemble, factorial
 from pdsim.model.material import Material
 from pdsim.studies.paper import claims
 from pdsim.studies.paper.study import Study
-from pdsim.studies.paper.verdicts import Verdict, p_text, pm
+from pdsim.studies.paper.verdict import Verdict
+from pdsim.studies.paper.wording import p_text, pm
 
 FACTORIAL = "negative_mass_factorial"
 CORNER = "negative_mass_corner"
@@ -53,7 +54,7 @@ LABELS = {"confinement": "motion", "particles": "spheres", "damping": "damping f
 ONSET = 6.0
 """The paper's 'm < 0 above A_gamma/g ~ 6'."""
 ONSET_TOLERANCE = 1.0
-"""As the verdicts' ABOUT: a crossing within this (plus two errors) of 6 g is 'from about 6 g'."""
+"""As :data:`.tolerances.ABOUT`: a crossing within this (plus two errors) of 6 g is 'from about 6 g'."""
 
 
 def stiffness_of(youngs_modulus_pa: float) -> str:
@@ -336,7 +337,7 @@ def pm3(value: float, err: float) -> str:
 
 
 def verdict(study: Study, table: pd.DataFrame | None = None, found: dict | None = None):
-    """The factorial's answer to the paper's headline, as a :class:`.verdicts.Verdict` (``table``, ``found``:
+    """The factorial's answer to the paper's headline, as a :class:`.verdict.Verdict` (``table``, ``found``:
     the study's :func:`cells` and :func:`fits`, if already computed)."""
     table = cells(study) if table is None else table
     found = fits(table) if found is None else found

@@ -23,12 +23,13 @@ import pandas as pd
 
 from pdsim.analysis import readings as read
 from pdsim.errors import ReadError
-from pdsim.studies.paper import verdicts
+from pdsim.studies.paper import at_8hz
 from pdsim.studies.paper.labels import LABELS
 from pdsim.studies.paper.study import Study, pooled
+from pdsim.studies.paper.wording import pm
 
 FREQUENCY_HZ = 8.0
-"""Fig. 4's frequency: the claims read each way are those of :func:`.verdicts.low_frequency`."""
+"""Fig. 4's frequency: the claims read each way are those of :func:`.at_8hz.low_frequency`."""
 
 
 @dataclass(frozen=True)
@@ -51,7 +52,7 @@ READINGS = (
 """The paper's reading first; the others each change one choice, the last both."""
 
 SHORT = ("the jumps of m", "no negative m", "the (A_γ/g)^(−1) bounds", "confinement changes nothing")
-"""Short names of :func:`.verdicts.low_frequency`'s claims, in its order."""
+"""Short names of :func:`.at_8hz.low_frequency`'s claims, in its order."""
 
 INTRO = ("The paper does not say which force its m is taken from, nor whether the A_γ of its figures is the "
          "primary's measured acceleration or the drive's. pdsim reads Eq. (11) as written: the spring-and-dashpot "
@@ -93,7 +94,7 @@ class Section:
     """Fig. 4's claims on the runs that have readings, read each way."""
 
     verdicts: dict[str, list]
-    """reading name -> the verdicts of :func:`.verdicts.low_frequency` read that way."""
+    """reading name -> the verdicts of :func:`.at_8hz.low_frequency` read that way."""
     points: dict[str, pd.DataFrame]
     """reading name -> its state points (seeds pooled by the one rule)."""
     runs: int
@@ -140,12 +141,12 @@ class Section:
         for r in READINGS:
             points = self.points[r.name]
             parts = []
-            for conf in verdicts.LOW_FREQUENCY:
+            for conf in at_8hz.LOW_FREQUENCY:
                 mine = points[points["confinement"] == conf].dropna(subset=["m_over_mp"])
                 if mine.empty:  # no run of it, or none this reading gives an m for
                     continue
                 low = mine.loc[mine["m_over_mp"].idxmin()]
-                parts.append(f"{LABELS[conf]} {verdicts.pm(low.m_over_mp, low.m_over_mp_err, 3)} at "
+                parts.append(f"{LABELS[conf]} {pm(low.m_over_mp, low.m_over_mp_err, 3)} at "
                              f"{low.measured_accel_g:.2f}")
             out.append(f"{r.label}: lowest m/m_p " + ", ".join(parts))
         return out
@@ -159,7 +160,7 @@ def section(study: Study) -> Section | None:
     found, points = {}, {}
     for r in READINGS:
         as_read = Study(read_as(have, r), study.sources, study.store)
-        found[r.name] = verdicts.low_frequency(as_read)
+        found[r.name] = at_8hz.low_frequency(as_read)
         assert len(found[r.name]) == len(SHORT), "a claim of Fig. 4 without its short name"
         points[r.name] = pooled(as_read.runs)
     seeds = points[READINGS[0].name]["seeds"]
@@ -173,7 +174,7 @@ def figure(own: Section, out_dir, name: str = "fig4_readings", formats: tuple[st
 
     styles = {"paper": ("k", "o", "-"), "walls": ("tab:blue", "s", "--"), "walls_magnitude": ("tab:red", "^", ":"),
               "drive": ("0.55", "o", "-"), "walls_magnitude_drive": ("tab:orange", "^", "-.")}
-    confs = [c for c in verdicts.LOW_FREQUENCY if (own.points["paper"]["confinement"] == c).any()]
+    confs = [c for c in at_8hz.LOW_FREQUENCY if (own.points["paper"]["confinement"] == c).any()]
     fig, axes = plt.subplots(1, len(confs), figsize=(4.0 * len(confs), 3.5), sharey=True, squeeze=False)
     for ax, conf in zip(axes.flat, confs):
         a = np.linspace(1.0, 12.5, 100)

@@ -17,7 +17,10 @@ from pdsim.rundir.layout import atomic_write_text
 from pdsim.studies.paper import columns, figure_workers, gallery, honesty, negative_mass, readings, seed_caps
 from pdsim.studies.paper.labels import LABELS
 from pdsim.studies.paper.study import Study
-from pdsim.studies.paper.verdicts import LEGEND, Verdict, pm, sensitivity_table, verdicts
+from pdsim.studies.paper.variants import sensitivity_table
+from pdsim.studies.paper.verdict import LEGEND, Verdict
+from pdsim.studies.paper.verdicts import verdicts
+from pdsim.studies.paper.wording import pm
 
 def _provenance(study: Study) -> dict:
     runs = study.runs
