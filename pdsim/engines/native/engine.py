@@ -204,6 +204,32 @@ KIND_TYPES = {False: "OneKind(", True: "Kinds("}
 the helpers are specialised on it, so each is a compilation of its own."""
 
 
+def _load_without_refresh(names=SERIAL_KERNELS) -> None:
+    """Let the serial kernels load from numba's cache without first loading numba's typing and lowering
+    registries. numba refreshes its contexts before every cache load, which imports and registers all its
+    implementations of Python and numpy (0.37 of the 0.41 s a run's kernels took to load, 2026-12-24); a
+    cached kernel is finished machine code and needs none of them, and a kernel that must be compiled
+    still gets them (numba's compiler refreshes the contexts itself). The same machine code, so the same
+    numbers. The blocked path's parallel kernels keep numba's own load."""
+    try:
+        from numba.core.caching import FunctionCache
+
+        class LoadOnly(FunctionCache):
+            def load_overload(self, sig, target_context):
+                with self._guard_against_spurious_io_errors():
+                    return self._load_overload(sig, target_context)
+
+        for name in names:
+            cache = getattr(kernels, name)._cache
+            if type(cache) is FunctionCache:
+                cache.__class__ = LoadOnly
+    except (ImportError, AttributeError):  # numba's internals moved: its own load, slower but the same
+        pass
+
+
+_load_without_refresh()
+
+
 def kernels_cached(blocked: bool = False, several: bool = False) -> bool | None:
     """Whether numba's on-disk cache holds the kernels (``blocked``: the blocked path's too; ``several``: the
     variant for spheres of several classes) for this code and this numba (None: cannot tell).

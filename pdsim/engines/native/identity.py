@@ -73,6 +73,9 @@ EQUIVALENT = {
     # the half kicks as they were for every bed: any loop of spheres of several classes beside one class's made
     # one class's steps slower (5-10 %, side by side); pairs stay listed within their own radii and the skin
     "248a4abec807fb73": "e18dd2cb96a07602",
+    # the serial kernels load from numba's cache without numba's registries first (the same machine code):
+    # the kernels are unchanged (test_native_identity)
+    "0125e11bfbac1852": "248a4abec807fb73",
 }
 """digest -> the earlier digest whose numbers it reproduces (the key a run keeps)."""
 
