@@ -1,5 +1,5 @@
 import sys
 
-from pdsim.cli.main import main
+from pdsim.cli.main import program
 
-sys.exit(main())
+sys.exit(program())

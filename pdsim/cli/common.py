@@ -17,6 +17,21 @@ signal's number (:class:`pdsim.signals.Terminated`); docs/cli.md's table lists t
 (tests/cli/test_exit_statuses.py)."""
 
 
+OWN_PROCESS = False
+"""True in the ``pdsim`` program (:func:`pdsim.cli.main.program`), whose process ends with its command."""
+
+
+def long_lived() -> None:
+    """The objects made so far (imports, loaded kernels) last as long as the process: leave them out of the
+    garbage collector's passes, whose full passes walk every object, numba's type system's among them
+    (0.1-0.2 s of CPU in a 15-sphere run of 2 s). Only in pdsim's own process: a caller's, a test's,
+    keeps collecting what it made."""
+    if OWN_PROCESS:
+        import gc
+
+        gc.freeze()
+
+
 def whole(text: str) -> int:
     """An argparse type: a whole number (argparse's own message names the option)."""
     try:

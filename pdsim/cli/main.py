@@ -14,6 +14,7 @@ interrupted (Ctrl-C); 143 terminated (SIGTERM), 129 hung up (SIGHUP).
 from __future__ import annotations
 
 import argparse
+import gc
 import importlib
 import logging
 import os
@@ -21,6 +22,7 @@ import sys
 import warnings
 
 from pdsim.version import __version__
+from pdsim.cli import common
 from pdsim.cli.common import (  # noqa: F401
     EXIT_BAD_INPUT, EXIT_BROKEN_PIPE, EXIT_FAILED, EXIT_INTERRUPTED, EXIT_INVALID, EXIT_IO, EXIT_NO_ENGINE)
 from pdsim.errors import ConfigError, EngineNotFound, PdsimError
@@ -150,5 +152,17 @@ def _cannot_load(err: BaseException) -> int:
     return EXIT_IO
 
 
+def program() -> int:
+    """``pdsim`` as a program (its console script, ``python -m pdsim.cli``): :func:`main` in a process that
+    ends with the command. What is left is frozen out of the garbage collector before the interpreter
+    exits, whose passes there would walk every object the command made (0.4 s of CPU after a native run,
+    numba's type system; 2026-12-24)."""
+    common.OWN_PROCESS = True
+    try:
+        return main()
+    finally:
+        gc.freeze()
+
+
 if __name__ == "__main__":
-    sys.exit(main())
+    sys.exit(program())

@@ -7,7 +7,7 @@ import logging
 import math
 from pathlib import Path
 
-from pdsim.cli.common import EXIT_INVALID, emit_json, human, say, whole, writable_file
+from pdsim.cli.common import EXIT_INVALID, emit_json, human, long_lived, say, whole, writable_file
 from pdsim.errors import ConfigError
 
 log = logging.getLogger("pdsim")
@@ -72,6 +72,7 @@ def command(args: argparse.Namespace) -> int:
                            engine=engine_of(config, args), dump_every=args.dump_every, force_dump=args.force_dump,
                            words=_flags())
     engine.warm_up(None if args.quiet else say, configs=[c for c, _ in runs])
+    long_lived()
     results = [_one_run(c, d, engine, args) for c, d in runs]
     out = human(args.json)
     for result in results:
@@ -107,6 +108,7 @@ def _ensemble(config, args) -> int:
     engine, runs = prepare(config, args.workdir, seeds=target.min_seeds, overwrite=args.overwrite,
                            engine=engine_of(config, args), words=_flags(), ensemble=True)
     engine.warm_up(None if args.quiet else say, configs=[config])
+    long_lived()
     out = human(args.json)
     say(f"ensemble: seeds from {config.seed} until m/m_p is known to ± {target.error:g} from at least "
         f"{target.min_seeds} steady seeds, at most {target.max_seeds}, one after another")
