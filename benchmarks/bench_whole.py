@@ -97,6 +97,16 @@ def phases(confinement: str, engine: str) -> dict:
 
         clock(native, "warm_up", "kernels' load (numba cache)")
         clock(native, "_settle", "native settling")
+    else:
+        from pdsim.engines.liggghts import engine as liggghts
+
+        clock(liggghts, "execute", "the LIGGGHTS process (deck to exit)")
+        clock(liggghts, "read_series", "reading LIGGGHTS's samples")
+    program = hasattr(cli_main, "program")  # the code since the program froze its objects out of the collector
+    if program:
+        from pdsim.cli import common
+
+        common.OWN_PROCESS = True
     with tempfile.TemporaryDirectory() as away:
         code = cli_main.main(run_argv(confinement, engine, Path(away) / "r")[2:])
         log = Path(away) / "r" / ("native.log" if engine == "native" else "log.liggghts")
@@ -104,6 +114,10 @@ def phases(confinement: str, engine: str) -> dict:
     marks["whole process (CPU)"] = time.process_time() - cpu0
     marks["whole process to exit"] = time.monotonic() - born
     marks["exit status"] = code
+    if program:
+        import gc
+
+        gc.freeze()  # as pdsim.cli.main.program ends
     if engine == "native":
         for line in text.splitlines():
             if line.startswith("drive done in"):
