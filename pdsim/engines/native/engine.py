@@ -216,8 +216,13 @@ def _load_without_refresh(names=SERIAL_KERNELS) -> None:
 
         class LoadOnly(FunctionCache):
             def load_overload(self, sig, target_context):
-                with self._guard_against_spurious_io_errors():
-                    return self._load_overload(sig, target_context)
+                try:
+                    guard = self._guard_against_spurious_io_errors
+                    load = self._load_overload
+                except AttributeError:  # a numba whose cache is built otherwise: its own load
+                    return super().load_overload(sig, target_context)
+                with guard():
+                    return load(sig, target_context)
 
         for name in names:
             cache = getattr(kernels, name)._cache
