@@ -75,6 +75,11 @@ EQUIVALENT = {
     "248a4abec807fb73": "e18dd2cb96a07602",
     # the first run's note of how long the kernels take to compile, as measured: a message, not a computation
     "eabda220c418e69e": "248a4abec807fb73",
+    # the serial kernels load from numba's cache without numba's registries first (the same machine code):
+    # the kernels are unchanged (test_native_identity)
+    "0125e11bfbac1852": "248a4abec807fb73",
+    # both of the two above, and the load falling back to numba's own where numba's cache is built otherwise
+    "a143f39a18274e98": "248a4abec807fb73",
 }
 """digest -> the earlier digest whose numbers it reproduces (the key a run keeps)."""
 
