@@ -248,3 +248,22 @@ def test_a_sphere_that_leaves_the_domain_is_deleted_and_parked():
     d = problem.domain
     assert d.zlo <= state.x[top, 2] <= d.zhi and not state.v[top].any() and not state.w[top].any()
     assert state.box[kernels.REBUILDS] < grid.drive_steps // 10  # not once per step after the loss
+
+
+def test_a_mesh_cavity_meets_the_kernels_compiled_for_every_bed():
+    # the cavity's triangles are shared read-only; a read-only array is another numba type, so another
+    # compilation of every kernel: the kernels' mesh holds a writable copy, of the type of the empty mesh's
+    import numba
+
+    from pdsim import model
+    from pdsim.engines.native import mesh, params
+    from tests.paths import ROOT
+
+    pocket = {"shape": "mesh", "mesh_file": str(ROOT / "campaigns" / "cavities" / "hexagonal_prism_mm.stl"),
+              "mesh_scale": 0.001}
+    setup = model.setup(RunConfig(engine="native", confinement="3d", particles=20, frequency_hz=40.0,
+                                  accel_g=4.0, enclosure=pocket))
+    assert not setup.box.cavity.triangles.flags.writeable
+    built = params.build(setup).mesh
+    assert len(built.triangles) and built.triangles.flags.writeable
+    assert numba.typeof(built) == numba.typeof(mesh.empty())

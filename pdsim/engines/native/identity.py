@@ -80,6 +80,10 @@ EQUIVALENT = {
     "0125e11bfbac1852": "248a4abec807fb73",
     # both of the two above, and the load falling back to numba's own where numba's cache is built otherwise
     "a143f39a18274e98": "248a4abec807fb73",
+    # the code above with a mesh's triangles copied into a writable array (a mesh cavity's are shared read-only,
+    # and numba compiled every kernel again for the read-only type): the same values, so the same numbers
+    # (test_native_identity)
+    "9446cdaedfd7f183": "a143f39a18274e98",
 }
 """digest -> the earlier digest whose numbers it reproduces (the key a run keeps)."""
 

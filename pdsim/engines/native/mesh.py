@@ -67,7 +67,9 @@ def empty() -> Mesh:
 def build(triangles: np.ndarray, radius_m: float, spheres: int) -> Mesh:
     """The kernels' mesh of ``triangles`` (T, 3, 3, box frame) for ``spheres`` spheres of radius at most
     ``radius_m``."""
-    t = np.ascontiguousarray(triangles, dtype=float)
+    # a copy, writable: a mesh cavity's triangles are shared read-only (pdsim.model.cavity), and a read-only
+    # array is another type to numba, so another compilation of every kernel (a minute on 2 cores)
+    t = np.array(triangles, dtype=float, order="C")
     active = _active(t)
     margin = MARGIN_RADII * radius_m
     # a little more than a reach, so that rounding never leaves a triangle in reach out of a cell
