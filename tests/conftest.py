@@ -111,8 +111,17 @@ def _launches(report: Path) -> str:
                    for pid, what in engine_guard.launches(str(report)))
 
 
+def _xdist_controller(config) -> bool:
+    """Whether this process is pytest-xdist's controller (``-n 2``): it runs no test and collects none, and
+    its workers, each a pytest process guarding itself, must not inherit a guarded environment."""
+    return (not hasattr(config, "workerinput") and getattr(config.option, "dist", "no") != "no"
+            and bool(getattr(config.option, "tx", None)) and not config.getoption("collectonly"))
+
+
 def pytest_configure(config):
     global _guard_dir
+    if _xdist_controller(config):
+        return
     engine_guard.install()
     _guard_dir = Path(tempfile.mkdtemp(prefix="pdsim-engine-guard-"))
     config.stash[_watch] = _forbid("collection")  # nothing may launch while the tests are collected
@@ -138,6 +147,22 @@ def pytest_collection_modifyitems(items):
     for item in items:
         if any(item.get_closest_marker(m) for m in MAY_LAUNCH):
             item.add_marker(pytest.mark.slow)
+        if (group := _shared_setup(item)) is not None and item.get_closest_marker("xdist_group") is None:
+            item.add_marker(pytest.mark.xdist_group(group))
+
+
+def _shared_setup(item) -> str | None:
+    """The group of the tests that share ``item``'s expensive setup, a fixture of the tests' own of session,
+    module or class scope (a campaign run once for a module's tests, the report regenerated once): under
+    pytest-xdist (``./run test``, ``--dist loadgroup``) one worker runs them all and builds it once, where
+    two would each build it. None if it has none."""
+    defs = getattr(getattr(item, "_fixtureinfo", None), "name2fixturedefs", {})
+    ours = [d[-1] for d in defs.values() if d and d[-1].baseid]  # plugins' and pytest's own have none
+    if session := sorted(d.argname for d in ours if d.scope == "session"):
+        return session[0]
+    if any(d.scope in ("module", "class", "package") for d in ours):
+        return item.nodeid.split("::")[0]
+    return None
 
 
 def _launched(item) -> str | None:

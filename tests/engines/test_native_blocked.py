@@ -17,6 +17,10 @@ from pdsim.model.config import RunConfig
 from pdsim.rundir.layout import RunDir
 from pdsim.rundir.timeseries import SAMPLE_FIELDS
 
+# the first of these tests compiles the blocked path's kernels (./run compiles only the serial path's): under
+# pytest-xdist one worker runs them all, so that two workers do not each compile the same kernels at once
+pytestmark = pytest.mark.xdist_group("native-blocked")
+
 CASES = {
     "3d coupled": dict(confinement="3d", frequency_hz=160.0, accel_g=3.4, periods=2, transient=1, settle_s=0.005, settle_check=False,
                        particles=120),
