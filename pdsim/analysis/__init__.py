@@ -5,7 +5,8 @@
 ``statistics``  correlation-aware errors within a run, and seed pooling across runs;
 ``stopping``    when an adaptive run has reached its target error, read from a result;
 ``adaptive``    :class:`StopRule`, the callable an engine asks during an adaptive run;
-``ibbm``        the completely inelastic bouncing ball, Eq. (12).
+``ibbm``        the completely inelastic bouncing ball, Eq. (12);
+``rolling``     a sphere on a floor driven sideways, its apparent mass in closed form (Eq. 7, viscous).
 """
 
 _EXPORTS = {name: "apparent" for name in (
