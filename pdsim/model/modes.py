@@ -1,0 +1,90 @@
+"""A structure of several modes in the standard modal form, and its steady response with a damper.
+
+With mass-normalised modes (shape phi_i at the damper's point along the drive axis, 1/sqrt(kg)) and
+participation factors Gamma_i = phi_i^T M 1 (sqrt(kg)), a base motion u_b(t) gives for each mode
+
+    q_i'' + 2 zeta_i w_i q_i' + w_i^2 q_i = -Gamma_i u_b'' + phi_i F_d,
+
+and the damper's point moves by sum_i phi_i q_i relative to the base; a force F at a point of shape psi_i
+enters as psi_i F. One mode with phi = 1/sqrt(M), Gamma = sqrt(M), w^2 = K/M and 2 zeta w = C/M is the
+paper's primary of Eqs. (1)-(2) exactly (:func:`of_primary`).
+
+A damper of complex apparent mass m~ at the point adds F_d = -m~ x_d'' (x_d its absolute motion). In the
+steady state at w, with D_i = w_i^2 - w^2 + 2 i zeta_i w_i w, the modes solve
+(D - m~ w^2 phi phi^T) q = r, a diagonal plus a rank-one matrix, whose solution along phi is
+
+    phi^T q = (phi^T D^-1 r) / (1 - m~ w^2 phi^T D^-1 phi)        (Sherman-Morrison),
+
+with r = w^2 U (Gamma + m~ phi) for the base amplitude U (the point then moves by U + phi^T q) and
+r = psi F for a force F. For one mode this is the primary's Z = (K + i w C) U / (K - (M + m~) w^2 + i w C)
+and Z = F / (K - (M + m~) w^2 + i w C).
+"""
+
+from __future__ import annotations
+
+import math
+
+import numpy as np
+from pydantic import Field, field_validator
+
+from pdsim.errors import ConfigError
+from pdsim.model.schema import Schema
+
+
+class Mode(Schema):
+    """One mode of the structure, as an FE modal analysis gives it, at the damper's point."""
+
+    frequency_hz: float = Field(gt=0, description="natural frequency f_i of the undamped mode, Hz")
+    damping_ratio: float = Field(ge=0, lt=1, description="modal damping ratio zeta_i (0 <= zeta < 1)")
+    shape: float = Field(description="mass-normalised shape phi_i at the damper's point along the drive axis, "
+                                     "1/sqrt(kg); not 0 (a mode that does not move the damper)")
+    participation: float = Field(0.0, description="participation factor Gamma_i = phi_i^T M 1 for base "
+                                                  "excitation along the drive axis, sqrt(kg)")
+
+    @field_validator("shape")
+    @classmethod
+    def _moves_the_damper(cls, value: float) -> float:
+        if value == 0.0:
+            raise ConfigError("shape", "must not be 0: a mode that does not move the damper's point cannot carry it")
+        return value
+
+    @property
+    def omega_rad_s(self) -> float:
+        return 2.0 * math.pi * self.frequency_hz
+
+
+def of_primary(primary) -> Mode:
+    """The paper's primary (a :class:`~pdsim.model.primary.PrimarySystem`) as its one mode:
+    phi = 1/sqrt(M), Gamma = sqrt(M), f = sqrt(K/M)/2pi, zeta = C/(2 sqrt(K M))."""
+    m, k, c = primary.mass_kg, primary.stiffness_N_m, primary.damping_N_s_m
+    return Mode(frequency_hz=math.sqrt(k / m) / (2.0 * math.pi), damping_ratio=c / (2.0 * math.sqrt(k * m)),
+                shape=1.0 / math.sqrt(m), participation=math.sqrt(m))
+
+
+def _arrays(modes) -> tuple[np.ndarray, np.ndarray, np.ndarray, np.ndarray]:
+    w = np.array([mode.omega_rad_s for mode in modes])
+    zeta = np.array([mode.damping_ratio for mode in modes])
+    phi = np.array([mode.shape for mode in modes])
+    gamma = np.array([mode.participation for mode in modes])
+    return w, zeta, phi, gamma
+
+
+def point_response(modes, omega_rad_s: float, load: complex = 0.0, base_amplitude_m: float | None = None,
+                   force_N: float | None = None, force_shapes=None) -> complex:
+    """Complex amplitude of the damper's point's absolute motion (e^{i w t}), m, at ``omega_rad_s``, with a
+    load of complex apparent mass ``load`` (kg; 0: none) there. Give the base amplitude U (m), or a force
+    F (N) acting where the modes' shapes are ``force_shapes`` (1/sqrt(kg), one per mode; None: at the
+    damper's point)."""
+    if (base_amplitude_m is None) == (force_N is None):
+        raise ValueError("give either base_amplitude_m or force_N")
+    w, zeta, phi, gamma = _arrays(modes)
+    diagonal = w**2 - omega_rad_s**2 + 2j * zeta * w * omega_rad_s
+    if base_amplitude_m is not None:
+        r = omega_rad_s**2 * base_amplitude_m * (gamma + load * phi)
+    else:
+        psi = phi if force_shapes is None else np.asarray(force_shapes, dtype=float)
+        if psi.shape != phi.shape:
+            raise ValueError(f"force_shapes: one per mode ({len(phi)}), got {psi.size}")
+        r = psi * force_N
+    along = complex(np.sum(phi * r / diagonal)) / (1.0 - load * omega_rad_s**2 * complex(np.sum(phi**2 / diagonal)))
+    return along + (base_amplitude_m if base_amplitude_m is not None else 0.0)
