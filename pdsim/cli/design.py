@@ -45,6 +45,9 @@ def configure(p: argparse.ArgumentParser) -> None:
     for name, what in (("mass", "M, kg"), ("stiffness", "K, N/m"), ("damping", "C, N s/m")):
         pr.add_argument(f"--{name}", type=float, help=f"the primary's {what} (default: the one the surface was "
                         "measured on)")
+    pr.add_argument("--modes", type=Path, metavar="TABLE", help="a structure of several modes in place of the "
+                    "primary: a modal table (CSV or TOML, each column's unit in its header; docs/design.md), the "
+                    "damper at the point its shapes are given for, driven along the surfaces' axis")
     pr.add_argument("--out", type=Path, default=Path("frf"), help="directory for frf.csv and frf.png (default frf)")
     pr.add_argument("--overwrite", action="store_true", help="replace a prediction already in --out")
     pr.set_defaults(func=command_predict)
@@ -129,6 +132,14 @@ def command_predict(args: argparse.Namespace) -> int:
         _finite(value, f"--{name}", zero=name == "damping")
     _finite(args.base_amplitude, "--base-amplitude")
     _finite(args.force, "--force")
+    if args.modes is not None:
+        given = [f"--{name}" for name, value in values.items() if value is not None]
+        if given:
+            raise ConfigError("--modes", f"gives the structure, and {', '.join(given)} the primary's: give one or the "
+                              "other")
+        from pdsim.model import modal_table
+
+        args.modes_read = modal_table.read(args.modes)
     _finite(args.f_from, "--from")
     _finite(args.f_to, "--to")
     if not args.f_to > args.f_from:
@@ -155,9 +166,14 @@ def _predict(args: argparse.Namespace, surface, steps) -> int:
     from pdsim.errors import ConfigError
 
     default = response.primary_of(surface.damper["primary"])
-    structure = default.replace(mass_kg=args.mass or default.mass_kg,
-                                stiffness_N_m=args.stiffness or default.stiffness_N_m,
-                                damping_N_s_m=default.damping_N_s_m if args.damping is None else args.damping)
+    if args.modes is not None:
+        from pdsim.model import modes
+
+        structure = modes.Structure(args.modes_read, default.gravity_m_s2)
+    else:
+        structure = default.replace(mass_kg=args.mass or default.mass_kg,
+                                    stiffness_N_m=args.stiffness or default.stiffness_N_m,
+                                    damping_N_s_m=default.damping_N_s_m if args.damping is None else args.damping)
     excitation, level = ("base", args.base_amplitude) if args.base_amplitude is not None else ("force", args.force)
     frequencies = np.linspace(args.f_from, args.f_to, args.points)
     progress = None

@@ -32,10 +32,10 @@ def draw(table, primary, excitation: str, level: float, out: Path) -> Path:
                         label="with the damper (band: 16-84 % of the surfaces' draws)" if stable
                         else "with the damper, unstable branch")
     what = f"base amplitude {level * 1e3:.3g} mm" if excitation == "base" else f"force {level:.3g} N"
-    ax.set_title(f"Predicted response, {what}; M = {primary.mass_kg:.3g} kg, K = {primary.stiffness_N_m:.4g} N/m",
-                 fontsize=9)
+    carrier = getattr(primary, "label", None) or f"M = {primary.mass_kg:.3g} kg, K = {primary.stiffness_N_m:.4g} N/m"
+    ax.set_title(f"Predicted response, {what}; {carrier}", fontsize=9)
     ax.set_xlabel("f (Hz)")
-    ax.set_ylabel("A_γ/g of the primary")
+    ax.set_ylabel("A_γ/g of the primary" if hasattr(primary, "mass_kg") else "A_γ/g at the damper's point")
     ax.set_yscale("log")
     ax.legend(fontsize=7)
     fig.tight_layout()

@@ -74,8 +74,11 @@ def damper_mass(m_kg, eta, measured_on_kg: float):
     return (measured_on_kg + np.asarray(m_kg)) * np.exp(-1j * np.arctan(np.asarray(eta))) - measured_on_kg
 
 
-def amplitude(primary: PrimarySystem, omega, load, level: float, excitation: str):
-    """Z of the primary carrying the complex mass ``load`` (0: none), at angular frequency ``omega``."""
+def amplitude(primary, omega, load, level: float, excitation: str):
+    """Z of the primary carrying the complex mass ``load`` (0: none), at angular frequency ``omega``; a
+    structure of several modes (:class:`pdsim.model.modes.Structure`) answers for its damper's point."""
+    if not isinstance(primary, PrimarySystem):
+        return primary.response(omega, load, level, excitation)
     k = primary.stiffness_N_m + 1j * omega * primary.damping_N_s_m
     dynamic = k - omega**2 * (primary.mass_kg + load)
     return (k * level if excitation == "base" else level) / dynamic
@@ -102,7 +105,7 @@ def _crossings(accel_g: np.ndarray, predicted_g: np.ndarray):
     return out
 
 
-def _predicted_g(surface, primary: PrimarySystem, w: float, accel_g, f: float, m_over_mp, eta_ratio, level: float,
+def _predicted_g(surface, primary, w: float, accel_g, f: float, m_over_mp, eta_ratio, level: float,
                  excitation: str):
     """The A_gamma/g the surfaces' (m, eta) at ``accel_g`` make the primary move with: the harmonic
     balance's map, whose fixed points are the response."""
@@ -127,10 +130,12 @@ def _searched(surface, f: float) -> np.ndarray:
     return grid[inside]
 
 
-def predict(surface, primary: PrimarySystem, frequencies_hz, level: float, excitation: str = "base",
+def predict(surface, primary, frequencies_hz, level: float, excitation: str = "base",
             draws: int = DRAWS, seed: int = 0, progress=None):
     """The predicted response at each frequency: a table (pandas) of every fixed point, with the
-    undamped and the rigid-mass responses, and the band of each fixed point over the draws.
+    undamped and the rigid-mass responses, and the band of each fixed point over the draws. ``primary``: a
+    :class:`~pdsim.model.primary.PrimarySystem` or a structure of several modes
+    (:class:`~pdsim.model.modes.Structure`), whose damper point's A_gamma is balanced against the surfaces.
     ``progress``: called with (frequencies done, frequencies in all) after each."""
     import pandas as pd
 
@@ -233,7 +238,7 @@ def _side(surface, primary, f: float, level: float, excitation: str) -> str:
     return "above" if (h > 0).all() else "at an unstable crossing of"
 
 
-def peak(surface, primary: PrimarySystem, band_hz, level: float, excitation: str = "base", points: int = PEAK_POINTS,
+def peak(surface, primary, band_hz, level: float, excitation: str = "base", points: int = PEAK_POINTS,
          draws: int = DRAWS, seed: int = 0) -> Peak:
     """The response's peak in ``band_hz`` = (low, high): the highest stable fixed point over ``points``
     frequencies (the top of the upper branch where the response jumps). Its error is the spread of the

@@ -23,11 +23,13 @@ and Z = F / (K - (M + m~) w^2 + i w C).
 from __future__ import annotations
 
 import math
+from dataclasses import dataclass
 
 import numpy as np
 from pydantic import Field, field_validator
 
 from pdsim.errors import ConfigError
+from pdsim.model.primary import GRAVITY_M_S2
 from pdsim.model.schema import Schema
 
 
@@ -69,22 +71,54 @@ def _arrays(modes) -> tuple[np.ndarray, np.ndarray, np.ndarray, np.ndarray]:
     return w, zeta, phi, gamma
 
 
-def point_response(modes, omega_rad_s: float, load: complex = 0.0, base_amplitude_m: float | None = None,
-                   force_N: float | None = None, force_shapes=None) -> complex:
+def point_response(modes, omega_rad_s: float, load=0.0, base_amplitude_m: float | None = None,
+                   force_N: float | None = None, force_shapes=None):
     """Complex amplitude of the damper's point's absolute motion (e^{i w t}), m, at ``omega_rad_s``, with a
-    load of complex apparent mass ``load`` (kg; 0: none) there. Give the base amplitude U (m), or a force
-    F (N) acting where the modes' shapes are ``force_shapes`` (1/sqrt(kg), one per mode; None: at the
-    damper's point)."""
+    load of complex apparent mass ``load`` (kg, a number or an array of them; 0: none) there. Give the base
+    amplitude U (m), or a force F (N) acting where the modes' shapes are ``force_shapes`` (1/sqrt(kg), one
+    per mode; None: at the damper's point)."""
     if (base_amplitude_m is None) == (force_N is None):
         raise ValueError("give either base_amplitude_m or force_N")
     w, zeta, phi, gamma = _arrays(modes)
     diagonal = w**2 - omega_rad_s**2 + 2j * zeta * w * omega_rad_s
+    load = np.asarray(load)
+    along_phi = np.sum(phi**2 / diagonal)
     if base_amplitude_m is not None:
-        r = omega_rad_s**2 * base_amplitude_m * (gamma + load * phi)
+        driven = omega_rad_s**2 * base_amplitude_m * (np.sum(phi * gamma / diagonal) + load * along_phi)
     else:
         psi = phi if force_shapes is None else np.asarray(force_shapes, dtype=float)
         if psi.shape != phi.shape:
             raise ValueError(f"force_shapes: one per mode ({len(phi)}), got {psi.size}")
-        r = psi * force_N
-    along = complex(np.sum(phi * r / diagonal)) / (1.0 - load * omega_rad_s**2 * complex(np.sum(phi**2 / diagonal)))
-    return along + (base_amplitude_m if base_amplitude_m is not None else 0.0)
+        driven = force_N * np.sum(phi * psi / diagonal) + 0.0 * load
+    motion = driven / (1.0 - load * omega_rad_s**2 * along_phi)
+    if base_amplitude_m is not None:
+        motion = motion + base_amplitude_m
+    return complex(motion) if motion.ndim == 0 else motion
+
+
+@dataclass(frozen=True)
+class Structure:
+    """A structure of several modes carrying a damper at the point its shapes are given for: what the design
+    path's harmonic balance drives in place of the paper's primary (:mod:`pdsim.design.response`)."""
+
+    modes: tuple[Mode, ...]
+    gravity_m_s2: float = GRAVITY_M_S2
+    force_shapes: tuple[float, ...] | None = None
+    """The modes' shapes where a force acts (1/sqrt(kg)); None: at the damper's point."""
+
+    def __post_init__(self):
+        if not self.modes:
+            raise ConfigError("modes", "a structure needs at least one mode")
+        if self.force_shapes is not None and len(self.force_shapes) != len(self.modes):
+            raise ConfigError("force_shapes", f"one per mode ({len(self.modes)}), got {len(self.force_shapes)}")
+
+    def response(self, omega_rad_s: float, load, level: float, excitation: str):
+        """Z of the damper's point carrying ``load`` under a base amplitude (``excitation`` "base", ``level``
+        in m) or a force (``"force"``, N)."""
+        if excitation == "base":
+            return point_response(self.modes, omega_rad_s, load, base_amplitude_m=level)
+        return point_response(self.modes, omega_rad_s, load, force_N=level, force_shapes=self.force_shapes)
+
+    @property
+    def label(self) -> str:
+        return f"{len(self.modes)} modes, " + ", ".join(f"{m.frequency_hz:.4g}" for m in self.modes) + " Hz"
