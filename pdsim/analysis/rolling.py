@@ -58,8 +58,11 @@ def apparent_mass_and_loss(primary_mass_kg: float, load: complex) -> tuple[float
     """(m, eta) of Eqs. (11) and (8) for a primary of mass M carrying a load of complex apparent mass
     ``load``: the spring's force is F = (M + m~) gamma, so m = |M + m~| - M and
     eta = tan(phi_z - phi_F) = -Im(M + m~) / Re(M + m~)."""
-    total = primary_mass_kg + load
-    return abs(total) - primary_mass_kg, -total.imag / total.real
+    from pdsim.analysis.apparent import Fundamentals
+
+    # per unit acceleration: the spring's force is M + m~ itself
+    read = Fundamentals(force=complex(primary_mass_kg + load), accel=complex(1.0))
+    return read.apparent_mass_kg(primary_mass_kg), read.loss_factor
 
 
 def viscous_limit_accel_m_s2(omega_rad_s: float, mass_kg: float, radius_m: float, gamma_s: float,

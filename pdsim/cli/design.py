@@ -139,7 +139,9 @@ def command_predict(args: argparse.Namespace) -> int:
                               "other")
         from pdsim.model import modal_table
 
-        args.modes_read = modal_table.read(args.modes)
+        structure_modes = modal_table.read(args.modes)
+    else:
+        structure_modes = None
     _finite(args.f_from, "--from")
     _finite(args.f_to, "--to")
     if not args.f_to > args.f_from:
@@ -156,20 +158,20 @@ def command_predict(args: argparse.Namespace) -> int:
             raise ConfigError("--from/--to", f"{args.f_from:g}-{args.f_to:g} Hz is outside the frequencies the "
                               f"surface sampled ({lo:.4g}-{hi:.4g} Hz); it does not extrapolate")
         with claim_output(args.out, "--out", ("frf.csv", "frf.png"), args.overwrite):
-            return _predict(args, surface, steps)
+            return _predict(args, surface, structure_modes, steps)
 
 
-def _predict(args: argparse.Namespace, surface, steps) -> int:
+def _predict(args: argparse.Namespace, surface, structure_modes, steps) -> int:
     import numpy as np
 
     from pdsim.design import response
     from pdsim.errors import ConfigError
 
     default = response.primary_of(surface.damper["primary"])
-    if args.modes is not None:
+    if structure_modes is not None:
         from pdsim.model import modes
 
-        structure = modes.Structure(args.modes_read, default.gravity_m_s2)
+        structure = modes.Structure(structure_modes, default.gravity_m_s2)
     else:
         structure = default.replace(mass_kg=args.mass or default.mass_kg,
                                     stiffness_N_m=args.stiffness or default.stiffness_N_m,

@@ -23,7 +23,8 @@ and Z = F / (K - (M + m~) w^2 + i w C).
 from __future__ import annotations
 
 import math
-from dataclasses import dataclass
+from dataclasses import dataclass, field
+from typing import NamedTuple
 
 import numpy as np
 from pydantic import Field, field_validator
@@ -63,12 +64,41 @@ def of_primary(primary) -> Mode:
                 shape=1.0 / math.sqrt(m), participation=math.sqrt(m))
 
 
-def _arrays(modes) -> tuple[np.ndarray, np.ndarray, np.ndarray, np.ndarray]:
-    w = np.array([mode.omega_rad_s for mode in modes])
-    zeta = np.array([mode.damping_ratio for mode in modes])
-    phi = np.array([mode.shape for mode in modes])
-    gamma = np.array([mode.participation for mode in modes])
-    return w, zeta, phi, gamma
+class _Arrays(NamedTuple):
+    w: np.ndarray
+    zeta: np.ndarray
+    phi: np.ndarray
+    gamma: np.ndarray
+
+
+def _arrays(modes) -> _Arrays:
+    return _Arrays(np.array([mode.omega_rad_s for mode in modes]), np.array([mode.damping_ratio for mode in modes]),
+                   np.array([mode.shape for mode in modes]), np.array([mode.participation for mode in modes]))
+
+
+def _force_shapes(phi: np.ndarray, force_shapes) -> np.ndarray:
+    """psi: the modes' shapes where a force acts, one per mode (None: at the damper's point, phi)."""
+    if force_shapes is None:
+        return phi
+    psi = np.asarray(force_shapes, dtype=float)
+    if psi.shape != phi.shape:
+        raise ConfigError("force_shapes", f"one per mode ({len(phi)}), got {psi.size}")
+    return psi
+
+
+def _respond(a: _Arrays, omega_rad_s: float, load, base_amplitude_m: float | None, force_N: float | None,
+             psi: np.ndarray):
+    diagonal = a.w**2 - omega_rad_s**2 + 2j * a.zeta * a.w * omega_rad_s
+    load = np.asarray(load)
+    along_phi = np.sum(a.phi**2 / diagonal)
+    if base_amplitude_m is not None:
+        driven = omega_rad_s**2 * base_amplitude_m * (np.sum(a.phi * a.gamma / diagonal) + load * along_phi)
+    else:
+        driven = np.broadcast_to(force_N * np.sum(a.phi * psi / diagonal), load.shape)
+    motion = driven / (1.0 - load * omega_rad_s**2 * along_phi)
+    if base_amplitude_m is not None:
+        motion = motion + base_amplitude_m
+    return complex(motion) if motion.ndim == 0 else motion
 
 
 def point_response(modes, omega_rad_s: float, load=0.0, base_amplitude_m: float | None = None,
@@ -79,21 +109,8 @@ def point_response(modes, omega_rad_s: float, load=0.0, base_amplitude_m: float 
     per mode; None: at the damper's point)."""
     if (base_amplitude_m is None) == (force_N is None):
         raise ValueError("give either base_amplitude_m or force_N")
-    w, zeta, phi, gamma = _arrays(modes)
-    diagonal = w**2 - omega_rad_s**2 + 2j * zeta * w * omega_rad_s
-    load = np.asarray(load)
-    along_phi = np.sum(phi**2 / diagonal)
-    if base_amplitude_m is not None:
-        driven = omega_rad_s**2 * base_amplitude_m * (np.sum(phi * gamma / diagonal) + load * along_phi)
-    else:
-        psi = phi if force_shapes is None else np.asarray(force_shapes, dtype=float)
-        if psi.shape != phi.shape:
-            raise ValueError(f"force_shapes: one per mode ({len(phi)}), got {psi.size}")
-        driven = force_N * np.sum(phi * psi / diagonal) + 0.0 * load
-    motion = driven / (1.0 - load * omega_rad_s**2 * along_phi)
-    if base_amplitude_m is not None:
-        motion = motion + base_amplitude_m
-    return complex(motion) if motion.ndim == 0 else motion
+    a = _arrays(modes)
+    return _respond(a, omega_rad_s, load, base_amplitude_m, force_N, _force_shapes(a.phi, force_shapes))
 
 
 @dataclass(frozen=True)
@@ -105,19 +122,23 @@ class Structure:
     gravity_m_s2: float = GRAVITY_M_S2
     force_shapes: tuple[float, ...] | None = None
     """The modes' shapes where a force acts (1/sqrt(kg)); None: at the damper's point."""
+    _arrays: _Arrays = field(init=False, repr=False, compare=False)
+    _psi: np.ndarray = field(init=False, repr=False, compare=False)
 
     def __post_init__(self):
         if not self.modes:
             raise ConfigError("modes", "a structure needs at least one mode")
-        if self.force_shapes is not None and len(self.force_shapes) != len(self.modes):
-            raise ConfigError("force_shapes", f"one per mode ({len(self.modes)}), got {len(self.force_shapes)}")
+        # built once: the harmonic balance asks for the response thousands of times
+        arrays = _arrays(self.modes)
+        object.__setattr__(self, "_arrays", arrays)
+        object.__setattr__(self, "_psi", _force_shapes(arrays.phi, self.force_shapes))
 
     def response(self, omega_rad_s: float, load, level: float, excitation: str):
         """Z of the damper's point carrying ``load`` under a base amplitude (``excitation`` "base", ``level``
         in m) or a force (``"force"``, N)."""
         if excitation == "base":
-            return point_response(self.modes, omega_rad_s, load, base_amplitude_m=level)
-        return point_response(self.modes, omega_rad_s, load, force_N=level, force_shapes=self.force_shapes)
+            return _respond(self._arrays, omega_rad_s, load, level, None, self._psi)
+        return _respond(self._arrays, omega_rad_s, load, None, level, self._psi)
 
     @property
     def label(self) -> str:
