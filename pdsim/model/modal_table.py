@@ -29,6 +29,9 @@ UNITS = {
 }
 """column -> (the Mode's field, the factor to its SI unit)."""
 REQUIRED = ("frequency_hz", "damping_ratio", "shape")
+MAX_MODES = 10_000
+"""The most modes a table may hold: far above the tens to hundreds an FE modal analysis exports for a
+response, far below what would make every frequency of a harmonic balance crawl."""
 IGNORED = ("mode",)
 """Columns an export carries that are not read: the mode's number."""
 
@@ -50,6 +53,9 @@ def read(path: Path) -> tuple[Mode, ...]:
         raise ModalTableError(path, f"must be a .csv or .toml file, got {path.suffix or 'no suffix'!r}")
     if not rows:
         raise ModalTableError(path, "holds no mode")
+    if len(rows) > MAX_MODES:
+        raise ModalTableError(path, f"holds {len(rows)} modes, more than the {MAX_MODES} a structure's response is "
+                                    "computed with; keep the modes of the band you excite")
     return tuple(_mode(path, i, row) for i, row in enumerate(rows, start=1))
 
 

@@ -62,3 +62,14 @@ def test_what_is_not_a_modal_table_is_refused(tmp_path, name, text, words):
 def test_a_missing_file_is_refused_by_name(tmp_path):
     with pytest.raises(DamagedFile, match="nothing.csv"):
         modal_table.read(tmp_path / "nothing.csv")
+
+
+def test_a_table_of_more_modes_than_any_structure_needs_or_of_bytes_is_refused(tmp_path):
+    big = tmp_path / "big.csv"
+    big.write_text("frequency_hz,damping_ratio,shape_per_sqrt_kg\n" + "14,0.01,0.6\n" * (modal_table.MAX_MODES + 1))
+    with pytest.raises(DamagedFile, match="more than the 10000"):
+        modal_table.read(big)
+    binary = tmp_path / "modes.csv"
+    binary.write_bytes(bytes(range(256)))
+    with pytest.raises(DamagedFile, match="not UTF-8"):
+        modal_table.read(binary)
