@@ -168,22 +168,27 @@ def check_drive(config) -> None:
     (``accel_g`` or ``amplitude_m``)."""
     from pdsim.model import drive
 
-    name = "accel_g" if config.accel_g is not None else "amplitude_m"
+    name = "accel_g" if config.accel_g is not None else (
+        "primary.force_amplitude_N" if drive.force_driven(config) else "amplitude_m")
     g = config.primary.gravity_m_s2
     accel = drive.target_accel_g(config) * g
     w = config.omega_rad_s
     speed = accel / w
     rise = speed * speed / (2.0 * g)
     width = max(config.box_size_m)
-    given = f"A_gamma = {accel / g:.4g} g" if config.accel_g is not None else \
-        f"amplitude_m = {config.amplitude_m:.4g} m (A_gamma = {accel / g:.4g} g)"
+    if config.accel_g is not None:
+        given = f"A_gamma = {accel / g:.4g} g"
+    elif drive.force_driven(config):
+        given = f"primary.force_amplitude_N = {config.primary.force_amplitude_N:.4g} N (A_gamma = {accel / g:.4g} g)"
+    else:
+        given = f"amplitude_m = {config.amplitude_m:.4g} m (A_gamma = {accel / g:.4g} g)"
     if not rise <= MAX_RISE_WIDTHS * width:
         raise ConfigError(name, f"{given} at {config.frequency_hz:g} Hz throws a sphere "
                           f"{rise:.3g} m high (the floor's peak speed {speed:.3g} m/s), more than "
                           f"{MAX_RISE_WIDTHS} times the cavity's width ({width:.3g} m): the walls would be "
                           "16 such rises high and the bed no longer in a box; a damper is driven at a few g")
-    if config.drive != "coupled":
-        return
+    if config.drive != "coupled" or config.primary.modes:
+        return  # the modes' static deflection is not known from their table
     stroke = accel / (w * w)
     p = config.primary
     static = (p.mass_kg + config.particles_mass_kg) * g / p.stiffness_N_m

@@ -93,12 +93,34 @@ class Domain:
 
 
 @dataclass(frozen=True)
+class ModalDof:
+    """One mode of the structure the box rides on (:mod:`pdsim.model.modes`), as the engines integrate it:
+    q'' = -w^2 q - 2 zeta w q' + excitation S cos(w t) + gravity_load + shape F_p, with S = U w^2 for base
+    excitation (-Gamma u_b'') and F for a force; the box moves by sum shape q (plus u_b)."""
+
+    omega_rad_s: float
+    damping_ratio: float
+    shape: float
+    """phi at the damper's point, 1/sqrt(kg)."""
+    excitation: float
+    """Gamma (base, sqrt(kg)) or psi at the force's point (force, 1/sqrt(kg))."""
+    gravity_load: float
+    """The constant modal load of the structure's own weight along the drive axis, -Gamma g (base
+    excitation along z; else 0), sqrt(kg) m/s^2."""
+    q0: float
+    """q and q' at t = 0 (sqrt(kg) m, sqrt(kg) m/s): the rigidly loaded steady state."""
+    v0: float
+
+
+@dataclass(frozen=True)
 class Drive:
     """How the box moves: coupled through the primary system of Eqs. (1)-(4), or prescribed.
 
     ``amplitude_m``: U of Eq. (4) (coupled) or the box amplitude A (kinematic,
     z = z0 + A sin(w t)); ``z0_m``, ``v0_m_s``: box position and velocity at
-    t = 0, the start of the drive.
+    t = 0, the start of the drive, along ``axis`` (0, 1, 2: x, y, z). ``force_N``: the amplitude of a
+    force F cos(w t) on the primary (its base then rests, ``amplitude_m`` 0); ``modes``: the structure's
+    modes in place of the primary (empty: the primary of Eqs. 1-2).
     """
 
     kind: str
@@ -107,10 +129,19 @@ class Drive:
     period_s: float
     z0_m: float
     v0_m_s: float
+    axis: int = 2
+    force_N: float = 0.0
+    modes: tuple = ()
+    gravity_m_s2: float = primary.GRAVITY_M_S2
+    """g along the drive axis: what the primary's own weight M g pulls it with (0 sideways)."""
 
     @property
     def coupled(self) -> bool:
         return self.kind == "coupled"
+
+    @property
+    def modal(self) -> bool:
+        return bool(self.modes)
 
 
 @dataclass(frozen=True)
@@ -120,7 +151,8 @@ class Setup:
     confinement: str
     spheres: Spheres
     positions_m: np.ndarray
-    """Initial sphere centres (N, 3), lab frame (the box floor at ``drive.z0_m``)."""
+    """Initial sphere centres (N, 3), lab frame (the box floor at ``drive.z0_m`` along the drive axis; driven
+    sideways, the floor is at z = 0 and the box's wall at ``drive.z0_m`` along the axis)."""
     box: Box
     pair: PairCoefficients
     """Eqs. (6)-(7) between two spheres."""
@@ -146,16 +178,55 @@ class Setup:
 
 
 def initial_state(config: RunConfig) -> tuple[float, float]:
-    """Box position and velocity (lab frame) at the start of the drive, t = 0.
+    """Box position and velocity (lab frame, along the drive axis) at the start of the drive, t = 0.
 
     Coupled: the linear steady state of the rigidly loaded oscillator (so the
-    transient is short). Kinematic: z = z0 + A sin(w t) with z0 the rest
-    position, so z'(0) = A w.
+    transient is short), or of the modes (:func:`modal_start`). Kinematic: z = z0 + A sin(w t) with z0 the rest
+    position, so z'(0) = A w. Sideways the primary's rest is 0: gravity does not act along the axis.
     """
     load = config.particles_mass_kg
+    if config.primary.modes:
+        start = modal_start(config)
+        return start.point_m, start.point_m_s
+    rest = _rest_m(config)
     if config.drive == "coupled":
-        return primary.steady_state(config.primary, load, config.omega_rad_s, drive.amplitude_m(config), 0.0)
-    return primary.static_position_m(config.primary, load), drive.amplitude_m(config) * config.omega_rad_s
+        if drive.force_driven(config):
+            z_hat = complex(drive._rigid_response(config)) * drive.force_amplitude_N(config)
+            return rest + z_hat.real, -config.omega_rad_s * z_hat.imag
+        z, zdot = primary.steady_state(config.primary, load, config.omega_rad_s, drive.amplitude_m(config), 0.0)
+        if config.drive_axis == "z":
+            return z, zdot
+        # sideways the spring rests at 0: the same motion without the static deflection
+        return z - primary.static_position_m(config.primary, load), zdot
+    return rest, drive.amplitude_m(config) * config.omega_rad_s
+
+
+def _rest_m(config: RunConfig) -> float:
+    """The primary's rest position along the drive axis: -(M + m) g / K along z, 0 sideways."""
+    if config.drive_axis != "z":
+        return 0.0
+    return primary.static_position_m(config.primary, config.particles_mass_kg)
+
+
+def modal_start(config: RunConfig):
+    """The modes' rigidly loaded steady state at t = 0 (:func:`pdsim.model.modes.rigid_start`)."""
+    from pdsim.model import modes
+
+    return modes.rigid_start(config.primary.modes, config.omega_rad_s, config.particles_mass_kg,
+                             drive.level(config), config.primary.excitation, drive.axis_gravity_m_s2(config))
+
+
+def modal_dofs(config: RunConfig) -> tuple:
+    """The modes as the engines integrate them (:class:`ModalDof`), empty for the primary of Eqs. (1)-(2)."""
+    modes = config.primary.modes
+    if not modes:
+        return ()
+    start = modal_start(config)
+    base = not drive.force_driven(config)
+    g = drive.axis_gravity_m_s2(config)
+    return tuple(ModalDof(m.omega_rad_s, m.damping_ratio, m.shape, m.participation,
+                          -m.participation * g if base else 0.0, float(q), float(v))
+                 for m, q, v in zip(modes, start.q, start.qdot))
 
 
 def setup(config: RunConfig) -> Setup:
@@ -168,19 +239,22 @@ def setup(config: RunConfig) -> Setup:
     # the box's excursion from z0 is at most A_gamma/w^2; three times that leaves room for the transient
     excursion = 3.0 * drive.target_accel_g(config) * config.primary.gravity_m_s2 / config.omega_rad_s**2
     proxy_x = box.width_x_m + PROXY_GAP_DIAMETERS * d
-    domain = Domain(
-        xlo=-2.0 * d,
-        xhi=proxy_x + 2.0 * d,
-        ylo=-2.0 * d,
-        yhi=box.width_y_m + 2.0 * d,
-        zlo=z0 - excursion - 0.01,
-        zhi=z0 + excursion + box.height_m + 0.01,
-    )
+    axis = drive.axis_index(config)
+    # along z the floor rests at z0; sideways at z = 0, and the box's travel widens the domain along its axis
+    floor_z = z0 if axis == 2 else 0.0
+    low = [-2.0 * d, -2.0 * d, floor_z - excursion - 0.01]
+    high = [proxy_x + 2.0 * d, box.width_y_m + 2.0 * d, floor_z + excursion + box.height_m + 0.01]
+    if axis != 2:
+        low[axis] += z0 - excursion
+        high[axis] += z0 + excursion
+    domain = Domain(xlo=low[0], xhi=high[0], ylo=low[1], yhi=high[1], zlo=low[2], zhi=high[2])
+    offset = np.zeros(3)
+    offset[axis] = z0
     spheres = spheres_of(config)
     return Setup(
         confinement=config.confinement,
         spheres=spheres,
-        positions_m=positions_box + np.array([0.0, 0.0, z0]),
+        positions_m=positions_box + offset,
         box=box,
         pair=contact.particle_pair(config),
         wall=contact.wall_pair(config),
@@ -188,7 +262,8 @@ def setup(config: RunConfig) -> Setup:
         wall_table=() if spheres.single else tuple(contact.wall_table(config)),
         limit_force=config.limit_force,
         primary=config.primary,
-        drive=Drive(config.drive, drive.amplitude_m(config), config.omega_rad_s, config.period_s, z0, v0),
+        drive=Drive(config.drive, drive.amplitude_m(config), config.omega_rad_s, config.period_s, z0, v0, axis,
+                    drive.force_amplitude_N(config), modal_dofs(config), drive.axis_gravity_m_s2(config)),
         time=timestep.time_grid(config),
         # one drag for all (LIGGGHTS's fix viscous), of the mean sphere
         settle_drag_N_s_m=spheres.mass_kg / config.settle_drag_s if config.settle_drag_s > 0 else 0.0,

@@ -81,6 +81,8 @@ class RunConfig(Schema):
     record and key hold the periods it discarded."""
     particles: CountOrZero | None = Field(None, description="number of spheres (default: the confinement's, 15 or 250)")
     drive: str = Field("coupled", description=f"one of {', '.join(DRIVES)}")
+    drive_axis: str = Field("z", description="the axis the box and the primary move along: x, y or z (gravity "
+                            "stays along -z; m and eta are along it)", json_schema_extra=added_later())
     dt: str | float = Field("auto", description="'paper' (8.75e-8 s, Table 1), 'auto' (1/20 of the Hertz contact "
                             "time), 'contact/N' (1/N of it) or seconds; rounded down so a period is a whole "
                             "number of steps and samples")
@@ -133,10 +135,10 @@ class RunConfig(Schema):
         except ConfigError as err:
             raise ConfigError(f"{path}: {err.parameter}", err.reason) from None
 
-    @field_validator("confinement", "drive")
+    @field_validator("confinement", "drive", "drive_axis")
     @classmethod
     def _one_of(cls, value: str, info) -> str:
-        choices = {"confinement": tuple(CONFINEMENTS), "drive": DRIVES}[info.field_name]
+        choices = {"confinement": tuple(CONFINEMENTS), "drive": DRIVES, "drive_axis": drive.AXES}[info.field_name]
         if value not in choices:
             raise ConfigError(info.field_name, f"unknown {value!r}; choose one of {', '.join(choices)}")
         return value
@@ -182,8 +184,7 @@ class RunConfig(Schema):
         if self.transient == "auto":
             # frozen: set once here, before anything reads it
             object.__setattr__(self, "transient", auto_transient(self))
-        if (self.accel_g is None) == (self.amplitude_m is None):
-            raise ConfigError("accel_g/amplitude_m", "give exactly one of accel_g (in g) and amplitude_m (in m)")
+        self._check_excitation()
         if self.samples_per_period < 8:
             raise ConfigError("samples_per_period", f"must be at least 8, got {self.samples_per_period}")
         if self.blocks is not None and self.blocks > self.periods:
@@ -226,7 +227,7 @@ class RunConfig(Schema):
         try:
             finite("frequency_hz", self.omega_rad_s)
             finite("frequency_hz", self.period_s)
-            finite("accel_g/amplitude_m", drive.amplitude_m(self))
+            finite("accel_g/amplitude_m", drive.level(self))
         except (OverflowError, ZeroDivisionError) as err:
             raise ConfigError("frequency_hz", f"derived values overflow ({err})") from None
         timestep.check(self)
@@ -246,6 +247,34 @@ class RunConfig(Schema):
             # refuses a cavity that cannot hold the spheres, and positions that overlap or lie outside it
             placement.initial_positions(self)
         return self
+
+    def _check_excitation(self) -> None:
+        """The drive's level given once, and in the form the excitation takes; the axis and the modes where
+        the drive can carry them."""
+        p = self.primary
+        if p.force_driven:
+            if self.drive != "coupled":
+                raise ConfigError("primary.excitation", "a force drives the primary: the kinematic drive has none "
+                                  "(drive = 'coupled')")
+            if self.amplitude_m is not None:
+                raise ConfigError("amplitude_m", "is the base amplitude U, but the primary is driven by a force "
+                                  "(primary.excitation = 'force'): give primary.force_amplitude_N (N) or accel_g")
+            if (self.accel_g is None) == (p.force_amplitude_N is None):
+                raise ConfigError("accel_g/primary.force_amplitude_N", "give exactly one of accel_g (in g) and "
+                                  "primary.force_amplitude_N (in N) for a force-driven primary")
+        else:
+            if p.force_amplitude_N is not None:
+                raise ConfigError("primary.force_amplitude_N", "is the force of a force-driven primary, but it is "
+                                  "driven through its base: set primary.excitation = 'force', or give "
+                                  "amplitude_m or accel_g")
+            if (self.accel_g is None) == (self.amplitude_m is None):
+                raise ConfigError("accel_g/amplitude_m", "give exactly one of accel_g (in g) and amplitude_m (in m)")
+        if p.modes and self.drive != "coupled":
+            raise ConfigError("primary.modes", "the modes carry the damper through the coupled drive; the kinematic "
+                              "drive prescribes the box's motion (drive = 'coupled')")
+        if self.drive_axis != "z" and self.strict_1d:
+            raise ConfigError("drive_axis", f"the strict 1D column moves along z only, not {self.drive_axis}; "
+                              "drive it sideways in q1d, q2d or 3d")
 
     def _check_lid(self) -> None:
         d = 2.0 * self.max_radius_m
@@ -399,6 +428,14 @@ def auto_transient(config: "RunConfig") -> int:
     c = config.primary.damping_N_s_m
     if config.drive != "coupled":
         return MIN_TRANSIENT
+    if config.primary.modes:
+        # each mode's envelope decays with 1/(zeta w); the slowest decides
+        slowest = min(m.damping_ratio * m.omega_rad_s for m in config.primary.modes)
+        if not slowest > 0:
+            raise ConfigError("transient", "auto needs damped modes (every damping_ratio > 0): an undamped "
+                              "envelope never settles; give a number of periods")
+        periods = AUTO_TRANSIENT_TAUS * config.frequency_hz / slowest
+        return max(MIN_TRANSIENT, math.ceil(periods - 1e-9))
     if not c > 0:
         raise ConfigError("transient", "auto needs a damped primary (primary.damping_N_s_m > 0): an undamped "
                           "envelope never settles; give a number of periods")

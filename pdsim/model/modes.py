@@ -27,33 +27,10 @@ from dataclasses import dataclass, field
 from typing import NamedTuple
 
 import numpy as np
-from pydantic import Field, field_validator
 
 from pdsim.errors import ConfigError
+from pdsim.model.mode import Mode
 from pdsim.model.primary import GRAVITY_M_S2
-from pdsim.model.schema import Schema
-
-
-class Mode(Schema):
-    """One mode of the structure, as an FE modal analysis gives it, at the damper's point."""
-
-    frequency_hz: float = Field(gt=0, description="natural frequency f_i of the undamped mode, Hz")
-    damping_ratio: float = Field(ge=0, lt=1, description="modal damping ratio zeta_i (0 <= zeta < 1)")
-    shape: float = Field(description="mass-normalised shape phi_i at the damper's point along the drive axis, "
-                                     "1/sqrt(kg); not 0 (a mode that does not move the damper)")
-    participation: float = Field(0.0, description="participation factor Gamma_i = phi_i^T M 1 for base "
-                                                  "excitation along the drive axis, sqrt(kg)")
-
-    @field_validator("shape")
-    @classmethod
-    def _moves_the_damper(cls, value: float) -> float:
-        if value == 0.0:
-            raise ConfigError("shape", "must not be 0: a mode that does not move the damper's point cannot carry it")
-        return value
-
-    @property
-    def omega_rad_s(self) -> float:
-        return 2.0 * math.pi * self.frequency_hz
 
 
 def of_primary(primary) -> Mode:
@@ -143,3 +120,42 @@ class Structure:
     @property
     def label(self) -> str:
         return f"{len(self.modes)} modes, " + ", ".join(f"{m.frequency_hz:.4g}" for m in self.modes) + " Hz"
+
+
+class Start(NamedTuple):
+    """The modes' state at t = 0 of the rigidly loaded steady state (:func:`rigid_start`): each mode's
+    coordinate and velocity (sqrt(kg) m, sqrt(kg) m/s), and the damper's point's absolute position and
+    velocity along the drive axis (m, m/s)."""
+
+    q: np.ndarray
+    qdot: np.ndarray
+    point_m: float
+    point_m_s: float
+
+
+def rigid_start(modes, omega_rad_s: float, load_kg: float, level: float, excitation: str,
+                gravity_m_s2: float) -> Start:
+    """The steady state at t = 0 under u_b = U cos(w t) (``excitation`` "base", ``level`` U in m) or a force
+    F cos(w t) (``"force"``, F in N, entering mode i as participation_i F) with a rigid load ``load_kg`` at
+    the point: what a run starts from, so that its transient is short. ``gravity_m_s2`` is g along the drive
+    axis (0 sideways): a base-excited structure's own weight loads mode i with -Gamma_i g, the load's weight
+    with -phi_i m g (of a force-excited one only the load's: its participations are the force's shapes).
+
+    The modes solve (D - m w^2 phi phi^T) q = r with r = w^2 U (Gamma + m phi) (base) or psi F (force);
+    along phi, s = phi^T D^-1 r / (1 - m w^2 phi^T D^-1 phi) (Sherman-Morrison), and q = D^-1 (r + m w^2 s phi).
+    """
+    a = _arrays(modes)
+    w = omega_rad_s
+    diagonal = a.w**2 - w**2 + 2j * a.zeta * a.w * w
+    if excitation == "base":
+        r = w**2 * level * (a.gamma + load_kg * a.phi)
+        static = -(a.gamma + load_kg * a.phi) * gravity_m_s2 / a.w**2
+    else:
+        r = a.gamma * level + 0j
+        static = -load_kg * a.phi * gravity_m_s2 / a.w**2
+    along = np.sum(a.phi * r / diagonal) / (1.0 - load_kg * w**2 * np.sum(a.phi**2 / diagonal))
+    amplitude = (r + load_kg * w**2 * along * a.phi) / diagonal
+    q = static + amplitude.real
+    qdot = (1j * w * amplitude).real
+    base = level if excitation == "base" else 0.0
+    return Start(q, qdot, float(base + np.dot(a.phi, q)), float(np.dot(a.phi, qdot)))

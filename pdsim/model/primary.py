@@ -10,9 +10,13 @@ from __future__ import annotations
 
 import math
 
-from pydantic import Field
+from pydantic import Field, field_validator
 
-from pdsim.model.schema import Schema
+from pdsim.errors import ConfigError
+from pdsim.model.mode import Mode
+from pdsim.model.schema import Schema, added_later
+
+EXCITATIONS = ("base", "force")
 
 GRAVITY_M_S2 = 9.8
 """g, m/s^2: the paper's ("The gravitational acceleration is set to g = 9.8 m s^-2", section 2), which
@@ -22,12 +26,47 @@ another default would re-key every run and orphan every shipped result."""
 
 class PrimarySystem(Schema):
     """Mass M, spring K and damper C of Eqs. (1)-(2); gravity g acts along -z. The structure the design
-    layer carries a damper on (:mod:`pdsim.design.response`) is one too."""
+    layer carries a damper on (:mod:`pdsim.design.response`) is one too.
+
+    Driven through its base (Eq. 4, the paper's) or by a harmonic force F cos(w t) on the mass
+    (``excitation = "force"``). With ``modes`` the damper sits on a structure of several modes
+    (:mod:`pdsim.model.modes`) in place of M, K and C; M is then only the reference mass that m and eta are
+    reported on (Eqs. 8 and 11 with F = M gamma - F_p), K and C are not used.
+    """
 
     mass_kg: float = Field(2.37, gt=0, description="primary mass M, kg")
     stiffness_N_m: float = Field(21500.0, gt=0, description="spring stiffness K, N/m")
     damping_N_s_m: float = Field(7.6, ge=0, description="dashpot C, N s/m")
     gravity_m_s2: float = Field(GRAVITY_M_S2, gt=0, description="gravity g (along -z), m/s^2")
+    excitation: str = Field("base", description="what drives the primary: 'base' (u = U cos w t, Eq. 4) or "
+                            "'force' (force_amplitude_N cos w t on the mass)", json_schema_extra=added_later())
+    force_amplitude_N: float | None = Field(None, gt=0, description="amplitude of the harmonic force on the "
+                                            "primary (excitation = 'force'; or give accel_g), N",
+                                            json_schema_extra=added_later())
+    modes: tuple[Mode, ...] = Field((), description="a structure of several modes in place of M, K, C (table "
+                                    "[[primary.modes]]: frequency_hz, damping_ratio, shape, participation); M "
+                                    "is then the reference mass of m and eta", json_schema_extra=added_later())
+
+    @field_validator("excitation")
+    @classmethod
+    def _excitation(cls, value: str) -> str:
+        if value not in EXCITATIONS:
+            raise ConfigError("excitation", f"unknown {value!r}; choose one of {', '.join(EXCITATIONS)}")
+        return value
+
+    @field_validator("modes", mode="before")
+    @classmethod
+    def _modes(cls, value):
+        # a TOML array of tables arrives as a list of dicts
+        if isinstance(value, list):
+            value = tuple(value)
+        if isinstance(value, tuple):
+            return tuple(Mode(**m) if isinstance(m, dict) else m for m in value)
+        return value
+
+    @property
+    def force_driven(self) -> bool:
+        return self.excitation == "force"
 
     @property
     def natural_frequency_hz(self) -> float:

@@ -39,7 +39,7 @@ VALUES = {
     "material.youngs_modulus_pa": 1e11, "material.poisson_ratio": 0.3, "material.density_kg_m3": 7800.0,
     "material.friction": 0.2, "material.gamma_n": 1000.0, "material.gamma_s": 2000.0, "material.radius_m": 0.002,
     "primary.mass_kg": 3.0, "primary.stiffness_N_m": 20000.0, "primary.damping_N_s_m": 5.0,
-    "primary.gravity_m_s2": 9.81, "enclosure.lid_gap_m": 0.012,
+    "primary.gravity_m_s2": 9.81, "enclosure.lid_gap_m": 0.012, "drive_axis": "x",
 }
 # the fields that exclude one of VALUES (a cylinder has no box_m, a lid a height or a gap), set instead of it
 OTHERS = {"box_m": ("enclosure.shape", "cylinder"), "enclosure.lid_gap_m": ("enclosure.lid_height_m", 0.05)}
@@ -56,7 +56,13 @@ MESH_VALUES = {**{k: v for k, v in VALUES.items() if k not in ("box_m", "enclosu
 GRAIN_VALUES = {**{k: v for k, v in VALUES.items() if k != "enclosure.lid_gap_m"},
                 "enclosure.native_mesh_walls": True, "grains.sizes": ((0.002, 0.5), (0.0015, 0.5)),
                 "grains.mixture": ({"fraction": 1.0, "density_kg_m3": 2500.0},), "grains.packing": "file",
-                "grains.positions_file": str(DATA / "positions_40.txt")}
+                "grains.positions_file": str(DATA / "positions_40.txt"),
+                # a force-driven structure of two modes, coupled (the kinematic drive has neither)
+                "drive": "coupled", "primary.excitation": "force", "primary.force_amplitude_N": 2.0,
+                "primary.modes": ({"frequency_hz": 70.0, "damping_ratio": 0.02, "shape": 0.6, "participation": 0.5},
+                                  {"frequency_hz": 300.0, "damping_ratio": 0.01, "shape": -0.3,
+                                   "participation": 0.4})}
+GRAIN_VALUES.pop("accel_g")
 ALL_SETS = [VALUES, OTHER_VALUES, MESH_VALUES, GRAIN_VALUES]
 
 
