@@ -314,3 +314,8 @@ def without_settling_if_empty(setup: Setup) -> Setup:
     if not setup.settle_auto or setup.spheres.count:
         return setup
     return dataclasses.replace(settled(setup, {"settle_steps": 0}), settle_auto=False)
+
+
+def floor_z_m(setup: Setup) -> float:
+    """The floor's lab height at the start of the drive: ``drive.z0_m`` along z; driven sideways, 0."""
+    return setup.drive.z0_m if setup.drive.axis == 2 else 0.0

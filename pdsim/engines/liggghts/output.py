@@ -10,7 +10,7 @@ from pathlib import Path
 import numpy as np
 
 from pdsim.errors import ReadError
-from pdsim.model.build import Setup, bed_weight_N
+from pdsim.model.build import Setup, bed_weight_N, floor_z_m
 from pdsim.model import settling
 from pdsim.rundir.layout import RunDir
 from pdsim.rundir.timeseries import SAMPLE_FIELDS, TimeSeries, from_samples
@@ -167,7 +167,7 @@ def settle_measure(lines: list, setup: Setup, where="stdout") -> "settling.Measu
     now = settle_sums(lines[-1][1], dt, where)
     before = settle_sums(lines[-2][1], dt, where) if len(lines) > 1 else initial_sums(setup)
     return settling.measure(before, now, bed_weight_N(setup), setup.primary.gravity_m_s2,
-                            setup.settle_drag_N_s_m, setup.drive.z0_m)
+                            setup.settle_drag_N_s_m, floor_z_m(setup))
 
 
 def read_frames(run_dir: RunDir, recorder, last_step: int | None = None) -> None:
