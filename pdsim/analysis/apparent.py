@@ -99,7 +99,7 @@ def _check_valid(series: TimeSeries, config: RunConfig) -> str:
         return f"{int(config.n_particles - n.min())} sphere(s) left the simulation domain"
     wall = series.meta.get("wall_height_m")
     if wall is not None and config.n_particles:
-        top = series.column("z_high_m") - series.column("z_m") + config.max_radius_m
+        top = series.column("z_high_m") - series.floor_height_m() + config.max_radius_m
         if series.meta.get("lid"):
             # a sphere pressed against the lid overlaps it; its centre above the lid has gone through
             if top.max() - config.max_radius_m > wall:
@@ -129,7 +129,7 @@ def gap_at_start_m(series: TimeSeries, config: RunConfig) -> float:
     lid = series.meta.get("lid_height_m")
     if lid is None or not config.n_particles or not len(series.column("z_m")):
         return float("nan")
-    top = series.column("z_high_m")[0] - series.column("z_m")[0] + config.max_radius_m
+    top = series.column("z_high_m")[0] - np.atleast_1d(series.floor_height_m())[0] + config.max_radius_m
     return float(lid - top)
 
 
@@ -206,7 +206,7 @@ def analyse(
         dt_s=timestep.time_grid(config).dt_s,
         wall_s=float(wall_s),
         workdir=str(workdir),
-        static_z_m=primary.static_position_m(config.primary, mp),
+        static_z_m=_static_z_m(config),
         weight_N=-mp * g,
         **settle_fields(series),
     )
@@ -290,6 +290,7 @@ def analyse(
                                   and not series.meta.get("lid") and not config.grains.polydisperse
                                   and not config.grains.mixed else nan),
         lid_gap_at_start_m=gap_at_start_m(series, config),
+        **receptance(fund, config),
         measured_accel_g_err=est_accel.error,
         m_err_blocks_kg=stderr(m_blocks),
         eta_err_blocks=stderr(eta_blocks),
@@ -305,6 +306,27 @@ def analyse(
         convergence_note="; ".join(notes),
     )
     return dataclasses.replace(result, stop_reason=stopping.stop_reason(asked, result))
+
+
+def _static_z_m(config: RunConfig) -> float:
+    """Where the momentum balance puts the mean position: -(M + m_p) g / K along z, 0 sideways; nan on a
+    structure of modes (their table gives no static deflection)."""
+    if config.primary.modes:
+        return float("nan")
+    if config.drive_axis != "z":
+        return 0.0
+    return primary.static_position_m(config.primary, config.particles_mass_kg)
+
+
+def receptance(fund: Fundamentals, config: RunConfig) -> dict:
+    """A force-driven run's receptance: |Z_1| / F and phi_z, with Z_1 = -G / w^2 the displacement's
+    fundamental (A_z = 2 |G| / w^2, as A_gamma = 2 |G|); empty for base excitation."""
+    if not drive.force_driven(config):
+        return {}
+    force = drive.force_amplitude_N(config)
+    return {"force_amplitude_N": force,
+            "receptance_m_N": 2.0 * abs(fund.accel) / (config.omega_rad_s**2 * force),
+            "receptance_phase_rad": float(np.angle(-fund.accel))}
 
 
 def period_fundamentals(series: TimeSeries, config: RunConfig) -> tuple[np.ndarray, np.ndarray]:

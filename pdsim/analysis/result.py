@@ -98,6 +98,13 @@ class Result:
     measured, a run made before pdsim measured it or with ``settle_s = 0``)."""
     settle_weight_carried: float = float("nan")
     """The share of the bed's weight the box carried over the last window of settling (1: all)."""
+    force_amplitude_N: float = float("nan")
+    """F of a force-driven primary (``primary.excitation = "force"``), N; nan: driven through its base."""
+    receptance_m_N: float = float("nan")
+    """|Z_1| / F of a force-driven run: the fundamental of the box's displacement over the force, m/N
+    (Z_1 = -Gamma / w^2, Eq. 10), beside A_gamma."""
+    receptance_phase_rad: float = float("nan")
+    """phi_z of that displacement against the force F cos(w t), rad (in (-pi, 0] below a resonance)."""
 
     def to_dict(self) -> dict:
         out = asdict(self)

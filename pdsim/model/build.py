@@ -94,9 +94,13 @@ class Domain:
 
 @dataclass(frozen=True)
 class ModalDof:
-    """One mode of the structure the box rides on (:mod:`pdsim.model.modes`), as the engines integrate it:
-    q'' = -w^2 q - 2 zeta w q' + excitation S cos(w t) + gravity_load + shape F_p, with S = U w^2 for base
-    excitation (-Gamma u_b'') and F for a force; the box moves by sum shape q (plus u_b)."""
+    """One mode of the structure the box rides on (:mod:`pdsim.model.modes`), as the engines integrate it: in
+    the modal coordinate of the absolute motion p = q + Gamma u_b (q the modal form's, relative to the base),
+
+        p'' = w^2 (Gamma u_b - p) + 2 zeta w (Gamma u_b' - p') + psi F cos(w t) + gravity_load + shape F_p,
+
+    the primary's Eq. (2) in form (U = 0 for a force, F = 0 for the base; ``excitation`` is Gamma or psi).
+    The box moves with sum shape p + (1 - sum shape Gamma) u_b."""
 
     omega_rad_s: float
     damping_ratio: float
@@ -108,7 +112,7 @@ class ModalDof:
     """The constant modal load of the structure's own weight along the drive axis, -Gamma g (base
     excitation along z; else 0), sqrt(kg) m/s^2."""
     q0: float
-    """q and q' at t = 0 (sqrt(kg) m, sqrt(kg) m/s): the rigidly loaded steady state."""
+    """p and p' at t = 0 (sqrt(kg) m, sqrt(kg) m/s): the rigidly loaded steady state."""
     v0: float
 
 
@@ -224,8 +228,10 @@ def modal_dofs(config: RunConfig) -> tuple:
     start = modal_start(config)
     base = not drive.force_driven(config)
     g = drive.axis_gravity_m_s2(config)
+    u0 = drive.amplitude_m(config)  # u_b(0) = U; u_b'(0) = 0
     return tuple(ModalDof(m.omega_rad_s, m.damping_ratio, m.shape, m.participation,
-                          -m.participation * g if base else 0.0, float(q), float(v))
+                          -m.participation * g if base else 0.0, float(q + m.participation * u0) if base else float(q),
+                          float(v))
                  for m, q, v in zip(modes, start.q, start.qdot))
 
 

@@ -41,7 +41,7 @@ def box_triangles(setup, series=None) -> np.ndarray:
     meshes = geometry.meshes(setup.box, setup.spheres.strict_1d)
     out = {name: np.array([corners for _, corners in facets], dtype=float) for name, facets in meshes.items()}
     if setup.box.lid_gap_m is not None and series is not None and len(series.column("z_m")):
-        top = series.column("z_high_m")[0] - series.column("z_m")[0] + setup.spheres.radius_m
+        top = series.column("z_high_m")[0] - np.atleast_1d(series.floor_height_m())[0] + setup.spheres.radius_m
         out["lid"][:, :, 2] = top + setup.box.lid_gap_m
     return np.concatenate(list(out.values()))
 

@@ -115,6 +115,13 @@ class TimeSeries:
         """One column, read-only (copy it to change it)."""
         return self.columns[name]
 
+    def floor_height_m(self) -> np.ndarray | float:
+        """The floor's lab height at each sample: the box's position ``z_m`` when it moves along z; driven
+        sideways (meta ``drive_axis``), the floor rests at z = 0 while ``z_m`` is its offset along the axis."""
+        if self.meta.get("drive_axis", "z") != "z":
+            return 0.0
+        return self.columns["z_m"]
+
     def save(self, path: Path) -> None:
         header = {
             "sample_interval_s": self.sample_interval_s,
@@ -175,7 +182,9 @@ def from_samples(setup, raw_columns: dict, engine: str, extra_meta: dict | None 
 
     gamma's window mean is (z'(t) - z'(t - Delta)) / Delta, exact for either
     drive. For the kinematic drive u is the prescribed box position and F the
-    force the drive exerts on the container: M gamma - F_p + M g.
+    force the drive exerts on the container: M gamma - F_p + M g; on a structure of several modes F is
+    that too, with M the reference mass m and eta are reported on (the modes have no one spring force).
+    Driven sideways, g along the axis is 0 and the series says its axis (meta ``drive_axis``).
     """
     n = len(raw_columns["z_m"])
     drive = setup.drive
@@ -185,7 +194,7 @@ def from_samples(setup, raw_columns: dict, engine: str, extra_meta: dict | None 
     # expressions, dt * arange(1, n + 1), A cos(w t) and diff(concatenate([v0], z')) / dt)
     t = np.arange(1, n + 1, dtype=float)
     t *= dt_sample
-    M, g = setup.primary.mass_kg, setup.primary.gravity_m_s2
+    M, g = setup.primary.mass_kg, setup.drive.gravity_m_s2
     z, zdot = raw_columns["z_m"], raw_columns["zdot_m_s"]
     if drive.coupled:
         u = np.multiply(t, drive.omega_rad_s)
@@ -198,7 +207,7 @@ def from_samples(setup, raw_columns: dict, engine: str, extra_meta: dict | None 
         gamma[0] = zdot[0] - drive.v0_m_s
         np.subtract(zdot[1:], zdot[:-1], out=gamma[1:])
         gamma /= dt_sample
-    if drive.coupled:
+    if drive.coupled and not drive.modal:
         force = raw_columns["F_N"]
         window = ALWAYS_WINDOW
     else:
@@ -228,6 +237,7 @@ def from_samples(setup, raw_columns: dict, engine: str, extra_meta: dict | None 
         "zdot0_m_s": drive.v0_m_s,
         "radius_m": setup.spheres.radius_m,
         **_lid_meta(setup.box),
+        **({"drive_axis": "xyz"[drive.axis]} if drive.axis != 2 else {}),
         **(extra_meta or {}),
     }
     return TimeSeries(columns, dt_sample, setup.time.samples_per_period, frozenset(window), meta)

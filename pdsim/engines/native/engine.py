@@ -91,7 +91,8 @@ class State:
             x=x.copy(), v=zeros(), w=zeros(), f=zeros(), tq=zeros(), fd=zeros(), active=np.ones(n, dtype=np.bool_),
             x_ref=x.copy(), pairs=np.zeros((kernels.pair_capacity(n, _size_ratio(problem)), 2), dtype=np.int64),
             head=np.zeros(kernels.CELL_SLOTS, dtype=np.int64), after=np.zeros(n, dtype=np.int64),
-            cell_of=np.zeros(n, dtype=np.int64), box=np.zeros(kernels.BOX_STATE_SIZE),
+            cell_of=np.zeros(n, dtype=np.int64),
+            box=np.zeros(kernels.MODES_AT + kernels.MODE_SLOTS * len(drive.modes)),
         )
         count = kernels.build_pairs(state.x, state.active, 2 * problem.spheres.radius + drive.skin, state.pairs,
                                     state.head, state.after, state.cell_of, problem.kinds, drive.skin)
@@ -126,10 +127,13 @@ class State:
         kernels.start_drive(self.x, self.v, self.w, self.f, self.tq, self.fd, self.active, self.pairs, self.box,
                             *problem.arguments[:6], problem.drive)
 
-    def highest_m(self) -> float:
-        """The highest sphere centre above the floor (box frame), m."""
+    def highest_m(self, axis: int = 2) -> float:
+        """The highest sphere centre above the floor (box frame), m; driven sideways (``axis`` 0 or 1) the
+        floor stays at z = 0."""
         on = self.x[self.active]
-        return float(on[:, 2].max() - self.box[kernels.Z_BOX]) if len(on) else 0.0
+        if not len(on):
+            return 0.0
+        return float(on[:, 2].max() - self.box[kernels.Z_BOX]) if axis == 2 else float(on[:, 2].max())
 
     def kinetic_energy_J(self, mass_kg) -> float:
         """Translational kinetic energy of the spheres (what LIGGGHTS's ``compute ke`` reports); ``mass_kg``
@@ -408,7 +412,7 @@ def _settle(state, problem, grid, setup, samples, progress, total, clock, chunk,
         done += n
         wall_s += seconds
         bed = settling.measure(before, state.settle_sums(problem, done * grid.dt_s), weight, problem.spheres.gravity,
-                               problem.drive.settle_drag, problem.drive.z0) if weight > 0 else settling.EMPTY
+                               problem.drive.settle_drag, build.floor_z_m(setup)) if weight > 0 else settling.EMPTY
         if watch.add(bed) and auto:
             break
     bed = watch.last  # None: no settling (settle_s = 0), nothing measured
@@ -469,7 +473,7 @@ def run(setup: build.Setup, run_dir: RunDir, progress: ProgressFn | None = None,
         frames.start_at(grid)
     settle_ke = state.kinetic_energy_J(problem.kinds.mass)  # translation only, as LIGGGHTS's compute ke
     if problem.walls.lid_gap > 0.0:
-        top = state.highest_m() + problem.spheres.radius
+        top = state.highest_m(problem.walls.axis) + problem.spheres.radius
         problem = params.with_placed_lid(problem, top)
         note(f"lid placed {problem.walls.lid_gap!r} m above the settled bed, at {problem.walls.lid!r} m")
     state.start_drive(problem)

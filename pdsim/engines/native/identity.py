@@ -84,6 +84,10 @@ EQUIVALENT = {
     # and numba compiled every kernel again for the read-only type): the same values, so the same numbers
     # (test_native_identity)
     "9446cdaedfd7f183": "a143f39a18274e98",
+    # a drive axis, a force on the primary and a structure's modes: runs along z, driven through the base, on
+    # the primary compute what they did bit for bit (the series of a q1d, 3d, 1d and kinematic run compared
+    # byte for byte against the code before, 2026-12-24; test_native_identity)
+    "503e66e51e3fa026": "9446cdaedfd7f183",
 }
 """digest -> the earlier digest whose numbers it reproduces (the key a run keeps)."""
 

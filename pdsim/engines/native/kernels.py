@@ -129,7 +129,15 @@ def _listed_within2_typed(kinds, i, j, cut2, skin):
 Z_BOX, V_BOX, Z_MASS, V_MASS, F_MASS, FP_PREV, WIN_FLOOR, WIN_WALL, REBUILDS, N_PAIRS, DISSIPATED, WORK = range(12)
 BOX_STATE_SIZE = 12
 """``DISSIPATED``: the energy the contacts' damping and friction took since the drive started, J;
-``WORK``: the work the box did on the spheres since then, J (the energy audit, :mod:`pdsim.analysis.energy`)."""
+``WORK``: the work the box did on the spheres since then, J (the energy audit, :mod:`pdsim.analysis.energy`).
+A structure of several modes keeps the base's displacement u_b at the last step at ``U_NOW`` and mode i's p,
+p' and p'' at ``MODES_AT + MODE_SLOTS i + (0, 1, 2)``."""
+U_NOW = BOX_STATE_SIZE
+MODES_AT = BOX_STATE_SIZE + 1
+MODE_SLOTS = 3
+MODE_W2, MODE_DAMP, MODE_SHAPE, MODE_DRIVE, MODE_LOAD = range(5)
+"""Columns of ``drive.modes`` (one row per mode): w^2, 2 zeta w, phi, the excitation's factor (Gamma or psi)
+and the constant load of the structure's weight."""
 
 MAX_CELLS_PER_AXIS = 64
 """Caps the cell grid when a sphere flies far from the others; cells only grow, so no pair is missed."""
@@ -565,21 +573,41 @@ def _forces_1d(x, v, f, fd, active, pairs, n_pairs, z_box, v_box, drag, spheres,
 
 
 @njit(cache=True, error_model="numpy", _nrt=False, inline="always")
+def _along(axis, ax, ay, az):
+    """The component along the drive axis (0, 1, 2) of (ax, ay, az)."""
+    if axis == 2:
+        return az
+    return ax if axis == 0 else ay
+
+
+@njit(cache=True, error_model="numpy", _nrt=False, inline="always")
 def _sphere_walls(i, x, v, w, f, tq, fd, z_box, v_box, drag, spheres, kinds, pw, walls, mesh):
     """Adds the walls, gravity and the settling drag to sphere i's pair forces in f[i], tq[i].
 
+    The box is displaced by ``z_box`` and moves at ``v_box`` along the drive axis ``walls.axis``.
     Returns which faces it touches (bit k: face k; 0 the floor, 1-4 the lateral walls in LIGGGHTS's
     mesh order, or 1 a cylinder's wall; 5 the lid; 0 a mesh cavity, which replaces them all) and each
-    face's vertical force on the sphere, which the box feels with the other sign, and the vertical part of the
-    walls' dissipative forces on it (their dissipative forces go into ``fd``).
+    face's force on the sphere along the drive axis, which the box feels with the other sign, and the part
+    along it of the walls' dissipative forces on it (their dissipative forces go into ``fd``).
     """
     r = _radius_of(kinds, i)
     pw = _wall_law(kinds, i, pw)
     mask = 0
     a0 = a1 = a2 = a3 = a4 = a5 = walls_z = 0.0
-    px, py, pz = x[i, 0], x[i, 1], x[i, 2] - z_box
+    axis = walls.axis
+    px, py, pz = x[i, 0], x[i, 1], x[i, 2]
+    vx, vy, vz = v[i, 0], v[i, 1], v[i, 2]
+    if axis == 2:
+        pz -= z_box
+        vz -= v_box
+    elif axis == 0:
+        px -= z_box
+        vx -= v_box
+    else:
+        py -= z_box
+        vy -= v_box
     if mesh.triangles.shape[0] > 0:
-        touches, fx, fy, fz, cx, cy, cz, gx, gy, gz = _cavity(i, px, py, pz, r, v[i, 0], v[i, 1], v[i, 2] - v_box,
+        touches, fx, fy, fz, cx, cy, cz, gx, gy, gz = _cavity(i, px, py, pz, r, vx, vy, vz,
                                                               w[i, 0], w[i, 1], w[i, 2], pw, mesh)
         if touches:
             f[i, 0] += fx
@@ -589,11 +617,12 @@ def _sphere_walls(i, x, v, w, f, tq, fd, z_box, v_box, drag, spheres, kinds, pw,
             tq[i, 1] += cy
             tq[i, 2] += cz
             mask = 1
-            a0 = fz
+            a0 = _along(axis, fx, fy, fz)
             _dissipative(fd, i, -1, gx, gy, gz)
-            walls_z = gz
+            walls_z = _along(axis, gx, gy, gz)
     else:
-        mask, a0, a1, a2, a3, a4, a5, walls_z = _box_walls(i, x, v, w, f, tq, fd, px, py, pz, v_box, r, pw, walls)
+        mask, a0, a1, a2, a3, a4, a5, walls_z = _box_walls(i, x, v, w, f, tq, fd, px, py, pz, vx, vy, vz, r, pw,
+                                                           walls)
     f[i, 2] -= _mass_of(kinds, i) * spheres.gravity
     if drag != 0.0:
         # the settling drag comes last in the deck, on the lab velocity
@@ -604,10 +633,10 @@ def _sphere_walls(i, x, v, w, f, tq, fd, z_box, v_box, drag, spheres, kinds, pw,
 
 
 @njit(cache=True, error_model="numpy", _nrt=False, inline="always")
-def _box_walls(i, x, v, w, f, tq, fd, px, py, pz, v_box, r, pw, walls):
+def _box_walls(i, x, v, w, f, tq, fd, px, py, pz, vx, vy, vz, r, pw, walls):
     """:func:`_sphere_walls`'s analytic faces: the box's floor and walls or the cylinder, and the lid,
-    for sphere i at (px, py, pz) in the box frame; adds their forces to f[i], tq[i] and returns which
-    faces it touches and each one's vertical force on the sphere."""
+    for sphere i at (px, py, pz) moving at (vx, vy, vz) in the box frame; adds their forces to f[i], tq[i]
+    and returns which faces it touches and each one's force on the sphere along the drive axis."""
     width_x, width_y, height = walls.width_x, walls.width_y, walls.height
     mask = 0
     a0 = a1 = a2 = a3 = a4 = a5 = walls_z = 0.0
@@ -626,8 +655,8 @@ def _box_walls(i, x, v, w, f, tq, fd, px, py, pz, v_box, r, pw, walls):
                    and min(px, width_x - px, py, width_y - py) < r)
     top = walls.lid > 0.0 and abs(pz - walls.lid) < r
     if lateral or ring or top or abs(pz) < r:
-        vx, vy, vz = v[i, 0], v[i, 1], v[i, 2] - v_box
         wx, wy, wz = w[i, 0], w[i, 1], w[i, 2]
+        moving = walls.axis  # the drive's axis (``axis`` below is each face's normal)
         inside_x = 0.0 <= px <= width_x
         inside_y = 0.0 <= py <= width_y
         # sums in LIGGGHTS's order: pair forces, then floor and walls (fix wall/gran), then gravity
@@ -649,7 +678,7 @@ def _box_walls(i, x, v, w, f, tq, fd, px, py, pz, v_box, r, pw, walls):
                     continue
                 ax, ay, az, bx, by, bz, gx, gy, gz = _wall(axis, dist, r, vx, vy, vz, wx, wy, wz, pw)
             _dissipative(fd, i, -1, gx, gy, gz)
-            walls_z += gz
+            walls_z += _along(moving, gx, gy, gz)
             fx += ax
             fy += ay
             fz += az
@@ -657,18 +686,19 @@ def _box_walls(i, x, v, w, f, tq, fd, px, py, pz, v_box, r, pw, walls):
             cy += by
             cz += bz
             mask |= 1 << face
+            along = _along(moving, ax, ay, az)
             if face == 0:
-                a0 = az
+                a0 = along
             elif face == 1:
-                a1 = az
+                a1 = along
             elif face == 2:
-                a2 = az
+                a2 = along
             elif face == 3:
-                a3 = az
+                a3 = along
             elif face == 4:
-                a4 = az
+                a4 = along
             else:
-                a5 = az
+                a5 = along
         f[i, 0] = fx
         f[i, 1] = fy
         f[i, 2] = fz
@@ -819,10 +849,50 @@ def _drive_phase(k, drive):
 
 @njit(cache=True, error_model="numpy", _nrt=False)
 def spring_force(cos_wt, sin_wt, z, zdot, drive):
-    """Eq. (2): F = K (u - z) + C (u' - z'), u = U cos(w t), given cos(w t) and sin(w t)."""
+    """Eq. (2): F = K (u - z) + C (u' - z'), u = U cos(w t), given cos(w t) and sin(w t); a force-driven
+    primary adds F cos(w t) (its base rests, U = 0; for the base-driven primary ``force`` is 0, and the
+    sum is Eq. 2's to the bit)."""
     u = drive.amplitude * cos_wt
     udot = -drive.amplitude * drive.omega * sin_wt
-    return drive.stiffness * (u - z) + drive.damping * (udot - zdot)
+    return drive.stiffness * (u - z) + drive.damping * (udot - zdot) + drive.force * cos_wt
+
+
+@njit(cache=True, error_model="numpy", _nrt=False, inline="always")
+def _modal_push(box, cos_wt, sin_wt, drive):
+    """Each mode's p'' with the previous step's F_p. The engines integrate p_i = q_i + Gamma_i u_b, the modal
+    coordinate of the absolute motion (:class:`pdsim.model.build.ModalDof`), whose equation has the primary's
+    form of Eq. (2): p'' = w^2 (Gamma u - p) + 2 zeta w (Gamma u' - p') + psi F cos(w t) + G + phi F_p (U = 0 for
+    a force, F = 0 for the base); one mode of phi = 1/sqrt(M), Gamma = sqrt(M) is Eqs. (1)-(2) times sqrt(M)."""
+    u = drive.amplitude * cos_wt
+    udot = -drive.amplitude * drive.omega * sin_wt
+    force = drive.force * cos_wt
+    modes = drive.modes
+    for k in range(modes.shape[0]):
+        at = MODES_AT + MODE_SLOTS * k
+        share = modes[k, MODE_DRIVE]
+        box[at + 2] = (modes[k, MODE_W2] * (share * u - box[at]) + modes[k, MODE_DAMP] * (share * udot - box[at + 1])
+                       + share * force + modes[k, MODE_LOAD] + modes[k, MODE_SHAPE] * box[FP_PREV])
+
+
+@njit(cache=True, error_model="numpy", _nrt=False, inline="always")
+def _modal_kick(box, half_dt, drive):
+    """Every mode's half kick p' += dt/2 p''."""
+    for k in range(drive.modes.shape[0]):
+        at = MODES_AT + MODE_SLOTS * k
+        box[at + 1] += half_dt * box[at + 2]
+
+
+@njit(cache=True, error_model="numpy", _nrt=False, inline="always")
+def _modal_point(box, drive):
+    """(sum phi p', 1 - sum phi Gamma): the damper's point moves with sum phi p + (1 - sum phi Gamma) u_b, the
+    second term the base's share the given modes do not carry (0 for a complete set of modes, 1 - 1 for
+    the primary; for a force u_b = 0)."""
+    speed, carried = 0.0, 0.0
+    modes = drive.modes
+    for k in range(modes.shape[0]):
+        speed += modes[k, MODE_SHAPE] * box[MODES_AT + MODE_SLOTS * k + 1]
+        carried += modes[k, MODE_SHAPE] * modes[k, MODE_DRIVE]
+    return speed, 1.0 - carried
 
 
 @njit(cache=True, error_model="numpy", _nrt=False)
@@ -838,7 +908,7 @@ def start_drive(x, v, w, f, tq, fd, active, pairs, box, spheres, kinds, pp, pw, 
     """
     for i in range(x.shape[0]):
         if active[i]:
-            v[i, 2] = drive.v0
+            v[i, walls.axis] = drive.v0
     box[Z_BOX] = drive.z0
     box[V_BOX] = drive.v0
     box[Z_MASS] = drive.z0
@@ -847,6 +917,12 @@ def start_drive(x, v, w, f, tq, fd, active, pairs, box, spheres, kinds, pp, pw, 
                                           spheres, kinds, pp, pw, walls, mesh)
     box[FP_PREV] = fp_floor + fp_wall
     box[F_MASS] = spring_force(1.0, 0.0, drive.z0, drive.v0, drive) + box[FP_PREV] - drive.mass * drive.gravity
+    box[U_NOW] = drive.amplitude
+    for k in range(drive.modes.shape[0]):
+        at = MODES_AT + MODE_SLOTS * k
+        box[at] = drive.mode_start[k, 0]
+        box[at + 1] = drive.mode_start[k, 1]
+    _modal_push(box, 1.0, 0.0, drive)
     box[WIN_FLOOR] = 0.0
     box[WIN_WALL] = 0.0
     box[DISSIPATED] = 0.0
@@ -863,7 +939,12 @@ def _record(row, step, cos_wt, sin_wt, x, active, box, drive, samples):
             low = min(low, x[i, 2])
             high = max(high, x[i, 2])
             count += 1
-    if drive.coupled:
+    if drive.modes.shape[0]:
+        # the analysis takes F = M gamma - F_p (the reference mass M) from the windows, as for the kinematic drive
+        speed, rest = _modal_point(box, drive)
+        zdot = speed - rest * drive.amplitude * drive.omega * sin_wt
+        force = 0.0
+    elif drive.coupled:
         zdot = box[V_MASS]
         force = spring_force(cos_wt, sin_wt, box[Z_MASS], zdot, drive)
     else:
@@ -1020,9 +1101,22 @@ def _clock(in_period, in_sample, cos_wt, sin_wt, rot_cos, rot_sin, driving, driv
 
 
 @njit(cache=True, error_model="numpy", _nrt=False, inline="always")
-def _move_box(box, coupled, driving, cos_wt, dt, kick_mass, drive):
-    """The box's step: the primary's half kick and drift (coupled), or the kinematic drive's."""
-    if coupled:
+def _move_box(box, coupled, driving, cos_wt, sin_wt, dt, kick_mass, drive):
+    """The box's step: the primary's half kick and drift (coupled), the modes' half kicks and drifts and the
+    box moved by its point's velocity, or the kinematic drive's."""
+    if coupled and drive.modes.shape[0]:
+        _modal_kick(box, 0.5 * dt, drive)
+        for k in range(drive.modes.shape[0]):
+            at = MODES_AT + MODE_SLOTS * k
+            box[at] += dt * box[at + 1]
+        # the box moves by its point's displacement this step: the modes' half-step velocities, as the
+        # primary's, and the base's share by its own displacement (u_b^{n+1} - u_b^n) / dt
+        speed, rest = _modal_point(box, drive)
+        u = drive.amplitude * cos_wt
+        box[V_BOX] = speed + rest * (u - box[U_NOW]) / dt
+        box[U_NOW] = u
+        box[Z_BOX] += dt * box[V_BOX]
+    elif coupled:
         box[V_MASS] += kick_mass * box[F_MASS]
         box[Z_MASS] += dt * box[V_MASS]
         box[V_BOX] = box[V_MASS]
@@ -1035,7 +1129,10 @@ def _move_box(box, coupled, driving, cos_wt, dt, kick_mass, drive):
 @njit(cache=True, error_model="numpy", _nrt=False, inline="always")
 def _push_box(box, fp_floor, fp_wall, coupled, cos_wt, sin_wt, kick_mass, drive):
     """Eq. (1)'s force on the primary with the previous step's F_p, then its second half kick."""
-    if coupled:
+    if coupled and drive.modes.shape[0]:
+        _modal_push(box, cos_wt, sin_wt, drive)
+        box[FP_PREV] = fp_floor + fp_wall
+    elif coupled:
         box[F_MASS] = (spring_force(cos_wt, sin_wt, box[Z_MASS], box[V_MASS], drive) + box[FP_PREV]
                        - drive.mass * drive.gravity)
         box[FP_PREV] = fp_floor + fp_wall
@@ -1044,8 +1141,11 @@ def _push_box(box, fp_floor, fp_wall, coupled, cos_wt, sin_wt, kick_mass, drive)
 @njit(cache=True, error_model="numpy", _nrt=False, inline="always")
 def _end_step(box, fp_floor, fp_wall, coupled, driving, in_sample, row, step, cos_wt, sin_wt, kick_mass, x,
               active, drive, samples):
-    """The primary's second half kick, the window sums of F_p and the sample at its steps; returns the row."""
-    if coupled:
+    """The primary's (or the modes') second half kick, the window sums of F_p and the sample at its steps;
+    returns the row."""
+    if coupled and drive.modes.shape[0]:
+        _modal_kick(box, 0.5 * drive.dt, drive)
+    elif coupled:
         box[V_MASS] += kick_mass * box[F_MASS]
     if driving:
         box[WIN_FLOOR] += fp_floor
@@ -1141,7 +1241,7 @@ def advance(first_step, n_steps, driving, x, v, w, f, tq, fd, active, x_ref, pai
         rebuild = _kick_drift(x, v, w, f, tq, active, x_ref, kick, spin, uniform, dt, half_skin2, vertical, domain)
         in_period, in_sample, cos_wt, sin_wt = _clock(in_period, in_sample, cos_wt, sin_wt, rot_cos, rot_sin,
                                                       driving, drive)
-        _move_box(box, coupled, driving, cos_wt, dt, kick_mass, drive)
+        _move_box(box, coupled, driving, cos_wt, sin_wt, dt, kick_mass, drive)
         if rebuild:
             n_pairs = _rebuild(x, active, x_ref, cutoff, pairs, head, after, cell_of, box, kinds, drive.skin)
             if n_pairs < 0:
@@ -1375,7 +1475,7 @@ def advance_blocked(first_step, n_steps, driving, x, v, w, f, tq, fd, active, x_
         deleted = _leave_domain(x, v, w, active, x_ref, lo0, lo1, lo2, hi0, hi1, hi2, domain)
         in_period, in_sample, cos_wt, sin_wt = _clock(in_period, in_sample, cos_wt, sin_wt, rot_cos, rot_sin,
                                                       driving, drive)
-        _move_box(box, coupled, driving, cos_wt, dt, kick_mass, drive)
+        _move_box(box, coupled, driving, cos_wt, sin_wt, dt, kick_mass, drive)
         if moved2 > half_skin2 or deleted:
             n_pairs = _rebuild(x, active, x_ref, cutoff, pairs, head, after, cell_of, box, kinds, drive.skin)
             if n_pairs < 0:

@@ -36,14 +36,14 @@ Contact = namedtuple("Contact", "k_n gamma_n gamma_s friction limit_force")
 """Eq. (6)-(7) coefficients of one kind of pair: F_n = k_n a^3/2 - gamma_n sqrt(a) v_n,
 F_t = -min(gamma_s sqrt(a) |v_t|, mu |F_n|) along v_t; ``limit_force`` clips F_n at zero."""
 
-Walls = namedtuple("Walls", "width_x width_y height lateral lid lid_gap cylinder")
+Walls = namedtuple("Walls", "width_x width_y height lateral lid lid_gap cylinder axis")
 """Inner size of the box; ``lateral`` False in strict 1D (no lateral walls); ``lid``: the lid's height
 above the floor (0: none, the open box); ``lid_gap``: a lid to place this far above the settled bed's
 highest sphere at the end of settling (0: none; the engine then sets ``lid``, :func:`with_placed_lid`);
 ``cylinder``: the radius of a vertical cylinder on the box's axis that replaces the four walls (0: the
-box's walls)."""
+box's walls); ``axis``: the drive axis (0, 1, 2: x, y, z) the box moves along and feels its force along."""
 
-ADDED_LATER = {"Walls": {"lid": 0.0, "lid_gap": 0.0, "cylinder": 0.0}}
+ADDED_LATER = {"Walls": {"lid": 0.0, "lid_gap": 0.0, "cylinder": 0.0, "axis": 2}, "Drive": {"force": 0.0}}
 """Fields added after runs were keyed, with their value before: :func:`digest` hashes one only when it
 differs from that, so every run made before it existed keeps its key."""
 
@@ -53,11 +53,14 @@ Domain = namedtuple("Domain", "xlo xhi ylo yhi zlo zhi")
 Drive = namedtuple(
     "Drive",
     "coupled dt settle_steps steps_per_period steps_per_sample mass stiffness damping gravity "
-    "amplitude omega z0 v0 skin settle_drag",
+    "amplitude omega z0 v0 skin settle_drag force modes mode_start",
 )
-"""The primary system of Eqs. (1)-(4) (M, K, C, g, U, w) or the kinematic drive (amplitude A),
-the time grid, the state (z0, v0) at the start of the drive, the neighbour-list skin and the
-settling drag coefficient c of -c v (N s/m, settling phase only)."""
+"""The primary system of Eqs. (1)-(4) (M, K, C, g along the drive axis, U, w) or the kinematic drive
+(amplitude A), the time grid, the state (z0, v0) at the start of the drive, the neighbour-list skin and the
+settling drag coefficient c of -c v (N s/m, settling phase only); the amplitude F of a force on the primary
+(N, 0 for base excitation); a structure's modes in place of the primary (rows of w^2, 2 zeta w, phi, Gamma
+or psi, the weight's load: :data:`pdsim.engines.native.kernels.MODE_W2` ...; none: the primary) and their
+state (q, q') at the start of the drive."""
 
 
 def contact_of(pair: PairCoefficients, limit_force: bool) -> Contact:
@@ -99,7 +102,7 @@ def build(setup: Setup) -> Problem:
         wall=contact_of(setup.wall, setup.limit_force),
         walls=Walls(float(box.width_x_m), float(box.width_y_m), float(box.height_m), not spheres.strict_1d,
                     float(box.lid_height_m or 0.0), float(box.lid_gap_m or 0.0),
-                    float(box.cylinder_radius_m or 0.0)),
+                    float(box.cylinder_radius_m or 0.0), int(drive.axis)),
         domain=Domain(float(d.xlo), float(d.xhi), float(d.ylo), float(d.yhi), float(d.zlo), float(d.zhi)),
         drive=Drive(
             coupled=drive.coupled,
@@ -110,17 +113,27 @@ def build(setup: Setup) -> Problem:
             mass=float(p.mass_kg),
             stiffness=float(p.stiffness_N_m),
             damping=float(p.damping_N_s_m),
-            gravity=float(p.gravity_m_s2),
+            gravity=float(drive.gravity_m_s2),
             amplitude=float(drive.amplitude_m),
             omega=float(drive.omega_rad_s),
             z0=float(drive.z0_m),
             v0=float(drive.v0_m_s),
             skin=float(setup.skin_m),
             settle_drag=float(setup.settle_drag_N_s_m) if spheres.count else 0.0,
+            force=float(drive.force_N),
+            modes=_modes(drive.modes),
+            mode_start=np.array([[m.q0, m.v0] for m in drive.modes], dtype=float).reshape(-1, 2),
         ),
         positions=np.ascontiguousarray(setup.positions_m, dtype=float).reshape(-1, 3),
         mesh=_mesh(setup),
     )
+
+
+def _modes(dofs) -> np.ndarray:
+    """The rows of ``Drive.modes`` (:data:`pdsim.engines.native.kernels.MODE_W2` ...) of the setup's modes."""
+    rows = [[m.omega_rad_s**2, 2.0 * m.damping_ratio * m.omega_rad_s, m.shape, m.excitation, m.gravity_load]
+            for m in dofs]
+    return np.array(rows, dtype=float).reshape(-1, 5)
 
 
 def kinds_of(setup: Setup) -> "Kinds | OneKind":
@@ -189,6 +202,14 @@ def digest(problem: Problem, total_steps: int) -> str:
                 h.update(np.ascontiguousarray(part.active, dtype=np.uint8).tobytes())
             continue
         before = ADDED_LATER.get(name, {})
+        if name == "Drive":
+            # a structure's modes: their rows and start; none, as before they existed, adds nothing
+            if len(part.modes):
+                h.update(b"Modes")
+                h.update(np.ascontiguousarray(part.modes, dtype="<f8").tobytes())
+                h.update(np.ascontiguousarray(part.mode_start, dtype="<f8").tobytes())
+            part = part._replace(modes=None, mode_start=None)
+            before = {**before, "modes": None, "mode_start": None}
         values = tuple(value for field, value in zip(part._fields, part)
                        if not (field in before and value == before[field]))
         h.update(f"{name}{values!r}".encode())
