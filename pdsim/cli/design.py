@@ -168,15 +168,14 @@ def _predict(args: argparse.Namespace, surface, structure_modes, steps) -> int:
     from pdsim.errors import ConfigError
 
     default = response.primary_of(surface.damper["primary"])
+    excitation, level = ("base", args.base_amplitude) if args.base_amplitude is not None else ("force", args.force)
     if structure_modes is not None:
-        from pdsim.model import modes
-
-        structure = modes.Structure(structure_modes, default.gravity_m_s2)
+        # the table's participations are Gamma under the base, the force's shapes psi under a force (as in a run)
+        structure = response.structure_of(default.replace(modes=tuple(structure_modes)), excitation)
     else:
         structure = default.replace(mass_kg=args.mass or default.mass_kg,
                                     stiffness_N_m=args.stiffness or default.stiffness_N_m,
                                     damping_N_s_m=default.damping_N_s_m if args.damping is None else args.damping)
-    excitation, level = ("base", args.base_amplitude) if args.base_amplitude is not None else ("force", args.force)
     frequencies = np.linspace(args.f_from, args.f_to, args.points)
     progress = None
     if not args.quiet:
@@ -222,7 +221,7 @@ def command_check(args: argparse.Namespace) -> int:
         measured = check.direct(campaign)
         if not len(measured) or "amplitude_m" not in measured.columns or measured["amplitude_m"].isna().all():
             raise ConfigError("campaign", "has no finished points driven at a base amplitude (amplitude_m)")
-        check.write(surface, measured, args.out, say)
+        check.write(surface, measured, args.out, say, check.driven(campaign, surface))
     return 0
 
 

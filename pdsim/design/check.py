@@ -172,17 +172,32 @@ def peak_line(top) -> str:
     return line
 
 
-def write(surface, measured, out, say) -> None:
+def driven(campaign, surface):
+    """What the direct runs drove the damper with: their structure of modes (``primary.modes`` in the campaign's
+    base), else the primary the surface was measured on."""
+    from pdsim.design import response
+    from pdsim.errors import ConfigError
+
+    primary = campaign.points[0].config.primary
+    if any(p.config.primary != primary for p in campaign.points):
+        raise ConfigError("campaign", "sweeps the primary or its modes; a check compares one structure's response")
+    if primary.modes:
+        return response.structure_of(primary, "base")
+    return response.primary_of(surface.damper["primary"])
+
+
+def write(surface, measured, out, say, primary=None) -> None:
     """``design check``'s outputs in ``out`` from the measured points (:func:`direct`): check.csv, peaks.csv
-    and check.png, each said as it is made. A shipped check is redone from its own check.csv's measured
-    columns the same way when its surface is refitted (docs/studies/surfaces_refit.py)."""
+    and check.png, each said as it is made; ``primary`` what the runs drove (:func:`driven`; None: the
+    surface's primary). A shipped check is redone from its own check.csv's measured columns the same way when
+    its surface is refitted (docs/studies/surfaces_refit.py)."""
     from pathlib import Path
 
     from pdsim.design import figure, response
     from pdsim.rundir.layout import atomic_write_text
 
     out = Path(out)
-    primary = response.primary_of(surface.damper["primary"])
+    primary = response.primary_of(surface.damper["primary"]) if primary is None else primary
     say(f"predicting the response at {len(measured)} measured points (about a second each)")
     table = compare(surface, primary, measured)
     out.mkdir(parents=True, exist_ok=True)

@@ -29,11 +29,26 @@ class Envelope:
     level: float
     accel_g: tuple[float, ...]
     frequency_hz: tuple[float, ...]
+    modes: tuple = ()
+    """The structure of several modes the damper is scored on (``objective.modes_file``, a modal table:
+    :mod:`pdsim.model.modal_table`); empty: the primary its surfaces are measured on. Its band picks the
+    objective: around one mode, that mode's peak; over several, the largest of their peaks."""
 
 
-def read(objective: dict) -> Envelope:
-    """A response objective's envelope, checked; the band inside the grid's frequencies."""
-    known(objective, ("name", "band_hz", "base_amplitude_m", "force_N", "surface"))
+def structure(envelope: Envelope, primary):
+    """What the envelope's response is computed on: ``primary`` (a :class:`~pdsim.model.primary.PrimarySystem`)
+    or, with modes, its structure of them."""
+    if not envelope.modes:
+        return primary
+    from pdsim.design import response
+
+    return response.structure_of(primary.replace(modes=envelope.modes), envelope.excitation)
+
+
+def read(objective: dict, folder=None) -> Envelope:
+    """A response objective's envelope, checked; the band inside the grid's frequencies; a modal table
+    relative to ``folder`` (the design file's)."""
+    known(objective, ("name", "band_hz", "base_amplitude_m", "force_N", "surface", "modes_file"))
     band = objective.get("band_hz")
     if not (isinstance(band, list) and len(band) == 2
             and all(isinstance(v, (int, float)) and not isinstance(v, bool) for v in band)
@@ -65,7 +80,22 @@ def read(objective: dict) -> Envelope:
                           f"surface samples ({f_lo:g}-{f_hi:g} Hz, objective.surface.frequency_hz): a surface does not "
                           "extrapolate")
     return Envelope((float(band[0]), float(band[1])), "base" if given[0] == "base_amplitude_m" else "force", level,
-                    axes["accel_g"], axes["frequency_hz"])
+                    axes["accel_g"], axes["frequency_hz"], _modes(objective.get("modes_file"), folder))
+
+
+def _modes(name, folder) -> tuple:
+    if name is None:
+        return ()
+    if not isinstance(name, str) or not name.strip():
+        raise ConfigError("objective.modes_file", f"must name a modal table (CSV or TOML), got {name!r}")
+    from pathlib import Path
+
+    from pdsim.model import modal_table
+
+    path = Path(name).expanduser()
+    if folder is not None and not path.is_absolute():
+        path = Path(folder) / path
+    return tuple(modal_table.read(path))
 
 
 def check_edges(envelope: Envelope, config) -> None:
@@ -74,7 +104,7 @@ def check_edges(envelope: Envelope, config) -> None:
     the response back inside."""
     from pdsim.design import response
 
-    primary = response.primary_of(config.primary.model_dump())
+    primary = structure(envelope, response.primary_of(config.primary.model_dump()))
     g = primary.gravity_m_s2
     lo, hi = envelope.accel_g[0], envelope.accel_g[-1]
     key = "objective.base_amplitude_m" if envelope.excitation == "base" else "objective.force_N"

@@ -32,7 +32,7 @@ def draw(table, primary, excitation: str, level: float, out: Path) -> Path:
                         label="with the damper (band: 16-84 % of the surfaces' draws)" if stable
                         else "with the damper, unstable branch")
     what = f"base amplitude {level * 1e3:.3g} mm" if excitation == "base" else f"force {level:.3g} N"
-    carrier = getattr(primary, "label", None) or f"M = {primary.mass_kg:.3g} kg, K = {primary.stiffness_N_m:.4g} N/m"
+    carrier = _carrier(primary)
     ax.set_title(f"Predicted response, {what}; {carrier}", fontsize=9)
     ax.set_xlabel("f (Hz)")
     ax.set_ylabel("A_γ/g of the primary" if hasattr(primary, "mass_kg") else "A_γ/g at the damper's point")
@@ -81,8 +81,7 @@ def draw_check(curves: dict, measured, primary, out: Path, peaks=None) -> Path:
         ax.set_xlabel("f (Hz)")
         ax.set_ylabel("A_γ/g of the primary")
     axes[0].set_yscale("log")
-    axes[0].set_title(f"Predicted against simulated response; M = {primary.mass_kg:.3g} kg, "
-                      f"K = {primary.stiffness_N_m:.4g} N/m", fontsize=9)
+    axes[0].set_title(f"Predicted against simulated response; {_carrier(primary)}", fontsize=9)
     axes[0].legend(fontsize=7)
     peak_f = measured.loc[measured.groupby("amplitude_m")["measured_accel_g"].idxmax(), "frequency_hz"]
     axes[1].set_xlim(0.94 * peak_f.min(), 1.06 * peak_f.max())
@@ -113,3 +112,8 @@ def draw_tradeoff(table, objective: str, top, out: Path) -> Path:
     fig.savefig(out, dpi=120)
     plt.close(fig)
     return Path(out)
+
+
+def _carrier(primary) -> str:
+    """What carries the damper, in a title: a structure's modes, or the primary's M and K."""
+    return getattr(primary, "label", None) or f"M = {primary.mass_kg:.3g} kg, K = {primary.stiffness_N_m:.4g} N/m"

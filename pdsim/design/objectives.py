@@ -69,7 +69,9 @@ def of_response(envelope, objective: str, campaign, surface_path: Path):
     try:
         surface = surrogate.of_campaign(campaign)
         surface.save(surface_path)
-        primary = response.primary_of(surface.damper["primary"])
+        from pdsim.design.envelope import structure
+
+        primary = structure(envelope, response.primary_of(surface.damper["primary"]))
         top = response.peak(surface, primary, envelope.band_hz, envelope.level, envelope.excitation)
     except ConfigError as err:
         hint = " (widen objective.surface.accel_g, or narrow objective.band_hz)" if err.parameter == "band" else ""

@@ -69,6 +69,18 @@ def primary_of(fields: dict) -> PrimarySystem:
                          gravity_m_s2=number(fields.get("gravity_m_s2", GRAVITY_M_S2), "primary.gravity_m_s2"))
 
 
+def structure_of(primary: PrimarySystem, excitation: str = "base"):
+    """What a run's ``primary`` drives the damper with, for the harmonic balance: the primary itself, or its
+    structure of modes (:class:`pdsim.model.modes.Structure`), whose participations are the force's shapes
+    psi under a force, as in the runs (docs/model.md)."""
+    if not primary.modes:
+        return primary
+    from pdsim.model import modes
+
+    shapes = tuple(m.participation for m in primary.modes) if excitation == "force" else None
+    return modes.Structure(primary.modes, primary.gravity_m_s2, shapes)
+
+
 def damper_mass(m_kg, eta, measured_on_kg: float):
     """The damper's complex mass m_d = (M + m) e^{-i atan eta} - M (M: the primary it was measured on)."""
     return (measured_on_kg + np.asarray(m_kg)) * np.exp(-1j * np.arctan(np.asarray(eta))) - measured_on_kg

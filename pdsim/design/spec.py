@@ -25,6 +25,7 @@ or, for the structure's response over an operating envelope::
     name = "peak_reduction_per_mass_ratio"   # or peak_reduction
     band_hz = [26, 38]            # the frequency band the structure is excited in
     base_amplitude_m = 5e-5       # its excitation: base amplitude U, or force_N (F_0 on the mass)
+    modes_file = "beam.csv"       # optional: a structure of modes (a modal table) in place of the primary
     [objective.surface]           # each design's surfaces are fitted to its runs over this grid
     accel_g = [0.5, 1, 2, 4, 8]
     frequency_hz = [26, 31, 38]
@@ -157,7 +158,7 @@ def read(path: Path) -> Plan:
         raise ConfigError("output", f"must be the name of a directory, got {output!r}")
     where = (Path(path).resolve(), (Path(path).resolve().parent / output).resolve(), trials, seeds, base, space, name)
     if name in RESPONSE_OBJECTIVES:
-        envelope = envelopes.read(objective)
+        envelope = envelopes.read(objective, Path(path).resolve().parent)
         plan = Plan(*where, envelope.frequency_hz[0], envelope.accel_g[0], envelope)
     else:
         envelopes.known(objective, ("name", "frequency_hz", "accel_g"))

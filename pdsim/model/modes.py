@@ -63,19 +63,22 @@ def _force_shapes(phi: np.ndarray, force_shapes) -> np.ndarray:
     return psi
 
 
-def _respond(a: _Arrays, omega_rad_s: float, load, base_amplitude_m: float | None, force_N: float | None,
+def _respond(a: _Arrays, omega_rad_s, load, base_amplitude_m: float | None, force_N: float | None,
              psi: np.ndarray):
-    diagonal = a.w**2 - omega_rad_s**2 + 2j * a.zeta * a.w * omega_rad_s
+    # the modes along a last axis; the frequency and the load (numbers or arrays) broadcast together
+    w = np.asarray(omega_rad_s, dtype=float)
     load = np.asarray(load)
-    along_phi = np.sum(a.phi**2 / diagonal)
+    shape = np.broadcast_shapes(w.shape, load.shape)
+    diagonal = a.w**2 - w[..., None] ** 2 + 2j * a.zeta * a.w * w[..., None]
+    along_phi = np.sum(a.phi**2 / diagonal, axis=-1)
     if base_amplitude_m is not None:
-        driven = omega_rad_s**2 * base_amplitude_m * (np.sum(a.phi * a.gamma / diagonal) + load * along_phi)
+        driven = w**2 * base_amplitude_m * (np.sum(a.phi * a.gamma / diagonal, axis=-1) + load * along_phi)
     else:
-        driven = np.broadcast_to(force_N * np.sum(a.phi * psi / diagonal), load.shape)
-    motion = driven / (1.0 - load * omega_rad_s**2 * along_phi)
+        driven = np.broadcast_to(force_N * np.sum(a.phi * psi / diagonal, axis=-1), shape)
+    motion = driven / (1.0 - load * w**2 * along_phi)
     if base_amplitude_m is not None:
         motion = motion + base_amplitude_m
-    return complex(motion) if motion.ndim == 0 else motion
+    return complex(motion) if np.ndim(motion) == 0 else motion
 
 
 def point_response(modes, omega_rad_s: float, load=0.0, base_amplitude_m: float | None = None,

@@ -281,3 +281,34 @@ def test_the_toml_writer_leaves_out_what_toml_cannot_hold_and_the_reader_reads_i
     assert files.toml_value("[1, 2]") == [1, 2] and files.toml_value('"q1d"') == "q1d"
     with pytest.raises(ValueError):
         files.toml_value("q1d")
+
+
+@pytest.mark.engine
+def test_a_response_objective_on_a_structure_of_modes_scores_its_peak_there(tmp_path):
+    """objective.modes_file: the designs' surfaces are balanced on the table's modes, not on their primary.
+    The table is the primary as one mode (phi = 1/sqrt(M), Gamma = sqrt(M)) and a stiff second mode far
+    above the band; the peak alone is then the primary's U / (2 zeta), and the designs' peaks lie below."""
+    import math
+
+    m, k, c = 0.05, 50532.0, 2.0
+    first = (math.sqrt(k / m) / (2 * math.pi), c / (2 * math.sqrt(k * m)), 1 / math.sqrt(m), math.sqrt(m))
+    (tmp_path / "beam.csv").write_text("frequency_hz,damping_ratio,shape_per_sqrt_kg,participation_sqrt_kg\n"
+                                       + ",".join(map(repr, first)) + "\n2000.0,0.01,0.5,0.05\n")
+    path = response_design(tmp_path)
+    path.write_text(path.read_text().replace("base_amplitude_m = 2.7e-6\n",
+                                             'base_amplitude_m = 2.7e-6\nmodes_file = "beam.csv"\n'))
+    assert main(["-q", "design", "optimize", str(path), "--workers", "1"]) == 0
+    table = pd.read_csv(tmp_path / "tiny.opt" / "designs.csv")
+    assert len(table) == 2 and table["note"].isna().all()
+    assert table["alone_peak_z_m"].to_numpy() == pytest.approx(2.7e-6 / (2 * 0.02), rel=0.02)
+    assert (table["peak_z_m"] < table["alone_peak_z_m"]).all()
+
+
+def test_a_response_objectives_modal_table_must_be_one(tmp_path, capsys):
+    path = response_design(tmp_path)
+    path.write_text(path.read_text().replace("base_amplitude_m = 2.7e-6\n",
+                                             'base_amplitude_m = 2.7e-6\nmodes_file = "missing.csv"\n'))
+    assert main(["design", "optimize", str(path)]) == 2
+    err = capsys.readouterr().err
+    assert "missing.csv" in err and "Traceback" not in err
+    assert not (tmp_path / "tiny.opt").exists()
