@@ -56,7 +56,8 @@ def configure(p: argparse.ArgumentParser) -> None:
         "at fixed base amplitudes (amplitude_m) across frequencies, with seeds: each point's measured A_gamma/g "
         "against the prediction, and the runs' higher-harmonics share."))
     ch.add_argument("surface", type=Path, help="a surface file from pdsim design fit")
-    ch.add_argument("campaign", type=Path, help="the direct campaign (amplitude_m and frequency_hz swept)")
+    ch.add_argument("campaign", type=Path, help="the direct campaign (amplitude_m, or primary.force_amplitude_N, and "
+                    "frequency_hz swept)")
     ch.add_argument("--out", type=Path, default=Path("frf-check"), help="directory for check.csv and check.png")
     ch.add_argument("--overwrite", action="store_true", help="replace a check already in --out")
     ch.set_defaults(func=command_check)
@@ -219,8 +220,10 @@ def command_check(args: argparse.Namespace) -> int:
     with claim_output(args.out, "--out", ("check.csv", "peaks.csv", "check.png"), args.overwrite):
         campaign = Campaign.from_file(args.campaign)
         measured = check.direct(campaign)
-        if not len(measured) or "amplitude_m" not in measured.columns or measured["amplitude_m"].isna().all():
-            raise ConfigError("campaign", "has no finished points driven at a base amplitude (amplitude_m)")
+        column = check.LEVELS[check.excitation_of(measured)]
+        if not len(measured) or column not in measured.columns or measured[column].isna().all():
+            raise ConfigError("campaign", "has no finished points driven at a base amplitude (amplitude_m) or by a "
+                              "force (primary.force_amplitude_N)")
         check.write(surface, measured, args.out, say, check.driven(campaign, surface))
     return 0
 

@@ -16,6 +16,18 @@ import numpy as np
 AGREE_SIGMAS = 3.0
 """A prediction agrees with a measurement within this many combined standard errors."""
 
+LEVELS = {"base": "amplitude_m", "force": "force_N"}
+"""The column holding each excitation's level: the base amplitude U (m) or the force F (N)."""
+
+
+def excitation_of(table) -> str:
+    """What drove a direct campaign's measured points (:func:`direct`): a force where they carry one."""
+    return "force" if "force_N" in table.columns and table["force_N"].notna().any() else "base"
+
+
+def level_label(excitation: str, value: float) -> str:
+    return f"U = {value * 1e3:.3g} mm" if excitation == "base" else f"F = {value:.3g} N"
+
 
 def harmonics_share(gamma: np.ndarray, samples_per_period: int, periods: int) -> float:
     """sqrt(sum_k>=2 |c_k|^2) / |c_1| of the last ``periods`` whole periods of ``gamma``."""
@@ -45,8 +57,12 @@ def direct(campaign):
         shares.setdefault(run["point"], []).append(
             harmonics_share(series.column("gamma_m_s2"), series.samples_per_period, int(run["n_periods"])))
     pooled = pooled[pooled["status"] == "complete"].copy()
-    # a pooled row holds the seeds' combined numbers; the base amplitude is each of its runs'
-    pooled["amplitude_m"] = pooled["point"].map(runs.groupby("point")["amplitude_m"].first())
+    # a pooled row holds the seeds' combined numbers; the base amplitude (or the force) is each of its runs'
+    forced = "force_amplitude_N" in runs.columns and runs["force_amplitude_N"].notna().any()
+    if forced:
+        pooled["force_N"] = pooled["point"].map(runs.groupby("point")["force_amplitude_N"].first())
+    else:
+        pooled["amplitude_m"] = pooled["point"].map(runs.groupby("point")["amplitude_m"].first())
     pooled["harmonics_share"] = [float(np.mean(shares[p])) if shares.get(p) else math.nan for p in pooled["point"]]
     late = _unsteady(runs)
     pooled["steady_note"] = [late.get(p, "") for p in pooled["point"]]
@@ -71,17 +87,19 @@ def compare(surface, primary, measured, draws: int = 48):
     from pdsim.design import response
     from pdsim.errors import ConfigError
 
+    excitation = excitation_of(measured)
+    column = LEVELS[excitation]
     out = []
     for _, row in measured.iterrows():
-        f, u = float(row["frequency_hz"]), float(row["amplitude_m"])
+        f, u = float(row["frequency_hz"]), float(row[column])
         a, a_err = float(row["measured_accel_g"]), float(row.get("measured_accel_g_err", math.nan))
         try:
-            fixed = response.predict(surface, primary, [f], u, "base", draws=draws).dropna(subset=["accel_g"])
+            fixed = response.predict(surface, primary, [f], u, excitation, draws=draws).dropna(subset=["accel_g"])
         except ConfigError as err:
             fixed, note = None, err.reason
         else:
             note = "" if len(fixed) else "no fixed point in the sampled accelerations"
-        base = {"amplitude_m": u, "frequency_hz": f, "measured_accel_g": a, "measured_accel_g_err": a_err,
+        base = {column: u, "frequency_hz": f, "measured_accel_g": a, "measured_accel_g_err": a_err,
                 "harmonics_share": row.get("harmonics_share", math.nan), "steady_note": row.get("steady_note", "")}
         if fixed is None or not len(fixed):
             out.append({**base, "predicted_accel_g": math.nan, "branches": 0, "agree": False, "note": note})
@@ -110,8 +128,10 @@ def peaks(surface, primary, compared, draws: int = 48):
     from pdsim.errors import ConfigError
 
     g = primary.gravity_m_s2
+    excitation = excitation_of(compared)
+    column = LEVELS[excitation]
     out = []
-    for u, rows in compared.groupby("amplitude_m"):
+    for u, rows in compared.groupby(column):
         rows = rows.sort_values("frequency_hz").reset_index(drop=True)
         w2 = (2.0 * math.pi * rows["frequency_hz"]) ** 2
         z = rows["measured_accel_g"] * g / w2
@@ -121,7 +141,7 @@ def peaks(surface, primary, compared, draws: int = 48):
         resolution = 0.5 * min(spacing[max(k - 1, 0)] if k > 0 else math.inf,
                                spacing[k] if k < len(spacing) else math.inf)
         z_err = float(rows["measured_accel_g_err"].iloc[k] * g / w2.iloc[k])
-        row = {"amplitude_m": float(u), "measured_peak_hz": f[k], "measured_peak_resolution_hz": resolution,
+        row = {column: float(u), "measured_peak_hz": f[k], "measured_peak_resolution_hz": resolution,
                "measured_peak_z_m": float(z.iloc[k]), "measured_peak_z_err_m": z_err}
         zp = rows["predicted_accel_g"] * g / w2
         if not math.isfinite(zp.iloc[k]):
@@ -137,7 +157,7 @@ def peaks(surface, primary, compared, draws: int = 48):
                        peak_z_agree=bool(abs(zp.iloc[j] - z.iloc[k]) <= tolerance), peak_hz_agree=bool(j == k),
                        peak_note="")
         try:
-            top = response.peak(surface, primary, (f.min(), f.max()), float(u), "base", draws=draws)
+            top = response.peak(surface, primary, (f.min(), f.max()), float(u), excitation, draws=draws)
         except ConfigError as err:
             row["between_note"] = err.reason
         else:
@@ -155,7 +175,9 @@ def peak_line(top) -> str:
     """One amplitude's peaks, measured against predicted, in words."""
     import math
 
-    line = (f"U = {top['amplitude_m'] * 1e3:.3g} mm: peak measured Z = {top['measured_peak_z_m'] * 1e3:.4g} ± "
+    excitation = "force" if math.isfinite(top.get("force_N", math.nan)) else "base"
+    level = top["force_N"] if excitation == "force" else top["amplitude_m"]
+    line = (f"{level_label(excitation, level)}: peak measured Z = {top['measured_peak_z_m'] * 1e3:.4g} ± "
             f"{top['measured_peak_z_err_m'] * 1e3:.2g} mm at {top['measured_peak_hz']:.4g} Hz")
     if math.isfinite(top.get("predicted_peak_z_m", math.nan)):
         verdict = "agree" if top["peak_z_agree"] and top["peak_hz_agree"] else "disagree"
@@ -179,10 +201,11 @@ def driven(campaign, surface):
     from pdsim.errors import ConfigError
 
     primary = campaign.points[0].config.primary
-    if any(p.config.primary != primary for p in campaign.points):
-        raise ConfigError("campaign", "sweeps the primary or its modes; a check compares one structure's response")
+    if any(p.config.primary.modes != primary.modes or p.config.primary.excitation != primary.excitation
+           for p in campaign.points):
+        raise ConfigError("campaign", "sweeps the modes or the excitation; a check compares one structure's response")
     if primary.modes:
-        return response.structure_of(primary, "base")
+        return response.structure_of(primary, primary.excitation)
     return response.primary_of(surface.damper["primary"])
 
 
@@ -209,9 +232,10 @@ def write(surface, measured, out, say, primary=None) -> None:
     f = np.linspace(max(lo, measured["frequency_hz"].min()), min(hi, measured["frequency_hz"].max()), CURVE_POINTS)
     curves = {}
     say(f"drawing the predicted response at {CURVE_POINTS} frequencies")
-    for u in sorted(measured["amplitude_m"].unique()):
-        curves[u] = response.predict(surface, primary, f, float(u), "base")
-    figure.draw_check(curves, table, primary, out / "check.png", tops)
+    excitation = excitation_of(measured)
+    for u in sorted(measured[LEVELS[excitation]].unique()):
+        curves[u] = response.predict(surface, primary, f, float(u), excitation)
+    figure.draw_check(curves, table, primary, out / "check.png", tops, excitation)
     agree = int(table["agree"].sum())
     late = table["steady_note"].fillna("").astype(bool)
     if late.any():

@@ -44,8 +44,8 @@ def draw(table, primary, excitation: str, level: float, out: Path) -> Path:
     return Path(out)
 
 
-def draw_check(curves: dict, measured, primary, out: Path, peaks=None) -> Path:
-    """Each base amplitude's predicted response (stable fixed points and band) and its direct runs; on
+def draw_check(curves: dict, measured, primary, out: Path, peaks=None, excitation: str = "base") -> Path:
+    """Each base amplitude's (or force's) predicted response (stable fixed points and band) and its direct runs; on
     the right the resonance close up, linear, with the predicted peaks between the sampled frequencies
     (``peaks``: :func:`pdsim.design.check.peaks`) and their errors."""
     import math
@@ -55,6 +55,9 @@ def draw_check(curves: dict, measured, primary, out: Path, peaks=None) -> Path:
     matplotlib.use("Agg")
     import matplotlib.pyplot as plt
 
+    from pdsim.design.check import LEVELS, level_label
+
+    column = LEVELS[excitation]
     fig, axes = plt.subplots(1, 2, figsize=(11.0, 4.4), gridspec_kw={"width_ratios": [3, 2]})
     for ax in axes:
         for k, (u, table) in enumerate(curves.items()):
@@ -64,26 +67,26 @@ def draw_check(curves: dict, measured, primary, out: Path, peaks=None) -> Path:
             ax.fill_between(stable["frequency_hz"], stable["accel_lo_g"], stable["accel_hi_g"], color=colour,
                             alpha=0.2, lw=0)
             ax.plot(stable["frequency_hz"], stable["accel_g"], ".", ms=3, color=colour,
-                    label=f"predicted, U = {u * 1e3:.3g} mm")
+                    label=f"predicted, {level_label(excitation, u)}")
             unstable = found[~found["stable"]]
             if len(unstable):
                 ax.plot(unstable["frequency_hz"], unstable["accel_g"], "x", ms=3, color=colour)
-            runs = measured[measured["amplitude_m"] == u]
+            runs = measured[measured[column] == u]
             ax.errorbar(runs["frequency_hz"], runs["measured_accel_g"], yerr=runs["measured_accel_g_err"], fmt="o",
-                        mfc="none", color=colour, ms=5, label=f"direct simulation, U = {u * 1e3:.3g} mm")
-            top = None if peaks is None else peaks[peaks["amplitude_m"] == u]
+                        mfc="none", color=colour, ms=5, label=f"direct simulation, {level_label(excitation, u)}")
+            top = None if peaks is None else peaks[peaks[column] == u]
             if top is not None and len(top) and math.isfinite(top["between_peak_z_m"].iloc[0]):
                 t = top.iloc[0]
                 w2 = (2 * math.pi * t["between_peak_hz"]) ** 2 / primary.gravity_m_s2
                 ax.errorbar([t["between_peak_hz"]], [t["between_peak_z_m"] * w2], xerr=[t["between_peak_hz_err"]],
                             yerr=[t["between_peak_z_err_m"] * w2], fmt="*", ms=9, color=colour, mec="k", mew=0.5,
-                            label=f"predicted peak, U = {u * 1e3:.3g} mm")
+                            label=f"predicted peak, {level_label(excitation, u)}")
         ax.set_xlabel("f (Hz)")
         ax.set_ylabel("A_γ/g of the primary")
     axes[0].set_yscale("log")
     axes[0].set_title(f"Predicted against simulated response; {_carrier(primary)}", fontsize=9)
     axes[0].legend(fontsize=7)
-    peak_f = measured.loc[measured.groupby("amplitude_m")["measured_accel_g"].idxmax(), "frequency_hz"]
+    peak_f = measured.loc[measured.groupby(column)["measured_accel_g"].idxmax(), "frequency_hz"]
     axes[1].set_xlim(0.94 * peak_f.min(), 1.06 * peak_f.max())
     axes[1].set_ylim(bottom=0)
     axes[1].set_title("the resonance, close up", fontsize=9)

@@ -463,7 +463,7 @@ def read_toml_table(path) -> dict:
     return table
 
 
-FILE_FIELDS = (("enclosure", "mesh_file"), ("grains", "positions_file"))
+FILE_FIELDS = (("enclosure", "mesh_file"), ("grains", "positions_file"), ("primary", "modes_file"))
 """Fields naming a file: in a configuration or campaign file, relative to that file (a run's key holds the
 file's content, not its path: :func:`pdsim.campaign.keys.run_key`)."""
 

@@ -26,6 +26,9 @@ UNITS = {
     "shape_per_sqrt_t": ("shape", 1.0 / math.sqrt(1000.0)),
     "participation_sqrt_kg": ("participation", 1.0),
     "participation_sqrt_t": ("participation", math.sqrt(1000.0)),
+    # a force's shapes at its point, for a force-driven structure: its participations (docs/model.md)
+    "force_shape_per_sqrt_kg": ("participation", 1.0),
+    "force_shape_per_sqrt_t": ("participation", 1.0 / math.sqrt(1000.0)),
 }
 """column -> (the Mode's field, the factor to its SI unit)."""
 REQUIRED = ("frequency_hz", "damping_ratio", "shape")

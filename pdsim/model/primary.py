@@ -9,8 +9,9 @@ starts a run close to its periodic regime, so the transient is short.
 from __future__ import annotations
 
 import math
+from typing import ClassVar
 
-from pydantic import Field, field_validator
+from pydantic import Field, field_validator, model_validator
 
 from pdsim.errors import ConfigError
 from pdsim.model.mode import Mode
@@ -53,6 +54,30 @@ class PrimarySystem(Schema):
         if value not in EXCITATIONS:
             raise ConfigError("excitation", f"unknown {value!r}; choose one of {', '.join(EXCITATIONS)}")
         return value
+
+    READ_INTO: ClassVar[dict] = {"modes_file": "modes"}
+    """Names read into a field (:func:`_modes_from_file`): given in a file, kept as the field."""
+
+    @model_validator(mode="before")
+    @classmethod
+    def _modes_from_file(cls, data):
+        # modes_file is read into the modes here: a run holds (and is keyed by) the modes, not a path
+        if isinstance(data, dict) and "modes_file" in data:
+            data = dict(data)
+            name = data.pop("modes_file")
+            if "modes" in data:
+                raise ConfigError("modes_file", "and modes both give the structure's modes: give one of them")
+            if not isinstance(name, str) or not name.strip():
+                raise ConfigError("modes_file", f"must name a modal table (CSV or TOML), got {name!r}")
+            from pathlib import Path
+
+            from pdsim.model import modal_table
+
+            try:
+                data["modes"] = modal_table.read(Path(name).expanduser())
+            except ConfigError as err:
+                raise ConfigError("modes_file", f"{err.parameter}: {err.reason}") from None
+        return data
 
     @field_validator("modes", mode="before")
     @classmethod

@@ -208,6 +208,9 @@ def lookup(cls: type[Schema], dotted: str):
 
 
 def _sub(cls: type[Schema], head: str, sub: str):
+    if sub in getattr(cls, "READ_INTO", {}):
+        # a name the schema reads into a field of its own (a file of modes into the modes): that field's
+        return cls.model_fields[cls.READ_INTO[sub]]
     if sub not in cls.model_fields or sub in nested_models(cls):
         raise ConfigError(f"{head}.{sub}", f"unknown {head} field {sub!r}; known: {', '.join(cls.model_fields)}")
     return cls.model_fields[sub]
