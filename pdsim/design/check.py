@@ -16,17 +16,7 @@ import numpy as np
 AGREE_SIGMAS = 3.0
 """A prediction agrees with a measurement within this many combined standard errors."""
 
-LEVELS = {"base": "amplitude_m", "force": "force_N"}
-"""The column holding each excitation's level: the base amplitude U (m) or the force F (N)."""
-
-
-def excitation_of(table) -> str:
-    """What drove a direct campaign's measured points (:func:`direct`): a force where they carry one."""
-    return "force" if "force_N" in table.columns and table["force_N"].notna().any() else "base"
-
-
-def level_label(excitation: str, value: float) -> str:
-    return f"U = {value * 1e3:.3g} mm" if excitation == "base" else f"F = {value:.3g} N"
+from pdsim.design.levels import LEVELS, excitation_of, level_label
 
 
 def harmonics_share(gamma: np.ndarray, samples_per_period: int, periods: int) -> float:

@@ -55,7 +55,7 @@ def draw_check(curves: dict, measured, primary, out: Path, peaks=None, excitatio
     matplotlib.use("Agg")
     import matplotlib.pyplot as plt
 
-    from pdsim.design.check import LEVELS, level_label
+    from pdsim.design.levels import LEVELS, level_label
 
     column = LEVELS[excitation]
     fig, axes = plt.subplots(1, 2, figsize=(11.0, 4.4), gridspec_kw={"width_ratios": [3, 2]})

@@ -20,7 +20,7 @@ import math
 
 from scipy.optimize import brentq
 
-from pdsim.model.modes import Mode
+from pdsim.model.mode import Mode
 
 
 def beta_l(n: int) -> float:

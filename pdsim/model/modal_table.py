@@ -15,7 +15,7 @@ from pathlib import Path
 
 from pdsim import files
 from pdsim.errors import ConfigError, DamagedFile
-from pdsim.model.modes import Mode
+from pdsim.model.mode import Mode
 
 UNITS = {
     "frequency_hz": ("frequency_hz", 1.0),
