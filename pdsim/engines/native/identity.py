@@ -88,6 +88,9 @@ EQUIVALENT = {
     # the primary compute what they did bit for bit (the series of a q1d, 3d, 1d and kinematic run compared
     # byte for byte against the code before, 2026-12-24; test_native_identity)
     "503e66e51e3fa026": "9446cdaedfd7f183",
+    # the modes integrated in the coordinates of the absolute motion, p = q + Gamma u_b (the primary's Eq. 2 in
+    # form): runs on the primary compute what they did (the same four series compared byte for byte, 2026-12-24)
+    "642e21467d20844e": "9446cdaedfd7f183",
 }
 """digest -> the earlier digest whose numbers it reproduces (the key a run keeps)."""
 
