@@ -17,7 +17,7 @@ import numpy as np
 
 from pdsim.version import __version__
 from pdsim.rundir import layout
-from pdsim.model import geometry, settling
+from pdsim.model import build, geometry, settling
 from pdsim.model.build import PROXY_GAP_DIAMETERS, Setup, lid_placing_steps
 
 DECK_NAME = "in.pdsim"
@@ -83,6 +83,11 @@ def _fast_num(value) -> str:
     return f"{_finite(value):.15g}"
 
 
+def _signed(text: str) -> str:
+    """A number's text as a term of a sum: with its sign, + when positive."""
+    return text if text.startswith("-") else "+" + text
+
+
 @lru_cache(maxsize=1)
 def environment() -> jinja2.Environment:
     env = jinja2.Environment(
@@ -95,6 +100,7 @@ def environment() -> jinja2.Environment:
     )
     env.filters["num"] = _num
     env.filters["fastnum"] = _fast_num
+    env.filters["signed"] = _signed
     return env
 
 
@@ -161,6 +167,95 @@ def _curvature(facets: list | None) -> float | None:
     return MESH_CURVATURE_DEG
 
 
+AXIS_NAMES = "xyz"
+
+MODE_TRAVEL_AMPLITUDES = 3.0
+"""A mode's atom must have room in the domain for this many times its rigidly loaded amplitude about its centre
+(the domain leaves the box three times its excursion, :func:`pdsim.model.build.setup`)."""
+
+
+def along(axis: int, value: str, other: str = "0") -> str:
+    """Three LIGGGHTS vector fields: ``value`` on ``axis`` (0, 1, 2), ``other`` on the two others."""
+    fields = [other] * 3
+    fields[axis] = value
+    return " ".join(fields)
+
+
+def _proxy_position(setup: Setup) -> tuple[float, float, float]:
+    """Where the primary's atom starts: its coordinate along the drive axis is the primary's position z0, the
+    others keep it clear of the box (beyond its x wall; driven along x, beyond its y wall) inside the domain."""
+    box, d, z0 = setup.box, setup.spheres.diameter_m, setup.drive.z0_m
+    axis = setup.drive.axis
+    if axis == 2:
+        return (box.width_x_m + PROXY_GAP_DIAMETERS * d, box.width_y_m / 2.0, z0)
+    p = [box.width_x_m + PROXY_GAP_DIAMETERS * d, box.width_y_m / 2.0, box.height_m / 2.0]
+    if axis == 0:
+        p[1] = box.width_y_m + d  # the domain reaches 2 d beyond the y wall
+    p[axis] = z0
+    return tuple(p)
+
+
+def modal_atoms(setup: Setup) -> list[dict]:
+    """The structure's modes as LIGGGHTS atoms, one each (ids after the spheres'), and their fixes' numbers.
+
+    The engines integrate each mode in the coordinate of the absolute motion p (:class:`pdsim.model.build.ModalDof`),
+    p'' = w^2 (Gamma u_b - p) + 2 zeta w (Gamma u_b' - p') + psi F cos(w t) + G + phi F_p, whose driving part is one
+    cosine, B cos(w t + beta): B = Gamma U |w_i^2 + 2 i zeta w_i w| (base) or psi F (a force, beta = 0). Mode i is
+    an atom of mass 1/lambda^2 whose z is ``ref + lambda p``: ``fix spring tether`` of stiffness w_i^2/lambda^2 at
+    ``ref + lambda G/w_i^2``, ``fix viscous`` 2 zeta w_i/lambda^2 and ``fix addforce`` (B cos(w t + beta) +
+    phi F_p)/lambda give exactly that equation (each acts on the atom's force, and nve divides by its mass), and
+    the box moves with (phi/lambda) z'. lambda is 1 (the mode's own mass-normalised atom of 1 kg) unless its
+    travel, :data:`MODE_TRAVEL_AMPLITUDES` times its rigidly loaded amplitude, would leave the domain's height:
+    then the power of 2 that fits, so that every scaling is exact in floating point. ``ref`` puts the centre of
+    the atom's motion (its static deflection under the structure's and the spheres' weight) at the domain's
+    mid-height.
+    """
+    drive, dom = setup.drive, setup.domain
+    d = setup.spheres.diameter_m
+    omega = drive.omega_rad_s
+    load = float(setup.spheres.masses_kg.sum())
+    middle = 0.5 * (dom.zlo + dom.zhi)
+    room = 0.5 * (dom.zhi - dom.zlo) - d
+    x = setup.box.width_x_m + PROXY_GAP_DIAMETERS * d
+    phase0 = math.fmod(2.0 * math.pi / setup.time.steps_per_period * setup.time.settle_steps, 2.0 * math.pi)
+    atoms = []
+    for k, m in enumerate(drive.modes):
+        w2 = m.omega_rad_s**2
+        damp = 2.0 * m.damping_ratio * m.omega_rad_s
+        static = (m.gravity_load - load * m.shape * drive.gravity_m_s2) / w2
+        travel = MODE_TRAVEL_AMPLITUDES * math.hypot(m.q0 - static, m.v0 / omega)
+        scale = 1.0
+        while travel * scale > room:
+            scale *= 0.5
+        ref = middle - scale * static
+        if drive.force_N:
+            amplitude, beta = m.excitation * drive.force_N, 0.0
+        else:
+            amplitude = m.excitation * drive.amplitude_m * math.hypot(w2, damp * omega)
+            beta = math.atan2(damp * omega, w2)
+        atoms.append({
+            "id": setup.spheres.count + 1 + k,
+            "x": x, "y": setup.box.width_y_m / 2.0, "z": ref + scale * m.q0, "v0": scale * m.v0,
+            "scale": scale, "ref": ref, "mass": 1.0 / scale**2,
+            "frequency_hz": m.omega_rad_s / (2.0 * math.pi), "zeta": m.damping_ratio, "phi": m.shape,
+            "stiffness": w2 / scale**2, "tether": ref + scale * m.gravity_load / w2, "viscous": damp / scale**2,
+            "drive_N": amplitude / scale, "beta": beta, "phase0": (phase0 - beta) % (2.0 * math.pi),
+            "share": m.shape / scale,
+        })
+    return atoms
+
+
+def base_share(drive) -> float:
+    """1 - sum phi Gamma: the share of the base's motion u_b the modes do not carry (the box moves with
+    sum phi p + (1 - sum phi Gamma) u_b), summed in the native engine's order; 0 for a force (u_b = 0)."""
+    if drive.force_N or not drive.amplitude_m:
+        return 0.0
+    carried = 0.0
+    for m in drive.modes:
+        carried += m.shape * m.excitation
+    return 1.0 - carried
+
+
 def context(setup: Setup) -> dict:
     """Every value the templates use, computed from the model."""
     spheres, drive, time, primary = setup.spheres, setup.drive, setup.time, setup.primary
@@ -174,9 +269,34 @@ def context(setup: Setup) -> dict:
     K, C = primary.stiffness_N_m, primary.damping_N_s_m
     meshes = geometry.meshes(box, spheres.strict_1d)
     neighbours = neigh_one(setup, meshes.get("walls", []))
-    psi = math.atan2(C * omega, K)
     U = drive.amplitude_m
+    force = drive.force_N != 0.0
+    # base: K U cos(theta) - C U w sin(theta) = B cos(theta + psi); a force: F cos(theta)
+    psi = 0.0 if force else math.atan2(C * omega, K)
+    axis = drive.axis
+    component = axis + 1
+    fp_terms = [f"f_{name}[{component}]" for name in meshes]
+    proxy = _proxy_position(setup)
+    modes = modal_atoms(setup) if drive.modal else []
+    share = base_share(drive) if drive.modal else 0.0
     return {
+        "axis": axis,
+        "axis_name": AXIS_NAMES[axis],
+        "along": lambda value, other="0": along(axis, value, other),
+        "fc": component,
+        "fp_sum": "+".join(fp_terms),
+        "fp_list": " ".join(fp_terms),
+        "force_driven": force,
+        "force_N": drive.force_N,
+        "modes": modes,
+        "mode_ids": " ".join(str(m["id"]) for m in modes),
+        # the base's share of the box's velocity over a step: its displacement over the step / dt,
+        # U (cos(w t) - cos(w t - w dt)) / dt = -(2 U sin(w dt / 2) / dt) sin(w t - w dt / 2)
+        "base_share": share,
+        "base_step_m_s": share * 2.0 * U * math.sin(0.5 * phase_per_step) / time.dt_s,
+        "base_speed_m_s": share * U * omega,
+        "phase0_mid": phase0 + 0.5 * phase_per_step,
+        "floor_lab_z_m": build.floor_z_m(setup),
         "version": __version__,
         "confinement": setup.confinement,
         "drive": drive.kind,
@@ -202,9 +322,9 @@ def context(setup: Setup) -> dict:
         "v0_m_s": v0,
         "proxy": {
             "id": spheres.count + 1,
-            "x": box.width_x_m + PROXY_GAP_DIAMETERS * d,
-            "y": box.width_y_m / 2.0,
-            "z": z0,
+            "x": proxy[0],
+            "y": proxy[1],
+            "z": proxy[2],
             "density": primary.mass_kg / (math.pi / 6.0 * d**3),
         },
         "K": K,
@@ -217,11 +337,13 @@ def context(setup: Setup) -> dict:
         "weight_N": primary.mass_kg * primary.gravity_m_s2,
         "phase_per_step": phase_per_step,
         "phase0": phase0,
-        # K U cos(theta) - C U w sin(theta) = B cos(theta + psi): one cosine in the per-step expression
-        "base_force_N": U * math.hypot(K, C * omega),
+        # K U cos(theta) - C U w sin(theta) = B cos(theta + psi): one cosine in the per-step expression (a force:
+        # F cos(theta), psi = 0)
+        "base_force_N": drive.force_N if force else U * math.hypot(K, C * omega),
         "base_phase_rad": psi,
         "base_phase0": (phase0 - psi) % (2.0 * math.pi),
-        "tether_z_m": -primary.mass_kg * primary.gravity_m_s2 / K,
+        # the spring's rest less the weight's deflection along the axis (none sideways)
+        "tether_z_m": -primary.mass_kg * drive.gravity_m_s2 / K if drive.gravity_m_s2 else 0.0,
         "period_s": drive.period_s,
         "dt_s": time.dt_s,
         "settle_steps": time.settle_steps,
