@@ -1,5 +1,7 @@
-"""The native engine on a real structure: driven sideways, by a force, through several modes; each against
-its theory (docs/model.md: the sideways sphere; docs/design.md: the modal form)."""
+"""The engines on a real structure: driven sideways, by a force, through several modes; each against its
+theory (docs/model.md: the sideways sphere; docs/design.md: the modal form). The native engine for every
+check, LIGGGHTS for the horizontal rigid limit and the modes' rigid load (its own checks against theory and
+against the native engine step for step: test_liggghts_structure.py)."""
 
 from __future__ import annotations
 
@@ -90,14 +92,15 @@ def test_a_sphere_on_the_floor_driven_sideways_is_the_closed_form(tmp_path, axis
     assert result.m_over_mp < 0.3
 
 
-def test_a_row_that_cannot_move_in_its_box_moves_with_it(tmp_path):
+@pytest.mark.parametrize("engine", ["native", "liggghts"])
+def test_a_row_that_cannot_move_in_its_box_moves_with_it(tmp_path, engine):
     """The horizontal rigid limit: five spheres in a row along x between the box's x walls, 30 nm of play in
     all, cannot move against the box, so m -> m_p and eta -> 0."""
     d, n, play = 0.006, 5, 1.000001
     rows = tmp_path / "row.txt"
     rows.write_text("".join(f"{(0.5 + i) * d * play!r} {0.525 * d!r} {0.5 * d!r}\n" for i in range(n)))
     config = RunConfig(confinement="q2d", frequency_hz=20.0, accel_g=2.0, periods=20, transient=20,
-                       settle_s="auto", particles=n, engine="native", samples_per_period=100, drive_axis="x",
+                       settle_s="auto", particles=n, engine=engine, samples_per_period=100, drive_axis="x",
                        box_m=(n * d * play, 1.05 * d), grains={"packing": "file", "positions_file": str(rows)},
                        primary={"modes": [PRIMARY_MODE]})
     result = run.simulate(config, tmp_path / "row")
@@ -106,8 +109,8 @@ def test_a_row_that_cannot_move_in_its_box_moves_with_it(tmp_path):
     assert abs(result.eta_over_mass_ratio) < 1e-3
 
 
-@pytest.mark.parametrize("excitation", ["base", "force"])
-def test_two_modes_carry_a_rigid_load_as_their_frf(tmp_path, excitation):
+@pytest.mark.parametrize("excitation, engine", [("base", "native"), ("force", "native"), ("base", "liggghts")])
+def test_two_modes_carry_a_rigid_load_as_their_frf(tmp_path, excitation, engine):
     """A sphere resting on the floor at A_gamma = 0.5 g is a rigid load m: the point's motion is the modal
     FRF's with that load at the point (modes.point_response, Sherman-Morrison over the modes)."""
     level = {"base": {"amplitude_m": 2e-4}, "force": {}}[excitation]
@@ -115,7 +118,7 @@ def test_two_modes_carry_a_rigid_load_as_their_frf(tmp_path, excitation):
     if excitation == "force":
         primary["force_amplitude_N"] = 0.5
     config = RunConfig(confinement="3d", frequency_hz=25.0, periods=10, transient=60, settle_s="auto", particles=1,
-                       engine="native", samples_per_period=50, primary=primary, **level)
+                       engine=engine, samples_per_period=50, primary=primary, **level)
     result = run.simulate(config, tmp_path / excitation)
     table = [modes.Mode(**m) for m in TWO_MODES]
     w, load = config.omega_rad_s, config.particles_mass_kg
