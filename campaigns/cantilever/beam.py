@@ -1,5 +1,10 @@
-"""The worked example's beam: a steel cantilever, 50 x 50 mm, 1.5 m long, its first two bending modes with the
-damper and a harmonic force at its tip, written as the modal table an FE modal analysis would export.
+"""The worked example's beam: a steel cantilever, 30 x 30 mm, 1 m long (7.07 kg), its first two bending modes with
+the damper and a harmonic force at its tip, written as the modal table an FE modal analysis would export.
+
+The damper is 60 of the paper's steel spheres (54.5 g) in a 4.1 d box: 3.1 % of the first mode's modal mass at
+the tip, m_b / 4 = 1.77 kg. A few per cent is where particle dampers are used: enough to take most of a lightly
+damped peak off, little enough that the beam's modes, which the design path keeps, are the beam's (the damper
+shifts the first frequency by about 1.5 %).
 
     python campaigns/cantilever/beam.py        # writes campaigns/cantilever/tip_modes.csv (instant)
 
@@ -17,8 +22,8 @@ from pdsim.model import cantilever
 
 YOUNGS_PA = 200e9
 DENSITY_KG_M3 = 7850.0
-SIDE_M = 0.05
-LENGTH_M = 1.5
+SIDE_M = 0.03
+LENGTH_M = 1.0
 DAMPING_RATIO = 0.01
 """1 % in both modes: a welded or bolted steel frame's structural damping, before any damper."""
 
