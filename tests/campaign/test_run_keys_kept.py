@@ -24,4 +24,7 @@ def test_every_shipped_campaign_keeps_its_run_keys(name):
 
 
 def test_every_shipped_campaign_is_pinned():
-    assert sorted(p.name for p in (ROOT / "campaigns").glob("*.toml")) == sorted(PINNED)
+    # the campaigns, and those of the worked examples in their own folders (designs/ holds design files)
+    shipped = [p.name for p in (ROOT / "campaigns").glob("*.toml")]
+    shipped += [f"cantilever/{p.name}" for p in (ROOT / "campaigns" / "cantilever").glob("*.toml")]
+    assert sorted(shipped) == sorted(PINNED)
