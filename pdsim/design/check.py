@@ -48,9 +48,13 @@ def direct(campaign):
             harmonics_share(series.column("gamma_m_s2"), series.samples_per_period, int(run["n_periods"])))
     pooled = pooled[pooled["status"] == "complete"].copy()
     # a pooled row holds the seeds' combined numbers; the base amplitude (or the force) is each of its runs'
-    forced = "force_amplitude_N" in runs.columns and runs["force_amplitude_N"].notna().any()
-    if forced:
-        pooled["force_N"] = pooled["point"].map(runs.groupby("point")["force_amplitude_N"].first())
+    from pdsim.campaign.keys import point_key
+    from pdsim.model import drive
+
+    configs = {point_key(p.config): p.config for p in campaign.points}
+    if any(drive.force_driven(c) for c in configs.values()):
+        # a force-driven point's force, as its runs drove it (given, or from accel_g: pdsim.model.drive)
+        pooled["force_N"] = pooled["point"].map({k: drive.force_amplitude_N(c) for k, c in configs.items()})
     else:
         pooled["amplitude_m"] = pooled["point"].map(runs.groupby("point")["amplitude_m"].first())
     pooled["harmonics_share"] = [float(np.mean(shares[p])) if shares.get(p) else math.nan for p in pooled["point"]]
@@ -83,6 +87,13 @@ def compare(surface, primary, measured, draws: int = 48):
     for _, row in measured.iterrows():
         f, u = float(row["frequency_hz"]), float(row[column])
         a, a_err = float(row["measured_accel_g"]), float(row.get("measured_accel_g_err", math.nan))
+        if not math.isfinite(a):
+            # its seeds were not pooled (too few of them measured steady: pdsim.analysis.pooling)
+            out.append({column: u, "frequency_hz": f, "measured_accel_g": a, "measured_accel_g_err": a_err,
+                        "harmonics_share": row.get("harmonics_share", math.nan),
+                        "steady_note": row.get("steady_note", ""), "predicted_accel_g": math.nan, "branches": 0,
+                        "agree": False, "note": "not measured: too few of its seeds were measured steady to pool"})
+            continue
         try:
             fixed = response.predict(surface, primary, [f], u, excitation, draws=draws).dropna(subset=["accel_g"])
         except ConfigError as err:
@@ -231,7 +242,11 @@ def write(surface, measured, out, say, primary=None) -> None:
     if late.any():
         say(f"{int(late.sum())} points have runs whose steady state starts after their discarded periods "
             f"({int(table.loc[late, 'agree'].sum())} of them agree): see steady_note in check.csv")
-    say(f"{agree} of {len(table)} points agree within {AGREE_SIGMAS:g} combined errors; higher harmonics "
+    unmeasured = int(table["measured_accel_g"].isna().sum())
+    if unmeasured:
+        say(f"{unmeasured} points not measured: too few of their seeds were measured steady to pool (run more seeds, "
+            "or longer)")
+    say(f"{agree} of {len(table) - unmeasured} measured points agree within {AGREE_SIGMAS:g} combined errors; higher harmonics "
         f"{np.nanmin(table['harmonics_share']):.2g}-{np.nanmax(table['harmonics_share']):.2g} of the fundamental "
         f"-> {out / 'check.csv'}, {out / 'check.png'}")
     for _, top in tops.iterrows():
