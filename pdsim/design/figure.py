@@ -82,7 +82,7 @@ def draw_check(curves: dict, measured, primary, out: Path, peaks=None, excitatio
                             yerr=[t["between_peak_z_err_m"] * w2], fmt="*", ms=9, color=colour, mec="k", mew=0.5,
                             label=f"predicted peak, {level_label(excitation, u)}")
         ax.set_xlabel("f (Hz)")
-        ax.set_ylabel("A_γ/g of the primary")
+        ax.set_ylabel("A_γ/g at the damper's point" if getattr(primary, "label", None) else "A_γ/g of the primary")
     axes[0].set_yscale("log")
     axes[0].set_title(f"Predicted against simulated response; {_carrier(primary)}", fontsize=9)
     axes[0].legend(fontsize=7)
