@@ -91,6 +91,10 @@ EQUIVALENT = {
     # the modes integrated in the coordinates of the absolute motion, p = q + Gamma u_b (the primary's Eq. 2 in
     # form): runs on the primary compute what they did (the same four series compared byte for byte, 2026-12-24)
     "642e21467d20844e": "9446cdaedfd7f183",
+    # a sphere's velocity against the box read only where it meets a face, and whether the modes are coupled
+    # decided once a call: the same numbers (the four series of the primary and a sideways run on two modes and
+    # a force-driven one along y compared byte for byte against the code before, 2026-12-24)
+    "f990bfeb06ad93f4": "642e21467d20844e",
 }
 """digest -> the earlier digest whose numbers it reproduces (the key a run keeps)."""
 
