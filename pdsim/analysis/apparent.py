@@ -18,7 +18,6 @@ import numpy as np
 
 from pdsim.analysis import energy, fourier, ibbm, statistics, stopping
 from pdsim.analysis.result import Result
-from pdsim.model import primary
 from pdsim.model.config import RunConfig
 from pdsim.errors import InvalidRun
 from pdsim.rundir.timeseries import TimeSeries
@@ -313,9 +312,7 @@ def _static_z_m(config: RunConfig) -> float:
     structure of modes (their table gives no static deflection)."""
     if config.primary.modes:
         return float("nan")
-    if config.drive_axis != "z":
-        return 0.0
-    return primary.static_position_m(config.primary, config.particles_mass_kg)
+    return drive.rest_position_m(config)
 
 
 def receptance(fund: Fundamentals, config: RunConfig) -> dict:

@@ -147,6 +147,17 @@ class Drive:
     def modal(self) -> bool:
         return bool(self.modes)
 
+    @property
+    def base_share(self) -> float:
+        """1 - sum phi Gamma: the share of the base's motion u_b the modes do not carry (the box moves with
+        sum phi p + (1 - sum phi Gamma) u_b), summed in the native kernels' order; 0 for a force (u_b = 0)."""
+        if self.force_N or not self.amplitude_m:
+            return 0.0
+        carried = 0.0
+        for m in self.modes:
+            carried += m.shape * m.excitation
+        return 1.0 - carried
+
 
 @dataclass(frozen=True)
 class Setup:
@@ -192,10 +203,10 @@ def initial_state(config: RunConfig) -> tuple[float, float]:
     if config.primary.modes:
         start = modal_start(config)
         return start.point_m, start.point_m_s
-    rest = _rest_m(config)
+    rest = drive.rest_position_m(config)
     if config.drive == "coupled":
         if drive.force_driven(config):
-            z_hat = complex(drive._rigid_response(config)) * drive.force_amplitude_N(config)
+            z_hat = complex(drive.rigid_response(config)) * drive.force_amplitude_N(config)
             return rest + z_hat.real, -config.omega_rad_s * z_hat.imag
         z, zdot = primary.steady_state(config.primary, load, config.omega_rad_s, drive.amplitude_m(config), 0.0)
         if config.drive_axis == "z":
@@ -203,13 +214,6 @@ def initial_state(config: RunConfig) -> tuple[float, float]:
         # sideways the spring rests at 0: the same motion without the static deflection
         return z - primary.static_position_m(config.primary, load), zdot
     return rest, drive.amplitude_m(config) * config.omega_rad_s
-
-
-def _rest_m(config: RunConfig) -> float:
-    """The primary's rest position along the drive axis: -(M + m) g / K along z, 0 sideways."""
-    if config.drive_axis != "z":
-        return 0.0
-    return primary.static_position_m(config.primary, config.particles_mass_kg)
 
 
 def modal_start(config: RunConfig):

@@ -25,7 +25,15 @@ def force_driven(config) -> bool:
     return config.primary.excitation == "force"
 
 
-def _rigid_response(config) -> complex:
+def rest_position_m(config) -> float:
+    """The primary's rest along the drive axis, -(M + m_p) g / K (Eq. 1 at rest); 0 sideways, where gravity
+    does not act along it."""
+    if config.drive_axis != "z":
+        return 0.0
+    return primary.static_position_m(config.primary, config.particles_mass_kg)
+
+
+def rigid_response(config) -> complex:
     """The damper's point's complex motion per unit level (m per m of U, or m per N) with the spheres as a
     rigid load: Z/U = (K + i w C)/(K - (M + m) w^2 + i w C), Z/F = 1/(K - (M + m) w^2 + i w C), or of the
     modes (:func:`pdsim.model.modes.point_response`)."""
@@ -50,9 +58,9 @@ def target_accel_g(config) -> float:
     if config.drive == "kinematic":
         return config.amplitude_m * config.omega_rad_s**2 / g
     if force_driven(config):
-        return config.primary.force_amplitude_N * config.omega_rad_s**2 * abs(_rigid_response(config)) / g
+        return config.primary.force_amplitude_N * config.omega_rad_s**2 * abs(rigid_response(config)) / g
     if config.primary.modes:
-        return config.amplitude_m * config.omega_rad_s**2 * abs(_rigid_response(config)) / g
+        return config.amplitude_m * config.omega_rad_s**2 * abs(rigid_response(config)) / g
     return primary.accel_for_base_amplitude(config.primary, config.particles_mass_kg, config.omega_rad_s,
                                             config.amplitude_m) / g
 
@@ -67,7 +75,7 @@ def amplitude_m(config) -> float:
     if config.drive == "kinematic":
         return accel / config.omega_rad_s**2
     if config.primary.modes:
-        return accel / (config.omega_rad_s**2 * abs(_rigid_response(config)))
+        return accel / (config.omega_rad_s**2 * abs(rigid_response(config)))
     return primary.base_amplitude_for_accel(config.primary, config.particles_mass_kg, config.omega_rad_s, accel)
 
 
@@ -79,7 +87,7 @@ def force_amplitude_N(config) -> float:
     if config.primary.force_amplitude_N is not None:
         return float(config.primary.force_amplitude_N)
     accel = config.accel_g * config.primary.gravity_m_s2
-    return accel / (config.omega_rad_s**2 * abs(_rigid_response(config)))
+    return accel / (config.omega_rad_s**2 * abs(rigid_response(config)))
 
 
 def level(config) -> float:

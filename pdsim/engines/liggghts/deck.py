@@ -245,17 +245,6 @@ def modal_atoms(setup: Setup) -> list[dict]:
     return atoms
 
 
-def base_share(drive) -> float:
-    """1 - sum phi Gamma: the share of the base's motion u_b the modes do not carry (the box moves with
-    sum phi p + (1 - sum phi Gamma) u_b), summed in the native engine's order; 0 for a force (u_b = 0)."""
-    if drive.force_N or not drive.amplitude_m:
-        return 0.0
-    carried = 0.0
-    for m in drive.modes:
-        carried += m.shape * m.excitation
-    return 1.0 - carried
-
-
 def context(setup: Setup) -> dict:
     """Every value the templates use, computed from the model."""
     spheres, drive, time, primary = setup.spheres, setup.drive, setup.time, setup.primary
@@ -278,7 +267,7 @@ def context(setup: Setup) -> dict:
     fp_terms = [f"f_{name}[{component}]" for name in meshes]
     proxy = _proxy_position(setup)
     modes = modal_atoms(setup) if drive.modal else []
-    share = base_share(drive) if drive.modal else 0.0
+    share = drive.base_share if drive.modal else 0.0
     return {
         "axis": axis,
         "axis_name": AXIS_NAMES[axis],
