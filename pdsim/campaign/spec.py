@@ -352,7 +352,7 @@ def expand(campaign: Campaign, seeds: dict[str, int] | None = None) -> list[Poin
     for index, combo in enumerate(combos):
         params = dict(zip(names, combo))
         label = _label(params)
-        config = _build(campaign, params, f"run {index + 1} of {len(combos)}: {label}")
+        config = build(campaign, params, f"run {index + 1} of {len(combos)}: {label}")
         identity = canonical_json(normalise(config.to_dict()))
         if identity in seen:
             raise CampaignError(
@@ -370,7 +370,7 @@ def load(path: Path) -> tuple[Campaign, list[Point]]:
     return campaign, expand(campaign)
 
 
-def _build(campaign: Campaign, params: dict, where: str) -> RunConfig:
+def build(campaign: Campaign, params: dict, where: str) -> RunConfig:
     data = {k: (dict(v) if isinstance(v, dict) else v) for k, v in campaign.base.items()}
     for name, value in params.items():
         schema.set_dotted(data, name, list(value) if isinstance(value, tuple) else value)

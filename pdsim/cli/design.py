@@ -1,6 +1,8 @@
 """``pdsim design``: from a damper's m and eta to its structure's response.
 
     pdsim design fit CAMPAIGN.toml [--out SURFACE.json] [--overwrite]
+    pdsim design fit CAMPAIGN.toml --adaptive --target-peak-error E --base-amplitude U | --force F0
+                     --from F1 --to F2 [--budget RUNS] [--initial N] [--batch N] [--workers N] [--workdir DIR]
     pdsim design predict SURFACE.json --base-amplitude U | --force F0 --from F1 --to F2 [--points N] [--overwrite]
                          [--mass M] [--stiffness K] [--damping C] [--out DIR]
     pdsim design check SURFACE.json DIRECT_CAMPAIGN.toml [--out DIR] [--overwrite]
@@ -31,6 +33,26 @@ def configure(p: argparse.ArgumentParser) -> None:
     fit.add_argument("campaign", type=Path, help="the campaign file (accel_g and frequency_hz swept, with seeds)")
     fit.add_argument("--out", type=Path, help="the surface file (default: surface.json in the campaign's output)")
     fit.add_argument("--overwrite", action="store_true", help="replace a surface file already at --out")
+    ad = fit.add_argument_group("adaptive", "sample the surfaces to a target instead of the campaign's grid: the "
+                                "campaign gives the damper, its accelerations' range and its seeds (docs/design.md)")
+    ad.add_argument("--adaptive", action="store_true", help="choose the runs, in rounds, for the resonance peak")
+    ad.add_argument("--target-peak-error", type=float, metavar="E", help="relative error of the predicted peak to "
+                    "stop at (0.01: 1 %%)")
+    level = ad.add_mutually_exclusive_group()
+    level.add_argument("--base-amplitude", type=float, metavar="U_M", help="the base amplitude U of the peak, m")
+    level.add_argument("--force", type=float, metavar="F0_N", help="the force F0 of the peak, N")
+    ad.add_argument("--from", dest="f_from", type=float, metavar="HZ", help="the band's lowest frequency")
+    ad.add_argument("--to", dest="f_to", type=float, metavar="HZ", help="the band's highest frequency")
+    ad.add_argument("--budget", type=int, metavar="RUNS", help="the most runs to spend, the initial design's "
+                    "included (default 64)")
+    ad.add_argument("--initial", type=int, metavar="POINTS", help="points of the initial design: the region's four "
+                    "corners and the rest inside (default 8)")
+    ad.add_argument("--batch", type=int, metavar="POINTS", help="points added a round (default 2)")
+    ad.add_argument("--modes", type=Path, metavar="TABLE", help="a structure of several modes in place of the "
+                    "campaign's primary (as design predict --modes)")
+    ad.add_argument("--workers", type=int, help="processes for the runs (default: the cores)")
+    ad.add_argument("--workdir", type=Path, help="where the runs and the rounds' journal are kept (default: "
+                    "adaptive/ in the campaign's output)")
     fit.set_defaults(func=command_fit)
     pr = sub.add_parser("predict", help="the structure's frequency response with the damper", description=(
         "Predict the primary's response amplitude and phase against frequency with the damper, by harmonic "
@@ -69,11 +91,23 @@ def configure(p: argparse.ArgumentParser) -> None:
     op.set_defaults(func=command_optimize)
 
 
+ADAPTIVE_OPTIONS = ("target_peak_error", "base_amplitude", "force", "f_from", "f_to", "budget", "initial", "batch",
+                    "modes", "workers", "workdir")
+
+
 def command_fit(args: argparse.Namespace) -> int:
     from pdsim.campaign.api import Campaign
     from pdsim.design import surrogate
+    from pdsim.errors import ConfigError
 
+    if not args.adaptive:
+        given = [name for name in ADAPTIVE_OPTIONS if getattr(args, name) is not None]
+        if given:
+            flag = {"f_from": "--from", "f_to": "--to"}.get(given[0], "--" + given[0].replace("_", "-"))
+            raise ConfigError(flag, "is an option of an adaptive fit: give --adaptive with it")
     _given(args.campaign, "campaign")
+    if args.adaptive:
+        return _fit_adaptive(args)
     campaign = Campaign.from_file(args.campaign)
     out = args.out or campaign.output_dir / "surface.json"
     _refuse_surface_out(out, args.overwrite)
@@ -83,6 +117,53 @@ def command_fit(args: argparse.Namespace) -> int:
         f"(A_gamma/g {surface.accel_g.min():.3g}-{surface.accel_g.max():.3g}, "
         f"f {surface.frequency_hz.min():.4g}-{surface.frequency_hz.max():.4g} Hz) -> {out}")
     return 0
+
+
+def _fit_adaptive(args: argparse.Namespace) -> int:
+    from pdsim.campaign.api import Campaign
+    from pdsim.cli.common import EXIT_FAILED
+    from pdsim.design import adaptive
+    from pdsim.errors import ConfigError
+    from pdsim.rundir.layout import claim_output
+
+    if args.target_peak_error is None:
+        raise ConfigError("--target-peak-error", "is needed with --adaptive: the peak's relative error to stop at")
+    if args.base_amplitude is None and args.force is None:
+        raise ConfigError("--base-amplitude/--force", "one is needed with --adaptive: the level of the peak")
+    for name in ("f_from", "f_to"):
+        if getattr(args, name) is None:
+            raise ConfigError(f"--{name[2:]}", "is needed with --adaptive: the band the peak is sought in")
+    if args.workers is not None and args.workers < 1:
+        raise ConfigError("--workers", f"must be at least 1, got {args.workers}")
+    excitation, level = ("base", args.base_amplitude) if args.base_amplitude is not None else ("force", args.force)
+    target = adaptive.Target(peak_error=args.target_peak_error, band_hz=(args.f_from, args.f_to), level=level,
+                             excitation=excitation,
+                             budget_runs=adaptive.BUDGET_RUNS if args.budget is None else args.budget,
+                             initial_points=adaptive.INITIAL_POINTS if args.initial is None else args.initial,
+                             batch_points=adaptive.BATCH_POINTS if args.batch is None else args.batch)
+    adaptive.check_target(target, 2)
+    modes = None
+    if args.modes is not None:
+        from pdsim.model import modal_table
+
+        modes = modal_table.read(args.modes)
+    campaign = Campaign.from_file(args.campaign)
+    adaptive.region_of(campaign, target)  # the campaign's part of the checks, before anything is written
+    out = args.out or campaign.output_dir / "surface_adaptive.json"
+    picture = out.with_suffix(".png")
+    _refuse_surface_out(out, args.overwrite)
+    _refuse_surface_out(picture, args.overwrite)
+    workdir = args.workdir or campaign.output_dir / "adaptive"
+    with claim_output(workdir, "--workdir", (), False, (adaptive.JOURNAL,), resumes=True):
+        surface, record = adaptive.run(campaign, target, workdir, workers=args.workers, say=say, modes=modes)
+    surface.save(out, overwrite=args.overwrite)
+    from pdsim.design import figure
+
+    figure.draw_adaptive(surface, record, adaptive.structure_of(surface, target, modes), target, picture)
+    stop = record["stop"]
+    say(f"surfaces from {len(surface.accel_g)} points, {surface.made['runs']} runs, {len(record['rounds'])} rounds "
+        f"({stop['reason']}) -> {out}, {picture}")
+    return 0 if stop["reason"] == "target" else EXIT_FAILED
 
 
 def _given(path: Path, what: str) -> None:

@@ -120,3 +120,66 @@ def draw_tradeoff(table, objective: str, top, out: Path) -> Path:
 def _carrier(primary) -> str:
     """What carries the damper, in a title: a structure's modes, or the primary's M and K."""
     return getattr(primary, "label", None) or f"M = {primary.mass_kg:.3g} kg, K = {primary.stiffness_N_m:.4g} N/m"
+
+
+def draw_adaptive(surface, record: dict, structure, target, out: Path) -> Path:
+    """An adaptive fit's picture: each surface over its region with the points each round chose and the
+    response's fixed points (the A_gamma/g the structure moves with at each frequency); and the peak's
+    relative error against the runs spent, with the target."""
+    import matplotlib
+
+    matplotlib.use("Agg")
+    import matplotlib.pyplot as plt
+    import numpy as np
+
+    from pdsim.design import response
+    from pdsim.design.surrogate import QUANTITIES
+
+    region = record["region"]
+    a = np.geomspace(*region["accel_g"], 60)
+    f = np.linspace(*region["frequency_hz"], 50)
+    aa, ff = np.meshgrid(a, f)
+    inside = surface.inside(aa.ravel(), ff.ravel())
+    fig, axes = plt.subplots(1, 3, figsize=(13.5, 4.2))
+    track_f, track_a = [], []
+    for fq in np.linspace(*target.band_hz, 41):
+        grid = response.searched(surface, fq)
+        for root, stable in response.fixed_points(surface, structure, fq, grid, *response.means(surface, grid, fq),
+                                                  target.level, target.excitation):
+            if stable:
+                track_f.append(fq)
+                track_a.append(root)
+    rounds = record["rounds"]
+    colours = plt.cm.viridis(np.linspace(0, 1, max(2, len(rounds))))
+    for ax, (q, name) in zip(axes[:2], QUANTITIES.items()):
+        values = np.full(aa.size, np.nan)
+        values[inside] = surface.predict(q, aa.ravel()[inside], ff.ravel()[inside], std=False)
+        mesh = ax.pcolormesh(ff, aa, values.reshape(aa.shape), shading="auto", cmap="coolwarm")
+        fig.colorbar(mesh, ax=ax, label=name)
+        for k, r in enumerate(rounds):
+            pts = r["points"]
+            ax.scatter([p["frequency_hz"] for p in pts], [p["accel_g"] for p in pts], s=22, color=colours[k],
+                       edgecolor="k", lw=0.5, label="initial design" if k == 0 else ("the rounds' points"
+                                                                                  if k == 1 else None), zorder=3)
+        ax.plot(track_f, track_a, "k.", ms=2, label="the response's stable fixed points")
+        ax.scatter(surface.frequency_hz, surface.accel_g, s=4, color="w", zorder=4, label="measured A_γ of the points")
+        ax.set_yscale("log")
+        ax.set_xlabel("f (Hz)")
+        ax.set_ylabel("A_γ/g")
+        ax.set_title(f"{name}, {surface.made.get('runs', '?')} runs", fontsize=9)
+    axes[0].legend(fontsize=6, loc="upper left")
+    runs = [r.get("runs") for r in rounds if r.get("peak_error") is not None]
+    errors = [r["peak_error"] for r in rounds if r.get("peak_error") is not None]
+    axes[2].plot(runs, errors, "o-", color="C0", label="adaptive: the peak's relative error")
+    axes[2].axhline(target.peak_error, color="C3", ls="--", lw=1, label="target")
+    axes[2].set_yscale("log")
+    axes[2].set_xlabel("runs spent")
+    axes[2].set_ylabel("relative error of the predicted peak")
+    what = f"U = {target.level * 1e3:.3g} mm" if target.excitation == "base" else f"F = {target.level:.3g} N"
+    axes[2].set_title(f"peak in {target.band_hz[0]:g}-{target.band_hz[1]:g} Hz at {what}: "
+                      f"{record['stop']['reason']}", fontsize=9)
+    axes[2].legend(fontsize=7)
+    fig.tight_layout()
+    fig.savefig(out, dpi=110)
+    plt.close(fig)
+    return Path(out)

@@ -125,14 +125,21 @@ def _predicted_g(surface, primary, w: float, accel_g, f: float, m_over_mp, eta_r
     return w**2 * np.abs(amplitude(primary, w, load, level, excitation)) / primary.gravity_m_s2
 
 
-def _means(surface, accel_g, f: float):
+def fixed_points(surface, primary, f: float, accel_g, m_over_mp, eta_ratio, level: float, excitation: str):
+    """(A_gamma/g, stable) of every fixed point at ``f`` on the grid ``accel_g``, the surfaces' values there
+    being ``m_over_mp`` and ``eta_ratio`` (their means, a draw, or a surface bent by a design's what-if)."""
+    w = 2.0 * math.pi * f
+    return _crossings(accel_g, _predicted_g(surface, primary, w, accel_g, f, m_over_mp, eta_ratio, level, excitation))
+
+
+def means(surface, accel_g, f: float):
     """(m/m_p, eta/(m_p/M)) of the surfaces' means at ``accel_g``, all at frequency ``f``."""
     freq = np.full(np.shape(accel_g), f)
     return (surface.predict("m_over_mp", accel_g, freq, std=False, check=False),
             surface.predict("eta_over_mass_ratio", accel_g, freq, std=False, check=False))
 
 
-def _searched(surface, f: float) -> np.ndarray:
+def searched(surface, f: float) -> np.ndarray:
     """The A_gamma/g searched for fixed points at ``f``: the grid's part inside the sampled region."""
     grid = np.geomspace(surface.accel_g.min(), surface.accel_g.max(), GRID)
     inside = surface.inside(grid, np.full(GRID, f))
@@ -166,9 +173,9 @@ def predict(surface, primary, frequencies_hz, level: float, excitation: str = "b
         none = abs(amplitude(primary, w, 0.0, level, excitation))
         rigid = abs(amplitude(primary, w, mp, level, excitation))
         base = {"frequency_hz": f, "undamped_z_m": none, "rigid_z_m": rigid}
-        a = _searched(surface, f)
+        a = searched(surface, f)
         freq = np.full(len(a), f)
-        m_mean, e_mean = _means(surface, a, f)
+        m_mean, e_mean = means(surface, a, f)
         roots = _crossings(a, _predicted_g(surface, primary, w, a, f, m_mean, e_mean, level, excitation))
         m_draws = surface.sample("m_over_mp", a, freq, draws, seed)
         e_draws = surface.sample("eta_over_mass_ratio", a, freq, draws, seed + 1)
@@ -183,7 +190,7 @@ def predict(surface, primary, frequencies_hz, level: float, excitation: str = "b
         for branch, (root, stable) in enumerate(roots):
             near = [min(d, key=lambda r: abs(r - root)) for d in drawn if d]
             lo, hi = (np.percentile(near, [16, 84]) if near else (math.nan, math.nan))
-            m_r, e_r = map(float, _means(surface, root, f))
+            m_r, e_r = map(float, means(surface, root, f))
             z = amplitude(primary, w, _load(surface, root, f, m_r, e_r), level, excitation)
             rows.append({**base, "branch": branch, "accel_g": root, "z_m": root * g / w**2,
                          "phase_rad": float(np.angle(z)), "accel_lo_g": float(lo), "accel_hi_g": float(hi),
@@ -222,16 +229,15 @@ class Peak:
         return 1.0 - self.z_m / self.alone_z_m
 
 
-def _top(surface, primary, grids: dict, level, excitation, draw=None):
+def top(surface, primary, grids: dict, level, excitation, draw=None):
     """(f, A_gamma/g, Z) of the highest stable fixed point over the frequencies of ``grids`` (f -> the
     A_gamma/g searched there) under the mean surfaces, or under ``draw`` (f -> (m/m_p, eta ratio) on
     that grid); (f, None, None) at the first frequency that has none."""
     best = None
     for f, a in grids.items():
         w = 2.0 * math.pi * f
-        m, e = _means(surface, a, f) if draw is None else draw[f]
-        roots = [r for r, stable in _crossings(a, _predicted_g(surface, primary, w, a, f, m, e, level, excitation))
-                 if stable]
+        m, e = means(surface, a, f) if draw is None else draw[f]
+        roots = [r for r, stable in fixed_points(surface, primary, f, a, m, e, level, excitation) if stable]
         if not roots:
             return f, None, None
         z = max(roots) * primary.gravity_m_s2 / w**2
@@ -242,8 +248,8 @@ def _top(surface, primary, grids: dict, level, excitation, draw=None):
 
 def _side(surface, primary, f: float, level: float, excitation: str) -> str:
     """Where the response at ``f`` lies when no fixed point is inside the surface: below or above it."""
-    a = _searched(surface, f)
-    m, e = _means(surface, a, f)
+    a = searched(surface, f)
+    m, e = means(surface, a, f)
     h = _predicted_g(surface, primary, 2.0 * math.pi * f, a, f, m, e, level, excitation) - a
     if (h < 0).all():
         return "below"
@@ -263,7 +269,7 @@ def peak(surface, primary, band_hz, level: float, excitation: str = "base", poin
     if not level > 0:
         raise ConfigError("level", f"must be positive, got {level!r}")
     frequencies = np.linspace(lo, hi, points)
-    mean = _top(surface, primary, {f: _searched(surface, f) for f in frequencies}, level, excitation)
+    mean = top(surface, primary, {f: searched(surface, f) for f in frequencies}, level, excitation)
     if mean[1] is None:
         raise ConfigError("band", f"at {mean[0]:.4g} Hz the response has no stable fixed point inside the sampled "
                           f"accelerations (A_gamma/g {surface.accel_g.min():.3g}-{surface.accel_g.max():.3g}): it "
@@ -272,7 +278,7 @@ def peak(surface, primary, band_hz, level: float, excitation: str = "base", poin
     k = int(np.argmin(np.abs(frequencies - f_peak)))
     near = frequencies[max(0, k - PEAK_WINDOW): k + PEAK_WINDOW + 1]
     # a coarser search for the draws: the joint draw's cost grows as the cube of its points
-    grids = {f: a[:: max(1, len(a) // DRAW_GRID)] for f, a in ((f, _searched(surface, f)) for f in near)}
+    grids = {f: a[:: max(1, len(a) // DRAW_GRID)] for f, a in ((f, searched(surface, f)) for f in near)}
     a_all = np.concatenate([grids[f] for f in near])
     f_all = np.concatenate([np.full(len(grids[f]), f) for f in near])
     m_draws = surface.sample("m_over_mp", a_all, f_all, draws, seed)
@@ -281,9 +287,9 @@ def peak(surface, primary, band_hz, level: float, excitation: str = "base", poin
     tops = []
     for m_d, e_d in zip(m_draws, e_draws):
         draw = {f: (m_d[bounds[i]:bounds[i + 1]], e_d[bounds[i]:bounds[i + 1]]) for i, f in enumerate(near)}
-        top = _top(surface, primary, grids, level, excitation, draw)
-        if top[1] is not None:
-            tops.append((top[0], top[2]))
+        found = top(surface, primary, grids, level, excitation, draw)
+        if found[1] is not None:
+            tops.append((found[0], found[2]))
     if len(tops) > 2:
         lo_q, hi_q = np.percentile(np.array(tops), [16, 84], axis=0)
         f_err, z_err = 0.5 * (hi_q - lo_q)

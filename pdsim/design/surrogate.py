@@ -69,6 +69,10 @@ class Surface:
     """What the surfaces are of: the campaign, its primary (M, K, C), m_p and the damper's fields."""
     transforms: dict = field(default_factory=dict)
     """quantity -> ``"log"`` for those fitted on a log scale (:data:`TRANSFORMS`); empty for format 1."""
+    made: dict = field(default_factory=dict)
+    """How it was made, as its file records it: ``runs``, the runs its points pooled (finished or failed);
+    for a surface that sampled itself (:mod:`pdsim.design.adaptive`), ``adaptive``: its target, rounds and
+    why it stopped. Empty for a surface saved before it was recorded."""
 
     @property
     def mass_ratio(self) -> float:
@@ -144,6 +148,7 @@ class Surface:
             "values": {q: [m.tolist(), e.tolist()] for q, (m, e) in self.values.items()},
             "kernels": {q: list(map(float, k)) for q, k in self.kernels.items()},
             "transforms": dict(self.transforms),
+            **self.made,
         }
         from pdsim.rundir.layout import atomic_write_text, publish_new
 
@@ -237,7 +242,7 @@ def _regressor(x: np.ndarray, mean: np.ndarray, err: np.ndarray, theta: np.ndarr
         return gp.fit(x, mean)
 
 
-def fit(table, damper: dict) -> Surface:
+def fit(table, damper: dict, made: dict | None = None) -> Surface:
     """The surfaces of a collected campaign table (its ``pooled`` rows, or its runs if it has none):
     each point's measured A_gamma/g, f, and both quantities with their errors."""
     import pandas as pd
@@ -258,7 +263,7 @@ def fit(table, damper: dict) -> Surface:
     a = rows["measured_accel_g"].to_numpy(float)
     f = rows["frequency_hz"].to_numpy(float)
     values = {q: (rows[q].to_numpy(float), rows[q + "_err"].to_numpy(float)) for q in QUANTITIES}
-    return refit(Surface(a, f, values, {}, damper))
+    return refit(Surface(a, f, values, {}, damper, made=dict(made or {})))
 
 
 def refit(surface: Surface) -> Surface:
@@ -267,16 +272,27 @@ def refit(surface: Surface) -> Surface:
     x = surface._inputs(surface.accel_g, surface.frequency_hz)
     kernels = {q: _regressor(x, *_fitted_values(v, TRANSFORMS.get(q)), None).kernel_.theta.tolist()
                for q, v in surface.values.items()}
-    return Surface(surface.accel_g, surface.frequency_hz, surface.values, kernels, surface.damper, dict(TRANSFORMS))
+    return Surface(surface.accel_g, surface.frequency_hz, surface.values, kernels, surface.damper, dict(TRANSFORMS),
+                   dict(surface.made))
 
 
-def of_campaign(campaign) -> Surface:
-    """The surfaces of a campaign's (:class:`pdsim.campaign.api.Campaign`) finished runs, pooled over
-    their seeds, with what they are of: the campaign, its primary, m_p and the damper's fields."""
+def damper_of(campaign) -> dict:
+    """What a campaign's surfaces are of: the campaign, its primary, m_p and the damper's fields."""
     base = campaign.points[0].config
-    damper = {"campaign": str(campaign.spec.path), "mp_kg": base.particles_mass_kg,
-              "primary": base.primary.model_dump(), "config": base.to_dict()}
-    return fit(campaign.table(pooled=True), damper)
+    return {"campaign": str(campaign.spec.path), "mp_kg": base.particles_mass_kg,
+            "primary": base.primary.model_dump(), "config": base.to_dict()}
+
+
+def runs_used(runs) -> int:
+    """The runs a campaign's table (one row a run) spent: finished or failed, not those still to run."""
+    return int(runs["status"].isin(("complete", "failed")).sum()) if "status" in runs.columns else len(runs)
+
+
+def of_campaign(campaign, made: dict | None = None) -> Surface:
+    """The surfaces of a campaign's (:class:`pdsim.campaign.api.Campaign`) finished runs, pooled over
+    their seeds, with what they are of (:func:`damper_of`) and how they were made (``runs`` and ``made``)."""
+    runs, pooled = campaign.tables()
+    return fit(pooled, damper_of(campaign), {"runs": runs_used(runs), **(made or {})})
 
 
 MAX_POINTS = 2000
@@ -374,6 +390,22 @@ def _damper(value) -> dict:
     return dict(value)
 
 
+def _made(data: dict) -> dict:
+    """How a file's surface was made (``runs``, ``adaptive``), checked as far as the commands read it."""
+    made = {}
+    if "runs" in data:
+        runs = data["runs"]
+        if isinstance(runs, bool) or not isinstance(runs, int) or not 0 <= runs <= 10**9:
+            raise ConfigError("runs", f"must be a whole number of runs, at least 0, got {shorten(repr(runs))}")
+        made["runs"] = runs
+    if "adaptive" in data:
+        if not isinstance(data["adaptive"], dict):
+            raise ConfigError("adaptive", f"must be a table (target, rounds, stop), got "
+                              f"{type(data['adaptive']).__name__}")
+        made["adaptive"] = data["adaptive"]
+    return made
+
+
 def _surface(data) -> Surface:
     """The surface a file's value holds, every field the commands use checked; a ConfigError naming the
     field otherwise."""
@@ -394,7 +426,7 @@ def _surface(data) -> Surface:
         values[q] = (_numbers(pair[0], f"values.{q}[0]", n=n), _numbers(pair[1], f"values.{q}[1]", n=n, low=0.0))
     kernels = {q: _theta(k, f"kernels.{q}") for q, k in _table(data, "kernels").items()}
     surface = Surface(accel, frequency, values, kernels, _damper(data.get("damper")),
-                      _transforms(data.get("transforms", {})))
+                      _transforms(data.get("transforms", {})), _made(data))
     if len(np.unique(accel)) < 2 or len(np.unique(frequency)) < 2:
         raise ConfigError("accel_g", "samples one frequency or one acceleration only: not a surface")
     from numpy.linalg import LinAlgError

@@ -1,0 +1,490 @@
+"""Surfaces that sample themselves to a target: ``pdsim design fit CAMPAIGN --adaptive --target-peak-error E``.
+
+A grid of accelerations x frequencies spends most of its runs where the structure's response does not go.
+What a designer asks of the surfaces is one number, the resonance peak of the response at their base
+amplitude (or force) in their band (:func:`pdsim.design.response.peak`), with its error; so the runs are
+chosen for that number:
+
+1. An initial design: the four corners of the region (accelerations of the campaign's sweep x the band,
+   so that the surfaces' hull covers the band) and space-filling points inside it (a scrambled Halton
+   sequence in (ln A_gamma, ln f)), each run with the campaign's seeds.
+2. Rounds: the surfaces are fitted (each point's noise its own seeds' error, :mod:`pdsim.design.surrogate`)
+   and the peak found with its error over joint draws of both surfaces (the surfaces' posterior and the
+   seeds' errors together). The next points are the fixed points of the harmonic balance (the
+   self-consistent A_gamma at each frequency, not the whole plane) near the peak whose uncertainty moves
+   the peak most: at each, each surface is bent by one posterior standard deviation with the fitted
+   kernel's own correlation shape, and the peak found again (:func:`scores`). A batch takes the best
+   few, each discounting those it is correlated with; a point chosen where one was run already gets
+   more seeds instead.
+3. It stops when the peak's relative error is at most the target, or when another round would pass the
+   run budget; after the initial design it says so at once if the budget cannot reach the target
+   (:func:`floor`: the error the rest of the budget would leave if spent at the best points).
+
+The runs are campaign runs with their keys, in the work directory's ``runs/``; the rounds are journalled
+in its ``adaptive.json`` before their runs start, so a killed fit run again runs only what is missing and
+chooses the same points. The surface file records the runs used, every round's points and the peak's error
+after it, and why it stopped.
+"""
+
+from __future__ import annotations
+
+import dataclasses
+import hashlib
+import json
+import math
+from dataclasses import dataclass
+from pathlib import Path
+
+import numpy as np
+
+from pdsim.errors import ConfigError
+
+FORMAT = "pdsim-adaptive-1"
+JOURNAL = "adaptive.json"
+INITIAL_POINTS = 8
+"""Points of the initial design: the region's four corners and four inside."""
+BATCH_POINTS = 2
+"""Points a round adds: with two seeds each, four runs, which fill two workers twice."""
+BUDGET_RUNS = 64
+DIGITS = 4
+"""Significant digits a chosen point's A_gamma/g and f are rounded to: its runs' keys are readable, and a
+resumed fit that chose again would give the same keys."""
+SAME_POINT = 0.02
+"""Scaled distance (the region is [0, 1]^2 in (ln A_gamma, ln f)) under which a chosen point is one already
+run: it gets more seeds."""
+WINDOW_FRACTION = 0.5
+"""Frequencies whose response (any branch) reaches this fraction of the peak are where the peak can move to:
+the candidates, and the frequencies the peak is searched over when a surface is bent."""
+FLOOR_POINTS = 4
+"""Distinct best points the rest of the budget is imagined spent at, for :func:`floor`."""
+
+
+@dataclass(frozen=True)
+class Target:
+    """What an adaptive fit aims at: the peak of the response at ``level`` (a base amplitude, m, or a force,
+    N: ``excitation``) in ``band_hz``, to a relative error ``peak_error``, within ``budget_runs`` runs."""
+
+    peak_error: float
+    band_hz: tuple
+    level: float
+    excitation: str = "base"
+    budget_runs: int = BUDGET_RUNS
+    initial_points: int = INITIAL_POINTS
+    batch_points: int = BATCH_POINTS
+
+
+@dataclass(frozen=True)
+class Region:
+    """The campaign's damper over A_gamma/g in ``accel_g`` x f in ``frequency_hz`` (the band), each point run
+    with ``seeds`` (the campaign's first seeds)."""
+
+    accel_g: tuple
+    frequency_hz: tuple
+    seeds: tuple
+
+    def scaled(self, accel_g, frequency_hz) -> np.ndarray:
+        """(ln A_gamma, ln f) scaled to [0, 1] over the region."""
+        lo = np.log([self.accel_g[0], self.frequency_hz[0]])
+        hi = np.log([self.accel_g[1], self.frequency_hz[1]])
+        x = np.column_stack([np.log(np.atleast_1d(accel_g)), np.log(np.atleast_1d(frequency_hz))])
+        return (x - lo) / (hi - lo)
+
+    def unscaled(self, x) -> tuple:
+        lo = np.log([self.accel_g[0], self.frequency_hz[0]])
+        hi = np.log([self.accel_g[1], self.frequency_hz[1]])
+        a, f = np.exp(lo + np.asarray(x) * (hi - lo)).T
+        return a, f
+
+
+def _rounded(x: float) -> float:
+    return float(f"{x:.{DIGITS}g}")
+
+
+def _option(name: str, reason: str) -> ConfigError:
+    return ConfigError(name, reason)
+
+
+def check_target(target: Target, seeds: int) -> None:
+    """The target's own values, before anything else is read: a ConfigError naming the option."""
+    e = target.peak_error
+    if not (isinstance(e, (int, float)) and math.isfinite(e) and 0 < e < 1):
+        raise _option("--target-peak-error", f"must be a relative error between 0 and 1 (0.01 is 1 %), got {e!r}")
+    if not (math.isfinite(target.level) and target.level > 0):
+        raise _option("--base-amplitude" if target.excitation == "base" else "--force",
+                      f"must be a positive finite number, got {target.level!r}")
+    lo, hi = target.band_hz
+    if not (math.isfinite(lo) and math.isfinite(hi) and 0 < lo < hi):
+        raise _option("--from/--to", f"need 0 < from < to, got {lo!r} and {hi!r}")
+    if not 4 < target.initial_points <= 1000:
+        raise _option("--initial", f"must be 5 to 1000 points (the region's four corners and at least one "
+                      f"inside), got {target.initial_points}")
+    if not 1 <= target.batch_points <= 100:
+        raise _option("--batch", f"must be 1 to 100 points a round, got {target.batch_points}")
+    first = target.initial_points * seeds
+    if target.budget_runs < first:
+        raise _option("--budget", f"{target.budget_runs} runs do not pay for the initial design: "
+                      f"{target.initial_points} points x {seeds} seeds = {first} runs")
+    if target.budget_runs > 100_000:
+        raise _option("--budget", f"must be at most 100000 runs, got {target.budget_runs}")
+
+
+def region_of(campaign, target: Target) -> Region:
+    """The region an adaptive fit samples: the campaign's swept accelerations (their lowest to highest) over
+    the band, with its seeds; a ConfigError naming what is wrong, before any run."""
+    axes = {axis.name: axis.values for axis in campaign.spec.axes}
+    if campaign.spec.ensemble is not None:
+        raise _option("campaign", "has seeds = \"auto\"; an adaptive fit needs a fixed number of seeds a point "
+                      "(seeds = 2 or more)")
+    other = [name for name in axes if name not in ("accel_g", "frequency_hz", "seed")]
+    if other:
+        raise _option("campaign", f"sweeps {other[0]}; an adaptive fit samples one damper over accel_g and "
+                      "frequency_hz (sweep those, with seeds)")
+    if "accel_g" not in axes or len(set(axes["accel_g"])) < 2:
+        raise _option("campaign", "does not sweep accel_g over two values or more: its lowest and highest are "
+                      "the accelerations the adaptive fit samples between")
+    if "frequency_hz" not in axes or len(set(axes["frequency_hz"])) < 2:
+        raise _option("campaign", "does not sweep frequency_hz: its range is where the band must lie")
+    seeds = tuple(axes.get("seed", ()))
+    if len(seeds) < 2:
+        raise _option("campaign", "has fewer than two seeds a point (sweep.seeds): a point's noise is its seeds' "
+                      "spread")
+    config = campaign.points[0].config
+    if config.accel_g is None:
+        raise _option("campaign", "drives its runs at a fixed amplitude; an adaptive fit sets accel_g")
+    f_lo, f_hi = min(axes["frequency_hz"]), max(axes["frequency_hz"])
+    lo, hi = target.band_hz
+    if lo < f_lo or hi > f_hi:
+        raise _option("--from/--to", f"{lo:g}-{hi:g} Hz lies outside the campaign's frequencies "
+                      f"({f_lo:.4g}-{f_hi:.4g} Hz, sweep.frequency_hz): the region it samples is within them")
+    check_target(target, len(seeds))
+    return Region((float(min(axes["accel_g"])), float(max(axes["accel_g"]))), (float(lo), float(hi)), seeds)
+
+
+def initial_design(region: Region, n: int) -> list[tuple]:
+    """The region's four corners and ``n`` - 4 points of a scrambled Halton sequence inside it (seeded:
+    the same every time), as (A_gamma/g, f) rounded."""
+    from scipy.stats import qmc
+
+    corners = np.array([[0, 0], [1, 0], [0, 1], [1, 1]], dtype=float)
+    inside = qmc.Halton(d=2, scramble=True, seed=0).random(n - 4)
+    a, f = region.unscaled(np.vstack([corners, 0.05 + 0.9 * inside]))
+    return [(_rounded(x), _rounded(y)) for x, y in zip(a, f)]
+
+
+# -- the journal -----------------------------------------------------------------------------------------
+
+
+def fingerprint(campaign, region: Region, target: Target) -> str:
+    """What the chosen points depend on (not the target's error nor the budget, which a resumed fit may
+    change)."""
+    base = campaign.points[0].config.to_dict()
+    for name in ("accel_g", "frequency_hz", "seed"):
+        base.pop(name, None)
+    what = [base, dataclasses.astuple(region), list(target.band_hz), target.level, target.excitation,
+            target.initial_points, target.batch_points]
+    return hashlib.sha256(json.dumps(what, sort_keys=True, default=str).encode()).hexdigest()[:16]
+
+
+def read_journal(path: Path, expected: str) -> dict | None:
+    """The journal in the work directory, if there is one and it is this fit's; a ConfigError naming the work
+    directory if it is another's or damaged."""
+    from pdsim import files
+    from pdsim.errors import DamagedFile
+
+    if not path.exists():
+        return None
+    try:
+        data = files.read_json(path, DamagedFile)
+    except DamagedFile as err:
+        raise _option("--workdir", f"{path} is damaged ({err.reason}); move it away to start the fit again") from None
+    if not isinstance(data, dict) or data.get("format") != FORMAT or not isinstance(data.get("rounds"), list):
+        raise _option("--workdir", f"{path} is not an adaptive fit's journal; give another --workdir")
+    if data.get("fingerprint") != expected:
+        raise _option("--workdir", f"{path} is the journal of another fit (another campaign, region, band, level, "
+                      "initial design or batch); give another --workdir, or move it away to start again")
+    return data
+
+
+def _write(path: Path, journal: dict) -> None:
+    from pdsim.rundir.layout import atomic_write_text
+
+    atomic_write_text(path, json.dumps(journal, indent=1) + "\n")
+
+
+def _entries(journal: dict) -> list[dict]:
+    return [p for r in journal["rounds"] for p in r["points"]]
+
+
+# -- the runs ---------------------------------------------------------------------------------------------
+
+
+def campaign_of(campaign, workdir: Path, entries: list[dict]):
+    """The runs of ``entries`` (each {accel_g, frequency_hz, seeds}) as a campaign of the original's base, its
+    runs in ``workdir``/runs: the same keys as any campaign's run of the same configuration."""
+    from pdsim.campaign import spec
+    from pdsim.campaign.api import Campaign
+
+    axes = (spec.Axis("accel_g", tuple(sorted({e["accel_g"] for e in entries}))),
+            spec.Axis("frequency_hz", tuple(sorted({e["frequency_hz"] for e in entries}))),
+            spec.Axis("seed", tuple(sorted({s for e in entries for s in e["seeds"]}))))
+    parsed = dataclasses.replace(campaign.spec, output_dir=Path(workdir), axes=axes)
+    points, seen = [], set()
+    for e in entries:
+        for seed in e["seeds"]:
+            params = {"accel_g": e["accel_g"], "frequency_hz": e["frequency_hz"], "seed": seed}
+            if tuple(params.values()) in seen:
+                continue
+            seen.add(tuple(params.values()))
+            where = f"adaptive point A_gamma/g = {e['accel_g']:g}, f = {e['frequency_hz']:g} Hz, seed {seed}"
+            points.append(spec.Point(index=len(points), config=spec.build(parsed, params, where), params=params))
+    return Campaign(parsed, points)
+
+
+def surface_of(runs_campaign, made: dict):
+    from pdsim.design import surrogate
+
+    return surrogate.of_campaign(runs_campaign, made)
+
+
+# -- choosing the next points -----------------------------------------------------------------------------
+
+
+def _correlation(surface, quantity: str, at: np.ndarray, x: np.ndarray) -> np.ndarray:
+    """The fitted kernel's correlation between the surface's inputs ``at`` (one point) and ``x`` (many)."""
+    theta = np.asarray(surface.kernels[quantity], dtype=float)
+    length = np.exp(theta[1:3])
+    return np.exp(-0.5 * np.sum(((x - at) / length) ** 2, axis=1))
+
+
+def _window(surface, structure, target: Target, frequencies):
+    """The frequencies the peak can move to (any branch reaching :data:`WINDOW_FRACTION` of the peak, and
+    their neighbours), their A_gamma/g grids and the surfaces' means on them; and the mean peak."""
+    from pdsim.design import response
+
+    grids = {f: response.searched(surface, f) for f in frequencies}
+    means = {f: response.means(surface, a, f) for f, a in grids.items()}
+    g = structure.gravity_m_s2
+    reach = {}
+    for f, a in grids.items():
+        roots = response.fixed_points(surface, structure, f, a, *means[f], target.level, target.excitation)
+        reach[f] = max((r for r, _ in roots), default=0.0) * g / (2 * math.pi * f) ** 2
+    top = max(reach.values())
+    keep = [k for k, f in enumerate(frequencies) if reach[f] >= WINDOW_FRACTION * top]
+    near = sorted({j for k in keep for j in range(max(0, k - 2), min(len(frequencies), k + 3))})
+    window = [frequencies[k] for k in near]
+    return {f: grids[f] for f in window}, {f: means[f] for f in window}
+
+
+def _peak_z(surface, structure, target: Target, grids: dict, values: dict) -> float:
+    """The highest stable fixed point's Z over the window; a frequency without one adds nothing."""
+    from pdsim.design import response
+
+    best = 0.0
+    for f, a in grids.items():
+        roots = [r for r, stable in response.fixed_points(surface, structure, f, a, *values[f], target.level,
+                                                          target.excitation) if stable]
+        if roots:
+            best = max(best, max(roots) * structure.gravity_m_s2 / (2 * math.pi * f) ** 2)
+    return best
+
+
+def scores(surface, structure, target: Target, points: int | None = None):
+    """The candidates (the fixed points of the mean surfaces at the window's frequencies) and, for each, how
+    much one posterior standard deviation of either surface there moves the peak (m): each surface bent
+    by its standard deviation at the candidate times the fitted kernel's correlation with it, up and
+    down, half the difference of the two peaks; the two quantities added in quadrature."""
+    from pdsim.design import response, surrogate
+
+    frequencies = list(np.linspace(*target.band_hz, points or response.PEAK_POINTS))
+    grids, values = _window(surface, structure, target, frequencies)
+    candidates = []
+    for f, a in grids.items():
+        for root, _ in response.fixed_points(surface, structure, f, a, *values[f], target.level, target.excitation):
+            candidates.append((root, f))
+    if not candidates:
+        return np.zeros((0, 2)), np.zeros(0)
+    cand = np.array(candidates)
+    inputs = {f: surface._inputs(a, np.full(len(a), f)) for f, a in grids.items()}
+    out = np.zeros(len(cand))
+    for i, (a_c, f_c) in enumerate(cand):
+        at = surface._inputs([a_c], [f_c])[0]
+        moved = []
+        for k, quantity in enumerate(surrogate.QUANTITIES):
+            sd = float(surface.predict(quantity, a_c, f_c, check=False)[1])
+            tops = []
+            for sign in (1.0, -1.0):
+                bent = {}
+                for f, x in inputs.items():
+                    pair = list(values[f])
+                    pair[k] = pair[k] + sign * sd * _correlation(surface, quantity, at, x)
+                    bent[f] = tuple(pair)
+                tops.append(_peak_z(surface, structure, target, grids, bent))
+            moved.append(0.5 * (tops[0] - tops[1]))
+        out[i] = math.hypot(*moved)
+    return cand, out
+
+
+def choose(surface, structure, target: Target, region: Region, entries: list[dict], n: int) -> list[dict]:
+    """The next ``n`` points: the best-scoring candidates, each discounting the others by its correlation with
+    them; a point chosen at one already run (within :data:`SAME_POINT`) is that point with more seeds."""
+    cand, score = scores(surface, structure, target)
+    chosen: list[dict] = []
+    if not len(cand):
+        return chosen
+    score = score.copy()
+    x = surface._inputs(cand[:, 0], cand[:, 1])
+    seeds_at = {}
+    for e in entries:
+        key = (e["accel_g"], e["frequency_hz"])
+        seeds_at[key] = max(seeds_at.get(key, 0), max(e["seeds"]))
+    per = len(region.seeds)
+    for _ in range(min(n, len(cand))):
+        k = int(np.argmax(score))
+        if not score[k] > 0:
+            break
+        a = float(np.clip(_rounded(cand[k, 0]), *region.accel_g))
+        f = float(np.clip(_rounded(cand[k, 1]), *region.frequency_hz))
+        here = region.scaled(a, f)[0]
+        known = list(seeds_at)
+        if known:
+            dist = np.hypot(*(region.scaled(*zip(*known)) - here).T)
+            j = int(np.argmin(dist))
+            if dist[j] < SAME_POINT:
+                a, f = known[j]
+        start = seeds_at[(a, f)] + 1 if (a, f) in seeds_at else region.seeds[0]
+        seeds = list(range(start, start + per))
+        seeds_at[(a, f)] = seeds[-1]
+        chosen.append({"accel_g": a, "frequency_hz": f, "seeds": seeds, "score_m": float(score[k])})
+        corr = np.maximum(*(_correlation(surface, q, x[k], x) for q in ("m_over_mp", "eta_over_mass_ratio")))
+        score *= 1.0 - corr**2
+    return chosen
+
+
+def floor(surface, structure, target: Target, region: Region, entries: list[dict], runs_left: int) -> float:
+    """The peak's relative error if the ``runs_left`` were spent at the best points now (up to
+    :data:`FLOOR_POINTS` of them, the runs shared among them), each giving the surfaces' mean with the
+    seeds' median error shrunk by its share of seeds: how low the budget can take the error, so that a
+    target below it is said at once. An estimate: the hyperparameters are kept, as is the mean."""
+    from pdsim.design import response
+    from pdsim.design.surrogate import Surface
+
+    per = len(region.seeds)
+    points = runs_left // per
+    if points < 1:
+        return math.nan
+    best = choose(surface, structure, target, region, entries, min(FLOOR_POINTS, points))
+    if not best:
+        return math.nan
+    share = points / len(best)
+    a = np.array([b["accel_g"] for b in best])
+    f = np.array([b["frequency_hz"] for b in best])
+    values = {}
+    for q, (mean, err) in surface.values.items():
+        guess = surface.predict(q, a, f, std=False, check=False)
+        values[q] = (np.concatenate([mean, guess]),
+                     np.concatenate([err, np.full(len(a), np.median(err) / math.sqrt(share))]))
+    imagined = Surface(np.concatenate([surface.accel_g, a]), np.concatenate([surface.frequency_hz, f]), values,
+                       surface.kernels, surface.damper, surface.transforms)
+    top = response.peak(imagined, structure, target.band_hz, target.level, target.excitation)
+    return top.z_err_m / top.z_m
+
+
+# -- the fit ------------------------------------------------------------------------------------------------
+
+
+def structure_of(surface, target: Target, modes=None):
+    """What the response is balanced on: the surfaces' primary, or a structure of ``modes``."""
+    from pdsim.design import response
+
+    primary = response.primary_of(surface.damper["primary"])
+    if modes:
+        return response.structure_of(primary.replace(modes=tuple(modes)), target.excitation)
+    return primary
+
+
+def _round_record(journal: dict, k: int, runs: int, top, error: float) -> None:
+    journal["rounds"][k].update(runs=runs, peak_hz=top.frequency_hz, peak_z_m=top.z_m, peak_z_err_m=top.z_err_m,
+                                peak_error=error)
+
+
+def run(campaign, target: Target, workdir: Path, workers: int | None = None, say=print, modes=None):
+    """Sample the campaign's damper to the target, resuming the journal in ``workdir``; returns (the surface,
+    its record: target, rounds, stop). The caller holds ``workdir`` (one fit writes it at a time)."""
+    from pdsim.design import response
+
+    region = region_of(campaign, target)
+    workdir = Path(workdir)
+    workdir.mkdir(parents=True, exist_ok=True)
+    path = workdir / JOURNAL
+    print_ = fingerprint(campaign, region, target)
+    journal = read_journal(path, print_)
+    if journal is None:
+        first = [{"accel_g": a, "frequency_hz": f, "seeds": list(region.seeds)}
+                 for a, f in initial_design(region, target.initial_points)]
+        journal = {"format": FORMAT, "fingerprint": print_, "campaign": str(campaign.spec.path),
+                   "region": {"accel_g": list(region.accel_g), "frequency_hz": list(region.frequency_hz),
+                              "seeds": list(region.seeds)},
+                   "rounds": [{"round": 0, "points": first}]}
+        _write(path, journal)
+        say(f"initial design: {len(first)} points x {len(region.seeds)} seeds in A_gamma/g "
+            f"{region.accel_g[0]:g}-{region.accel_g[1]:g}, f {region.frequency_hz[0]:g}-{region.frequency_hz[1]:g} Hz")
+    else:
+        say(f"resuming the adaptive fit in {workdir} ({len(journal['rounds'])} rounds journalled)")
+    stop = None
+    while True:
+        k = len(journal["rounds"]) - 1
+        entries = _entries(journal)
+        runs_campaign = campaign_of(campaign, workdir, entries)
+        planned = len(runs_campaign.points)
+        say(f"round {k}: {len(journal['rounds'][k]['points'])} points, {planned} runs in all")
+        runs_campaign.run(workers=workers)
+        runs, _ = runs_campaign.tables()
+        from pdsim.design.surrogate import runs_used
+
+        used = runs_used(runs)
+        try:
+            surface = surface_of(runs_campaign, {"runs": used})
+            structure = structure_of(surface, target, modes)
+            top = response.peak(surface, structure, target.band_hz, target.level, target.excitation)
+        except ConfigError as err:
+            if err.parameter == "band":
+                raise ConfigError("campaign", f"after {used} runs the response {err.reason}; widen the campaign's "
+                                  "sweep.accel_g") from None
+            raise
+        error = top.z_err_m / top.z_m if math.isfinite(top.z_err_m) else math.nan
+        _round_record(journal, k, used, top, error)
+        say(f"  after {used} runs: peak {top.z_m * 1e3:.5g} ± {top.z_err_m * 1e3:.2g} mm at {top.frequency_hz:.4g} Hz, "
+            f"relative error {error:.3g} (target {target.peak_error:.3g})")
+        if not math.isfinite(error):
+            stop = {"reason": "unchecked", "note": "the peak's error could not be estimated from the draws (too "
+                    "few of them found a stable peak); more points are needed than the budget checks"}
+        elif error <= target.peak_error:
+            stop = {"reason": "target", "note": f"the peak's relative error {error:.3g} is at most the target "
+                    f"{target.peak_error:.3g}"}
+        elif used + target.batch_points * len(region.seeds) > target.budget_runs:
+            stop = {"reason": "budget", "note": f"another round would pass the budget of {target.budget_runs} runs; "
+                    f"the peak's relative error is {error:.3g}, the target {target.peak_error:.3g}"}
+        elif k == 0:
+            low = floor(surface, structure, target, region, entries, target.budget_runs - used)
+            journal["rounds"][0]["floor"] = low
+            if math.isfinite(low) and low > target.peak_error:
+                stop = {"reason": "unreachable", "note": f"the budget of {target.budget_runs} runs can take the "
+                        f"peak's relative error to about {low:.3g} at best, above the target {target.peak_error:.3g}: "
+                        "raise --budget or --target-peak-error"}
+        if stop is None:
+            nxt = choose(surface, structure, target, region, entries, target.batch_points)
+            if not nxt:
+                stop = {"reason": "no candidate", "note": "no point moves the peak any more"}
+        if stop is not None:
+            journal["stop"] = stop
+            _write(path, journal)
+            say(f"stopped ({stop['reason']}): {stop['note']}")
+            record = {"target": {"peak_error": target.peak_error, "band_hz": list(target.band_hz),
+                                 "level": target.level, "excitation": target.excitation,
+                                 "budget_runs": target.budget_runs},
+                      "region": journal["region"], "rounds": journal["rounds"], "stop": stop}
+            made = {"runs": used, "adaptive": record}
+            surface = dataclasses.replace(surface, made=made)
+            return surface, record
+        journal["rounds"].append({"round": k + 1, "points": nxt})
+        _write(path, journal)
