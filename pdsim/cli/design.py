@@ -121,7 +121,7 @@ def command_fit(args: argparse.Namespace) -> int:
 
 def _fit_adaptive(args: argparse.Namespace) -> int:
     from pdsim.campaign.api import Campaign
-    from pdsim.cli.common import EXIT_FAILED
+    from pdsim.cli.common import EXIT_INVALID
     from pdsim.design import adaptive
     from pdsim.errors import ConfigError
     from pdsim.rundir.layout import claim_output
@@ -163,7 +163,7 @@ def _fit_adaptive(args: argparse.Namespace) -> int:
     stop = record["stop"]
     say(f"surfaces from {len(surface.accel_g)} points, {surface.made['runs']} runs, {len(record['rounds'])} rounds "
         f"({stop['reason']}) -> {out}, {picture}")
-    return 0 if stop["reason"] == "target" else EXIT_FAILED
+    return 0 if stop["reason"] == "target" else EXIT_INVALID
 
 
 def _given(path: Path, what: str) -> None:

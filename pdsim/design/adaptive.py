@@ -37,6 +37,7 @@ from pathlib import Path
 
 import numpy as np
 
+from pdsim.analysis.pooling import MIN_SEEDS
 from pdsim.errors import ConfigError
 
 FORMAT = "pdsim-adaptive-1"
@@ -430,6 +431,9 @@ def run(campaign, target: Target, workdir: Path, workers: int | None = None, say
             f"{region.accel_g[0]:g}-{region.accel_g[1]:g}, f {region.frequency_hz[0]:g}-{region.frequency_hz[1]:g} Hz")
     else:
         say(f"resuming the adaptive fit in {workdir} ({len(journal['rounds'])} rounds journalled)")
+    if len(region.seeds) < MIN_SEEDS:
+        say(f"note: with {len(region.seeds)} seeds a point has a number only if its runs converge (n_eff >= 20 of "
+            f"{campaign.points[0].config.periods} periods); {MIN_SEEDS} seeds measured steady always pool")
     stop = None
     while True:
         k = len(journal["rounds"]) - 1
@@ -444,6 +448,14 @@ def run(campaign, target: Target, workdir: Path, workers: int | None = None, say
         used = runs_used(runs)
         try:
             surface = surface_of(runs_campaign, {"runs": used})
+        except ConfigError as err:
+            if err.parameter != "table":
+                raise
+            raise ConfigError("campaign", f"after {used} runs {err.reason.removeprefix('has ')}: a point's seeds "
+                              f"pool only if {MIN_SEEDS} of them were measured steady, or if their runs converged "
+                              "(n_eff >= 20; docs/statistics.md); give the campaign more seeds (sweep.seeds = "
+                              f"{MIN_SEEDS}) or longer runs (base.periods)") from None
+        try:
             structure = structure_of(surface, target, modes)
             top = response.peak(surface, structure, target.band_hz, target.level, target.excitation)
         except ConfigError as err:

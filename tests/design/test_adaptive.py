@@ -121,7 +121,7 @@ def test_a_budget_that_cannot_reach_the_target_is_said_after_the_initial_design(
     code = main(["-q", "design", "fit", str(path), *FIT, "--target-peak-error", "1e-5", "--budget", "28",
                  "--out", str(out)])
     said = capsys.readouterr().err
-    assert code == 4
+    assert code == 5, said
     record = json.loads(out.read_text())["adaptive"]
     assert record["stop"]["reason"] == "unreachable" and "raise --budget" in said
     assert len(record["rounds"]) == 1 and record["rounds"][0]["floor"] > 1e-5
