@@ -115,6 +115,22 @@ def compare(surface, primary, measured, draws: int = 48):
     return pd.DataFrame(out)
 
 
+def measured_peak(rows, g: float) -> tuple[int, dict]:
+    """The resonance peak measured at one level (``rows``: its points sorted by frequency, indexed from 0,
+    at least one measured): the index of the sampled frequency with the largest Z = A_gamma g / w^2, and
+    that peak's frequency, its resolution (half the spacing of its neighbours), Z and Z's error."""
+    w2 = (2.0 * math.pi * rows["frequency_hz"]) ** 2
+    z = rows["measured_accel_g"] * g / w2
+    k = int(z.idxmax())
+    f = rows["frequency_hz"].to_numpy(float)
+    spacing = np.diff(f)
+    resolution = 0.5 * min(spacing[max(k - 1, 0)] if k > 0 else math.inf,
+                           spacing[k] if k < len(spacing) else math.inf)
+    z_err = float(rows["measured_accel_g_err"].iloc[k] * g / w2.iloc[k])
+    return k, {"measured_peak_hz": f[k], "measured_peak_resolution_hz": resolution,
+               "measured_peak_z_m": float(z.iloc[k]), "measured_peak_z_err_m": z_err}
+
+
 def peaks(surface, primary, compared, draws: int = 48):
     """One row per base amplitude: the resonance peak measured and predicted, as their own quantities.
 
@@ -135,15 +151,10 @@ def peaks(surface, primary, compared, draws: int = 48):
     for u, rows in compared.groupby(column):
         rows = rows.sort_values("frequency_hz").reset_index(drop=True)
         w2 = (2.0 * math.pi * rows["frequency_hz"]) ** 2
-        z = rows["measured_accel_g"] * g / w2
-        k = int(z.idxmax())
         f = rows["frequency_hz"].to_numpy(float)
-        spacing = np.diff(f)
-        resolution = 0.5 * min(spacing[max(k - 1, 0)] if k > 0 else math.inf,
-                               spacing[k] if k < len(spacing) else math.inf)
-        z_err = float(rows["measured_accel_g_err"].iloc[k] * g / w2.iloc[k])
-        row = {column: float(u), "measured_peak_hz": f[k], "measured_peak_resolution_hz": resolution,
-               "measured_peak_z_m": float(z.iloc[k]), "measured_peak_z_err_m": z_err}
+        k, measured = measured_peak(rows, g)
+        z_err = measured["measured_peak_z_err_m"]
+        row = {column: float(u), **measured}
         zp = rows["predicted_accel_g"] * g / w2
         if not math.isfinite(zp.iloc[k]):
             # no prediction where the measured peak is: a peak over the other frequencies would mislead
@@ -154,9 +165,9 @@ def peaks(surface, primary, compared, draws: int = 48):
             j = int(zp.idxmax())
             band = 0.5 * (rows["predicted_hi_g"].iloc[j] - rows["predicted_lo_g"].iloc[j]) * g / w2.iloc[j]
             tolerance = AGREE_SIGMAS * math.hypot(z_err, band)
+            agree = abs(zp.iloc[j] - row["measured_peak_z_m"]) <= tolerance
             row.update(predicted_peak_hz=f[j], predicted_peak_z_m=float(zp.iloc[j]), predicted_peak_z_err_m=band,
-                       peak_z_agree=bool(abs(zp.iloc[j] - z.iloc[k]) <= tolerance), peak_hz_agree=bool(j == k),
-                       peak_note="")
+                       peak_z_agree=bool(agree), peak_hz_agree=bool(j == k), peak_note="")
         try:
             top = response.peak(surface, primary, (f.min(), f.max()), float(u), excitation, draws=draws)
         except ConfigError as err:
