@@ -237,14 +237,14 @@ def command_optimize(args: argparse.Namespace) -> int:
     if args.workers is not None and args.workers < 1:
         raise ConfigError("--workers", f"must be at least 1, got {args.workers}")
     plan = spec.read(args.file)
-    with claim_output(plan.output, "output", ("designs.csv", "tradeoff.png"), False, optimize.OUTPUT_FILES,
-                      resumes=True):
+    with claim_output(plan.output, "output", ("designs.csv", "ranking.csv", "tradeoff.png"), False,
+                      optimize.OUTPUT_FILES, resumes=True):
         return _optimize(args, plan)
 
 
 def _optimize(args: argparse.Namespace, plan) -> int:
     from pdsim.cli.common import EXIT_FAILED
-    from pdsim.design import figure, optimize
+    from pdsim.design import confirm, figure, optimize, ranking
     from pdsim.rundir.layout import atomic_write_text
 
     table = optimize.run(plan, workers=args.workers, say=say)
@@ -254,11 +254,19 @@ def _optimize(args: argparse.Namespace, plan) -> int:
         say("no design finished with an objective" + (f"; see {plan.output / 'designs.csv'}" if len(table) else ""))
         return EXIT_FAILED
     atomic_write_text(plan.output / "designs.csv", table.to_csv(index=False))
-    top, close = optimize.best(table, plan.objective)
+    ranked = ranking.rank(table, plan.objective)
+    # the study's ranking first: a confirmation killed midway leaves it, and is resumed by running again
+    atomic_write_text(plan.output / "ranking.csv", ranked.to_csv(index=False))
+    ranked = ranking.with_confirmed(ranked, confirm.run(plan, ranked, args.workers, say), plan.objective)
+    atomic_write_text(plan.output / "ranking.csv", ranked.to_csv(index=False))
+    top = ranked.iloc[0]
     figure.draw_tradeoff(table, plan.objective, top, plan.output / "tradeoff.png")
+    for line in ranking.summary(ranked, plan.objective, plan.searched):
+        say(line)
     params = {k: optimize.plain(top[k], spec) for k, spec in plan.searched.items()}
     left = int(table[plan.objective].isna().sum())
-    say(f"best of {len(table)} designs{f' ({left} left out)' if left else ''}: {params}: {plan.objective} = {top[plan.objective]:.4g} ± "
-        f"{top[plan.objective + '_err']:.2g} (m_p {top['mp_kg'] * 1e3:.4g} g); {len(close)} within two combined "
-        f"errors of it -> {plan.output / 'designs.csv'}, {plan.output / 'tradeoff.png'}")
+    say(f"best of {len(table)} designs{f' ({left} left out)' if left else ''}: {params}: {plan.objective} = "
+        f"{top[plan.objective]:.4g} ± {top[plan.objective + '_err']:.2g} (m_p {top['mp_kg'] * 1e3:.4g} g); "
+        f"{ranking.verdict(ranked, plan.objective)} -> {plan.output / 'ranking.csv'}, {plan.output / 'designs.csv'}, "
+        f"{plan.output / 'tradeoff.png'}")
     return 0

@@ -63,9 +63,7 @@ def of_response(envelope, objective: str, campaign, surface_path: Path):
     response leaves them."""
     from pdsim.design import response, surrogate
 
-    config = campaign.points[0].config
-    mp = config.particles_mass_kg
-    ratio = mp / config.primary.mass_kg
+    mp, scale = _scale(objective, campaign.points[0].config)
     try:
         surface = surrogate.of_campaign(campaign)
         surface.save(surface_path)
@@ -76,6 +74,49 @@ def of_response(envelope, objective: str, campaign, surface_path: Path):
     except ConfigError as err:
         hint = " (widen objective.surface.accel_g, or narrow objective.band_hz)" if err.parameter == "band" else ""
         return math.nan, math.nan, mp, {"reason": f"{err.parameter}: {err.reason}{hint}"}
-    scale = 1.0 / ratio if objective == "peak_reduction_per_mass_ratio" else 1.0
     details = dict(zip(DETAILS, (top.frequency_hz, top.frequency_err_hz, top.z_m, top.z_err_m, top.alone_z_m)))
     return top.reduction * scale, top.z_err_m / top.alone_z_m * scale, mp, details
+
+
+def _scale(objective: str, config) -> tuple[float, float]:
+    """A response objective's design: its grains' mass m_p, and what its reduction is multiplied by (1, or
+    1/(m_p/M) per mass ratio)."""
+    mp = config.particles_mass_kg
+    return mp, (config.primary.mass_kg / mp if objective == "peak_reduction_per_mass_ratio" else 1.0)
+
+
+CONFIRMED = ("confirmed_peak_hz", "confirmed_peak_z_m", "confirmed_peak_z_err_m")
+"""What a response objective's confirmation reports beside its value: the peak its direct runs measured."""
+
+
+def of_direct(objective: str, campaign, alone_z_m: float):
+    """A response objective from a design's direct runs at the envelope's level, across a few frequencies
+    around its predicted peak (:mod:`pdsim.design.confirm`): the peak measured there (the largest Z, with
+    its seeds' error: :func:`pdsim.design.check.measured_peak`) against the primary alone's ``alone_z_m``;
+    (value, error, m_p, details), NaNs and the reason if no frequency was measured. A peak measured at the
+    edge of the frequencies, or beside one not measured, is said in ``details["reason"]``: the true peak
+    may lie beyond it, higher."""
+    from pdsim.design import check
+
+    config = campaign.points[0].config
+    mp, scale = _scale(objective, config)
+    measured = check.direct(campaign).sort_values("frequency_hz").reset_index(drop=True)
+    if not len(measured) or measured["measured_accel_g"].isna().all():
+        return math.nan, math.nan, mp, {"reason": "no frequency measured: too few of its seeds finished steady "
+                                        "to pool (more confirm_seeds, or longer runs)"}
+    ran = sorted({p.config.frequency_hz for p in campaign.points})
+    measured = measured[measured["measured_accel_g"].notna()].reset_index(drop=True)
+    _, peak = check.measured_peak(measured, config.primary.gravity_m_s2)
+    z, z_err = peak["measured_peak_z_m"], peak["measured_peak_z_err_m"]
+    notes = []
+    if len(ran) > 1 and peak["measured_peak_hz"] in (ran[0], ran[-1]):
+        notes.append(f"the largest response is at the edge of the frequencies run ({peak['measured_peak_hz']:g} "
+                     "Hz): the peak may lie beyond, higher")
+    if len(measured) < len(ran):
+        notes.append(f"{len(ran) - len(measured)} of the {len(ran)} frequencies not measured (too few seeds "
+                     "steady to pool)")
+    if measured["steady_note"].fillna("").astype(bool).any():
+        notes.append("some runs' steady state starts after their discarded periods")
+    details = dict(zip(CONFIRMED, (peak["measured_peak_hz"], z, z_err)))
+    details["reason"] = "; ".join(notes)
+    return (1.0 - z / alone_z_m) * scale, z_err / alone_z_m * scale, mp, details

@@ -8,9 +8,10 @@ and the answer it gives.
 The proposals come from optuna's tree-structured Parzen estimator, seeded: optuna is the field's
 well-kept library for sequential optimisation, keeps its study in a SQLite file (so a killed optimiser
 resumes where it stopped), and its sampler takes the noisy seed-mean of each design as it is; the
-noise is then handled where it matters, in the answer: the best design is reported with its error
-over the seeds, beside every design within two combined errors of it (the designs the runs cannot
-tell apart).
+noise is then handled where it matters, in the answer: the designs are ranked with their errors over
+the seeds, each marked whether the runs tell it from the best (:mod:`pdsim.design.ranking`), and the
+best few are run again with fresh seeds (:mod:`pdsim.design.confirm`): the best of many noisy scores is
+the likeliest to have come out high by chance.
 """
 
 from __future__ import annotations
@@ -105,13 +106,3 @@ def plain(value, spec):
     if isinstance(spec, list) and all(isinstance(v, int) for v in spec):
         return int(value)
     return value
-
-
-def best(table, objective: str):
-    """The best design, and every design within two combined errors of it (those the seeds cannot tell
-    from it); designs left out are no candidates."""
-    table = table.dropna(subset=[objective])
-    top = table.loc[table[objective].idxmax()]
-    err = f"{objective}_err"
-    close = table[(top[objective] - table[objective]) <= 2.0 * (top[err] ** 2 + table[err] ** 2) ** 0.5]
-    return top, close

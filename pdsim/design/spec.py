@@ -6,6 +6,8 @@ The design file::
     output = "glass.opt"          # relative to this file
     trials = 12                   # the budget: designs tried, each run with `seeds` seeds
     seeds = 2
+    confirm = 3                   # the best designs re-run directly with fresh seeds (0: none)
+    confirm_seeds = 2             # their seeds, numbered after the study's (default: seeds, at least 2)
 
     [base]                        # the damper and its structure, as a campaign's [base]
     ...
@@ -39,14 +41,14 @@ at once, naming its key.
 from __future__ import annotations
 
 import math
-from dataclasses import dataclass, field
+from dataclasses import dataclass, field, replace
 from pathlib import Path
 
 from pdsim.design import envelope as envelopes
 from pdsim.design.objectives import OBJECTIVES, RESPONSE_OBJECTIVES
 from pdsim.errors import ConfigError
 
-KEYS = ("description", "output", "trials", "seeds", "base", "space", "objective")
+KEYS = ("description", "output", "trials", "seeds", "confirm", "confirm_seeds", "base", "space", "objective")
 
 
 @dataclass(frozen=True)
@@ -66,6 +68,10 @@ class Plan:
     envelope: envelopes.Envelope | None = None
     operating: dict = field(default_factory=dict)
     """A point objective's operating point searched with the design: {"accel_g": [low, high], ...}."""
+    confirm: int = 0
+    """How many of the best designs are re-run directly with fresh seeds (:mod:`pdsim.design.confirm`)."""
+    confirm_seeds: int = 2
+    """Their seeds, numbered from ``seeds + 1``: none the study used."""
 
     @property
     def searched(self) -> dict:
@@ -84,7 +90,8 @@ OPERATING_POINT = {
     "accel_g": "the acceleration is the objective's (objective.accel_g, or objective.surface.accel_g for a "
                "response objective)",
     "amplitude_m": "a design is driven at the objective's acceleration (objective.accel_g), not at a base amplitude",
-    "seed": "each design is run with the seeds 1..seeds (the design file's `seeds`)",
+    "seed": "each design is run with the seeds 1..seeds (the design file's `seeds`), and the best are "
+            "confirmed with the seeds after them (`confirm_seeds`)",
 }
 """Fields of a run that a design file sets itself: in ``[space]`` or ``[base]`` they would be replaced
 by the operating point or the seeds, and a design would be labelled with values that never ran."""
@@ -106,12 +113,13 @@ def read(path: Path) -> Plan:
         raise ConfigError(unknown[0], f"unknown key of a design file; known: {', '.join(KEYS)}")
     trials, seeds = data.get("trials", 12), data.get("seeds", 2)
     for name, value in (("trials", trials), ("seeds", seeds)):
-        if not isinstance(value, int) or isinstance(value, bool) or value < 1:
+        if not _whole(value) or value < 1:
             raise ConfigError(name, f"must be a whole number of at least 1, got {value!r}")
     if trials > MAX_TRIALS:
         raise ConfigError("trials", f"is {trials}; at most {MAX_TRIALS} designs a file (each is run with seeds)")
     if seeds > MAX_SEEDS:
         raise ConfigError("seeds", f"is {seeds}; at most {MAX_SEEDS} seeds a design")
+    confirm, confirm_seeds = _confirmation(data, trials, seeds)
     if not isinstance(data.get("description", ""), str):
         raise ConfigError("description", f"must be a string, got {data['description']!r}")
     base = data.get("base", {})
@@ -177,17 +185,40 @@ def read(path: Path) -> Plan:
             else:
                 point[key] = envelopes.positive(value, f"objective.{key}")
         plan = Plan(*where, point["frequency_hz"], point["accel_g"], None, operating)
+    plan = replace(plan, confirm=confirm, confirm_seeds=confirm_seeds)
     # the base with each corner of the space, and a point inside it (a count given a range of floats
     # would fail there, mid-study), is a damper
     for corner in (_low, _high, _inside):
         config = config_of(plan, {n: corner(s) for n, s in plan.searched.items()}, 1)
         if plan.envelope is not None:
             envelopes.check_edges(plan.envelope, config)
+            if plan.confirm:  # the confirmation's direct runs of it are dampers too
+                direct_of(plan, {n: corner(s) for n, s in plan.searched.items()}, 1, sum(plan.envelope.band_hz) / 2)
     return plan
 
 
 MAX_TRIALS = 10_000
 MAX_SEEDS = 1_000
+CONFIRM = 3
+"""The best designs re-run directly unless the design file says otherwise (never more than its budget)."""
+
+
+def _confirmation(data: dict, trials: int, seeds: int) -> tuple[int, int]:
+    """The design file's ``confirm`` and ``confirm_seeds``, checked: how many of the best designs are re-run
+    directly, and with how many fresh seeds (at least two, for an error from their spread)."""
+    confirm = data.get("confirm", min(CONFIRM, trials))
+    if not _whole(confirm) or not 0 <= confirm <= trials:
+        raise ConfigError("confirm", f"must be a whole number from 0 (no confirmation) to trials ({trials}), "
+                          f"got {confirm!r}")
+    confirm_seeds = data.get("confirm_seeds", max(seeds, 2))
+    if not _whole(confirm_seeds) or not 2 <= confirm_seeds <= MAX_SEEDS:
+        raise ConfigError("confirm_seeds", f"must be a whole number from 2 to {MAX_SEEDS} (the confirmation's "
+                          f"seeds, for an error from their spread), got {confirm_seeds!r}")
+    return confirm, confirm_seeds
+
+
+def _whole(value) -> bool:
+    return isinstance(value, int) and not isinstance(value, bool)
 
 
 def _low(spec):
@@ -220,3 +251,26 @@ def config_of(plan: Plan, params: dict, seed: int):
         return RunConfig(**data)
     except ConfigError as err:
         raise ConfigError(f"base/space: {err.parameter}", err.reason) from None
+
+
+def direct_of(plan: Plan, params: dict, seed: int, frequency_hz: float):
+    """A response objective's design run directly on its structure at ``frequency_hz``: driven at the
+    envelope's level (the base amplitude U, or the force F_0 on the mass), on the envelope's modes where it
+    has them; what a design's predicted peak is confirmed by (:mod:`pdsim.design.confirm`)."""
+    from pdsim.model.config import RunConfig
+
+    envelope = plan.envelope
+    data = config_of(plan, params, seed).to_dict()
+    data.pop("accel_g")
+    primary = {**data["primary"], "excitation": envelope.excitation}
+    if envelope.excitation == "base":
+        data["amplitude_m"] = envelope.level
+        primary.pop("force_amplitude_N", None)
+    else:
+        primary["force_amplitude_N"] = envelope.level
+    if envelope.modes:
+        primary["modes"] = envelope.modes
+    try:
+        return RunConfig(**{**data, "primary": primary, "frequency_hz": frequency_hz})
+    except ConfigError as err:
+        raise ConfigError(f"base/space (its direct runs, for confirm): {err.parameter}", err.reason) from None

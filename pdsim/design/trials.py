@@ -22,9 +22,6 @@ runs there."""
 def campaign_file(plan: Plan, number: int, params: dict) -> Path:
     """The campaign file of design ``number`` (``params``: the searched fields' values), for its seeds and,
     for a response objective, its surface's grid, in the output's :data:`FOLDER`; written only if it changed."""
-    from pdsim import files
-    from pdsim.rundir.layout import atomic_write_text
-
     folder = plan.output / FOLDER
     folder.mkdir(parents=True, exist_ok=True)
     path = folder / f"trial_{number:04d}.toml"
@@ -35,8 +32,17 @@ def campaign_file(plan: Plan, number: int, params: dict) -> Path:
         base.pop("accel_g", None)
         base.pop("frequency_hz", None)
         sweep = {"accel_g": list(plan.envelope.accel_g), "frequency_hz": list(plan.envelope.frequency_hz)}
-    text = files.toml_text({"description": f"design {number}: {params}", "output": RUNS, "base": base,
-                            "sweep": {**sweep, "seeds": plan.seeds}})
+    return write_campaign(path, {"description": f"design {number}: {params}", "output": RUNS, "base": base,
+                                 "sweep": {**sweep, "seeds": plan.seeds}})
+
+
+def write_campaign(path: Path, data: dict) -> Path:
+    """A campaign file of the optimiser's output, written only if it changed: a resumed optimiser finds it,
+    and its runs, as they were."""
+    from pdsim import files
+    from pdsim.rundir.layout import atomic_write_text
+
+    text = files.toml_text(data)
     if not path.exists() or path.read_text() != text:
         atomic_write_text(path, text)
     return path
