@@ -21,6 +21,7 @@ from __future__ import annotations
 import math
 from pathlib import Path
 
+from pdsim.analysis import pooling
 from pdsim.design import objectives, trials
 from pdsim.design.spec import Plan, config_of, direct_of
 
@@ -78,9 +79,13 @@ def one(plan: Plan, row, workers: int | None) -> dict:
         value, err, _, details = objectives.of_point(plan.objective, campaign)
     else:
         value, err, _, details = objectives.of_direct(plan.objective, campaign, float(row["alone_peak_z_m"]))
+    note = details.get("reason", "")
+    if not math.isfinite(value) and plan.confirm_seeds < pooling.MIN_SEEDS:
+        note += (f" (of fewer than {pooling.MIN_SEEDS} seeds only runs whose own error converged are pooled: "
+                 "more confirm_seeds, or longer runs)")
     return {"design": design, f"{plan.objective}_confirmed": value, f"{plan.objective}_confirmed_err": err,
             **{k: details.get(k, math.nan) for k in (objectives.CONFIRMED if plan.envelope else ())},
-            "confirm_note": details.get("reason", "")}
+            "confirm_note": note}
 
 
 def run(plan: Plan, table, workers: int | None = None, say=print):

@@ -109,7 +109,9 @@ def summary(ranking, objective: str, searched: dict, shown: int = SHOWN) -> list
     tied = [str(d) for d, g in zip(scored["design"].iloc[1:], scored["group"].iloc[1:]) if g == TIED]
     below = int((scored["group"] == BELOW).sum())
     lines.append(f"not distinguishable from the best at {APART_SIGMAS:g} combined errors: "
-                 f"{_designs(tied)}; distinguishable (below it): {below} of the {len(scored) - 1} others")
+                 f"{_designs(tied)}; distinguishable (below it): {below} of the {len(scored) - 1} others"
+                 + (f"; {len(ranking) - len(scored)} left out (their reasons in note)" if len(ranking) > len(scored)
+                    else ""))
     return lines
 
 
