@@ -78,6 +78,10 @@ def _designs(numbers: list[str], shown: int = 8) -> str:
     return f"design{'s' if len(numbers) > 1 else ''} {', '.join(numbers[:shown])}{more}"
 
 
+def _field(value) -> str:
+    return f"{value:.4g}" if isinstance(value, float) else str(value)
+
+
 def _value(value: float, err: float) -> str:
     return f"{value:.4g} ± {err:.2g}" if math.isfinite(value) else "-"
 
@@ -93,8 +97,7 @@ def summary(ranking, objective: str, searched: dict, shown: int = SHOWN) -> list
     head = ["rank", "design", *searched, objective] + (["confirmed"] if confirmed else []) + ["vs the best"]
     rows = []
     for _, r in top.iterrows():
-        row = [str(r["rank"]), str(r["design"]), *(f"{plain(r[k], s):.4g}" if isinstance(plain(r[k], s), float)
-                                                   else str(plain(r[k], s)) for k, s in searched.items()),
+        row = [str(r["rank"]), str(r["design"]), *(_field(plain(r[k], s)) for k, s in searched.items()),
                _value(r[objective], r[f"{objective}_err"])]
         if confirmed:
             v = r[f"{objective}_confirmed"]
@@ -127,7 +130,8 @@ def verdict(ranking, objective: str) -> str:
             agree = "confirmed" if best["confirmed_agrees"] else "not confirmed"
             words.append(f"the best (design {best['design']}) is {agree} by its direct runs: "
                          f"{_value(best[column], best[column + '_err'])} against the study's "
-                         f"{_value(best[objective], best[objective + '_err'])}")
+                         f"{_value(best[objective], best[objective + '_err'])}"
+                         + (f" ({best['confirm_note']})" if best["confirm_note"] else ""))
         else:
             words.append(f"the best (design {best['design']}) has no confirmed value: {best['confirm_note']}")
     if len(scored) < 2:
