@@ -242,9 +242,11 @@ def campaign_of(campaign, workdir: Path, entries: list[dict]):
 
 
 def surface_of(runs_campaign, made: dict):
+    """The surfaces of the fit's finished runs: a point whose seeds a run found invalid keeps its valid seeds'
+    number (nothing is pending once a round's runs are done)."""
     from pdsim.design import surrogate
 
-    return surrogate.of_campaign(runs_campaign, made)
+    return surrogate.of_campaign(runs_campaign, made, whole=False)
 
 
 # -- choosing the next points -----------------------------------------------------------------------------
@@ -403,6 +405,26 @@ def structure_of(surface, target: Target, modes=None):
     return primary
 
 
+def _unpooled_corners(runs_campaign, journal: dict, per: int) -> list[dict]:
+    """The initial design's corners (its first four points) whose seeds gave no pooled number, each as a point
+    with the next ``per`` seeds."""
+    from pdsim.design.surrogate import usable
+
+    _, pooled = runs_campaign.tables()
+    have = {(r.accel_g, r.frequency_hz) for r in usable(pooled, whole=False).itertuples()}
+    seeds_at = {}
+    for e in _entries(journal):
+        key = (e["accel_g"], e["frequency_hz"])
+        seeds_at[key] = max(seeds_at.get(key, 0), max(e["seeds"]))
+    out = []
+    for corner in journal["rounds"][0]["points"][:4]:
+        key = (corner["accel_g"], corner["frequency_hz"])
+        if key not in have:
+            out.append({"accel_g": key[0], "frequency_hz": key[1], "seeds": list(range(seeds_at[key] + 1,
+                                                                                      seeds_at[key] + 1 + per))})
+    return out
+
+
 def _round_record(journal: dict, k: int, runs: int, top, error: float) -> None:
     journal["rounds"][k].update(runs=runs, peak_hz=top.frequency_hz, peak_z_m=top.z_m, peak_z_err_m=top.z_err_m,
                                 peak_error=error)
@@ -415,8 +437,11 @@ def run(campaign, target: Target, workdir: Path, workers: int | None = None, say
 
     region = region_of(campaign, target)
     workdir = Path(workdir)
-    workdir.mkdir(parents=True, exist_ok=True)
     path = workdir / JOURNAL
+    if not workdir.exists() or not any(workdir.iterdir()):
+        from pdsim.rundir.layout import mark
+
+        mark(workdir)  # pdsim's, so that the runner writes the runs into it
     print_ = fingerprint(campaign, region, target)
     journal = read_journal(path, print_)
     if journal is None:
@@ -447,22 +472,35 @@ def run(campaign, target: Target, workdir: Path, workers: int | None = None, say
 
         used = runs_used(runs)
         try:
-            surface = surface_of(runs_campaign, {"runs": used})
-        except ConfigError as err:
-            if err.parameter != "table":
+            try:
+                surface = surface_of(runs_campaign, {"runs": used})
+            except ConfigError as err:
+                if err.parameter != "table":
+                    raise
+                raise ConfigError("campaign", f"after {used} runs {err.reason.removeprefix('has ')}: a point's seeds "
+                                  f"pool only if {MIN_SEEDS} of them were measured steady, or if their runs "
+                                  "converged (n_eff >= 20; docs/statistics.md); give the campaign more seeds "
+                                  f"(sweep.seeds = {MIN_SEEDS}) or longer runs (base.periods)") from None
+            try:
+                structure = structure_of(surface, target, modes)
+                top = response.peak(surface, structure, target.band_hz, target.level, target.excitation)
+            except ConfigError as err:
+                if err.parameter == "band":
+                    raise ConfigError("campaign", f"after {used} runs the response {err.reason}; widen the "
+                                      "campaign's sweep.accel_g") from None
                 raise
-            raise ConfigError("campaign", f"after {used} runs {err.reason.removeprefix('has ')}: a point's seeds "
-                              f"pool only if {MIN_SEEDS} of them were measured steady, or if their runs converged "
-                              "(n_eff >= 20; docs/statistics.md); give the campaign more seeds (sweep.seeds = "
-                              f"{MIN_SEEDS}) or longer runs (base.periods)") from None
-        try:
-            structure = structure_of(surface, target, modes)
-            top = response.peak(surface, structure, target.band_hz, target.level, target.excitation)
-        except ConfigError as err:
-            if err.parameter == "band":
-                raise ConfigError("campaign", f"after {used} runs the response {err.reason}; widen the campaign's "
-                                  "sweep.accel_g") from None
-            raise
+        except ConfigError:
+            # a corner without a number leaves the band outside the surfaces' hull: it is run again with
+            # more seeds, while the budget allows
+            again = _unpooled_corners(runs_campaign, journal, len(region.seeds))
+            if not again or used + sum(len(e["seeds"]) for e in again) > target.budget_runs:
+                raise
+            say(f"  {len(again)} of the region's corners have no number yet (their seeds were not all steady): "
+                "run again with more seeds")
+            journal["rounds"][k]["runs"] = used
+            journal["rounds"].append({"round": k + 1, "points": again, "repair": True})
+            _write(path, journal)
+            continue
         error = top.z_err_m / top.z_m if math.isfinite(top.z_err_m) else math.nan
         _round_record(journal, k, used, top, error)
         say(f"  after {used} runs: peak {top.z_m * 1e3:.5g} ± {top.z_err_m * 1e3:.2g} mm at {top.frequency_hz:.4g} Hz, "

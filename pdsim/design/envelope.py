@@ -10,7 +10,7 @@ accelerations. A design is then scored over the grid by :func:`pdsim.design.obje
 from __future__ import annotations
 
 import math
-from dataclasses import dataclass
+from dataclasses import dataclass, field
 
 from pdsim.errors import ConfigError
 
@@ -33,6 +33,11 @@ class Envelope:
     """The structure of several modes the damper is scored on (``objective.modes_file``, a modal table:
     :mod:`pdsim.model.modal_table`); empty: the primary its surfaces are measured on. Its band picks the
     objective: around one mode, that mode's peak; over several, the largest of their peaks."""
+    adaptive: tuple | None = field(default=None, repr=False)
+    """(target_peak_error, budget_runs) when each design's surfaces sample themselves to that error of its
+    peak (``objective.surface.target_peak_error``, :mod:`pdsim.design.adaptive`) within the budget, over
+    the grid's accelerations and the band, instead of running the grid; None: the grid is run. Out of the
+    repr, so that a study of a grid keeps its fingerprint."""
 
 
 def structure(envelope: Envelope, primary):
@@ -62,7 +67,7 @@ def read(objective: dict, folder=None) -> Envelope:
     if not isinstance(grid, dict):
         raise ConfigError("objective.surface", "is missing: the accel_g and frequency_hz each design's surfaces are "
                           "fitted over")
-    known(grid, ("accel_g", "frequency_hz"), "objective.surface")
+    known(grid, ("accel_g", "frequency_hz", "target_peak_error", "budget"), "objective.surface")
     axes = {}
     for key in ("accel_g", "frequency_hz"):
         values = grid.get(key)
@@ -80,7 +85,28 @@ def read(objective: dict, folder=None) -> Envelope:
                           f"surface samples ({f_lo:g}-{f_hi:g} Hz, objective.surface.frequency_hz): a surface does not "
                           "extrapolate")
     return Envelope((float(band[0]), float(band[1])), "base" if given[0] == "base_amplitude_m" else "force", level,
-                    axes["accel_g"], axes["frequency_hz"], _modes(objective.get("modes_file"), folder))
+                    axes["accel_g"], axes["frequency_hz"], _modes(objective.get("modes_file"), folder),
+                    _adaptive(grid))
+
+
+def _adaptive(grid: dict):
+    """``objective.surface``'s target_peak_error and budget (runs a design's surfaces may spend), checked; None
+    without a target."""
+    if "target_peak_error" not in grid:
+        if "budget" in grid:
+            raise ConfigError("objective.surface.budget", "is the budget of surfaces that sample themselves: give "
+                              "objective.surface.target_peak_error with it")
+        return None
+    from pdsim.design.adaptive import BUDGET_RUNS
+
+    target = grid["target_peak_error"]
+    if isinstance(target, bool) or not isinstance(target, (int, float)) or not 0 < target < 1:
+        raise ConfigError("objective.surface.target_peak_error", f"must be a relative error between 0 and 1 (0.02 is "
+                          f"2 %), got {target!r}")
+    budget = grid.get("budget", BUDGET_RUNS)
+    if isinstance(budget, bool) or not isinstance(budget, int) or not 1 <= budget <= 100_000:
+        raise ConfigError("objective.surface.budget", f"must be a whole number of runs, 1 to 100000, got {budget!r}")
+    return float(target), budget
 
 
 def _modes(name, folder) -> tuple:

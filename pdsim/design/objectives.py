@@ -56,16 +56,17 @@ def of_point(objective: str, campaign):
     return objective_of(objective, eta, mp, ratio), objective_of(objective, eta_err, mp, ratio), mp, {}
 
 
-def of_response(envelope, objective: str, campaign, surface_path: Path):
-    """A response objective from a design's finished runs over the grid of ``envelope``: its surfaces
-    (saved to ``surface_path``, beside its campaign file), the peak in the band, the reduction and its
-    error; (value, error, m_p, details), NaNs and the reason if the surfaces cannot be fitted or the
-    response leaves them."""
+def of_response(envelope, objective: str, campaign, surface_path: Path, surface=None):
+    """A response objective from a design's finished runs over the grid of ``envelope`` (or from the
+    ``surface`` its runs sampled themselves to): its surfaces (saved to ``surface_path``, beside its
+    campaign file), the peak in the band, the reduction and its error; (value, error, m_p, details), NaNs
+    and the reason if the surfaces cannot be fitted or the response leaves them."""
     from pdsim.design import response, surrogate
 
     mp, scale = _scale(objective, campaign.points[0].config)
     try:
-        surface = surrogate.of_campaign(campaign)
+        if surface is None:
+            surface = surrogate.of_campaign(campaign)
         surface.save(surface_path)
         from pdsim.design.envelope import structure
 

@@ -80,6 +80,9 @@ class Plan:
 
     @property
     def runs_per_design(self) -> int:
+        """The runs a design spends: its seeds at the point, over the grid, or at most its adaptive budget."""
+        if self.envelope is not None and self.envelope.adaptive:
+            return self.envelope.adaptive[1]
         grid = len(self.envelope.accel_g) * len(self.envelope.frequency_hz) if self.envelope else 1
         return grid * self.seeds
 
@@ -167,6 +170,8 @@ def read(path: Path) -> Plan:
     where = (Path(path).resolve(), (Path(path).resolve().parent / output).resolve(), trials, seeds, base, space, name)
     if name in RESPONSE_OBJECTIVES:
         envelope = envelopes.read(objective, Path(path).resolve().parent)
+        if envelope.adaptive:
+            _check_adaptive(envelope, seeds)
         plan = Plan(*where, envelope.frequency_hz[0], envelope.accel_g[0], envelope)
     else:
         envelopes.known(objective, ("name", "frequency_hz", "accel_g"))
@@ -195,6 +200,30 @@ def read(path: Path) -> Plan:
             if plan.confirm:  # the confirmation's direct runs of it are dampers too
                 direct_of(plan, {n: corner(s) for n, s in plan.searched.items()}, 1, sum(plan.envelope.band_hz) / 2)
     return plan
+
+
+def _check_adaptive(envelope, seeds: int) -> None:
+    """Surfaces that sample themselves: the design file's seeds and budget pay for the initial design, as
+    ``design fit --adaptive`` checks its options (named here by their keys)."""
+    from pdsim.design import adaptive
+
+    if seeds < 2:
+        raise ConfigError("seeds", "must be at least 2 for surfaces that sample themselves: a point's noise is its "
+                          "seeds' spread")
+    try:
+        adaptive.check_target(target_of(envelope), seeds)
+    except ConfigError as err:
+        key = {"--budget": "objective.surface.budget"}.get(err.parameter, "objective.surface.target_peak_error")
+        raise ConfigError(key, err.reason) from None
+
+
+def target_of(envelope):
+    """What a design's surfaces sample themselves to (:class:`pdsim.design.adaptive.Target`)."""
+    from pdsim.design import adaptive
+
+    error, budget = envelope.adaptive
+    return adaptive.Target(peak_error=error, band_hz=envelope.band_hz, level=envelope.level,
+                           excitation=envelope.excitation, budget_runs=budget)
 
 
 MAX_TRIALS = 10_000

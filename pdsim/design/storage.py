@@ -75,6 +75,8 @@ def fingerprint(plan: Plan) -> str:
 
     envelope = None if plan.envelope is None else repr(plan.envelope)
     what = [plan.base, plan.space, plan.objective, plan.frequency_hz, plan.accel_g, plan.seeds, envelope]
+    if plan.envelope is not None and plan.envelope.adaptive:  # so do studies of a grid, as before
+        what.append(list(plan.envelope.adaptive))
     if plan.operating:  # studies made before an operating point could be searched keep their fingerprint
         what.append(plan.operating)
     return hashlib.sha256(json.dumps(what, sort_keys=True, default=str).encode()).hexdigest()[:16]

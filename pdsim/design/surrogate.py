@@ -242,20 +242,30 @@ def _regressor(x: np.ndarray, mean: np.ndarray, err: np.ndarray, theta: np.ndarr
         return gp.fit(x, mean)
 
 
-def fit(table, damper: dict, made: dict | None = None) -> Surface:
+NEEDED = ("measured_accel_g", "frequency_hz", *QUANTITIES, *(q + "_err" for q in QUANTITIES))
+"""What a point of a campaign's table needs to be one of a surface's points."""
+
+
+def usable(frame, whole: bool = True):
+    """The rows of a collected campaign table (its ``pooled`` rows, or its runs if it has none) a surface is
+    fitted to: with every column of :data:`NEEDED`, and complete (every seed valid), or with ``whole``
+    False, pooled from the seeds that are (a caller whose runs have all finished: a point some of whose
+    seeds a run found invalid still has the valid seeds' number)."""
+    rows = frame[frame["row"] == "pooled"] if "row" in frame.columns and (frame["row"] == "pooled").any() else frame
+    if "status" in rows.columns and whole:
+        rows = rows[rows["status"] == "complete"]
+    missing = [c for c in NEEDED if c not in rows.columns]
+    if missing:
+        raise ConfigError("table", f"has no column {missing[0]!r}: not a collected pdsim campaign table")
+    return rows.dropna(subset=list(NEEDED))
+
+
+def fit(table, damper: dict, made: dict | None = None, whole: bool = True) -> Surface:
     """The surfaces of a collected campaign table (its ``pooled`` rows, or its runs if it has none):
     each point's measured A_gamma/g, f, and both quantities with their errors."""
     import pandas as pd
 
-    frame = table if isinstance(table, pd.DataFrame) else pd.read_csv(table)
-    rows = frame[frame["row"] == "pooled"] if "row" in frame.columns and (frame["row"] == "pooled").any() else frame
-    if "status" in rows.columns:
-        rows = rows[rows["status"] == "complete"]
-    needed = ["measured_accel_g", "frequency_hz", *QUANTITIES, *(q + "_err" for q in QUANTITIES)]
-    missing = [c for c in needed if c not in rows.columns]
-    if missing:
-        raise ConfigError("table", f"has no column {missing[0]!r}: not a collected pdsim campaign table")
-    rows = rows.dropna(subset=needed)
+    rows = usable(table if isinstance(table, pd.DataFrame) else pd.read_csv(table), whole)
     if len(rows) < MIN_POINTS:
         raise ConfigError("table", f"has {len(rows)} finished points; a surface needs at least {MIN_POINTS}")
     if rows["frequency_hz"].nunique() < 2 or rows["measured_accel_g"].nunique() < 2:
@@ -288,11 +298,12 @@ def runs_used(runs) -> int:
     return int(runs["status"].isin(("complete", "failed")).sum()) if "status" in runs.columns else len(runs)
 
 
-def of_campaign(campaign, made: dict | None = None) -> Surface:
+def of_campaign(campaign, made: dict | None = None, whole: bool = True) -> Surface:
     """The surfaces of a campaign's (:class:`pdsim.campaign.api.Campaign`) finished runs, pooled over
-    their seeds, with what they are of (:func:`damper_of`) and how they were made (``runs`` and ``made``)."""
+    their seeds, with what they are of (:func:`damper_of`) and how they were made (``runs`` and ``made``);
+    ``whole``: as :func:`usable`."""
     runs, pooled = campaign.tables()
-    return fit(pooled, damper_of(campaign), {"runs": runs_used(runs), **(made or {})})
+    return fit(pooled, damper_of(campaign), {"runs": runs_used(runs), **(made or {})}, whole)
 
 
 MAX_POINTS = 2000

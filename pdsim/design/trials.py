@@ -55,8 +55,29 @@ def evaluate(plan: Plan, number: int, params: dict, workers: int | None, say=pri
 
     path = campaign_file(plan, number, params)
     campaign = Campaign.from_file(path)
+    if plan.envelope is not None and plan.envelope.adaptive:
+        return _adaptive(plan, campaign, path, workers, say)
     campaign.run(workers=workers)
     if plan.envelope is not None:
         say("  fitting its surfaces and finding its peak in the band")
         return objectives.of_response(plan.envelope, plan.objective, campaign, path.with_suffix(".surface.json"))
     return objectives.of_point(plan.objective, campaign)
+
+
+def _adaptive(plan: Plan, campaign, path: Path, workers: int | None, say):
+    """A response objective whose design's surfaces sample themselves near its peak (:mod:`pdsim.design.adaptive`)
+    over its grid's accelerations and the band, in ``trial_NNNN.adaptive/`` beside its campaign file (the
+    rounds' journal and the runs, by key): a resumed optimiser resumes the design's fit too."""
+    from pdsim.design import adaptive
+    from pdsim.design.spec import target_of
+    from pdsim.errors import ConfigError
+
+    say(f"  sampling its surfaces for the peak (to {plan.envelope.adaptive[0]:g} of it, at most "
+        f"{plan.envelope.adaptive[1]} runs)")
+    try:
+        surface, _ = adaptive.run(campaign, target_of(plan.envelope), path.with_suffix(".adaptive"), workers,
+                                  lambda text: say(f"  {text}"), plan.envelope.modes)
+    except ConfigError as err:
+        mp = campaign.points[0].config.particles_mass_kg
+        return float("nan"), float("nan"), mp, {"reason": f"{err.parameter}: {err.reason}"}
+    return objectives.of_response(plan.envelope, plan.objective, campaign, path.with_suffix(".surface.json"), surface)

@@ -312,3 +312,51 @@ def test_a_response_objectives_modal_table_must_be_one(tmp_path, capsys):
     err = capsys.readouterr().err
     assert "missing.csv" in err and "Traceback" not in err
     assert not (tmp_path / "tiny.opt").exists()
+
+
+def adaptive_design(tmp_path, surface: str = "target_peak_error = 0.05\nbudget = 40\n", trials: int = 2) -> Path:
+    path = response_design(tmp_path, trials=trials)
+    text = path.read_text().replace("seeds = 4\n", "seeds = 4\nconfirm = 0\n", 1)
+    path.write_text(text + surface)
+    return path
+
+
+@pytest.mark.engine
+def test_a_response_objective_can_sample_each_designs_surfaces_near_its_peak(tmp_path, capsys):
+    import json
+
+    path = adaptive_design(tmp_path)
+    assert main(["-q", "design", "optimize", str(path), "--workers", "2"]) == 0
+    out = tmp_path / "tiny.opt"
+    table = pd.read_csv(out / "designs.csv")
+    assert len(table) == 2 and table["note"].isna().all() and (table["peak_z_err_m"] > 0).all()
+    # no grid was run: each design's runs are its adaptive fit's, journalled beside its campaign file
+    assert not runs_in(out)
+    for surface in sorted((out / "trials").glob("*.surface.json")):
+        data = json.loads(surface.read_text())
+        assert data["adaptive"]["target"]["peak_error"] == 0.05 and data["runs"] <= 40
+        journal = surface.with_name(surface.name.replace(".surface.json", ".adaptive")) / "adaptive.json"
+        assert journal.exists()
+    assert "sampling its surfaces for the peak" in capsys.readouterr().err
+
+
+@pytest.mark.parametrize("surface, key", [
+    ("target_peak_error = 0\n", "objective.surface.target_peak_error"),
+    ("target_peak_error = 2\n", "objective.surface.target_peak_error"),
+    ("target_peak_error = 0.05\nbudget = 10\n", "objective.surface.budget"),
+    ("budget = 40\n", "objective.surface.budget"),
+])
+def test_bad_adaptive_surfaces_of_a_design_file_are_refused_before_a_run(tmp_path, capsys, surface, key):
+    path = adaptive_design(tmp_path, surface)
+    assert main(["design", "optimize", str(path)]) == 2
+    assert key in capsys.readouterr().err
+    assert not (tmp_path / "tiny.opt" / "trials").exists()
+
+
+def test_a_grid_studys_fingerprint_is_kept_beside_adaptive_surfaces(tmp_path):
+    from pdsim.design import spec, storage
+
+    grid = spec.read(response_design(tmp_path))
+    sampled = spec.read(adaptive_design(tmp_path))
+    assert repr(grid.envelope) == repr(sampled.envelope), "a grid's envelope reads as it did"
+    assert storage.fingerprint(grid) != storage.fingerprint(sampled)
