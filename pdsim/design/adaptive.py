@@ -220,23 +220,29 @@ def _entries(journal: dict) -> list[dict]:
 
 
 def campaign_of(campaign, workdir: Path, entries: list[dict]):
-    """The runs of ``entries`` (each {accel_g, frequency_hz, seeds}) as a campaign of the original's base, its
-    runs in ``workdir``/runs: the same keys as any campaign's run of the same configuration."""
+    """The runs of ``entries`` (each {accel_g or amplitude_m, frequency_hz, seeds}) as a campaign of the
+    original's base, its runs in ``workdir``/runs: the same keys as any campaign's run of the same
+    configuration."""
     from pdsim.campaign import spec
     from pdsim.campaign.api import Campaign
 
-    axes = (spec.Axis("accel_g", tuple(sorted({e["accel_g"] for e in entries}))),
-            spec.Axis("frequency_hz", tuple(sorted({e["frequency_hz"] for e in entries}))),
-            spec.Axis("seed", tuple(sorted({s for e in entries for s in e["seeds"]}))))
+    drives = sorted({key_of(e)[0] for e in entries})
+    axes = tuple(spec.Axis(name, tuple(sorted({e[name] for e in entries if name in e})))
+                 for name in (*drives, "frequency_hz")) + (
+        spec.Axis("seed", tuple(sorted({s for e in entries for s in e["seeds"]}))),)
     parsed = dataclasses.replace(campaign.spec, output_dir=Path(workdir), axes=axes)
     points, seen = [], set()
     for e in entries:
+        drive, value, f = key_of(e)
         for seed in e["seeds"]:
-            params = {"accel_g": e["accel_g"], "frequency_hz": e["frequency_hz"], "seed": seed}
-            if tuple(params.values()) in seen:
+            params = {drive: value, "frequency_hz": f, "seed": seed}
+            if drive == "amplitude_m":
+                params = {"accel_g": None, **params}
+            if (drive, value, f, seed) in seen:
                 continue
-            seen.add(tuple(params.values()))
-            where = f"adaptive point A_gamma/g = {e['accel_g']:g}, f = {e['frequency_hz']:g} Hz, seed {seed}"
+            seen.add((drive, value, f, seed))
+            what = f"A_gamma/g = {value:g}" if drive == "accel_g" else f"U = {value:g} m"
+            where = f"adaptive point {what}, f = {f:g} Hz, seed {seed}"
             points.append(spec.Point(index=len(points), config=spec.build(parsed, params, where), params=params))
     return Campaign(parsed, points)
 
@@ -327,19 +333,42 @@ def scores(surface, structure, target: Target, points: int | None = None):
     return cand, out
 
 
-def choose(surface, structure, target: Target, region: Region, entries: list[dict], n: int) -> list[dict]:
+def key_of(entry: dict) -> tuple:
+    """What makes a point one point: its drive (a target A_gamma/g, or a base amplitude) and its frequency."""
+    if "amplitude_m" in entry:
+        return ("amplitude_m", entry["amplitude_m"], entry["frequency_hz"])
+    return ("accel_g", entry["accel_g"], entry["frequency_hz"])
+
+
+def expected_accel_g(entry: dict) -> float:
+    """The A_gamma/g a point is run at: its target, or for a run at the base amplitude the fixed point it was
+    chosen for (the run itself lands on the response's own)."""
+    return entry["accel_g"] if "accel_g" in entry else entry["expected_accel_g"]
+
+
+def _seeds_at(entries: list[dict]) -> dict:
+    seeds_at: dict = {}
+    for e in entries:
+        seeds_at[key_of(e)] = max(seeds_at.get(key_of(e), 0), max(e["seeds"]))
+    return seeds_at
+
+
+def choose(surface, structure, target: Target, region: Region, entries: list[dict], n: int,
+           direct: float | None = None) -> list[dict]:
     """The next ``n`` points: the best-scoring candidates, each discounting the others by its correlation with
-    them; a point chosen at one already run (within :data:`SAME_POINT`) is that point with more seeds."""
+    them; a point chosen at one already run (within :data:`SAME_POINT`) is that point with more seeds.
+
+    ``direct``: the base amplitude (m) the runs are driven at instead of a target A_gamma, where the
+    structure is the campaign's own primary: a run at the user's level and frequency lands on the
+    response's fixed point itself, where a target A_gamma set through the empty primary lands off it by
+    what the bed detunes (at the paper's 3d damper's top, 1.45 g for 2.0 g)."""
     cand, score = scores(surface, structure, target)
     chosen: list[dict] = []
     if not len(cand):
         return chosen
     score = score.copy()
     x = surface._inputs(cand[:, 0], cand[:, 1])
-    seeds_at = {}
-    for e in entries:
-        key = (e["accel_g"], e["frequency_hz"])
-        seeds_at[key] = max(seeds_at.get(key, 0), max(e["seeds"]))
+    seeds_at = _seeds_at(entries)
     per = len(region.seeds)
     for _ in range(min(n, len(cand))):
         k = int(np.argmax(score))
@@ -347,17 +376,27 @@ def choose(surface, structure, target: Target, region: Region, entries: list[dic
             break
         a = float(np.clip(_rounded(cand[k, 0]), *region.accel_g))
         f = float(np.clip(_rounded(cand[k, 1]), *region.frequency_hz))
-        here = region.scaled(a, f)[0]
-        known = list(seeds_at)
-        if known:
-            dist = np.hypot(*(region.scaled(*zip(*known)) - here).T)
+        point = {"accel_g": a} if direct is None else {"amplitude_m": direct, "expected_accel_g": a}
+        point["frequency_hz"] = f
+        # the same point is one of the same drive near enough: in (A_gamma, f), or at the amplitude in f
+        same = [key for key in seeds_at if key[0] == key_of(point)[0] and (direct is None or key[1] == direct)]
+        if same:
+            here = region.scaled(a, f)[0]
+            there = region.scaled([a if direct is not None else key[1] for key in same], [key[2] for key in same])
+            if direct is not None:
+                there[:, 0] = here[0]
+            dist = np.hypot(*(there - here).T)
             j = int(np.argmin(dist))
             if dist[j] < SAME_POINT:
-                a, f = known[j]
-        start = seeds_at[(a, f)] + 1 if (a, f) in seeds_at else region.seeds[0]
-        seeds = list(range(start, start + per))
-        seeds_at[(a, f)] = seeds[-1]
-        chosen.append({"accel_g": a, "frequency_hz": f, "seeds": seeds, "score_m": float(score[k])})
+                point["frequency_hz"] = same[j][2]
+                if direct is None:
+                    point["accel_g"] = same[j][1]
+        key = key_of(point)
+        start = seeds_at[key] + 1 if key in seeds_at else region.seeds[0]
+        point["seeds"] = list(range(start, start + per))
+        seeds_at[key] = point["seeds"][-1]
+        point["score_m"] = float(score[k])
+        chosen.append(point)
         corr = np.maximum(*(_correlation(surface, q, x[k], x) for q in ("m_over_mp", "eta_over_mass_ratio")))
         score *= 1.0 - corr**2
     return chosen
@@ -379,7 +418,7 @@ def floor(surface, structure, target: Target, region: Region, entries: list[dict
     if not best:
         return math.nan
     share = points / len(best)
-    a = np.array([b["accel_g"] for b in best])
+    a = np.array([expected_accel_g(b) for b in best])
     f = np.array([b["frequency_hz"] for b in best])
     values = {}
     for q, (mean, err) in surface.values.items():
@@ -405,23 +444,34 @@ def structure_of(surface, target: Target, modes=None):
     return primary
 
 
-def _unpooled_corners(runs_campaign, journal: dict, per: int) -> list[dict]:
-    """The initial design's corners (its first four points) whose seeds gave no pooled number, each as a point
-    with the next ``per`` seeds."""
+def _row_key(row) -> tuple:
+    """:func:`key_of` of a pooled row of the fit's table."""
+    a = getattr(row, "accel_g", None)
+    if a is not None and a == a:
+        return ("accel_g", a, row.frequency_hz)
+    return ("amplitude_m", row.amplitude_m, row.frequency_hz)
+
+
+def _unpooled(runs_campaign, journal: dict, per: int) -> list[dict]:
+    """The points whose seeds gave no pooled number, the initial design's corners first (the surfaces' hull
+    needs them to cover the band), each as the same point with the next ``per`` seeds."""
     from pdsim.design.surrogate import usable
 
     _, pooled = runs_campaign.tables()
-    have = {(r.accel_g, r.frequency_hz) for r in usable(pooled, whole=False).itertuples()}
-    seeds_at = {}
+    have = {_row_key(r) for r in usable(pooled, whole=False).itertuples()}
+    seeds_at = _seeds_at(_entries(journal))
+    first = {}
     for e in _entries(journal):
-        key = (e["accel_g"], e["frequency_hz"])
-        seeds_at[key] = max(seeds_at.get(key, 0), max(e["seeds"]))
+        first.setdefault(key_of(e), e)
+    corners = [key_of(c) for c in journal["rounds"][0]["points"][:4]]
+    order = corners + [key for key in seeds_at if key not in corners]
     out = []
-    for corner in journal["rounds"][0]["points"][:4]:
-        key = (corner["accel_g"], corner["frequency_hz"])
-        if key not in have:
-            out.append({"accel_g": key[0], "frequency_hz": key[1], "seeds": list(range(seeds_at[key] + 1,
-                                                                                      seeds_at[key] + 1 + per))})
+    for key in order:
+        if key in have:
+            continue
+        point = {k: v for k, v in first[key].items() if k not in ("seeds", "score_m")}
+        point["seeds"] = list(range(seeds_at[key] + 1, seeds_at[key] + 1 + per))
+        out.append(point)
     return out
 
 
@@ -459,6 +509,10 @@ def run(campaign, target: Target, workdir: Path, workers: int | None = None, say
     if len(region.seeds) < MIN_SEEDS:
         say(f"note: with {len(region.seeds)} seeds a point has a number only if its runs converge (n_eff >= 20 of "
             f"{campaign.points[0].config.periods} periods); {MIN_SEEDS} seeds measured steady always pool")
+    config = campaign.points[0].config
+    # runs at the user's level land on the response itself, when the structure is the runs' own primary
+    direct = (target.level if target.excitation == "base" and not modes and config.drive == "coupled"
+              and not config.primary.modes else None)
     stop = None
     while True:
         k = len(journal["rounds"]) - 1
@@ -490,12 +544,13 @@ def run(campaign, target: Target, workdir: Path, workers: int | None = None, say
                                       "campaign's sweep.accel_g") from None
                 raise
         except ConfigError:
-            # a corner without a number leaves the band outside the surfaces' hull: it is run again with
-            # more seeds, while the budget allows
-            again = _unpooled_corners(runs_campaign, journal, len(region.seeds))
-            if not again or used + sum(len(e["seeds"]) for e in again) > target.budget_runs:
+            # too few points with a number, or a corner without one (the band then lies outside the
+            # surfaces' hull): they are run again with more seeds, corners first, while the budget allows
+            per = len(region.seeds)
+            again = _unpooled(runs_campaign, journal, per)[:max(0, (target.budget_runs - used) // per)]
+            if not again:
                 raise
-            say(f"  {len(again)} of the region's corners have no number yet (their seeds were not all steady): "
+            say(f"  {len(again)} points have no number yet (their seeds were not all steady, docs/statistics.md): "
                 "run again with more seeds")
             journal["rounds"][k]["runs"] = used
             journal["rounds"].append({"round": k + 1, "points": again, "repair": True})
@@ -522,7 +577,7 @@ def run(campaign, target: Target, workdir: Path, workers: int | None = None, say
                         f"peak's relative error to about {low:.3g} at best, above the target {target.peak_error:.3g}: "
                         "raise --budget or --target-peak-error"}
         if stop is None:
-            nxt = choose(surface, structure, target, region, entries, target.batch_points)
+            nxt = choose(surface, structure, target, region, entries, target.batch_points, direct)
             if not nxt:
                 stop = {"reason": "no candidate", "note": "no point moves the peak any more"}
         if stop is not None:

@@ -158,7 +158,8 @@ def draw_adaptive(surface, record: dict, structure, target, out: Path) -> Path:
         fig.colorbar(mesh, ax=ax, label=name)
         for k, r in enumerate(rounds):
             pts = r["points"]
-            ax.scatter([p["frequency_hz"] for p in pts], [p["accel_g"] for p in pts], s=22, color=colours[k],
+            ax.scatter([p["frequency_hz"] for p in pts], [p.get("accel_g", p.get("expected_accel_g")) for p in pts],
+                       s=22, color=colours[k],
                        edgecolor="k", lw=0.5, label="initial design" if k == 0 else ("the rounds' points"
                                                                                   if k == 1 else None), zorder=3)
         ax.plot(track_f, track_a, "k.", ms=2, label="the response's stable fixed points")

@@ -43,9 +43,15 @@ def of_point(objective: str, campaign):
     m_p, details), NaNs and {"reason": ...} if no run finished valid."""
     row = campaign.table(pooled=True).iloc[0]
     quantity = "m_over_mp" if objective == "negative_mass" else "eta_over_mass_ratio"
-    value = float(row.get(quantity, math.nan))
-    if row.get("status") != "complete" or not math.isfinite(value):
+    value = row.get(quantity)
+    value = math.nan if value is None else float(value)
+    if row.get("status") != "complete":
         return math.nan, math.nan, math.nan, {"reason": "no finished valid run"}
+    if not math.isfinite(value):
+        # the one pooling rule (pdsim.analysis.pooling) gave the seeds no number
+        return math.nan, math.nan, math.nan, {"reason": "its seeds have no pooled number: fewer than 4 were measured "
+                                              "steady and their runs did not converge (docs/statistics.md); give "
+                                              "more seeds or longer runs (base.periods)"}
     config = campaign.points[0].config
     mp = config.particles_mass_kg
     if objective == "negative_mass":  # the seeds' pooled m/m_p and its error

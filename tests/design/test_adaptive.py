@@ -100,7 +100,13 @@ def test_a_tiny_fit_samples_itself_to_its_target_and_records_how(fitted, capsys)
     assert data["runs"] == len(runs_in(tmp_path / "tiny.out" / "adaptive")) <= 48
     # the rounds' points are fixed points of the response near its peak, not the plane's corners
     later = [p for r in rounds[1:] for p in r["points"]]
-    assert all(29 < p["frequency_hz"] < 34 and 1 < p["accel_g"] < 3 for p in later), later
+    assert all(29 < p["frequency_hz"] < 34 and 1 < adaptive.expected_accel_g(p) < 3 for p in later), later
+    # and they are run at the user's base amplitude, so that each lands on the response itself
+    assert all(p.get("amplitude_m") == 5e-5 for p in later)
+    runs = surrogate.load(out)
+    measured = {round(f, 6): a for a, f in zip(runs.accel_g, runs.frequency_hz)}
+    for p in later:
+        assert measured[round(p["frequency_hz"], 6)] == pytest.approx(p["expected_accel_g"], rel=0.1)
     # the surface file is one the other commands read
     surface = surrogate.load(out)
     assert surface.made["runs"] == data["runs"] and surface.made["adaptive"]["stop"]["reason"] == "target"

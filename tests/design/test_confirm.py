@@ -142,7 +142,8 @@ def test_the_confirmation_keys_default_and_leave_the_studys_fingerprint_as_it_wa
     from pdsim.design import spec, storage
 
     # the shipped design files' fingerprints as their studies recorded them before confirmation was added
-    for name, recorded in (("glass_fill_radius", "ea6d72f21db1a690"), ("glass_fill_peak", "8a28f3486deebda4"),
+    # (glass_fill_radius's as its study recorded it once its beds settled by themselves, settle_s = "auto")
+    for name, recorded in (("glass_fill_radius", "1d59eb83e3780273"), ("glass_fill_peak", "8a28f3486deebda4"),
                            ("negative_mass_search", "ce53f11058d0c0aa")):
         plan = spec.read(ROOT / "campaigns" / "designs" / f"{name}.toml")
         assert storage.fingerprint(plan) == recorded

@@ -360,3 +360,14 @@ def test_a_grid_studys_fingerprint_is_kept_beside_adaptive_surfaces(tmp_path):
     sampled = spec.read(adaptive_design(tmp_path))
     assert repr(grid.envelope) == repr(sampled.envelope), "a grid's envelope reads as it did"
     assert storage.fingerprint(grid) != storage.fingerprint(sampled)
+
+
+def test_a_point_whose_seeds_have_no_pooled_number_is_left_out_saying_why():
+    from types import SimpleNamespace
+
+    from pdsim.design import objectives
+
+    table = pd.DataFrame([{"status": "complete", "eta_over_mass_ratio": None, "eta_over_mass_ratio_err": None}])
+    campaign = SimpleNamespace(table=lambda pooled: table)
+    value, err, mp, details = objectives.of_point("eta_per_mass_ratio", campaign)
+    assert value != value and "no pooled number" in details["reason"] and "seeds" in details["reason"]
