@@ -46,7 +46,7 @@ def measured_rows(name: str, level: float) -> pd.DataFrame:
         frames.append(table[[c for c in MEASURED if c in table.columns]])
     rows = pd.concat(frames).drop_duplicates(["amplitude_m", "frequency_hz"], keep="first")
     rows = rows[(rows["amplitude_m"] - level).abs() < 1e-12 * level + 1e-15].sort_values("frequency_hz")
-    rows["steady_note"] = rows["steady_note"].fillna("")
+    rows["steady_note"] = rows["steady_note"].astype(object).fillna("")
     return rows.reset_index(drop=True)
 
 

@@ -11,7 +11,7 @@ import numpy as np
 import pytest
 
 from pdsim.cli.main import main
-from pdsim.design import adaptive, surrogate
+from pdsim.design import adaptive, next_points, surrogate
 
 TINY = """description = "tiny adaptive"
 output = "tiny.out"
@@ -100,7 +100,7 @@ def test_a_tiny_fit_samples_itself_to_its_target_and_records_how(fitted, capsys)
     assert data["runs"] == len(runs_in(tmp_path / "tiny.out" / "adaptive")) <= 48
     # the rounds' points are fixed points of the response near its peak, not the plane's corners
     later = [p for r in rounds[1:] for p in r["points"]]
-    assert all(29 < p["frequency_hz"] < 34 and 1 < adaptive.expected_accel_g(p) < 3 for p in later), later
+    assert all(29 < p["frequency_hz"] < 34 and 1 < next_points.expected_accel_g(p) < 3 for p in later), later
     # and they are run at the user's base amplitude, so that each lands on the response itself
     assert all(p.get("amplitude_m") == 5e-5 for p in later)
     runs = surrogate.load(out)
