@@ -24,9 +24,9 @@ import pandas as pd
 ROOT = Path(__file__).resolve().parents[2]
 DESIGN = ROOT / "docs" / "results" / "design"
 DAMPERS = {
-    "paper3d": {"grid": "paper3d_surface.json", "adaptive": "paper3d_adaptive.json", "grid_runs": 98,
+    "paper3d": {"grid": "paper3d_surface.json", "table": "design_paper3d_surface", "adaptive": "paper3d_adaptive.json", "grid_runs": 98,
                 "level": 2e-4, "band": (11.0, 19.0), "checks": ["paper3d_check"]},
-    "glass": {"grid": "glass_surface.json", "adaptive": "glass_adaptive.json", "grid_runs": 96,
+    "glass": {"grid": "glass_surface.json", "table": "design_glass_surface", "adaptive": "glass_adaptive.json", "grid_runs": 96,
               "level": 5e-5, "band": (25.0, 42.0), "checks": ["glass_check_long", "glass_check"]},
 }
 MEASURED = ["amplitude_m", "frequency_hz", "measured_accel_g", "measured_accel_g_err", "harmonics_share",
@@ -48,6 +48,26 @@ def measured_rows(name: str, level: float) -> pd.DataFrame:
     rows = rows[(rows["amplitude_m"] - level).abs() < 1e-12 * level + 1e-15].sort_values("frequency_hz")
     rows["steady_note"] = rows["steady_note"].astype(object).fillna("")
     return rows.reset_index(drop=True)
+
+
+def grid_by_todays_rule(name: str, damper: dict, primary, spec: dict) -> tuple[int, str]:
+    """The grid's own committed runs pooled by today's one pooling rule (pdsim.campaign.table.pooled_rows):
+    how many of its points have a number, and its peak or why there is none. The shipped grid surfaces were
+    fitted before the rule asked for four steady seeds or converged runs."""
+    from pdsim.campaign.table import pooled_rows
+    from pdsim.design import response, surrogate
+    from pdsim.errors import ConfigError
+
+    table = pd.read_csv(ROOT / "docs" / "results" / "tables" / f"{spec['table']}.csv")
+    runs = [{k: (None if isinstance(v, float) and v != v else v) for k, v in r.items()}
+            for r in table[table["row"] == "run"].to_dict("records")]
+    pooled = pd.DataFrame(pooled_rows(runs))
+    points = len(surrogate.usable(pooled))
+    try:
+        top = response.peak(surrogate.fit(pooled, damper), primary, spec["band"], spec["level"])
+    except ConfigError as err:
+        return points, f"no peak: {err.reason}"
+    return points, f"{top.z_m * 1e3:.5g} ± {top.z_err_m * 1e3:.2g} mm"
 
 
 def main() -> int:
@@ -84,6 +104,10 @@ def main() -> int:
                "peaks_differ_m": a.z_m - g.z_m, "peaks_agree_3sigma": abs(a.z_m - g.z_m) <= 3 * combined}
         say(f"{name}: grid {g.z_m * 1e3:.5g} ± {g.z_err_m * 1e3:.2g} mm ({spec['grid_runs']} runs), adaptive "
             f"{a.z_m * 1e3:.5g} ± {a.z_err_m * 1e3:.2g} mm ({adaptive.made['runs']} runs, {record['stop']['reason']})")
+        row["grid_points_by_todays_rule"], row["grid_peak_by_todays_rule"] = grid_by_todays_rule(
+            name, grid.damper, primary, spec)
+        say(f"  the grid's runs by today's pooling rule: {row['grid_points_by_todays_rule']} points, "
+            f"{row['grid_peak_by_todays_rule']}")
         out = DESIGN / f"{name}_adaptive_check"
         out.mkdir(exist_ok=True)
         check.write(adaptive, measured_rows(name, spec["level"]), out, say)
@@ -101,7 +125,7 @@ def main() -> int:
         ax.plot([r["runs"] for r in rounds], [r["peak_error"] for r in rounds], "o-", color=f"C{k}", ms=4,
                 label=f"{name}: adaptive ({record['stop']['reason']})")
         ax.plot([spec["grid_runs"]], [g.z_err_m / g.z_m], "*", color=f"C{k}", ms=12,
-                label=f"{name}: the grid ({len(grid.accel_g)} points)")
+                label=f"{name}: the grid ({len(grid.accel_g)} points, pooled by the older rule)")
         ax.axhline(record["target"]["peak_error"], color=f"C{k}", ls=":", lw=1)
     ax.set_xlabel("runs spent")
     ax.set_ylabel("relative error of the predicted resonance peak")

@@ -10,15 +10,14 @@ chosen for that number:
    sequence in (ln A_gamma, ln f)), each run with the campaign's seeds.
 2. Rounds: the surfaces are fitted (each point's noise its own seeds' error, :mod:`pdsim.design.surrogate`)
    and the peak found with its error over joint draws of both surfaces (the surfaces' posterior and the
-   seeds' errors together). The next points are the fixed points of the harmonic balance (the
-   self-consistent A_gamma at each frequency, not the whole plane) near the peak whose uncertainty moves
-   the peak most: at each, each surface is bent by one posterior standard deviation with the fitted
-   kernel's own correlation shape, and the peak found again (:func:`scores`). A batch takes the best
-   few, each discounting those it is correlated with; a point chosen where one was run already gets
-   more seeds instead.
+   seeds' errors together). The next points are the fixed points of the harmonic balance near the peak
+   whose uncertainty moves the peak most (:mod:`pdsim.design.next_points`), run at the user's base
+   amplitude where the structure is the runs' own primary (so that each lands on the response itself).
+   A point whose seeds the pooling rule gives no number is run again with more seeds, the corners first.
 3. It stops when the peak's relative error is at most the target, or when another round would pass the
-   run budget; after the initial design it says so at once if the budget cannot reach the target
-   (:func:`floor`: the error the rest of the budget would leave if spent at the best points).
+   run budget; at the first round with a peak it says so at once if the budget cannot reach the target
+   (:func:`~pdsim.design.next_points.floor`: the error the rest of the budget would leave if spent at the
+   best points).
 
 The runs are campaign runs with their keys, in the work directory's ``runs/``; the rounds are journalled
 in its ``adaptive.json`` before their runs start, so a killed fit run again runs only what is missing and
@@ -377,9 +376,10 @@ def run(campaign, target: Target, workdir: Path, workers: int | None = None, say
         elif used + target.batch_points * len(region.seeds) > target.budget_runs:
             stop = {"reason": "budget", "note": f"another round would pass the budget of {target.budget_runs} runs; "
                     f"the peak's relative error is {error:.3g}, the target {target.peak_error:.3g}"}
-        elif k == 0:
+        elif not any("floor" in r for r in journal["rounds"]):
+            # at the first round with a peak (after the initial design, or after its points were run again)
             low = floor(surface, structure, target, region, entries, target.budget_runs - used)
-            journal["rounds"][0]["floor"] = low
+            journal["rounds"][k]["floor"] = low
             if math.isfinite(low) and low > target.peak_error:
                 stop = {"reason": "unreachable", "note": f"the budget of {target.budget_runs} runs can take the "
                         f"peak's relative error to about {low:.3g} at best, above the target {target.peak_error:.3g}: "
