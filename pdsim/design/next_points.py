@@ -11,12 +11,8 @@ itself (``expected_accel_g``: the fixed point it was chosen for).
 from __future__ import annotations
 
 import math
-from typing import TYPE_CHECKING
 
 import numpy as np
-
-if TYPE_CHECKING:
-    from pdsim.design.adaptive import Region, Target
 
 DIGITS = 4
 """Significant digits a chosen point's A_gamma/g and f are rounded to: its runs' keys are readable, and a
@@ -43,7 +39,7 @@ def _correlation(surface, quantity: str, at: np.ndarray, x: np.ndarray) -> np.nd
     return np.exp(-0.5 * np.sum(((x - at) / length) ** 2, axis=1))
 
 
-def _window(surface, structure, target: Target, frequencies):
+def _window(surface, structure, target, frequencies):
     """The frequencies the peak can move to (any branch reaching :data:`WINDOW_FRACTION` of the peak, and
     their neighbours), their A_gamma/g grids and the surfaces' means on them; and the mean peak."""
     from pdsim.design import response
@@ -62,7 +58,7 @@ def _window(surface, structure, target: Target, frequencies):
     return {f: grids[f] for f in window}, {f: means[f] for f in window}
 
 
-def _peak_z(surface, structure, target: Target, grids: dict, values: dict) -> float:
+def _peak_z(surface, structure, target, grids: dict, values: dict) -> float:
     """The highest stable fixed point's Z over the window; a frequency without one adds nothing."""
     from pdsim.design import response
 
@@ -75,7 +71,7 @@ def _peak_z(surface, structure, target: Target, grids: dict, values: dict) -> fl
     return best
 
 
-def scores(surface, structure, target: Target, points: int | None = None):
+def scores(surface, structure, target, points: int | None = None):
     """The candidates (the fixed points of the mean surfaces at the window's frequencies) and, for each, how
     much one posterior standard deviation of either surface there moves the peak (m): each surface bent
     by its standard deviation at the candidate times the fitted kernel's correlation with it, up and
@@ -132,7 +128,7 @@ def seeds_at(entries: list[dict]) -> dict:
     return last
 
 
-def choose(surface, structure, target: Target, region: Region, entries: list[dict], n: int,
+def choose(surface, structure, target, region, entries: list[dict], n: int,
            direct: float | None = None) -> list[dict]:
     """The next ``n`` points: the best-scoring candidates, each discounting the others by its correlation with
     them; a point chosen at one already run (within :data:`SAME_POINT`) is that point with more seeds.
@@ -181,7 +177,7 @@ def choose(surface, structure, target: Target, region: Region, entries: list[dic
     return chosen
 
 
-def floor(surface, structure, target: Target, region: Region, entries: list[dict], runs_left: int) -> float:
+def floor(surface, structure, target, region, entries: list[dict], runs_left: int) -> float:
     """The peak's relative error if the ``runs_left`` were spent at the best points now (up to
     :data:`FLOOR_POINTS` of them, the runs shared among them), each giving the surfaces' mean with the
     seeds' median error shrunk by its share of seeds: how low the budget can take the error, so that a
