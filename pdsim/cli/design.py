@@ -253,7 +253,7 @@ def _predict(args: argparse.Namespace, surface, structure_modes, steps) -> int:
     excitation, level = ("base", args.base_amplitude) if args.base_amplitude is not None else ("force", args.force)
     if structure_modes is not None:
         # the table's participations are Gamma under the base, the force's shapes psi under a force (as in a run)
-        structure = response.structure_of(default.replace(modes=tuple(structure_modes)), excitation)
+        structure = response.structure_of(default, excitation, structure_modes)
     else:
         structure = default.replace(mass_kg=args.mass or default.mass_kg,
                                     stiffness_N_m=args.stiffness or default.stiffness_N_m,

@@ -230,12 +230,20 @@ def campaign_of(campaign, workdir: Path, entries: list[dict]):
     return Campaign(parsed, points)
 
 
-def surface_of(runs_campaign, made: dict):
-    """The surfaces of the fit's finished runs: a point whose seeds a run found invalid keeps its valid seeds'
-    number (nothing is pending once a round's runs are done)."""
+def surface_of(campaign, pooled, made: dict):
+    """The surfaces of the fit's finished runs (``pooled``: their table's pooled rows): a point whose seeds a
+    run found invalid keeps its valid seeds' number (nothing is pending once a round's runs are done)."""
     from pdsim.design import surrogate
 
-    return surrogate.of_campaign(runs_campaign, made, whole=False)
+    try:
+        return surrogate.fit(pooled, surrogate.damper_of(campaign), made, whole=False)
+    except ConfigError as err:
+        if err.parameter != "table":
+            raise
+        raise ConfigError("campaign", f"after {made['runs']} runs {err.reason.removeprefix('has ')}: a point's "
+                          f"seeds pool only if {MIN_SEEDS} of them were measured steady, or if their runs "
+                          "converged (n_eff >= 20; docs/statistics.md); give the campaign more seeds "
+                          f"(sweep.seeds = {MIN_SEEDS}) or longer runs (base.periods)") from None
 
 
 # -- the fit ------------------------------------------------------------------------------------------------
@@ -245,10 +253,7 @@ def structure_of(surface, target: Target, modes=None):
     """What the response is balanced on: the surfaces' primary, or a structure of ``modes``."""
     from pdsim.design import response
 
-    primary = response.primary_of(surface.damper["primary"])
-    if modes:
-        return response.structure_of(primary.replace(modes=tuple(modes)), target.excitation)
-    return primary
+    return response.structure_of(response.primary_of(surface.damper["primary"]), target.excitation, modes or ())
 
 
 def _row_key(row) -> tuple:
@@ -259,12 +264,12 @@ def _row_key(row) -> tuple:
     return ("amplitude_m", row.amplitude_m, row.frequency_hz)
 
 
-def _unpooled(runs_campaign, journal: dict, per: int) -> list[dict]:
-    """The points whose seeds gave no pooled number, the initial design's corners first (the surfaces' hull
-    needs them to cover the band), each as the same point with the next ``per`` seeds."""
+def _unpooled(pooled, journal: dict, per: int) -> list[dict]:
+    """The points whose seeds gave no pooled number (``pooled``: the fit's pooled rows), the initial design's
+    corners first (the surfaces' hull needs them to cover the band), each as the same point with the next
+    ``per`` seeds."""
     from pdsim.design.surrogate import usable
 
-    _, pooled = runs_campaign.tables()
     have = {_row_key(r) for r in usable(pooled, whole=False).itertuples()}
     last_seed = seeds_at(_entries(journal))
     first = {}
@@ -328,34 +333,23 @@ def run(campaign, target: Target, workdir: Path, workers: int | None = None, say
         planned = len(runs_campaign.points)
         say(f"round {k}: {len(journal['rounds'][k]['points'])} points, {planned} runs in all")
         runs_campaign.run(workers=workers)
-        runs, _ = runs_campaign.tables()
         from pdsim.design.surrogate import runs_used
 
+        runs, pooled = runs_campaign.tables()  # one survey of the run directories a round
         used = runs_used(runs)
         try:
-            try:
-                surface = surface_of(runs_campaign, {"runs": used})
-            except ConfigError as err:
-                if err.parameter != "table":
-                    raise
-                raise ConfigError("campaign", f"after {used} runs {err.reason.removeprefix('has ')}: a point's seeds "
-                                  f"pool only if {MIN_SEEDS} of them were measured steady, or if their runs "
-                                  "converged (n_eff >= 20; docs/statistics.md); give the campaign more seeds "
-                                  f"(sweep.seeds = {MIN_SEEDS}) or longer runs (base.periods)") from None
-            try:
-                structure = structure_of(surface, target, modes)
-                top = response.peak(surface, structure, target.band_hz, target.level, target.excitation)
-            except ConfigError as err:
-                if err.parameter == "band":
-                    raise ConfigError("campaign", f"after {used} runs the response {err.reason}; widen the "
-                                      "campaign's sweep.accel_g") from None
-                raise
-        except ConfigError:
+            surface = surface_of(campaign, pooled, {"runs": used})
+            structure = structure_of(surface, target, modes)
+            top = response.peak(surface, structure, target.band_hz, target.level, target.excitation)
+        except ConfigError as err:
             # too few points with a number, or a corner without one (the band then lies outside the
             # surfaces' hull): they are run again with more seeds, corners first, while the budget allows
             per = len(region.seeds)
-            again = _unpooled(runs_campaign, journal, per)[:max(0, (target.budget_runs - used) // per)]
+            again = _unpooled(pooled, journal, per)[:max(0, (target.budget_runs - used) // per)]
             if not again:
+                if err.parameter == "band":
+                    raise ConfigError("campaign", f"after {used} runs the response {err.reason}; widen the "
+                                      "campaign's sweep.accel_g") from None
                 raise
             say(f"  {len(again)} points have no number yet (their seeds were not all steady, docs/statistics.md): "
                 "run again with more seeds")

@@ -47,7 +47,7 @@ def structure(envelope: Envelope, primary):
         return primary
     from pdsim.design import response
 
-    return response.structure_of(primary.replace(modes=envelope.modes), envelope.excitation)
+    return response.structure_of(primary, envelope.excitation, envelope.modes)
 
 
 def read(objective: dict, folder=None) -> Envelope:

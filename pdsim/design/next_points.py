@@ -41,21 +41,22 @@ def _correlation(surface, quantity: str, at: np.ndarray, x: np.ndarray) -> np.nd
 
 def _window(surface, structure, target, frequencies):
     """The frequencies the peak can move to (any branch reaching :data:`WINDOW_FRACTION` of the peak, and
-    their neighbours), their A_gamma/g grids and the surfaces' means on them; and the mean peak."""
+    their neighbours), their A_gamma/g grids, the surfaces' means on them, and the fixed points there
+    (the candidates, as (A_gamma/g, f))."""
     from pdsim.design import response
 
     grids = {f: response.searched(surface, f) for f in frequencies}
     means = {f: response.means(surface, a, f) for f, a in grids.items()}
+    roots = {f: response.fixed_points(surface, structure, f, a, *means[f], target.level, target.excitation)
+             for f, a in grids.items()}
     g = structure.gravity_m_s2
-    reach = {}
-    for f, a in grids.items():
-        roots = response.fixed_points(surface, structure, f, a, *means[f], target.level, target.excitation)
-        reach[f] = max((r for r, _ in roots), default=0.0) * g / (2 * math.pi * f) ** 2
+    reach = {f: max((r for r, _ in roots[f]), default=0.0) * g / (2 * math.pi * f) ** 2 for f in frequencies}
     top = max(reach.values())
     keep = [k for k, f in enumerate(frequencies) if reach[f] >= WINDOW_FRACTION * top]
     near = sorted({j for k in keep for j in range(max(0, k - 2), min(len(frequencies), k + 3))})
     window = [frequencies[k] for k in near]
-    return {f: grids[f] for f in window}, {f: means[f] for f in window}
+    candidates = [(root, f) for f in window for root, _ in roots[f]]
+    return {f: grids[f] for f in window}, {f: means[f] for f in window}, candidates
 
 
 def _peak_z(surface, structure, target, grids: dict, values: dict) -> float:
@@ -79,21 +80,18 @@ def scores(surface, structure, target, points: int | None = None):
     from pdsim.design import response, surrogate
 
     frequencies = list(np.linspace(*target.band_hz, points or response.PEAK_POINTS))
-    grids, values = _window(surface, structure, target, frequencies)
-    candidates = []
-    for f, a in grids.items():
-        for root, _ in response.fixed_points(surface, structure, f, a, *values[f], target.level, target.excitation):
-            candidates.append((root, f))
+    grids, values, candidates = _window(surface, structure, target, frequencies)
     if not candidates:
         return np.zeros((0, 2)), np.zeros(0)
     cand = np.array(candidates)
     inputs = {f: surface._inputs(a, np.full(len(a), f)) for f, a in grids.items()}
+    sds = {q: surface.predict(q, cand[:, 0], cand[:, 1], check=False)[1] for q in surrogate.QUANTITIES}
     out = np.zeros(len(cand))
     for i, (a_c, f_c) in enumerate(cand):
         at = surface._inputs([a_c], [f_c])[0]
         moved = []
         for k, quantity in enumerate(surrogate.QUANTITIES):
-            sd = float(surface.predict(quantity, a_c, f_c, check=False)[1])
+            sd = float(sds[quantity][i])
             tops = []
             for sign in (1.0, -1.0):
                 bent = {}

@@ -69,10 +69,12 @@ def primary_of(fields: dict) -> PrimarySystem:
                          gravity_m_s2=number(fields.get("gravity_m_s2", GRAVITY_M_S2), "primary.gravity_m_s2"))
 
 
-def structure_of(primary: PrimarySystem, excitation: str = "base"):
+def structure_of(primary: PrimarySystem, excitation: str = "base", modes=()):
     """What a run's ``primary`` drives the damper with, for the harmonic balance: the primary itself, or its
-    structure of modes (:class:`pdsim.model.modes.Structure`), whose participations are the force's shapes
-    psi under a force, as in the runs (docs/model.md)."""
+    structure of modes (:class:`pdsim.model.modes.Structure`; ``modes``, a modal table's, in place of its
+    own), whose participations are the force's shapes psi under a force, as in the runs (docs/model.md)."""
+    if modes:
+        primary = primary.replace(modes=tuple(modes))
     if not primary.modes:
         return primary
     from pdsim.model import modes
