@@ -148,7 +148,8 @@ def _fit_adaptive(args: argparse.Namespace) -> int:
 
         modes = modal_table.read(args.modes)
     campaign = Campaign.from_file(args.campaign)
-    adaptive.region_of(campaign, target)  # the campaign's part of the checks, before anything is written
+    region = adaptive.region_of(campaign, target)  # the campaign's part of the checks, before anything is written
+    adaptive.check_level(campaign, target, region, modes)
     out = args.out or campaign.output_dir / "surface_adaptive.json"
     picture = out.with_suffix(".png")
     _refuse_surface_out(out, args.overwrite)

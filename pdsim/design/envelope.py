@@ -124,16 +124,19 @@ def _modes(name, folder) -> tuple:
     return tuple(modal_table.read(path))
 
 
-def check_edges(envelope: Envelope, config) -> None:
+def check_edges(envelope: Envelope, config, key: str | None = None,
+                grid: str = "objective.surface.accel_g") -> None:
     """Refuse an excitation that puts the band's edges outside the grid's accelerations, for the structure
     alone and with the grains as a rigid mass alike: there, off the resonance, the grains cannot bring
-    the response back inside."""
+    the response back inside (a level in millimetres given as metres lands here). ``key`` and ``grid``:
+    how the refusal names the excitation and the accelerations (a design file's keys by default)."""
     from pdsim.design import response
 
     primary = structure(envelope, response.primary_of(config.primary.model_dump()))
     g = primary.gravity_m_s2
     lo, hi = envelope.accel_g[0], envelope.accel_g[-1]
-    key = "objective.base_amplitude_m" if envelope.excitation == "base" else "objective.force_N"
+    if key is None:
+        key = "objective.base_amplitude_m" if envelope.excitation == "base" else "objective.force_N"
     for f in envelope.band_hz:
         w = 2.0 * math.pi * f
         a = [w**2 * abs(response.amplitude(primary, w, load, envelope.level, envelope.excitation)) / g
@@ -141,8 +144,8 @@ def check_edges(envelope: Envelope, config) -> None:
         if max(a) < lo / EDGE_MARGIN or min(a) > hi * EDGE_MARGIN:
             side = "below" if max(a) < lo else "above"
             raise ConfigError(key, f"at the band's edge {f:g} Hz the structure moves at about {min(a):.3g}-{max(a):.3g} "
-                              f"g, {side} the accelerations each design's surface samples ({lo:g}-{hi:g} g, "
-                              "objective.surface.accel_g): the envelope lies outside the surface")
+                              f"g, {side} the accelerations the surface samples ({lo:g}-{hi:g} g, "
+                              f"{grid}): the envelope lies outside the surface")
 
 
 def known(table: dict, keys: tuple[str, ...], where: str = "objective") -> None:

@@ -183,6 +183,9 @@ def test_a_killed_fit_resumes_running_only_what_is_missing(fitted, tmp_path):
     (["--target-peak-error", "0.01", "--initial", "3"], "--initial"),
     (["--target-peak-error", "0.01", "--batch", "0"], "--batch"),
     (["--target-peak-error", "0.01", "--workers", "0"], "--workers"),
+    # 0.05 mm given as 0.05 (metres): the structure would move far above the sampled accelerations
+    (["--target-peak-error", "0.01", "--base-amplitude", "0.05"], "--base-amplitude"),
+    (["--target-peak-error", "0.01", "--base-amplitude", "5e-9"], "--base-amplitude"),
 ])
 def test_bad_input_is_refused_before_any_run_naming_the_option(tmp_path, capsys, options, named):
     path = campaign(tmp_path)
