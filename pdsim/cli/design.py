@@ -149,7 +149,7 @@ def _fit_adaptive(args: argparse.Namespace) -> int:
         modes = modal_table.read(args.modes)
     campaign = Campaign.from_file(args.campaign)
     region = adaptive.region_of(campaign, target)  # the campaign's part of the checks, before anything is written
-    adaptive.check_level(campaign, target, region, modes)
+    _check_level(campaign, target, region, modes)
     out = args.out or campaign.output_dir / "surface_adaptive.json"
     picture = out.with_suffix(".png")
     _refuse_surface_out(out, args.overwrite)
@@ -165,6 +165,17 @@ def _fit_adaptive(args: argparse.Namespace) -> int:
     say(f"surfaces from {len(surface.accel_g)} points, {surface.made['runs']} runs, {len(record['rounds'])} rounds "
         f"({stop['reason']}) -> {out}, {picture}")
     return 0 if stop["reason"] == "target" else EXIT_INVALID
+
+
+def _check_level(campaign, target, region, modes) -> None:
+    """Refuse, before any run, a level that moves the structure at the band's edges outside the region's
+    accelerations: the design file's check (:func:`pdsim.design.envelope.check_edges`), named by the options."""
+    from pdsim.design import envelope
+
+    sampled = envelope.Envelope(target.band_hz, target.excitation, target.level, region.accel_g, region.frequency_hz,
+                                tuple(modes or ()))
+    option = "--base-amplitude" if target.excitation == "base" else "--force"
+    envelope.check_edges(sampled, campaign.points[0].config, option, "the campaign's sweep.accel_g")
 
 
 def _given(path: Path, what: str) -> None:

@@ -144,17 +144,6 @@ def region_of(campaign, target: Target) -> Region:
     return Region((float(min(axes["accel_g"])), float(max(axes["accel_g"]))), (float(lo), float(hi)), seeds)
 
 
-def check_level(campaign, target: Target, region: Region, modes=()) -> None:
-    """Refuse, before any run, a level that moves the structure at the band's edges outside the region's
-    accelerations (the design file's check, :func:`pdsim.design.envelope.check_edges`, named by the options)."""
-    from pdsim.design import envelope
-
-    sampled = envelope.Envelope(target.band_hz, target.excitation, target.level, region.accel_g, region.frequency_hz,
-                                tuple(modes or ()))
-    option = "--base-amplitude" if target.excitation == "base" else "--force"
-    envelope.check_edges(sampled, campaign.points[0].config, option, "the campaign's sweep.accel_g")
-
-
 def initial_design(region: Region, n: int) -> list[tuple]:
     """The region's four corners and ``n`` - 4 points of a scrambled Halton sequence inside it (seeded:
     the same every time), as (A_gamma/g, f) rounded."""
