@@ -49,6 +49,20 @@ ENVELOPE_DRIFT_SIGMAS = 3.0
 """A run's envelope drifts when its straight-line change over the analysed periods exceeds this many of its
 errors (:func:`pdsim.analysis.statistics.drift`); such a run is valid but not ``converged``, and says so."""
 
+START_SHIFT_SIGMAS = 1.0
+"""A start of the steady state detected after the discarded transient counts (the run is not steady) when
+dropping the periods before it would move the estimate by more than this many of the move's errors
+(:func:`pdsim.analysis.statistics.start_shift`) and by more than :data:`START_SHIFT_FLOOR`, or when the
+envelope drifts. One error: a move within it biases the run by less than the error it reports (the move's
+error is at most the run's). At two, seeds whose m was still rising by 1.7-1.9 of their errors, all the
+same way, were let through (tests/analysis/test_ensemble.py)."""
+
+START_SHIFT_FLOOR = 1e-3
+"""The smallest move of a late start that counts: of m in units of m_p, of eta, and of A_gamma relative
+to itself. Well below what any run resolves (pooled errors of m/m_p are 0.002-0.02): on a rigid bed, whose
+eta is 1e-5-1e-4, the detected start landed at period 25-48, moving eta by 2e-7-3e-5 -- many of its tiny
+errors, and nothing a surface or a response can see (docs/statistics.md, "Steady state")."""
+
 
 def analysed_indices(series: TimeSeries, transient: int, periods: int) -> slice:
     """Rows of the ``periods`` whole periods after the first ``transient`` periods.
@@ -248,13 +262,14 @@ def analyse(
     est_accel = statistics.estimate(2 * abs(Gm) / g, 2 * np.real(np.conj(Gm) * (G_all - Gm)) / (abs(Gm) * g),
                                     config.transient)
     # steady means the envelope too: A_gamma's per-period amplitude equilibrated, and not drifting at the end
-    start = max(est_m.equilibration_period, est_eta.equilibration_period, est_accel.equilibration_period)
+    envelope_g = 2.0 * np.abs(G_all[analysed]) / g
+    envelope_drift, envelope_drift_err = statistics.drift(envelope_g)
+    drifts = abs(envelope_drift) > ENVELOPE_DRIFT_SIGMAS * envelope_drift_err
+    start = steady_start(((est_m, mp), (est_eta, 1.0), (est_accel, est_accel.value)), config.transient, drifts)
     notes = []
     if start > config.transient:
         notes.append(f"the steady state starts at period {start}, after the {config.transient} discarded")
-    envelope_g = 2.0 * np.abs(G_all[analysed]) / g
-    envelope_drift, envelope_drift_err = statistics.drift(envelope_g)
-    if abs(envelope_drift) > ENVELOPE_DRIFT_SIGMAS * envelope_drift_err:
+    if drifts:
         notes.append(f"the envelope of A_gamma/g still drifts by {envelope_drift:+.3g} ± {envelope_drift_err:.2g} "
                      "over the analysed periods: discard more (transient = \"auto\") or run longer")
     for name, est in (("m", est_m), ("eta", est_eta)):
@@ -305,6 +320,20 @@ def analyse(
         convergence_note="; ".join(notes),
     )
     return dataclasses.replace(result, stop_reason=stopping.stop_reason(asked, result))
+
+
+def steady_start(estimates, transient: int, drifts: bool) -> int:
+    """The run's start of the steady state: the latest of its estimates' (m, eta, A_gamma), each given with
+    its scale (m_p, 1, A_gamma). A start after the ``transient`` counts as the transient when the envelope
+    does not drift and dropping the periods before it would move its estimate by no more than
+    :data:`START_SHIFT_SIGMAS` errors or by no more than :data:`START_SHIFT_FLOOR` of its scale: the
+    detection's noise, or a settling too small to matter."""
+    def counted(est, scale: float) -> int:
+        late = est.equilibration_period > transient
+        small = (abs(est.start_shift_z) <= START_SHIFT_SIGMAS
+                 or abs(est.start_shift) <= START_SHIFT_FLOOR * abs(scale))
+        return transient if late and not drifts and small else est.equilibration_period
+    return max(counted(est, scale) for est, scale in estimates)
 
 
 def _static_z_m(config: RunConfig) -> float:

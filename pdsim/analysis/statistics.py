@@ -67,6 +67,11 @@ class Estimate:
     n_eff: float
     equilibration_period: int
     """First period (counted from the start of the drive) of the steady state detected in it."""
+    start_shift: float = math.nan
+    """When that start is after the analysed periods' first: the change of the estimate if the analysed
+    periods before it were dropped (in the estimate's units; :func:`start_shift`); nan otherwise."""
+    start_shift_z: float = math.nan
+    """That change in units of its error."""
 
 
 def influence_m(F: np.ndarray, G: np.ndarray, Fm: complex, Gm: complex) -> np.ndarray:
@@ -91,6 +96,14 @@ MIN_BINS = 8
 """Fewer bins than this and the per-period series is used unbinned."""
 
 
+def mean_error(analysed: np.ndarray) -> float:
+    """The correlation-aware standard error of the mean of ``analysed`` periods' influence: over bins of
+    :data:`BIN_PERIODS` when there are :data:`MIN_BINS` of them, else period by period; nan for one."""
+    n = analysed.size
+    binned = n // BIN_PERIODS >= MIN_BINS
+    return binned_error(analysed, BIN_PERIODS if binned else 1, True) if n > 1 else math.nan
+
+
 def estimate(value: float, influence_all: np.ndarray, first: int) -> Estimate:
     """The error of ``value`` from the influence series of every drive period; the analysed ones start
     at ``first``. The equilibration is detected on the whole series, transient included.
@@ -100,12 +113,35 @@ def estimate(value: float, influence_all: np.ndarray, first: int) -> Estimate:
     """
     analysed = influence_all[first:]
     n = analysed.size
-    binned = n // BIN_PERIODS >= MIN_BINS
-    error = binned_error(analysed, BIN_PERIODS if binned else 1, True) if n > 1 else math.nan
+    error = mean_error(analysed)
     variance = float(np.var(analysed, ddof=1)) if n > 1 else math.nan
     n_eff = variance / error**2 if error > 0 else float(n)
-    return Estimate(float(value), error, n / n_eff if n_eff > 0 else math.inf, n_eff,
-                    equilibration_start(influence_all))
+    start = equilibration_start(influence_all)
+    return Estimate(float(value), error, n / n_eff if n_eff > 0 else math.inf, n_eff, start,
+                    *start_shift(influence_all, first, start))
+
+
+def start_shift(influence_all: np.ndarray, first: int, start: int) -> tuple[float, float]:
+    """(move, move / its error): how far the estimate would move if the analysed periods before the
+    detected steady ``start`` were dropped; nans when ``start`` is not after ``first`` or fewer than three
+    periods follow it.
+
+    To first order (the delta method) the estimate over a subset of periods is the whole one plus the
+    mean of their influence, so the move is mean(h[start:]) - mean(h[first:]) = (n1/n)(late - early).
+    Its error is taken from the n2 periods kept, the steady ones (a transient in the n1 dropped would
+    widen an error of them all and hide itself): with e2 the error of their mean, e2 sqrt(n1/n), what a
+    stationary series gives. The detected start maximises the effective sample size after it, and on a
+    stationary series of a few tens of periods it often lands late by chance; a late start whose move is
+    within its error is that noise, not a transient the estimate still carries (docs/statistics.md,
+    "Steady state")."""
+    h = np.asarray(influence_all, dtype=float)[first:]
+    dropped = start - first
+    kept = h.size - dropped
+    if dropped <= 0 or kept < 3:
+        return math.nan, math.nan
+    move = float(h[dropped:].mean() - h.mean())
+    error = mean_error(h[dropped:]) * math.sqrt(dropped / h.size)
+    return move, (move / error if error > 0 else math.copysign(math.inf, move) if move else 0.0)
 
 
 def drift(values: np.ndarray) -> tuple[float, float]:

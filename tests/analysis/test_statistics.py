@@ -50,6 +50,54 @@ def test_equilibration_start_finds_a_known_transient():
     assert statistics.equilibration_start(steady) < 0.3 * steady.size  # noise: no long transient
 
 
+def test_the_start_shift_error_is_calibrated_on_stationary_series():
+    """On white noise the move of the mean when the first n1 analysed periods are dropped has the error
+    the formula gives (z spread ~ 1), and the move is exactly the subset's mean minus the whole's."""
+    first, start, n = 20, 45, 80
+    zs = [statistics.start_shift(np.random.default_rng(seed).normal(size=n), first, start)[1] for seed in range(400)]
+    assert 0.85 < np.std(zs) < 1.15 and abs(np.mean(zs)) < 0.15
+    h = np.array([0.0, 0.0, 1.0, -1.0, 1.0, -1.0, 3.0, 5.0, 3.0, 5.0])
+    kept_error = statistics.mean_error(h[6:])
+    move, z = statistics.start_shift(h, 2, 6)
+    assert move == 2.0 and z == pytest.approx(2.0 / (kept_error * math.sqrt(4 / 8)))
+    assert all(math.isnan(x) for x in statistics.start_shift(h, 2, 2) + statistics.start_shift(h, 2, 8))
+
+
+def _estimate(start: int, move: float = math.nan, z: float = math.nan, scale: float = 1.0):
+    return statistics.Estimate(0.0, 1.0, 1.0, 50.0, start, move, z), scale
+
+
+def test_a_late_start_that_moves_its_estimate_within_its_error_or_the_floor_is_not_counted():
+    from pdsim.analysis.apparent import START_SHIFT_FLOOR, steady_start
+
+    steady = _estimate(3)
+    # the detection's noise: the move is 0.6 of its errors -> steady from the transient
+    assert steady_start((steady, _estimate(36, 0.02, 0.6)), 27, False) == 27
+    # a real transient still in the analysed periods moves the estimate: it counts
+    assert steady_start((steady, _estimate(36, 0.02, -4.0)), 27, False) == 36
+    assert steady_start((steady, _estimate(36, 0.02, 1.7)), 27, False) == 36
+    # a rigid bed's eta: many of its tiny errors, but 1e-5 -- below the floor
+    assert steady_start((steady, _estimate(36, 1e-5, -32.0)), 27, False) == 27
+    # the floor is relative to the scale (A_gamma of 7.5 g moved by 0.47 g: counts)
+    assert steady_start((steady, _estimate(75, 0.47, 10.0, scale=7.5)), 40, False) == 75
+    assert steady_start((steady, _estimate(75, 0.5 * START_SHIFT_FLOOR * 7.5, 10.0, scale=7.5)), 40, False) == 40
+    # a drifting envelope: the late start counts whatever its move
+    assert steady_start((steady, _estimate(75, 1e-6, 0.3)), 40, True) == 75
+    # within the transient: as detected
+    assert steady_start((_estimate(12), _estimate(5)), 27, False) == 12
+
+
+def test_a_transient_left_in_the_analysed_periods_is_not_forgiven():
+    """A decay that the discarded periods did not remove: detected late, and its move is many errors."""
+    rng = np.random.default_rng(5)
+    n, first = 120, 10
+    h = rng.normal(size=n) * 0.2
+    h[:60] += np.linspace(3.0, 0.0, 60)
+    est = statistics.estimate(0.0, h, first)
+    assert est.equilibration_period > first
+    assert abs(est.start_shift_z) > 2.0 and abs(est.start_shift) > 0.1
+
+
 def test_per_period_fundamentals_average_to_the_whole():
     spp, periods, w = 40, 7, 2 * math.pi * 160
     t = (np.arange(spp * periods) + 1) / (spp * 160)
