@@ -199,6 +199,23 @@ def _entries(journal: dict) -> list[dict]:
     return [p for r in journal["rounds"] for p in r["points"]]
 
 
+def within_budget(journal: dict, budget_runs: int) -> list[dict]:
+    """The journalled rounds past ``budget_runs`` runs, taken out of ``journal`` (with its stop): a fit
+    resumed with a lower budget than it ran with stops where that budget would have (round 0, the
+    initial design, is within any budget :func:`check_target` accepts)."""
+    total, keep = 0, 0
+    for keep, entry in enumerate(journal["rounds"]):
+        total += sum(len(p["seeds"]) for p in entry["points"])
+        if total > budget_runs and keep > 0:
+            break
+    else:
+        return []
+    dropped = journal["rounds"][keep:]
+    journal["rounds"] = journal["rounds"][:keep]
+    journal.pop("stop", None)
+    return dropped
+
+
 # -- the runs ---------------------------------------------------------------------------------------------
 
 
@@ -318,6 +335,11 @@ def run(campaign, target: Target, workdir: Path, workers: int | None = None, say
             f"{region.accel_g[0]:g}-{region.accel_g[1]:g}, f {region.frequency_hz[0]:g}-{region.frequency_hz[1]:g} Hz")
     else:
         say(f"resuming the adaptive fit in {workdir} ({len(journal['rounds'])} rounds journalled)")
+        dropped = within_budget(journal, target.budget_runs)
+        if dropped:
+            _write(path, journal)
+            say(f"  rounds {dropped[0]['round']}-{dropped[-1]['round']} of the journal pass the budget of "
+                f"{target.budget_runs} runs: left out (their finished runs stay in {workdir / 'runs'})")
     if len(region.seeds) < MIN_SEEDS:
         say(f"note: with {len(region.seeds)} seeds a point has a number only if its runs converge (n_eff >= 20 of "
             f"{campaign.points[0].config.periods} periods); {MIN_SEEDS} seeds measured steady always pool")

@@ -240,3 +240,35 @@ def test_the_initial_design_spans_the_region_from_its_corners():
     inside = np.array(points[4:])
     assert len(inside) == 4 and (inside[:, 0] > 0.5).all() and (inside[:, 0] < 8).all()
     assert points == adaptive.initial_design(region, 8), "the same design every time"
+
+
+@pytest.mark.engine
+def test_a_fit_resumed_with_a_lower_budget_stops_where_that_budget_would_have(fitted, tmp_path, capsys):
+    import shutil
+
+    path = campaign(tmp_path)
+    out = tmp_path / "s.json"
+    work = tmp_path / "work"
+    shutil.copytree(fitted[0] / "tiny.out" / "adaptive", work)
+    before = runs_in(work)
+    assert len(json.loads((work / adaptive.JOURNAL).read_text())["rounds"]) >= 2
+    code = main(["-q", "design", "fit", str(path), *FIT, "--target-peak-error", "0.002", "--budget", "24",
+                 "--out", str(out), "--workdir", str(work)])
+    said = capsys.readouterr().err
+    assert code == 5, said
+    assert "pass the budget of 24 runs: left out" in said
+    data = json.loads(out.read_text())
+    assert data["runs"] == 24 and len(data["adaptive"]["rounds"]) == 1
+    assert data["adaptive"]["stop"]["reason"] == "budget"
+    assert runs_in(work) == before, "no run is run again, and none is deleted"
+
+
+def test_within_budget_keeps_the_rounds_the_budget_pays_for():
+    journal = {"rounds": [{"round": k, "points": [{"seeds": [1, 2, 3, 4]}] * (6 if k == 0 else 1)}
+                          for k in range(4)], "stop": {"reason": "target"}}
+    assert adaptive.within_budget(dict(journal), 40) == []
+    trimmed = dict(journal)
+    dropped = adaptive.within_budget(trimmed, 29)
+    assert [r["round"] for r in dropped] == [2, 3] and len(trimmed["rounds"]) == 2 and "stop" not in trimmed
+    trimmed = dict(journal)
+    assert [r["round"] for r in adaptive.within_budget(trimmed, 24)] == [1, 2, 3]
