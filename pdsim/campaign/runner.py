@@ -180,8 +180,10 @@ def to_do(planned: list[Planned], before: dict[str, Inspection], retry_failed: b
 
 def run(campaign: Campaign, planned: list[Planned], *, executor: str = "local", workers: int | None = None,
         scheduler: str | None = None, connect_timeout_s: float = 30.0, retry_failed: bool = False,
-        stream=None) -> Summary:
-    """Run what is not complete; returns the summary (also when interrupted, with ``interrupted`` set)."""
+        stream=None, slurm=None, detach: bool = False) -> Summary:
+    """Run what is not complete; returns the summary (also when interrupted, with ``interrupted`` set).
+    ``slurm``: the Slurm executor's :class:`~pdsim.campaign.slurm_options.SlurmOptions` (default: the
+    campaign's ``[slurm]``); ``detach``: it submits and returns without waiting."""
     before = survey(planned)
     for p in planned:
         if before[p.key].status == COMPLETE and finish_record(p.record, before[p.key].result):
@@ -190,7 +192,8 @@ def run(campaign: Campaign, planned: list[Planned], *, executor: str = "local", 
     claim_parent(campaign.output_dir, f"{campaign.path.name}: output")
     summary = Summary(total=len(planned), before=before)
     if todo and executor == "local":
-        check_engines(campaign, todo)  # dask workers check their own: the runner may be on a login node without engines
+        # dask workers and Slurm tasks check their own: the runner may be on a login node without engines
+        check_engines(campaign, todo)
     for p in todo:
         write_state(p.record, p.state)
     command = {"argv": list(sys.argv), "python": sys.executable, "cwd": os.getcwd(),
@@ -202,8 +205,10 @@ def run(campaign: Campaign, planned: list[Planned], *, executor: str = "local", 
     provenance.append_event(campaign.output_dir, "campaign_start", campaign=str(campaign.path), runs=len(planned),
                             to_do=len(todo), executor=executor, command=command["argv"])
     records = [p.record for p in todo]
+    # runs a live process holds: with Slurm, perhaps a task of this campaign, which is then waited for
+    held = [p.record for p in planned if before[p.key].status == RUNNING] if executor == "slurm" else []
     try:
-        if not records:
+        if not records and not held:
             pass
         elif executor == "local":
             from pdsim.campaign.local import run_local
@@ -215,6 +220,12 @@ def run(campaign: Campaign, planned: list[Planned], *, executor: str = "local", 
             if not scheduler:
                 raise ValueError("the dask executor needs --scheduler ADDRESS")
             run_dask(records, command, events, scheduler, connect_timeout_s)
+        elif executor == "slurm":
+            from pdsim.campaign.slurm import run_slurm
+            from pdsim.campaign.slurm_options import SlurmOptions
+
+            run_slurm(records, command, events, slurm or campaign.slurm or SlurmOptions(), campaign.output_dir,
+                      campaign.path.name, detach=detach, running=held)
         else:
             raise ValueError(f"unknown executor {executor!r}; choose one of {', '.join(EXECUTORS)}")
     except BaseException:
@@ -223,7 +234,9 @@ def run(campaign: Campaign, planned: list[Planned], *, executor: str = "local", 
     finally:
         display.close()
         provenance.append_event(campaign.output_dir, "campaign_end", campaign=str(campaign.path),
-                                interrupted=summary.interrupted, **dict(summary.counts()))
+                                interrupted=summary.interrupted,
+                                # a run's status "interrupted" is not the campaign's: counted apart
+                                **{("runs_" + k if k == INTERRUPTED else k): n for k, n in summary.counts().items()})
     return summary
 
 

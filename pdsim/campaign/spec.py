@@ -16,6 +16,8 @@
     friction = [0.1, 0.3]
     [liggghts]                                      # optional: an engine's profile, by engine name
     launcher = "mpirun -np 2"
+    [slurm]                                         # optional: the Slurm executor's options
+    partition = "short"                             # (pdsim.campaign.slurm_options)
 
 The runs are the Cartesian product of the axes, in file order (the first axis
 varies slowest). Without ``output`` the campaign's directory is
@@ -46,7 +48,7 @@ from pdsim import files
 from pdsim.campaign.errors import CampaignError
 from pdsim.campaign.keys import canonical_json, normalise
 
-TOP_KEYS = ("description", "output", "base", "sweep")
+TOP_KEYS = ("description", "output", "base", "sweep", "slurm")
 SEEDS = "seeds"
 """``[sweep] seeds = N``: N replicas of every point with consecutive seeds."""
 RANGE_KEYS = ("start", "stop", "count", "spacing")
@@ -82,6 +84,9 @@ class Campaign:
     """``[sweep] seeds = "auto"``: the :class:`~pdsim.analysis.ensemble.Target` every state point's seeds
     must reach (``base.target_error`` on m/m_p); its runs are of fixed length, and the seed axis holds
     the first ``min_seeds`` (:mod:`pdsim.campaign.ensembles` adds the others)."""
+    slurm: object = None
+    """The ``[slurm]`` table, checked: :class:`~pdsim.campaign.slurm_options.SlurmOptions` (None without one);
+    not part of any run's key."""
 
     @property
     def runs_dir(self) -> Path:
@@ -171,6 +176,7 @@ def read(path: Path) -> Campaign:
     if missing:
         raise CampaignError(path, f"base.{missing[0]}", "is required (in [base] or as a [sweep] axis)")
     profiles = {name: _profile(path, name, data[name]) for name in engines.names() if name in data}
+    slurm = _slurm(path, data["slurm"]) if "slurm" in data else None
     return Campaign(
         path=path.resolve(),
         output_dir=(path.resolve().parent / output).resolve(),
@@ -179,7 +185,19 @@ def read(path: Path) -> Campaign:
         axes=tuple(axes),
         profiles=profiles,
         ensemble=target,
+        slurm=slurm,
     )
+
+
+def _slurm(path: Path, table):
+    from pdsim.campaign import slurm_options
+
+    if not isinstance(table, dict):
+        raise CampaignError(path, "slurm", f"must be a table ([slurm]), got {schema.type_name(table)}")
+    try:
+        return slurm_options.check(table)
+    except ConfigError as err:
+        raise CampaignError(path, err.parameter, err.reason) from None
 
 
 def _ensemble(path: Path, value, base: dict, sweep: dict):

@@ -5,5 +5,6 @@ COMPLETE, FAILED, PENDING, RUNNING, DAMAGED = "complete", "failed", "pending", "
 STATUSES = (COMPLETE, FAILED, RUNNING, PENDING, DAMAGED)
 """In the order status reports them."""
 
-EXECUTORS = ("local", "dask")
-"""Where :func:`pdsim.campaign.runner.run` runs them: worker processes here, or a dask cluster."""
+EXECUTORS = ("local", "dask", "slurm")
+"""Where :func:`pdsim.campaign.runner.run` runs them: worker processes here, a dask cluster, or a Slurm
+job array."""

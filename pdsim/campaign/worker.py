@@ -14,7 +14,9 @@ asks the kernel for SIGTERM when its parent dies, so even a SIGKILL of the runne
 engine running.
 
 Exit status of a run: 0 complete, 10 already complete, 11 busy (another process has the run),
-12 damaged, 1 failed, 143 interrupted (the worker then exits with it).
+12 damaged, 1 failed, 143 interrupted (the worker then exits with it). With ``--batch`` (a batch system's
+task, :mod:`pdsim.campaign.slurm`) already complete and busy exit 0: the task had nothing to do, and the
+batch system should not call that a failure.
 """
 
 from __future__ import annotations
@@ -41,11 +43,15 @@ def _die_with_parent(parent_pid: int) -> None:
         sys.exit(EXIT_INTERRUPTED)
 
 
-def _one(run_dir: str, command: dict) -> int:
+def _one(run_dir: str, command: dict, batch: bool = False) -> int:
     """Exit status of one run (raises Terminated or KeyboardInterrupt when stopped)."""
     outcome = execute_run(run_dir, command)
     if outcome.error:
         print(f"{outcome.status}: {outcome.error}", file=sys.stderr)
+    if batch:
+        print(f"pdsim: run {outcome.status}" + (f" on {outcome.host}" if outcome.host else ""), flush=True)
+        if outcome.status in (SKIPPED, BUSY):
+            return 0
     return EXIT_CODES[outcome.status]
 
 
@@ -76,6 +82,8 @@ def main(argv: list[str] | None = None) -> int:
     parser.add_argument("--serve", action="store_true", help="run the directories named on stdin, one per line")
     parser.add_argument("--parent", type=int, help="runner's pid: stop when it dies")
     parser.add_argument("--command", default="null", help="the campaign command, as JSON, for provenance")
+    parser.add_argument("--batch", action="store_true", help="a batch system's task: a run already complete or "
+                        "being run elsewhere exits 0")
     args = parser.parse_args(argv)
     if (args.run_dir is None) != args.serve:
         parser.error("give a run directory or --serve")
@@ -84,7 +92,7 @@ def main(argv: list[str] | None = None) -> int:
         with sigterm_raises():
             if args.parent:
                 _die_with_parent(args.parent)
-            return _serve(command) if args.serve else _one(args.run_dir, command)
+            return _serve(command) if args.serve else _one(args.run_dir, command, args.batch)
     except (Terminated, KeyboardInterrupt):
         return EXIT_INTERRUPTED
 

@@ -21,6 +21,8 @@ from pdsim.cli.common import EXIT_INTERRUPTED
 from pdsim.signals import Terminated, sigterm_raises
 
 EXIT_INCOMPLETE, EXIT_TERMINATED = 1, 143
+SLURM_FLAGS = ("partition", "account", "time", "mem", "cpus_per_task", "max_running")
+"""The command line's Slurm options, by their field in :class:`~pdsim.campaign.slurm_options.SlurmOptions`."""
 """Bad input (2) and a missing engine (3) are mapped by :func:`pdsim.cli.main`, as for ``pdsim run``."""
 
 
@@ -36,6 +38,15 @@ def configure(campaign: argparse.ArgumentParser) -> None:
     p.add_argument("--connect-timeout", type=float, default=30.0, metavar="SECONDS",
                    help="how long to wait for the dask scheduler (default 30)")
     p.add_argument("--retry-failed", action="store_true", help="run failed runs again too")
+    slurm = p.add_argument_group("Slurm executor (over the campaign's [slurm] table; docs/campaigns.md)")
+    slurm.add_argument("--partition", help="sbatch --partition")
+    slurm.add_argument("--account", help="sbatch --account")
+    slurm.add_argument("--time", metavar="LIMIT", help="a run's time limit (one array task a run), e.g. 0:30:00")
+    slurm.add_argument("--mem", help="memory a run, e.g. 2G")
+    slurm.add_argument("--cpus-per-task", type=int, metavar="N", help="cores a run (default 1)")
+    slurm.add_argument("--max-running", type=int, metavar="N", help="at most N runs at once (the array's %%N)")
+    slurm.add_argument("--detach", action="store_true",
+                       help="submit and return; `campaign status` shows the jobs, `campaign run` again waits")
     p.set_defaults(func=cmd_run)
 
     p = sub.add_parser("status", help="count complete, failed and pending runs (runs nothing)")
@@ -85,9 +96,22 @@ def cmd_run(args: argparse.Namespace) -> int:
         raise ConfigError("--scheduler", "is only for --executor dask (the local executor would ignore it)")
     if not (args.connect_timeout > 0 and math.isfinite(args.connect_timeout)):
         raise ConfigError("--connect-timeout", f"must be a positive number of seconds, got {args.connect_timeout}")
+    from pdsim.campaign import slurm_options
+
+    given = {name: getattr(args, name) for name in SLURM_FLAGS}
+    if args.executor != "slurm":
+        named = [name for name, value in given.items() if value is not None] + (["detach"] if args.detach else [])
+        if named:
+            raise ConfigError(slurm_options.on_command_line(named[0]), "is only for --executor slurm")
+    else:
+        slurm_options.merged(None, given)  # checked before the campaign is read
     from pdsim.campaign.runner import describe, run, survey
 
     campaign, planned = _load(args.file, run_programs=True)
+    options = slurm_options.merged(campaign.slurm, given) if args.executor == "slurm" else None
+    if args.detach and campaign.ensemble is not None:
+        raise ConfigError("--detach", "seeds = \"auto\" decides after each round of seeds whether to add more: "
+                          "the command must wait for them")
     print(f"campaign {campaign.path.name}: {len(planned)} runs in {campaign.output_dir}", file=sys.stderr)
     status = 0
     summary = None
@@ -95,7 +119,8 @@ def cmd_run(args: argparse.Namespace) -> int:
 
     def run_planned(now):
         return run(campaign, now, executor=args.executor, workers=args.workers, scheduler=args.scheduler,
-                   connect_timeout_s=args.connect_timeout, retry_failed=args.retry_failed)
+                   connect_timeout_s=args.connect_timeout, retry_failed=args.retry_failed, slurm=options,
+                   detach=args.detach)
 
     try:
         with sigterm_raises():
@@ -123,8 +148,15 @@ def cmd_run(args: argparse.Namespace) -> int:
         print(_status_text(planned, survey(planned)), file=sys.stderr)
         print("interrupted: completed runs are kept; run the same command again to finish the rest",
               file=sys.stderr)
+        if args.executor == "slurm":
+            print("the Slurm jobs go on: `pdsim campaign status` shows them; `campaign run` again waits for them "
+                  "and submits only what no job holds (cancel them with scancel)", file=sys.stderr)
         return status
     print(describe(summary, planned))
+    if args.detach:
+        print("submitted: the Slurm jobs run on their own; `pdsim campaign status` shows them, `pdsim campaign "
+              "run` again (or collect) picks up their results")
+        return 0
     if found is not None:
         from pdsim.campaign import ensembles
 
@@ -184,6 +216,11 @@ def cmd_status(args: argparse.Namespace) -> int:
     stray = _stray_text(campaign, planned)
     if stray:
         print(stray)
+    from pdsim.campaign.slurm import states_text
+
+    queue = states_text(campaign.output_dir, {p.key: p.label for p in planned})
+    if queue:
+        print(queue)
     invalid = _invalid_text(planned, inspections)
     if invalid:
         print(invalid)

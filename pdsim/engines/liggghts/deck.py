@@ -90,14 +90,9 @@ def _signed(text: str) -> str:
 
 @lru_cache(maxsize=1)
 def environment() -> jinja2.Environment:
-    env = jinja2.Environment(
-        loader=jinja2.PackageLoader("pdsim.templates", "."),
-        undefined=jinja2.StrictUndefined,
-        trim_blocks=True,
-        lstrip_blocks=True,
-        keep_trailing_newline=True,
-        autoescape=False,
-    )
+    from pdsim import templates
+
+    env = templates.environment()
     env.filters["num"] = _num
     env.filters["fastnum"] = _fast_num
     env.filters["signed"] = _signed
