@@ -1,12 +1,14 @@
 """Shared test helpers (small configurations, the real-binary skip) and the tiers' guard.
 
 The tiers: a test marked ``engine`` (or ``liggghts``) launches an engine and is also ``slow``; a test marked
+``slurm`` starts or uses a one-node Slurm (:func:`slurm_cluster`) and is also ``slow``; a test marked
 ``slow`` takes more than about a second for another reason. ``./run test-fast`` runs ``-m "not slow"``,
 ``./run test`` everything. A test not marked ``engine`` that launches one fails (tests/engine_guard.py).
 """
 
 from __future__ import annotations
 
+import contextlib
 import os
 import re
 import shutil
@@ -61,6 +63,27 @@ def regenerated_report(tmp_path_factory):
     return out, time.monotonic() - start
 
 
+@pytest.fixture(scope="session")
+def slurm_cluster(tmp_path_factory):
+    """A real one-node Slurm (tests/slurm_cluster.py) for the session, ``SLURM_CONF`` set in ``os.environ``
+    while it lives (restored after), so that ``sbatch`` and pdsim's Slurm code reach it. Skips, saying
+    why, where Slurm or MUNGE is not installed; fails, with the daemon's last lines, where they are but
+    the cluster does not start. Mark the tests that use it ``@pytest.mark.slurm``."""
+    from tests.slurm_cluster import ClusterError, one_node_slurm, unavailable
+
+    if (reason := unavailable()) is not None:
+        pytest.skip(reason)
+    with contextlib.ExitStack() as stack:
+        try:
+            cluster = stack.enter_context(one_node_slurm(tmp_path_factory.mktemp("slurm")))
+        except ClusterError as error:
+            pytest.fail(f"the one-node Slurm did not start: {error}", pytrace=False)
+        environ = stack.enter_context(pytest.MonkeyPatch.context())
+        for key, value in cluster.env.items():
+            environ.setenv(key, value)
+        yield cluster
+
+
 def dumped_atoms(run_dir) -> list[list[str]]:
     """Every atom row (its fields as text: id type x y z vx vy vz radius) of every frame of ``run_dir``'s
     particle output (``dump/particles.dump``)."""
@@ -78,6 +101,8 @@ def dumped_atoms(run_dir) -> list[list[str]]:
 
 MAY_LAUNCH = ("engine", "liggghts")
 """The markers of a test that may launch an engine."""
+SLOW_BY_MARK = (*MAY_LAUNCH, "slurm")
+"""The markers that make a test slow by themselves (an engine's run, a Slurm cluster's start and jobs)."""
 _guard_dir: Path | None = None
 _guard_count = 0
 _watch = pytest.StashKey[tuple]()
@@ -143,9 +168,11 @@ def pytest_collection_finish(session):
 
 @pytest.hookimpl(tryfirst=True)
 def pytest_collection_modifyitems(items):
-    # before -m deselects: an engine test is a slow test
+    # before -m deselects: an engine test, a Slurm test, is a slow test
     for item in items:
-        if any(item.get_closest_marker(m) for m in MAY_LAUNCH):
+        if "slurm_cluster" in getattr(item, "fixturenames", ()):  # a test that forgot its mark still waits
+            item.add_marker(pytest.mark.slurm)                     # for the cluster: never in the fast tier
+        if any(item.get_closest_marker(m) for m in SLOW_BY_MARK):
             item.add_marker(pytest.mark.slow)
         if (group := _shared_setup(item)) is not None and item.get_closest_marker("xdist_group") is None:
             item.add_marker(pytest.mark.xdist_group(group))
