@@ -253,15 +253,15 @@ def _ended(record: RunRecord, task: Task | None, last: Task | None, submission: 
     if inspection.status == RUNNING:
         return Outcome(record.key, BUSY, "being run by another process", host=host)
     where = f"Slurm task {last.name}" if last else "its Slurm task"
-    if prov.get("status") == INTERRUPTED:
-        return Outcome(record.key, INTERRUPTED, f"{where} was stopped (cancelled, or at its time limit); "
-                       "run the campaign again to finish it", host=host)
     out = _task_output(record, last, submission)
     stopped = _STOPPED.search(out)
+    why = f"cancelled{(stopped.group(1) or '').lower()}" if stopped else "stopped (cancelled, or at its time limit)"
+    if prov.get("status") == INTERRUPTED:
+        return Outcome(record.key, INTERRUPTED, f"{where} was {why}; run the campaign again to finish it", host=host)
     if stopped:
         # cancelled (or timed out, or its node lost) before the worker reached the run: nothing to record
-        return Outcome(record.key, INTERRUPTED, f"{where} was cancelled{(stopped.group(1) or '').lower()} before "
-                       "its run started; run the campaign again to finish it", host=host)
+        return Outcome(record.key, INTERRUPTED, f"{where} was {why} before its run started; run the campaign "
+                       "again to finish it", host=host)
     # the task left the queue without recording anything here: it never saw this run directory
     from pdsim.campaign.local import record_crash
 
@@ -303,6 +303,7 @@ def states_text(output_dir: Path, labels: dict[str, str]) -> str:
     lines = ["slurm: " + "; ".join(f"job {job}: " + ", ".join(f"{n} {state}" for state, n in sorted(counts.items()))
                                    for job, counts in sorted(jobs.items()))]
     for key, task in sorted(tasks.items(), key=lambda kv: (kv[1].job_id, kv[1].index)):
-        lines.append(f"  {task.state.lower():<10} {task.name:<10} {labels.get(key, '')} [{key}]"
-                     + (f" ({task.reason})" if task.reason and task.reason != "None" else ""))
+        reason = task.reason.strip("()")
+        where = (f" on {reason}" if task.state == "RUNNING" else f" ({reason})") if reason not in ("", "None") else ""
+        lines.append(f"  {task.state.lower():<10} {task.name:<10} {labels.get(key, '')} [{key}]{where}")
     return "\n".join(lines)

@@ -152,11 +152,15 @@ def cmd_run(args: argparse.Namespace) -> int:
             print("the Slurm jobs go on: `pdsim campaign status` shows them; `campaign run` again waits for them "
                   "and submits only what no job holds (cancel them with scancel)", file=sys.stderr)
         return status
-    print(describe(summary, planned))
     if args.detach:
+        from pdsim.campaign.slurm import states_text
+
+        print(_status_text(planned, survey(planned)))
+        print(states_text(campaign.output_dir, {p.key: p.label for p in planned}))
         print("submitted: the Slurm jobs run on their own; `pdsim campaign status` shows them, `pdsim campaign "
-              "run` again (or collect) picks up their results")
+              "run` again waits for them (or `collect` reads what they recorded)")
         return 0
+    print(describe(summary, planned))
     if found is not None:
         from pdsim.campaign import ensembles
 
