@@ -104,6 +104,8 @@ def cmd_run(args: argparse.Namespace) -> int:
         if named:
             raise ConfigError(slurm_options.on_command_line(named[0]), "is only for --executor slurm")
     else:
+        if args.workers is not None:
+            raise ConfigError("--workers", "is for the local executor; on Slurm, --max-running N caps the runs at once")
         slurm_options.merged(None, given)  # checked before the campaign is read
     from pdsim.campaign.runner import describe, run, survey
 

@@ -189,6 +189,7 @@ def test_a_task_that_never_reaches_its_run_is_recorded_failed_with_its_output(sl
     (["--executor", "slurm", "--mem", "2GB"], "--mem"),
     (["--partition", "debug"], "--partition"),
     (["--detach"], "--detach"),
+    (["--executor", "slurm", "--workers", "2"], "--max-running"),
 ])
 def test_bad_slurm_options_are_refused_before_anything_is_submitted(tmp_path, capsys, argv, named):
     path = write(tmp_path)
