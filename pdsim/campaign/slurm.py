@@ -219,15 +219,35 @@ def run_slurm(records: list[RunRecord], command: dict, events, options: SlurmOpt
         events.started(record)
     if detach:
         return submission
-    _wait(records, events, output_dir, submission)
+    _wait(records, events, output_dir, submission, say)
     return submission
 
 
-def _wait(records: list[RunRecord], events, output_dir: Path, submission: Submission | None) -> None:
+QUEUE_PATIENCE_S = 300.0
+"""How long the waiting runner bears squeue failing (a controller restarting) before it gives up waiting."""
+
+
+def _wait(records: list[RunRecord], events, output_dir: Path, submission: Submission | None, say=None) -> None:
     left = {r.key: r for r in records}
     seen: dict[str, Task] = {}
+    tasks: dict[str, Task] = {}
+    failing_since = None
     while left:
-        tasks = queued(output_dir)
+        try:
+            tasks = queued(output_dir)
+            failing_since = None
+        except SlurmError as err:
+            # the last answer stands meanwhile: a run is not declared ended because the queue did not answer
+            now = time.monotonic()
+            if failing_since is None:
+                failing_since = now
+                if say:
+                    say(f"the queue does not answer ({err}); waiting for it")
+            elif now - failing_since > QUEUE_PATIENCE_S:
+                raise SlurmError(f"squeue has not answered for {QUEUE_PATIENCE_S:g} s ({err}); the jobs go on, "
+                                 "run the campaign again to wait for them") from None
+            time.sleep(POLL_S)
+            continue
         seen.update({k: t for k, t in tasks.items() if k in left})
         for key, record in list(left.items()):
             outcome = _ended(record, tasks.get(key), seen.get(key), submission)

@@ -204,3 +204,39 @@ def test_a_bad_slurm_table_is_refused_naming_the_key(tmp_path, capsys):
         path = write(tmp_path, slurm=table)
         assert main(["campaign", "status", str(path)]) == 2
         assert key in capsys.readouterr().err
+
+
+def test_the_waiting_runner_bears_a_queue_that_does_not_answer_for_a_while(monkeypatch, tmp_path):
+    from pdsim.campaign import slurm
+    from pdsim.campaign.execute import Outcome
+    from pdsim.campaign.record import RunRecord
+
+    answers = [slurm.SlurmError("squeue refused (exit 1): controller restarting")] * 2 + [{}]
+
+    def queued(_output):
+        answer = answers.pop(0)
+        if isinstance(answer, Exception):
+            raise answer
+        return answer
+
+    ended = []
+
+    class Events:
+        def finished(self, outcome):
+            ended.append(outcome)
+
+        def tick(self, running):
+            pass
+
+    monkeypatch.setattr(slurm, "queued", queued)
+    monkeypatch.setattr(slurm, "_ended", lambda record, task, last, submission: Outcome(record.key, "complete"))
+    monkeypatch.setattr(slurm, "POLL_S", 0.0)
+    said = []
+    slurm._wait([RunRecord(tmp_path / "abc")], Events(), tmp_path, None, said.append)
+    assert [o.key for o in ended] == ["abc"], "no run is declared ended while the queue does not answer"
+    assert len(said) == 1 and "does not answer" in said[0]
+    # past the patience, the runner stops waiting (the jobs go on) with the reason
+    answers[:] = [slurm.SlurmError("squeue refused")] * 3
+    monkeypatch.setattr(slurm, "QUEUE_PATIENCE_S", -1.0)
+    with pytest.raises(slurm.SlurmError, match="has not answered"):
+        slurm._wait([RunRecord(tmp_path / "abc")], Events(), tmp_path, None)
