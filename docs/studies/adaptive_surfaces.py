@@ -25,7 +25,7 @@ ROOT = Path(__file__).resolve().parents[2]
 DESIGN = ROOT / "docs" / "results" / "design"
 DAMPERS = {
     "paper3d": {"grid": "paper3d_surface.json", "table": "design_paper3d_surface", "adaptive": "paper3d_adaptive.json", "grid_runs": 98,
-                "level": 2e-4, "band": (11.0, 19.0), "checks": ["paper3d_check"]},
+                "level": 2e-4, "band": (11.0, 19.0), "checks": ["paper3d_adaptive_check_steady", "paper3d_check"]},
     "glass": {"grid": "glass_surface.json", "table": "design_glass_surface", "adaptive": "glass_adaptive.json", "grid_runs": 96,
               "level": 5e-5, "band": (25.0, 42.0), "checks": ["glass_check_long", "glass_check"]},
 }
@@ -38,8 +38,9 @@ def say(text: str) -> None:
 
 
 def measured_rows(name: str, level: float) -> pd.DataFrame:
-    """The direct runs' pooled measurements at ``level``: the long runs first where a frequency was run both
-    ways (the short runs at the glass damper's top had not reached their steady state, docs/design.md)."""
+    """The direct runs' pooled measurements at ``level``: the long, or four-seed, runs first where a frequency
+    was run both ways (the short runs at the glass damper's top had not reached their steady state; the paper's
+    3d damper's two seeds understate their errors, docs/design.md)."""
     frames = []
     for folder in DAMPERS[name]["checks"]:
         table = pd.read_csv(DESIGN / folder / "check.csv", keep_default_na=False, na_values=[""])
