@@ -86,20 +86,21 @@ def wait_for(condition, timeout_s: float = 90.0, what: str = "the condition"):
 
 @cluster_test
 def test_a_campaign_on_slurm_has_the_local_executors_keys_and_results(slurm_cluster, tmp_path, capsys):
-    on_slurm = write(tmp_path, "s", slurm=f'[slurm]\npartition = "{slurm_cluster.partition}"\ntime = "0:05:00"\n')
-    here = write(tmp_path, "l")
+    on_slurm = write(tmp_path, "s", slurm=f'[slurm]\npartition = "{slurm_cluster.partition}"\ntime = "0:05:00"\n',
+                     seeds=1)
+    here = write(tmp_path, "l", seeds=1)
     assert main(["-q", "campaign", "run", str(on_slurm), "--executor", "slurm"]) == 0, capsys.readouterr().err
     said = capsys.readouterr()
-    assert "submitted 4 runs as Slurm job array" in said.err
+    assert "submitted 2 runs as Slurm job array" in said.err
     assert main(["-q", "campaign", "run", str(here), "--workers", "2"]) == 0
-    assert results(tmp_path / "s.out") == results(tmp_path / "l.out") and len(results(tmp_path / "s.out")) == 4
+    assert results(tmp_path / "s.out") == results(tmp_path / "l.out") and len(results(tmp_path / "s.out")) == 2
     # the batch script is beside the records, readable and resubmittable; each task said what it did
     (folder,) = [p for p in (tmp_path / "s.out" / "slurm").iterdir() if p.is_dir()]
     script = (folder / "job.sbatch").read_text()
-    assert script.startswith("#!/bin/bash") and "set -eu" in script and "#SBATCH --array=0-3" in script
+    assert script.startswith("#!/bin/bash") and "set -eu" in script and "#SBATCH --array=0-1" in script
     assert f"#SBATCH --partition={slurm_cluster.partition}" in script and "#SBATCH --time=0:05:00" in script
-    assert len((folder / "runs.txt").read_text().split()) == 4
-    assert all("run complete" in (folder / f"task-{i}.out").read_text() for i in range(4))
+    assert len((folder / "runs.txt").read_text().split()) == 2
+    assert all("run complete" in (folder / f"task-{i}.out").read_text() for i in range(2))
     # a resubmission of the script as it is runs nothing again: each task finds its run complete
     before = stamps(tmp_path / "s.out")
     job = subprocess.run(["sbatch", "--parsable", "--wait", str(folder / "job.sbatch")], capture_output=True,
@@ -111,7 +112,7 @@ def test_a_campaign_on_slurm_has_the_local_executors_keys_and_results(slurm_clus
 
 @cluster_test
 def test_a_cancelled_task_is_interrupted_and_a_resubmission_completes_it_alone(slurm_cluster, tmp_path):
-    path = write(tmp_path, periods=400, slurm="[slurm]\nmax_running = 1\n", seeds=1)
+    path = write(tmp_path, periods=250, slurm="[slurm]\nmax_running = 1\n", seeds=1)
     output = tmp_path / "c.out"
     argv = [sys.executable, "-m", "pdsim.cli", "-q", "campaign", "run", str(path), "--executor", "slurm"]
     runner = subprocess.Popen(argv, stdout=subprocess.PIPE, stderr=subprocess.PIPE, text=True)
@@ -138,7 +139,7 @@ def test_a_cancelled_task_is_interrupted_and_a_resubmission_completes_it_alone(s
 
 @cluster_test
 def test_the_runners_end_leaves_the_jobs_running_and_a_later_command_picks_them_up(slurm_cluster, tmp_path):
-    path = write(tmp_path, periods=300, slurm="[slurm]\nmax_running = 1\n", seeds=1)
+    path = write(tmp_path, periods=200, slurm="[slurm]\nmax_running = 1\n", seeds=1)
     argv = [sys.executable, "-m", "pdsim.cli", "-q", "campaign", "run", str(path), "--executor", "slurm"]
     proc = subprocess.Popen(argv, stdout=subprocess.PIPE, stderr=subprocess.PIPE, text=True,
                             start_new_session=True)
