@@ -24,7 +24,7 @@ import time
 from dataclasses import dataclass, field
 from pathlib import Path
 
-from pdsim.rundir.layout import write_json
+from pdsim.rundir.layout import tail_of, write_json
 from pdsim.campaign import provenance
 from pdsim.campaign.execute import BUSY, INTERRUPTED, SKIPPED, Outcome
 from pdsim.campaign.record import COMPLETE, DAMAGED, FAILED, RunRecord, locked, read_provenance
@@ -171,14 +171,14 @@ def _outcome(record: RunRecord, code: int) -> Outcome:
     # run shows as failed with the worker's last output rather than as silently pending.
     reason = f"signal {-code}" if code < 0 else f"exit status {code}"
     error = f"the worker process died ({reason}) without recording a result"
-    tail = _tail(record.worker_log) or _tail(record.path.parent.parent / WORKERS_LOG)
+    tail = tail_of(record.worker_log) or tail_of(record.path.parent.parent / WORKERS_LOG)
     return Outcome(record.key, FAILED, record_crash(record, error, tail))
 
 
 def _worker_error(record: RunRecord, prov: dict) -> str:
     if prov.get("status") == FAILED and prov.get("error"):
         return prov["error"]
-    return _tail(record.worker_log, 5) or "see worker.log"
+    return tail_of(record.worker_log, 5) or "see worker.log"
 
 
 def record_crash(record: RunRecord, error: str, log_tail: str) -> str:
@@ -191,12 +191,6 @@ def record_crash(record: RunRecord, error: str, log_tail: str) -> str:
                 write_json(record.provenance_file, provenance.ended(start, FAILED, error=error, log_tail=log_tail))
     return error
 
-
-def _tail(path: Path, lines: int = 25) -> str:
-    try:
-        return "\n".join(Path(path).read_text(errors="replace").splitlines()[-lines:])
-    except OSError:
-        return ""
 
 
 def _stop_all(procs: list[subprocess.Popen]) -> None:

@@ -19,6 +19,7 @@ from datetime import datetime, timezone
 from functools import lru_cache
 from pathlib import Path
 
+from pdsim.rundir.layout import append_line
 from pdsim.version import __version__
 
 CODE_PATHS = ("pdsim", "templates", "pyproject.toml")
@@ -96,8 +97,4 @@ def append_event(output_dir: Path, event: str, **fields) -> None:
     ) + "\n"
     output_dir = Path(output_dir)
     output_dir.mkdir(parents=True, exist_ok=True)
-    fd = os.open(output_dir / "events.jsonl", os.O_WRONLY | os.O_APPEND | os.O_CREAT, 0o644)
-    try:
-        os.write(fd, line.encode())
-    finally:
-        os.close(fd)
+    append_line(output_dir / "events.jsonl", line)

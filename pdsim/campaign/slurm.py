@@ -20,17 +20,17 @@ never queued twice; a task that finds its run complete, or locked by another tas
 from __future__ import annotations
 
 import json
-import os
 import re
 import shlex
 import subprocess
 import sys
 import time
+from collections import Counter
 from dataclasses import dataclass
 from pathlib import Path
 
 from pdsim.errors import PdsimError
-from pdsim.rundir.layout import atomic_write_text
+from pdsim.rundir.layout import append_line, atomic_write_text, tail_of
 from pdsim.campaign.execute import BUSY, INTERRUPTED, Outcome
 from pdsim.campaign.record import COMPLETE, DAMAGED, FAILED, RUNNING, RunRecord, inspect
 from pdsim.campaign.slurm_options import SlurmOptions
@@ -120,11 +120,7 @@ def submit(output_dir: Path, campaign_name: str, records: list[RunRecord], comma
         raise SlurmError(f"sbatch answered {done.stdout.strip()!r}, not a job id")
     line = json.dumps({"job_id": job_id, "folder": folder.name, "keys": [r.key for r in records],
                        "submitted_unix_s": time.time()}, sort_keys=True) + "\n"
-    fd = os.open(root / LEDGER, os.O_WRONLY | os.O_APPEND | os.O_CREAT, 0o644)
-    try:
-        os.write(fd, line.encode())
-    finally:
-        os.close(fd)
+    append_line(root / LEDGER, line)
     return Submission(job_id, folder, tuple(records))
 
 
@@ -177,21 +173,10 @@ def queued(output_dir: Path) -> dict[str, Task]:
             continue
         job, index, state, reason = parts
         keys = by_job[job]
-        for i in _indices(index, len(keys)):
-            if state in ACTIVE:
-                out[keys[i]] = Task(job, i, state, reason)
+        # --array: one line a task, pending ones too, so %K is one index
+        if state in ACTIVE and index.isdigit() and int(index) < len(keys):
+            out[keys[int(index)]] = Task(job, int(index), state, reason)
     return out
-
-
-def _indices(text: str, count: int) -> list[int]:
-    """squeue's %K: one index, or a pending array's ranges ("0-3,5%2", "[0-3]")."""
-    text = text.strip("[]").split("%")[0]
-    found = []
-    for part in text.split(","):
-        lo, _, hi = part.partition("-")
-        if lo.isdigit() and (not hi or hi.isdigit()):
-            found.extend(range(int(lo), int(hi or lo) + 1))
-    return [i for i in found if 0 <= i < count]
 
 
 # -- running ------------------------------------------------------------------------------------------------
@@ -298,12 +283,7 @@ def _task_output(record: RunRecord, last: Task | None, submission: Submission | 
         for entry in submissions(record.path.parent.parent):
             if str(entry["job_id"]) == last.job_id:
                 folder, index = record.path.parent.parent / FOLDER / entry["folder"], last.index
-    if folder is None:
-        return ""
-    try:
-        return "\n".join((folder / f"task-{index}.out").read_text(errors="replace").splitlines()[-20:])
-    except OSError:
-        return ""
+    return tail_of(folder / f"task-{index}.out", 20) if folder is not None else ""
 
 
 def states_text(output_dir: Path, labels: dict[str, str]) -> str:
@@ -316,10 +296,9 @@ def states_text(output_dir: Path, labels: dict[str, str]) -> str:
         return f"slurm: cannot ask the queue ({err})"
     if not tasks:
         return "slurm: no run of this campaign is in the queue"
-    jobs: dict[str, dict[str, int]] = {}
+    jobs: dict[str, Counter] = {}
     for task in tasks.values():
-        jobs.setdefault(task.job_id, {}).setdefault(task.state.lower(), 0)
-        jobs[task.job_id][task.state.lower()] += 1
+        jobs.setdefault(task.job_id, Counter())[task.state.lower()] += 1
     lines = ["slurm: " + "; ".join(f"job {job}: " + ", ".join(f"{n} {state}" for state, n in sorted(counts.items()))
                                    for job, counts in sorted(jobs.items()))]
     for key, task in sorted(tasks.items(), key=lambda kv: (kv[1].job_id, kv[1].index)):

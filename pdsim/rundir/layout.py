@@ -71,6 +71,24 @@ def atomic_write_text(path: Path, text: str) -> None:
     atomic_write_bytes(path, text.encode())
 
 
+def append_line(path: Path, line: str) -> None:
+    """``line`` (ending in a newline) at the end of ``path``, made if missing, in one O_APPEND write, so that
+    lines written at once by several processes never interleave."""
+    fd = os.open(path, os.O_WRONLY | os.O_APPEND | os.O_CREAT, 0o644)
+    try:
+        os.write(fd, line.encode())
+    finally:
+        os.close(fd)
+
+
+def tail_of(path: Path, lines: int = 25) -> str:
+    """The last ``lines`` lines of a text file, for a message ("" when it cannot be read)."""
+    try:
+        return "\n".join(Path(path).read_text(errors="replace").splitlines()[-lines:])
+    except OSError:
+        return ""
+
+
 def publish_new(path: Path, data: bytes, what: str) -> None:
     """Write ``data`` to ``path`` all at once, only if nothing is there: the temporary file is linked to its
     name, which fails if another process made it meanwhile (O_EXCL for a rename), and a symbolic link at
@@ -459,6 +477,5 @@ class RunDir:
         """Last lines of the engine's screen output (or log), for error messages."""
         for candidate in (self.stdout, self.log, self.native_log):
             if candidate.exists():
-                text = candidate.read_text(errors="replace").splitlines()
-                return "\n".join(text[-lines:])
+                return tail_of(candidate, lines)
         return ""
