@@ -5,7 +5,7 @@ anything is submitted (docs/campaigns.md, "Slurm").
     partition = "short"          # sbatch --partition
     account = "damping"          # sbatch --account
     time = "0:30:00"             # sbatch --time: each array task is one run, so this is a run's limit
-    mem = "2G"                   # sbatch --mem
+    mem = "2G"                   # sbatch --mem, with its unit (Slurm reads a bare number as MB)
     cpus_per_task = 1            # sbatch --cpus-per-task
     max_running = 16             # at most this many runs at once (the array's %N)
     python = "/shared/venv/bin/python"   # the Python that has pdsim on the nodes (default: this one)
@@ -28,7 +28,8 @@ from pdsim.errors import ConfigError
 _TIME = re.compile(r"^(\d+-)?\d+(:\d{1,2}){0,2}$")
 """Slurm's time formats: minutes, MM:SS, HH:MM:SS, D-HH, D-HH:MM, D-HH:MM:SS."""
 
-_MEM = re.compile(r"^\d+[KMGT]?$")
+_MEM = re.compile(r"^\d+[KMGT]$")
+"""With its unit: Slurm reads a bare number as megabytes, and \"2\" meant as 2 GB would ask for 2 MB."""
 
 _NAME = re.compile(r"^[A-Za-z0-9_.,-]+$")
 """A partition or account: Slurm's names (a comma separates partitions to choose between)."""
@@ -82,7 +83,7 @@ def check(values: dict, name=in_table) -> SlurmOptions:
         out["time"] = _text(values["time"], name("time"), _TIME,
                             "a Slurm time: minutes, HH:MM:SS or D-HH:MM:SS (e.g. \"0:30:00\")")
     if values.get("mem") is not None:
-        out["mem"] = _text(values["mem"], name("mem"), _MEM, "a Slurm memory size, e.g. \"2G\" or \"500M\"")
+        out["mem"] = _text(values["mem"], name("mem"), _MEM, "a Slurm memory size with its unit (K, M, G or T), e.g. \"2G\" or \"500M\"")
     for key in ("cpus_per_task", "max_running"):
         value = values.get(key)
         if value is None:

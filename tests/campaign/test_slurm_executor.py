@@ -188,6 +188,8 @@ def test_a_task_that_never_reaches_its_run_is_recorded_failed_with_its_output(sl
     (["--executor", "slurm", "--time", "1h"], "--time"),
     (["--executor", "slurm", "--cpus-per-task", "0"], "--cpus-per-task"),
     (["--executor", "slurm", "--mem", "2GB"], "--mem"),
+    (["--executor", "slurm", "--mem", "2"], "--mem"),  # 2 MB to Slurm, and surely meant as 2 GB
+    (["--executor", "slurm", "--max-running", "1000000"], "--max-running"),
     (["--partition", "debug"], "--partition"),
     (["--detach"], "--detach"),
     (["--executor", "slurm", "--workers", "2"], "--max-running"),
@@ -241,3 +243,17 @@ def test_the_waiting_runner_bears_a_queue_that_does_not_answer_for_a_while(monke
     monkeypatch.setattr(slurm, "QUEUE_PATIENCE_S", -1.0)
     with pytest.raises(slurm.SlurmError, match="has not answered"):
         slurm._wait([RunRecord(tmp_path / "abc")], Events(), tmp_path, None)
+
+
+def test_a_damaged_ledger_keeps_its_good_lines_and_a_missing_squeue_is_said(tmp_path, monkeypatch, capsys):
+    from pdsim.campaign import slurm
+
+    output = tmp_path / "c.out"
+    (output / "slurm").mkdir(parents=True)
+    (output / "slurm" / "jobs.jsonl").write_text('{"job_id": "7", "folder": "a", "keys": ["k1"]}\n'
+                                                   'not json\n{"job_id": "x", "keys": []}\n\x00\x00\n')
+    assert [e["job_id"] for e in slurm.submissions(output)] == ["7"]
+    monkeypatch.setenv("PATH", str(tmp_path))  # no squeue here
+    path = write(tmp_path)
+    assert main(["campaign", "status", str(path)]) == 1
+    assert "slurm: cannot ask the queue" in capsys.readouterr().out
